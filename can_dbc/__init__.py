@@ -1,0 +1,1 @@
+"""The CAN protocol of the tracked vehicle (DBC files read by cantools)."""

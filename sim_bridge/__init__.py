@@ -1,0 +1,1 @@
+"""The simulated vehicle: desert terrain scenarios, pybullet tracked vehicle, LiDAR / GNSS / IMU / odometry."""

@@ -1,0 +1,1 @@
+"""What the simulator records: the vehicle's sensor channels and, separately, ground truth."""

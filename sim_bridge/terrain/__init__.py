@@ -1,0 +1,7 @@
+"""Terrain: heightmaps, terrain classes, the six scenario generators and DEM loading."""
+
+from sim_bridge.terrain.heightmap import Heightmap
+from sim_bridge.terrain.scenario import Scenario, StartPose
+from sim_bridge.terrain.terrain_class import TerrainClass
+
+__all__ = ["Heightmap", "Scenario", "StartPose", "TerrainClass"]

@@ -1,0 +1,1 @@
+"""The pybullet world: tiled heightfield terrain and the tracked vehicle."""

@@ -1,0 +1,1 @@
+"""The `offroad` command line: one entry point, subcommands registered in vehicle.cli.commands."""

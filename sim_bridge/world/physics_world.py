@@ -38,7 +38,10 @@ class PhysicsWorld:
         c = self.client
         c.setGravity(0, 0, -GRAVITY_MPS2)
         c.setPhysicsEngineParameter(fixedTimeStep=self.dt_s, numSolverIterations=config.physics.solver_iterations,
-                                    numSubSteps=0, deterministicOverlappingPairs=1)
+                                    numSubSteps=0, deterministicOverlappingPairs=1,
+                                    # Pyramid (not cone) friction honours the wheels' anisotropic friction:
+                                    # with cone friction, skid-steer turns stick for seconds (measured).
+                                    enableConeFriction=0)
         self.terrain_bodies = load_terrain(c, scenario.heightmap, config.physics.ground_friction,
                                            config.terrain.tile_samples)
         start = scenario.start

@@ -1,0 +1,27 @@
+"""Shared fixtures: small hand-made worlds (fast) and cached built-in scenarios."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim_bridge.terrain.heightmap import Heightmap
+from sim_bridge.terrain.scenario import Scenario, StartPose
+
+
+def plane_scenario(size_samples: int = 301, cell_m: float = 0.2, cross_slope_deg: float = 0.0,
+                   yaw_rad: float = 0.0) -> Scenario:
+    """A plane tilted about the x axis (rising to +y) by ``cross_slope_deg``; start at the centre facing +x."""
+    y = np.arange(size_samples) * cell_m
+    h = np.tile((y * np.tan(np.deg2rad(cross_slope_deg)))[:, None], (1, size_samples)).astype(np.float32)
+    c = (size_samples - 1) * cell_m / 2
+    return Scenario("plane", Heightmap(h, cell_m), np.zeros(h.shape, np.uint8),
+                    np.array([[5.0, c], [2 * c - 5.0, c]]), StartPose(c, c, yaw_rad), 40.05, 94.6)
+
+
+@pytest.fixture(scope="session")
+def builtin_scenarios():
+    """All six built-in scenarios at their defaults (generated once per test session)."""
+    from sim_bridge.terrain.registry import SCENARIO_NAMES, make_scenario
+
+    return {name: make_scenario(name, seed=0) for name in SCENARIO_NAMES}

@@ -1,0 +1,84 @@
+"""LiDAR by rayTestBatch: returns lie on the terrain, no-returns are NaN, clipping changes nothing."""
+
+import numpy as np
+import pytest
+
+from sim_bridge.sensors.lidar import MAX_RAYS_PER_BATCH, Lidar
+from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
+from sim_bridge.terrain.registry import make_scenario
+from sim_bridge.world.physics_world import PhysicsWorld
+from sim_bridge.world.terrain_body import TERRAIN_COLLISION_GROUP
+
+
+@pytest.fixture(scope="module")
+def rough_world():
+    s = make_scenario("rough", seed=1, extent_m=120.0)
+    with PhysicsWorld(s, SimConfig(terrain=TerrainConfig(extent_m=120.0))) as world:
+        yield s, world
+
+
+def _world_points(scan, origin, rot):
+    pts = scan.points_sensor[scan.valid].astype(np.float64)
+    return pts @ rot.T + origin
+
+
+def test_points_lie_on_the_terrain_within_the_noise(rough_world):
+    s, world = rough_world
+    sigma = 0.02
+    lidar = Lidar(world.client, LidarConfig(range_noise_std_m=sigma), np.random.default_rng(0), s.heightmap)
+    origin, rot = world.vehicle.lidar_origin_world()
+    scan = lidar.scan(origin, rot, 0)
+    p = _world_points(scan, origin, rot)
+    inside = s.heightmap.contains(p[:, 0], p[:, 1])
+    dz = np.abs(p[inside, 2] - s.heightmap.height_at(p[inside, 0], p[inside, 1]))
+    # Range noise σ along the ray puts |Δz| ≤ σ·|sin(elevation)| ≤ σ: the median must be within σ.
+    assert np.median(dz) < sigma
+    assert scan.valid.sum() > 0.6 * lidar.rays_per_scan  # most of 65,536 rays see ground
+    assert lidar.rays_per_scan == 64 * 1024 and lidar.rays_per_scan > 4 * MAX_RAYS_PER_BATCH
+
+
+def test_noise_free_points_are_exactly_on_the_surface(rough_world):
+    s, world = rough_world
+    lidar = Lidar(world.client, LidarConfig(range_noise_std_m=0.0, dropout_probability=0.0),
+                  np.random.default_rng(0), s.heightmap)
+    origin, rot = world.vehicle.lidar_origin_world()
+    p = _world_points(lidar.scan(origin, rot, 0), origin, rot)
+    inside = s.heightmap.contains(p[:, 0], p[:, 1])
+    dz = np.abs(p[inside, 2] - s.heightmap.height_at(p[inside, 0], p[inside, 1]))
+    assert np.percentile(dz, 99) < 2e-3  # the mesh is the heightmap's own triangulation
+
+
+def test_slab_clipping_returns_what_full_rays_return(rough_world):
+    s, world = rough_world
+    cfg = LidarConfig(range_noise_std_m=0.0, dropout_probability=0.0, beams=16, azimuth_steps=256)
+    lidar = Lidar(world.client, cfg, np.random.default_rng(0), s.heightmap)
+    origin, rot = world.vehicle.lidar_origin_world()
+    clipped = lidar.scan(origin, rot, 0).ranges_m.ravel()
+    dirs = lidar.directions_sensor @ rot.T
+    full = world.client.rayTestBatch(np.tile(origin, (len(dirs), 1)), origin + dirs * cfg.max_range_m,
+                                     collisionFilterMask=TERRAIN_COLLISION_GROUP)
+    reference = np.array([r[2] * cfg.max_range_m if r[0] >= 0 else np.nan for r in full])
+    reference[reference < cfg.min_range_m] = np.nan
+    assert np.array_equal(np.isnan(clipped), np.isnan(reference))
+    np.testing.assert_allclose(clipped[~np.isnan(clipped)], reference[~np.isnan(reference)], atol=1e-3)
+
+
+def test_no_return_beyond_range_and_upward_beams(rough_world):
+    s, world = rough_world
+    cfg = LidarConfig(range_noise_std_m=0.0, dropout_probability=0.0, max_range_m=20.0)
+    lidar = Lidar(world.client, cfg, np.random.default_rng(0), s.heightmap)
+    origin, rot = world.vehicle.lidar_origin_world()
+    scan = lidar.scan(origin, rot, 0)
+    assert np.all(np.isnan(scan.ranges_m[0]))  # the +2° beam never meets the ground on this terrain
+    finite = scan.ranges_m[np.isfinite(scan.ranges_m)]
+    assert finite.max() <= 20.0 and finite.min() >= cfg.min_range_m
+
+
+def test_dropout_rate_is_the_configured_one(rough_world):
+    s, world = rough_world
+    origin, rot = world.vehicle.lidar_origin_world()
+    base = Lidar(world.client, LidarConfig(range_noise_std_m=0.0, dropout_probability=0.0),
+                 np.random.default_rng(0), s.heightmap).scan(origin, rot, 0).valid.sum()
+    lossy = Lidar(world.client, LidarConfig(range_noise_std_m=0.0, dropout_probability=0.1),
+                  np.random.default_rng(0), s.heightmap).scan(origin, rot, 0).valid.sum()
+    assert lossy / base == pytest.approx(0.9, abs=0.01)  # 10 % of ~50k returns lost, ±1 %

@@ -5,14 +5,11 @@ from __future__ import annotations
 import pydantic
 from pydantic import Field
 
+from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 
 
-class _Strict(pydantic.BaseModel):
-    model_config = pydantic.ConfigDict(extra="forbid", frozen=True)
-
-
-class PhysicsConfig(_Strict):
+class PhysicsConfig(StrictModel):
     timestep_s: float = Field(0.005, gt=0.0005, le=0.01, description="must divide every sensor period")
     solver_iterations: int = Field(20, ge=5, le=200)
     ground_friction: float = Field(0.8, gt=0.05, le=2.0)
@@ -31,12 +28,12 @@ class PhysicsConfig(_Strict):
     suspension_travel_m: float = Field(0.15, gt=0.01, le=0.5)
 
 
-class DriveConfig(_Strict):
+class DriveConfig(StrictModel):
     lag_s: float = Field(0.15, ge=0.0, le=2.0, description="first-order lag of each track drive")
     max_wheel_torque_nm: float = Field(2500.0, gt=10.0, le=20000.0)
 
 
-class LidarConfig(_Strict):
+class LidarConfig(StrictModel):
     """HDL-64-like: 64 beams from +2.0° to −24.8°, 1024 azimuth steps, 100 m range."""
 
     beams: int = Field(64, ge=1, le=128)
@@ -56,12 +53,12 @@ class LidarConfig(_Strict):
         return self
 
 
-class GnssOutage(_Strict):
+class GnssOutage(StrictModel):
     start_s: float = Field(ge=0.0)
     duration_s: float = Field(gt=0.0)
 
 
-class GnssJump(_Strict):
+class GnssJump(StrictModel):
     """A multipath-like position jump: ``offset`` added for ``duration_s`` from ``start_s``."""
 
     start_s: float = Field(ge=0.0)
@@ -70,7 +67,7 @@ class GnssJump(_Strict):
     north_m: float = 0.0
 
 
-class GnssConfig(_Strict):
+class GnssConfig(StrictModel):
     horizontal_noise_std_m: float = Field(0.02, ge=0.0, le=50.0, description="RTK-fixed grade by default")
     vertical_noise_std_m: float = Field(0.04, ge=0.0, le=50.0)
     velocity_noise_std_mps: float = Field(0.03, ge=0.0, le=10.0)
@@ -81,7 +78,7 @@ class GnssConfig(_Strict):
     jumps: list[GnssJump] = []
 
 
-class ImuConfig(_Strict):
+class ImuConfig(StrictModel):
     """MEMS tactical-grade defaults."""
 
     gyro_noise_std_radps: float = Field(0.002, ge=0.0, le=1.0)
@@ -92,17 +89,17 @@ class ImuConfig(_Strict):
     accel_bias_walk_mps2_per_sqrt_s: float = Field(1e-4, ge=0.0, le=1.0)
 
 
-class OdometryConfig(_Strict):
+class OdometryConfig(StrictModel):
     speed_noise_std_mps: float = Field(0.01, ge=0.0, le=1.0)
 
 
-class TerrainConfig(_Strict):
+class TerrainConfig(StrictModel):
     extent_m: float = Field(320.0, ge=60.0, le=2000.0)
     cell_m: float = Field(0.2, ge=0.02, le=0.2)
     tile_samples: int = Field(257, ge=3, le=362, description="mesh tile size; pybullet caps a mesh at 131,072 vertices")
 
 
-class SimConfig(_Strict):
+class SimConfig(StrictModel):
     """Root of a simulator configuration file (every section optional)."""
 
     seed: int = Field(0, ge=0)

@@ -9,17 +9,15 @@ from __future__ import annotations
 import pydantic
 from pydantic import Field
 
+from vehicle.config.strict_model import StrictModel
+
 # Absolute limits in code (DESIGN §4): a file may lower, never raise, these.
 ABSOLUTE_MAX_SPEED_MPS = 12.0
 ABSOLUTE_MAX_ACCEL_MPS2 = 4.0
 ABSOLUTE_MAX_JERK_MPS3 = 20.0
 
 
-class _Strict(pydantic.BaseModel):
-    model_config = pydantic.ConfigDict(extra="forbid", frozen=True)
-
-
-class VehicleGeometry(_Strict):
+class VehicleGeometry(StrictModel):
     """Tracked vehicle body. Defaults: ~4 m × 2.4 m, ~3 t (issue #2)."""
 
     length_m: float = Field(4.0, gt=1.0, le=12.0)
@@ -40,7 +38,7 @@ class VehicleGeometry(_Strict):
         return self
 
 
-class VehicleLimits(_Strict):
+class VehicleLimits(StrictModel):
     """Drive limits. Top speed 30 km/h = 8.33 m/s (paper §5.1.2)."""
 
     max_speed_mps: float = Field(30.0 / 3.6, gt=0.0, le=ABSOLUTE_MAX_SPEED_MPS)
@@ -49,7 +47,7 @@ class VehicleLimits(_Strict):
     max_jerk_mps3: float = Field(5.0, gt=0.0, le=ABSOLUTE_MAX_JERK_MPS3)
 
 
-class VehicleConfig(_Strict):
+class VehicleConfig(StrictModel):
     """The vehicle section of every configuration file."""
 
     geometry: VehicleGeometry = VehicleGeometry()

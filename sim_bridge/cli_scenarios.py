@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from sim_bridge.terrain.registry import GENERATORS, SCENARIO_NAMES, make_scenario
@@ -17,7 +18,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     if not args.render:
         for name in SCENARIO_NAMES:
-            doc = (GENERATORS[name].__module__ and __import__(GENERATORS[name].__module__, fromlist=["_"]).__doc__ or "")
+            doc = sys.modules[GENERATORS[name].__module__].__doc__ or ""
             print(f"{name:11s} {doc.strip().splitlines()[0] if doc else ''}")
         return 0
     import matplotlib

@@ -96,7 +96,8 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
             t_ns = k * dt_ns
             log_ns = epoch_ns + t_ns
             truth = veh.truth()
-            rot = np.array(world.client.getMatrixFromQuaternion(truth.quaternion_xyzw.tolist())).reshape(3, 3)
+            if t_ns % periods["imu"] == 0 or t_ns % periods["gnss"] == 0:  # only where a sensor needs it
+                rot = np.array(world.client.getMatrixFromQuaternion(truth.quaternion_xyzw.tolist())).reshape(3, 3)
             if t_ns % periods["ground_truth"] == 0:
                 channels.write_truth(rec, truth, log_ns)
                 rolls.append(truth.rpy_rad[0])

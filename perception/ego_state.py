@@ -35,6 +35,14 @@ class EgoState:
             if not np.all(np.isfinite(getattr(self, name))):
                 raise MapInputError(f"ego {name} is not finite: {getattr(self, name)}")
 
+    @classmethod
+    def from_rotation(cls, position_m, body_to_world: np.ndarray, velocity_xy_mps) -> "EgoState":
+        """From a body -> world rotation matrix (ZYX angles; pitch within ±90°)."""
+        r = np.asarray(body_to_world, dtype=np.float64)
+        return cls(np.asarray(position_m, dtype=np.float64), float(np.arctan2(r[2, 1], r[2, 2])),
+                   float(np.arcsin(np.clip(-r[2, 0], -1.0, 1.0))), float(np.arctan2(r[1, 0], r[0, 0])),
+                   np.asarray(velocity_xy_mps, dtype=np.float64))
+
 
 @dataclass(frozen=True)
 class SensorMount:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pydantic
 from pydantic import Field
 
+from perception.map_config import MapConfig
 from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 
@@ -99,6 +100,11 @@ class TerrainConfig(StrictModel):
     tile_samples: int = Field(257, ge=3, le=362, description="mesh tile size; pybullet caps a mesh at 131,072 vertices")
 
 
+class RecordingConfig(StrictModel):
+    maps: bool = Field(True, description="build the perception maps from every scan and record them "
+                                         "(/perception/maps, /perception/map_info)")
+
+
 class SimConfig(StrictModel):
     """Root of a simulator configuration file (every section optional)."""
 
@@ -111,3 +117,5 @@ class SimConfig(StrictModel):
     imu: ImuConfig = ImuConfig()
     odometry: OdometryConfig = OdometryConfig()
     terrain: TerrainConfig = TerrainConfig()
+    maps: MapConfig = MapConfig()
+    recording: RecordingConfig = RecordingConfig()

@@ -14,7 +14,10 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
+from perception import map_channels
+from perception.map_builder import MapBuilder, MapInputs
 from planning.route_follower import FollowerConfig, Pose2D, RouteFollower
+from sim_bridge.perception_inputs import ego_from_truth, lidar_mount
 from sim_bridge.recording import channels
 from sim_bridge.sensors.gnss import Gnss
 from sim_bridge.sensors.imu import Imu
@@ -43,6 +46,7 @@ class SimSummary:
     max_abs_pitch_deg: float
     lidar_scans: int
     lidar_wall_ms_median: float
+    maps_wall_ms_median: float | None = None
     message_counts: dict[str, int] = field(default_factory=dict)
 
     @property
@@ -51,11 +55,12 @@ class SimSummary:
 
     def line(self) -> str:
         goal = f"goal at {self.goal_reached_s:.1f} s" if self.goal_reached_s is not None else "goal not reached"
+        maps = f", maps {self.maps_wall_ms_median:.1f} ms median" if self.maps_wall_ms_median is not None else ""
         return (f"{self.scenario}: {self.duration_s:.0f} s simulated in {self.wall_s:.1f} s after {self.setup_s:.1f} s setup "
                 f"(real-time factor {self.real_time_factor:.2f}), {self.distance_m:.0f} m driven, {goal}, "
                 f"mean |cross-track| {self.mean_abs_cross_track_m:.2f} m, max |roll| {self.max_abs_roll_deg:.1f}°, "
                 f"max |pitch| {self.max_abs_pitch_deg:.1f}°, {self.lidar_scans} scans "
-                f"({self.lidar_wall_ms_median:.0f} ms median), {sum(self.message_counts.values())} messages")
+                f"({self.lidar_wall_ms_median:.0f} ms median){maps}, {sum(self.message_counts.values())} messages")
 
 
 def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, progress: bool = True,
@@ -78,6 +83,10 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         gnss = Gnss(config.gnss, frame, gnss_rng)
         imu = Imu(config.imu, imu_rng, periods["imu"] / NS_PER_S)
         odometer = TrackOdometer(config.odometry, odo_rng)
+        mount = lidar_mount(config.vehicle.geometry)
+        maps = MapBuilder(config.maps, mount) if config.recording.maps else None
+        if maps is not None:
+            map_channels.write_config(rec, config.maps)
         follower = RouteFollower(scenario.route_xy_m, config.vehicle.geometry.track_gauge_m, follower_config)
         origin, rot = veh.lidar_origin_world()
         truth = veh.truth()
@@ -88,7 +97,7 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         command = (0.0, 0.0)
         setup_s = time.perf_counter() - started
         loop_started = time.perf_counter()
-        cross_track, rolls, pitches, lidar_ms = [], [], [], []
+        cross_track, rolls, pitches, lidar_ms, map_ms = [], [], [], [], []
         distance, last_xy, goal_s = 0.0, truth.position_m[:2].copy(), None
         bar = tqdm(total=n_steps * dt_ns / NS_PER_S, unit="sim s", disable=not progress, leave=False,
                    desc=f"sim {scenario.name}", bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]")
@@ -116,6 +125,12 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
                 scan = lidar.scan(origin, lidar_rot, log_ns)
                 lidar_ms.append((time.perf_counter() - t0) * 1e3)
                 channels.write_lidar(rec, scan, log_ns)
+                if maps is not None:
+                    t0 = time.perf_counter()
+                    ego = ego_from_truth(origin, lidar_rot, truth.velocity_mps, mount)
+                    stack = maps.step(MapInputs(scan.points_sensor, ego, scenario.route_xy_m), log_ns)
+                    map_ms.append((time.perf_counter() - t0) * 1e3)
+                    map_channels.write_maps(rec, stack, mount, scan.stamp_ns, map_ms[-1], log_ns)
             if t_ns % periods["control"] == 0:
                 yaw = truth.rpy_rad[2]
                 speed = float(np.dot(truth.velocity_mps[:2], [np.cos(yaw), np.sin(yaw)]))
@@ -140,5 +155,6 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         mean_abs_cross_track_m=float(np.mean(cross_track)) if cross_track else 0.0,
         max_abs_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_abs_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
         lidar_scans=len(lidar_ms), lidar_wall_ms_median=float(np.median(lidar_ms)) if lidar_ms else 0.0,
+        maps_wall_ms_median=float(np.median(map_ms)) if map_ms else None,
         message_counts=counts,
     )

@@ -15,8 +15,9 @@ import numpy as np
 import pytest
 
 from perception.cell_statistics import bin_cloud
-from perception.ego_state import EgoState, SensorMount
+from perception.ego_state import EgoState
 from perception.map_builder import MapBuilder, MapInputs
+from sim_bridge.perception_inputs import lidar_mount
 from sim_bridge.sensors.lidar import Lidar
 from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
 from sim_bridge.terrain.registry import make_scenario
@@ -25,26 +26,17 @@ from sim_bridge.world.physics_world import PhysicsWorld
 SIGMA = 0.02
 
 
-def _ego_from_lidar(origin, rot, mount_t) -> EgoState:
-    foot = origin - rot @ mount_t
-    yaw = np.arctan2(rot[1, 0], rot[0, 0])
-    pitch = np.arcsin(-rot[2, 0])
-    roll = np.arctan2(rot[2, 1], rot[2, 2])
-    return EgoState(foot, roll, pitch, yaw, np.zeros(2))
-
-
 @pytest.fixture(scope="module", params=["rough", "ramp"])
 def scan_and_truth(request):
     s = make_scenario(request.param, seed=1, extent_m=120.0)
     cfg = SimConfig(terrain=TerrainConfig(extent_m=120.0))
-    g = cfg.vehicle.geometry
-    mount_t = np.array([g.lidar_forward_m, 0.0, g.lidar_height_m])  # above the footprint at rest
+    mount = lidar_mount(cfg.vehicle.geometry)
     with PhysicsWorld(s, cfg) as world:
         lidar = Lidar(world.client, LidarConfig(range_noise_std_m=SIGMA), np.random.default_rng(0), s.heightmap)
         origin, rot = world.vehicle.lidar_origin_world()
         scan = lidar.scan(origin, rot, 0)
-    ego = _ego_from_lidar(origin, rot, mount_t)
-    builder = MapBuilder(mount=SensorMount(mount_t))
+    ego = EgoState.from_rotation(origin - rot @ mount.translation_m, rot, np.zeros(2))
+    builder = MapBuilder(mount=mount)
     stack = builder.step(MapInputs(scan.points_sensor, ego, s.route_xy_m), 0)
     geo = builder.geometry
     xs, ys = np.meshgrid(np.arange(geo.x_min_m + 0.05, geo.x_max_m, 0.1), np.arange(geo.y_min_m + 0.05, geo.y_max_m, 0.1))

@@ -56,6 +56,8 @@ def test_every_channel_holds_rate_times_duration_messages(recorded):
         "/ground_truth/pose": 100 * DURATION_S,
         "/tf": 100 * DURATION_S,
         "/tf_static": 1, "/route": 1, "/ground_truth/terrain": 1,
+        "/perception/maps": 10 * DURATION_S,  # one map stack per scan
+        "/perception/map_info": 10 * DURATION_S,
     }
     assert counts == expected
 
@@ -67,6 +69,7 @@ def test_channels_carry_foxglove_schemas(recorded):
     assert schemas["/ground_truth/pose"] == "foxglove.PoseInFrame"
     assert schemas["/tf"] == "foxglove.FrameTransform"
     assert schemas["/ground_truth/terrain"] == "foxglove.Grid"
+    assert schemas["/perception/maps"] == "foxglove.Grid" and schemas["/perception/map_info"] == "offroad.MapInfo"
     assert encodings["/imu"] == "json" and schemas["/imu"] == "offroad.Imu"
     assert encodings["/lidar/points"] == "protobuf"
 

@@ -60,8 +60,10 @@ def frame_transform(parent: str, child: str, translation, quaternion_xyzw, stamp
 
 
 def grid(layers: dict[str, np.ndarray], cell_m: float, origin_xy_m: tuple[float, float], frame_id: str,
-         stamp_ns: int) -> Grid:
-    """A Grid with one float32 field per layer; ``layers`` are (rows = y, columns = x) arrays."""
+         stamp_ns: int, origin_z_m: float = 0.0, orientation_xyzw=(0.0, 0.0, 0.0, 1.0)) -> Grid:
+    """A Grid with one float32 field per layer; ``layers`` are (rows = y, columns = x) arrays.
+
+    The pose places cell (0, 0)'s corner at ``origin`` in ``frame_id``, rotated by ``orientation``."""
     names = list(layers)
     rows, cols = layers[names[0]].shape
     packed = np.empty((rows, cols), dtype=[(n, "<f4") for n in names])
@@ -70,8 +72,19 @@ def grid(layers: dict[str, np.ndarray], cell_m: float, origin_xy_m: tuple[float,
             raise ValueError(f"grid layer {n!r} has shape {layers[n].shape}, expected {(rows, cols)}")
         packed[n] = layers[n]
     fields = [PackedElementField(name=n, offset=4 * k, type=F32) for k, n in enumerate(names)]
-    g = Grid(timestamp=timestamp(stamp_ns), frame_id=frame_id, pose=pose((*origin_xy_m, 0.0), (0, 0, 0, 1)),
+    g = Grid(timestamp=timestamp(stamp_ns), frame_id=frame_id, pose=pose((*origin_xy_m, origin_z_m), orientation_xyzw),
              column_count=cols, row_stride=cols * 4 * len(names), cell_stride=4 * len(names), fields=fields,
              data=packed.tobytes())
     g.cell_size.x = g.cell_size.y = cell_m
     return g
+
+
+def grid_layers(g: Grid) -> dict[str, np.ndarray]:
+    """The inverse of ``grid``: each float32 field as a (rows, columns) array."""
+    if any(f.type != F32 for f in g.fields):
+        raise ValueError(f"grid fields must all be FLOAT32, got {[PackedElementField.NumericType.Name(f.type) for f in g.fields]}")
+    cols = g.column_count
+    rows = len(g.data) // g.row_stride if g.row_stride else 0
+    raw = np.frombuffer(g.data, dtype=np.uint8).reshape(rows, g.row_stride)[:, :cols * g.cell_stride]
+    cells = raw.reshape(rows, cols, g.cell_stride)
+    return {f.name: cells[:, :, f.offset:f.offset + 4].copy().view("<f4")[:, :, 0] for f in g.fields}

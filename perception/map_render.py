@@ -38,6 +38,8 @@ def render_maps(stack: MapStack, route_world_xy_m: np.ndarray, out: str | Path, 
         if name == "roughness_m2":
             norm = mcolors.LogNorm(vmin=1e-5, vmax=max(1e-4, float(data.max())))
             data = np.maximum(data, 1e-5)
+        elif name == "obstacle":
+            norm = mcolors.Normalize(vmin=0.0, vmax=1.0)
         elif name == "momentum":
             lim = float(np.abs(data).max()) or 1.0
             norm = mcolors.TwoSlopeNorm(vcenter=0.0, vmin=-lim, vmax=lim)

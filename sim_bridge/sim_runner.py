@@ -15,6 +15,7 @@ import numpy as np
 from tqdm import tqdm
 
 from perception import map_channels
+from perception.ego_state import MapInputError
 from perception.map_builder import MapBuilder, MapInputs
 from planning.route_follower import FollowerConfig, Pose2D, RouteFollower
 from sim_bridge.perception_inputs import ego_from_truth, lidar_mount
@@ -47,6 +48,7 @@ class SimSummary:
     lidar_scans: int
     lidar_wall_ms_median: float
     maps_wall_ms_median: float | None = None
+    map_rejections: int = 0  # scans whose map inputs were malformed (counted, not fatal)
     message_counts: dict[str, int] = field(default_factory=dict)
 
     @property
@@ -56,6 +58,8 @@ class SimSummary:
     def line(self) -> str:
         goal = f"goal at {self.goal_reached_s:.1f} s" if self.goal_reached_s is not None else "goal not reached"
         maps = f", maps {self.maps_wall_ms_median:.1f} ms median" if self.maps_wall_ms_median is not None else ""
+        if self.map_rejections:
+            maps += f" ({self.map_rejections} scans rejected)"
         return (f"{self.scenario}: {self.duration_s:.0f} s simulated in {self.wall_s:.1f} s after {self.setup_s:.1f} s setup "
                 f"(real-time factor {self.real_time_factor:.2f}), {self.distance_m:.0f} m driven, {goal}, "
                 f"mean |cross-track| {self.mean_abs_cross_track_m:.2f} m, max |roll| {self.max_abs_roll_deg:.1f}°, "
@@ -98,6 +102,7 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         setup_s = time.perf_counter() - started
         loop_started = time.perf_counter()
         cross_track, rolls, pitches, lidar_ms, map_ms = [], [], [], [], []
+        map_rejections = 0
         distance, last_xy, goal_s = 0.0, truth.position_m[:2].copy(), None
         bar = tqdm(total=n_steps * dt_ns / NS_PER_S, unit="sim s", disable=not progress, leave=False,
                    desc=f"sim {scenario.name}", bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]")
@@ -127,10 +132,14 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
                 channels.write_lidar(rec, scan, log_ns)
                 if maps is not None:
                     t0 = time.perf_counter()
-                    ego = ego_from_truth(origin, lidar_rot, truth.velocity_mps, mount)
-                    stack = maps.step(MapInputs(scan.points_sensor, ego, scenario.route_xy_m), log_ns)
-                    map_ms.append((time.perf_counter() - t0) * 1e3)
-                    map_channels.write_maps(rec, stack, mount, scan.stamp_ns, map_ms[-1], log_ns)
+                    try:
+                        ego = ego_from_truth(origin, lidar_rot, truth.velocity_mps, mount)
+                        stack = maps.step(MapInputs(scan.points_sensor, ego, scenario.route_xy_m), log_ns)
+                    except MapInputError:  # counted, never fatal to the loop (the scan itself is recorded)
+                        map_rejections += 1
+                    else:
+                        map_ms.append((time.perf_counter() - t0) * 1e3)
+                        map_channels.write_maps(rec, stack, mount, scan.stamp_ns, map_ms[-1], log_ns)
             if t_ns % periods["control"] == 0:
                 yaw = truth.rpy_rad[2]
                 speed = float(np.dot(truth.velocity_mps[:2], [np.cos(yaw), np.sin(yaw)]))
@@ -155,6 +164,6 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         mean_abs_cross_track_m=float(np.mean(cross_track)) if cross_track else 0.0,
         max_abs_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_abs_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
         lidar_scans=len(lidar_ms), lidar_wall_ms_median=float(np.median(lidar_ms)) if lidar_ms else 0.0,
-        maps_wall_ms_median=float(np.median(map_ms)) if map_ms else None,
+        maps_wall_ms_median=float(np.median(map_ms)) if map_ms else None, map_rejections=map_rejections,
         message_counts=counts,
     )

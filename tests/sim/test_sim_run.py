@@ -100,3 +100,28 @@ def test_gnss_outage_removes_exactly_its_fixes(tmp_path):
     assert counts["/gnss/fix"] == 20 - 10  # the 1 s outage at 10 Hz removes 10 fixes
     status = [json.loads(m.data)["fix_name"] for m in messages["/gnss/status"]]
     assert status[5:15] == ["NO_FIX"] * 10 and status[4] == "RTK_FIXED"
+
+
+def test_malformed_map_inputs_are_counted_not_fatal(tmp_path, monkeypatch):
+    """Fault injection: every second scan's ego state is malformed; the loop goes on and counts them."""
+    import sim_bridge.sim_runner as runner
+    from perception.ego_state import MapInputError
+    from sim_bridge.sim_config import SimConfig, TerrainConfig
+    from sim_bridge.terrain.registry import make_scenario
+
+    real, calls = runner.ego_from_truth, []
+
+    def flaky(*args):
+        calls.append(1)
+        if len(calls) % 2 == 0:
+            raise MapInputError("ego position_m is not finite: [nan nan nan]")
+        return real(*args)
+
+    monkeypatch.setattr(runner, "ego_from_truth", flaky)
+    out = tmp_path / "flaky.mcap"
+    summary = runner.run_sim(make_scenario("base", extent_m=100.0), SimConfig(terrain=TerrainConfig(extent_m=100.0)),
+                             1.0, out, progress=False)
+    assert summary.lidar_scans == 10 and summary.map_rejections == 5  # 10 scans in 1 s, every second one bad
+    counts, _, _, _ = _read(out)
+    assert counts["/lidar/points"] == 10 and counts["/perception/maps"] == 5  # no scan lost, 5 maps built
+    assert "(5 scans rejected)" in summary.line()

@@ -1,5 +1,8 @@
 """LiDAR scan time: 64 × 1024 rays, 100 m, per scenario; peer: the same rays against a heightfield.
 
+The sensor drives along its heading at top speed (30 km/h: 0.83 m between 10 Hz scans), its
+height following the terrain, so each scan's brackets come from the scan before, as in a run.
+
     python bench/bench_lidar.py [--scans 20] [--scenarios base,ramp,...]
 """
 
@@ -47,18 +50,23 @@ def main() -> None:
     ap.add_argument("--no-peer", action="store_true")
     args = ap.parse_args()
     config = SimConfig()
-    print(f"{'scenario':11s} {'p50 ms':>8s} {'p99 ms':>8s} {'returns':>8s} {'peer p50':>9s} {'peer/ours':>9s}")
+    print(f"{'scenario':11s} {'p50 ms':>8s} {'p99 ms':>8s} {'returns':>8s} {'recast':>7s} {'peer p50':>9s} {'peer/ours':>9s}")
     for name in args.scenarios.split(","):
         s = make_scenario(name, extent_m=args.extent)
         with PhysicsWorld(s, config) as world:
             lidar = Lidar(world.client, config.lidar, np.random.default_rng(0), s.heightmap)
             origin, rot = world.vehicle.lidar_origin_world()
-            times, returns = [], 0
+            mount_height = origin[2] - float(s.heightmap.height_at(origin[0], origin[1]))
+            step = rot[:, 0] * (config.vehicle.limits.max_speed_mps / 10.0)
+            times, returns, recast = [], 0, []
             for k in range(args.scans):
+                at = origin + k * step
+                at[2] = float(s.heightmap.height_at(at[0], at[1])) + mount_height
                 t0 = time.perf_counter()
-                scan = lidar.scan(origin, rot, k)
+                scan = lidar.scan(at, rot, k)
                 times.append((time.perf_counter() - t0) * 1e3)
                 returns = int(scan.valid.sum())
+                recast.append(lidar.recast_rays)
         p50, p99 = np.percentile(times, [50, 99])
         peer = ""
         if not args.no_peer:
@@ -66,7 +74,7 @@ def main() -> None:
                                              max(3, args.scans // 4))
             peer_p50 = float(np.median(peer_times))
             peer = f"{peer_p50:9.1f} {peer_p50 / p50:8.1f}×"
-        print(f"{name:11s} {p50:8.1f} {p99:8.1f} {returns:8d} {peer}")
+        print(f"{name:11s} {p50:8.1f} {p99:8.1f} {returns:8d} {int(np.median(recast[1:] or [0])):7d} {peer}")
 
 
 if __name__ == "__main__":

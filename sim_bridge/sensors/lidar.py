@@ -10,7 +10,15 @@ Speed: each ray is first clipped to the height slab [z_min, z_max] of the terrai
 (from per-block bounds of the heightmap). No surface exists outside that slab, so the returns are
 exactly those of the full ray, but rays that cannot hit anything (up into the sky) are never cast and
 grazing rays start and stop at the slab. pybullet's rayTestBatch costs ~0.6 µs per ray even for a
-ray that hits nothing (its result tuples), so skipping rays matters.
+ray that hits nothing and ~1.1 µs for one that hits (its result tuples), so skipping rays matters;
+a ray lost to dropout is not cast at all.
+
+Bracketing: Bullet's BVH walk follows a ray to its end even after the first hit, so a long grazing
+ray costs far more than the hit needs. Each ray is first cast from the slab entry only to a little
+past where the previous scan saw its return (plus twice the distance the sensor moved, plus a
+margin); only rays that find nothing there are cast again over the rest of their length. The
+closest hit on [t_near, t_b] is, when it exists, the closest hit on the whole ray, so the returns
+are exactly those of the full rays whatever the prediction — the prediction only changes the time.
 """
 
 from __future__ import annotations
@@ -29,6 +37,7 @@ _HIT_FRACTION = operator.itemgetter(2)
 MAX_RAYS_PER_BATCH = 16383  # pybullet's limit for one rayTestBatch call
 BOUNDS_BLOCK_M = 10.0
 SLAB_MARGIN_M = 0.05
+BRACKET_MARGIN_M = 0.5
 
 
 class HeightBounds:
@@ -89,6 +98,9 @@ class Lidar:
             [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1
         ).reshape(-1, 3)
         self.ring = np.repeat(np.arange(config.beams, dtype=np.uint8), config.azimuth_steps)
+        self._previous_range: np.ndarray | None = None  # true range of each ray in the last scan (NaN: none)
+        self._previous_origin: np.ndarray | None = None
+        self.recast_rays = 0  # rays of the last scan that missed their bracket and were cast again
 
     @property
     def rays_per_scan(self) -> int:
@@ -102,26 +114,49 @@ class Lidar:
         z_min, z_max = self._bounds.within(origin_world[0], origin_world[1], cfg.max_range_m)
         t_near, t_far = _slab_interval(origin_world[2], dirs_world[:, 2], z_min - SLAB_MARGIN_M,
                                        z_max + SLAB_MARGIN_M, cfg.max_range_m)
-        cast = np.nonzero(t_far > t_near)[0]
-        starts = origin_world + dirs_world[cast] * t_near[cast, None]
-        ends = origin_world + dirs_world[cast] * t_far[cast, None]
-        fraction = np.empty(len(cast))
-        for s in range(0, len(cast), MAX_RAYS_PER_BATCH):
-            results = self._client.rayTestBatch(
-                np.ascontiguousarray(starts[s:s + MAX_RAYS_PER_BATCH]),
-                np.ascontiguousarray(ends[s:s + MAX_RAYS_PER_BATCH]),
-                numThreads=cfg.threads, collisionFilterMask=TERRAIN_COLLISION_GROUP,
-            )
-            fraction[s:s + len(results)] = np.fromiter(map(_HIT_FRACTION, results), np.float64, len(results))
-        true_range = np.full(n_rays, np.nan)
+        no_return = self._rng.random(n_rays) < cfg.dropout_probability  # lost rays need no casting
+        cast = np.nonzero((t_far > t_near) & ~no_return)[0]
+        t_end = self._bracket_end(origin_world, t_far)[cast]
+        t_lo, t_hi = t_near[cast], t_far[cast]
+        fraction = self._cast(origin_world, dirs_world[cast], t_lo, t_end)
         hit = fraction < 1.0  # pybullet reports a miss as hit fraction 1.0 (and object id -1)
-        true_range[cast[hit]] = t_near[cast[hit]] + fraction[hit] * (t_far[cast[hit]] - t_near[cast[hit]])
+        t_hit = np.where(hit, t_lo + fraction * (t_end - t_lo), np.nan)
+        again = np.nonzero(~hit & (t_end < t_hi))[0]
+        self.recast_rays = len(again)
+        if len(again):
+            rest = self._cast(origin_world, dirs_world[cast[again]], t_end[again], t_hi[again])
+            found = rest < 1.0
+            t_hit[again[found]] = t_end[again[found]] + rest[found] * (t_hi[again[found]] - t_end[again[found]])
+        true_range = np.full(n_rays, np.nan)
+        true_range[cast] = t_hit
+        self._previous_range, self._previous_origin = true_range, np.array(origin_world, dtype=np.float64)
         ranges = true_range + self._rng.normal(0.0, cfg.range_noise_std_m, n_rays)
-        no_return = ~np.isfinite(ranges) | (ranges < cfg.min_range_m) | (ranges > cfg.max_range_m)
-        no_return |= self._rng.random(n_rays) < cfg.dropout_probability
+        no_return |= ~np.isfinite(ranges) | (ranges < cfg.min_range_m) | (ranges > cfg.max_range_m)
         ranges = np.where(no_return, np.nan, ranges)
         points = (self.directions_sensor * ranges[:, None]).astype(np.float32)
         return LidarScan(stamp_ns, ranges.reshape(cfg.beams, cfg.azimuth_steps).astype(np.float32), points, self.ring)
+
+    def _bracket_end(self, origin: np.ndarray, t_far: np.ndarray) -> np.ndarray:
+        """Where the first cast of each ray stops: past the previous return, or the ray's end."""
+        if self._previous_range is None:
+            return t_far
+        moved = float(np.linalg.norm(np.asarray(origin) - self._previous_origin))
+        guess = self._previous_range + (2.0 * moved + BRACKET_MARGIN_M)
+        return np.where(np.isfinite(guess), np.minimum(guess, t_far), t_far)
+
+    def _cast(self, origin: np.ndarray, dirs: np.ndarray, t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
+        """Hit fraction of each segment origin + dirs · [t_from, t_to] (1.0: no hit)."""
+        starts = origin + dirs * t_from[:, None]
+        ends = origin + dirs * t_to[:, None]
+        fraction = np.empty(len(dirs))
+        for s in range(0, len(dirs), MAX_RAYS_PER_BATCH):
+            results = self._client.rayTestBatch(
+                np.ascontiguousarray(starts[s:s + MAX_RAYS_PER_BATCH]),
+                np.ascontiguousarray(ends[s:s + MAX_RAYS_PER_BATCH]),
+                numThreads=self.config.threads, collisionFilterMask=TERRAIN_COLLISION_GROUP,
+            )
+            fraction[s:s + len(results)] = np.fromiter(map(_HIT_FRACTION, results), np.float64, len(results))
+        return fraction
 
 
 def _slab_interval(z0: float, dz: np.ndarray, z_lo: float, z_hi: float, max_range: float) -> tuple[np.ndarray, np.ndarray]:

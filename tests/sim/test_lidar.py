@@ -48,19 +48,42 @@ def test_noise_free_points_are_exactly_on_the_surface(rough_world):
     assert np.percentile(dz, 99) < 2e-3  # the mesh is the heightmap's own triangulation
 
 
+def _assert_same_as_full_rays(world, lidar, origin, rot, ranges):
+    """``ranges`` equal one full-length, unclipped rayTestBatch of every ray (NaN where it misses)."""
+    cfg = lidar.config
+    dirs = lidar.directions_sensor @ rot.T
+    full = world.client.rayTestBatch(np.tile(origin, (len(dirs), 1)), origin + dirs * cfg.max_range_m,
+                                     collisionFilterMask=TERRAIN_COLLISION_GROUP)
+    reference = np.array([r[2] * cfg.max_range_m if r[0] >= 0 else np.nan for r in full])
+    reference[reference < cfg.min_range_m] = np.nan
+    assert np.array_equal(np.isnan(ranges), np.isnan(reference))
+    np.testing.assert_allclose(ranges[~np.isnan(ranges)], reference[~np.isnan(reference)], atol=1e-3)
+
+
 def test_slab_clipping_returns_what_full_rays_return(rough_world):
     s, world = rough_world
     cfg = LidarConfig(range_noise_std_m=0.0, dropout_probability=0.0, beams=16, azimuth_steps=256)
     lidar = Lidar(world.client, cfg, np.random.default_rng(0), s.heightmap)
     origin, rot = world.vehicle.lidar_origin_world()
     clipped = lidar.scan(origin, rot, 0).ranges_m.ravel()
-    dirs = lidar.directions_sensor @ rot.T
-    full = world.client.rayTestBatch(np.tile(origin, (len(dirs), 1)), origin + dirs * cfg.max_range_m,
-                                     collisionFilterMask=TERRAIN_COLLISION_GROUP)
-    reference = np.array([r[2] * cfg.max_range_m if r[0] >= 0 else np.nan for r in full])
-    reference[reference < cfg.min_range_m] = np.nan
-    assert np.array_equal(np.isnan(clipped), np.isnan(reference))
-    np.testing.assert_allclose(clipped[~np.isnan(clipped)], reference[~np.isnan(reference)], atol=1e-3)
+    _assert_same_as_full_rays(world, lidar, origin, rot, clipped)
+
+
+def test_bracketing_by_the_previous_scan_returns_what_full_rays_return(rough_world):
+    """The second scan casts short brackets around the first scan's returns; it must still be exact."""
+    s, world = rough_world
+    cfg = LidarConfig(range_noise_std_m=0.0, dropout_probability=0.0, beams=16, azimuth_steps=256)
+    lidar = Lidar(world.client, cfg, np.random.default_rng(0), s.heightmap)
+    origin, rot = world.vehicle.lidar_origin_world()
+    lidar.scan(origin, rot, 0)
+    # 3 m on and 0.2 rad of yaw later: many brackets are now wrong and need the second cast.
+    c, sn = np.cos(0.2), np.sin(0.2)
+    rot2 = np.array([[c, -sn, 0.0], [sn, c, 0.0], [0.0, 0.0, 1.0]]) @ rot
+    origin2 = origin + rot[:, 0] * 3.0
+    origin2[2] = s.heightmap.height_at(origin2[0], origin2[1]) + (origin[2] - s.heightmap.height_at(origin[0], origin[1]))
+    bracketed = lidar.scan(origin2, rot2, 1).ranges_m.ravel()
+    assert lidar.recast_rays > 0  # the fallback ran
+    _assert_same_as_full_rays(world, lidar, origin2, rot2, bracketed)
 
 
 def test_no_return_beyond_range_and_upward_beams(rough_world):

@@ -15,6 +15,7 @@ from vehicle.config.strict_model import StrictModel
 ABSOLUTE_MAX_SPEED_MPS = 12.0
 ABSOLUTE_MAX_ACCEL_MPS2 = 4.0
 ABSOLUTE_MAX_JERK_MPS3 = 20.0
+ABSOLUTE_MAX_TRACK_SPEED_DIFFERENCE_MPS = 8.0
 
 
 class VehicleGeometry(StrictModel):
@@ -45,6 +46,10 @@ class VehicleLimits(StrictModel):
     max_track_speed_mps: float = Field(30.0 / 3.6, gt=0.0, le=ABSOLUTE_MAX_SPEED_MPS)
     max_accel_mps2: float = Field(1.5, gt=0.0, le=ABSOLUTE_MAX_ACCEL_MPS2)
     max_jerk_mps3: float = Field(5.0, gt=0.0, le=ABSOLUTE_MAX_JERK_MPS3)
+    max_track_speed_difference_mps: float = Field(
+        4.0, gt=0.0, le=ABSOLUTE_MAX_TRACK_SPEED_DIFFERENCE_MPS,
+        description="|v_right − v_left| cap: 4 m/s over a 2 m gauge is a 2 rad/s turn",
+    )
 
 
 class VehicleConfig(StrictModel):

@@ -1,0 +1,68 @@
+"""Controller and simulated vehicle on one python-can ``virtual`` bus, stepped together on the sim clock.
+
+Real CAN frames (packed, counted, CRC'd) cross a real python-can bus between the two, in one process
+and deterministically: each 10 ms the vehicle senses and sends its due frames, the controller drains
+its side of the bus and answers, the vehicle drains its side. Fault injection for the reliability
+tests sits on the wire: ``feedback_filter`` sees every vehicle frame before it is sent (return None to
+drop it, or a changed message to corrupt it); ``controller_frozen`` stops the controller answering
+(a hung process); the e-stop and GNSS faults live in the vehicle and its configuration.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Callable
+
+import can
+
+from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, SimulatedVehicle
+from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
+
+_channels = itertools.count()
+
+
+def drain(bus: can.BusABC) -> list[can.Message]:
+    out = []
+    while (msg := bus.recv(timeout=0.0)) is not None:
+        out.append(msg)
+    return out
+
+
+class LockstepHil:
+    def __init__(self, controller, vehicle: SimulatedVehicle, channel: str | None = None):
+        channel = channel or f"hil-{id(self)}-{next(_channels)}"
+        self.controller, self.vehicle = controller, vehicle
+        self.controller_bus = can.Bus(interface="virtual", channel=channel)
+        self.vehicle_bus = can.Bus(interface="virtual", channel=channel)
+        self.transmitter = CanTransmitter(self.controller_bus, allowed_ids_for_sender(controller.db))
+        self.feedback_filter: Callable[[can.Message, int], can.Message | None] | None = None
+        self.controller_frozen = False
+        self.now_ns = 0
+        self.sent_by_controller: list[can.Message] = []
+        self.keep_sent = False
+
+    def step(self) -> None:
+        now = self.now_ns
+        for msg in self.vehicle.step(now):
+            if self.feedback_filter is not None:
+                msg = self.feedback_filter(msg, now)
+            if msg is not None:
+                self.vehicle_bus.send(msg)
+        frames = drain(self.controller_bus)
+        if not self.controller_frozen:
+            for msg in self.controller.step(frames, now):
+                if self.transmitter.send(msg) and self.keep_sent:
+                    self.sent_by_controller.append(msg)
+        for msg in drain(self.vehicle_bus):
+            self.vehicle.receive(msg, now)
+        self.now_ns += CONTROL_PERIOD_NS
+
+    def run(self, seconds: float, each: Callable[["LockstepHil"], None] | None = None) -> None:
+        for _ in range(int(round(seconds * 1e9 / CONTROL_PERIOD_NS))):
+            self.step()
+            if each is not None:
+                each(self)
+
+    def close(self) -> None:
+        self.controller_bus.shutdown()
+        self.vehicle_bus.shutdown()

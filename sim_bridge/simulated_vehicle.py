@@ -1,0 +1,97 @@
+"""The whole simulated vehicle behind its CAN interface: pybullet world, sensors, ECU (and LiDAR).
+
+``step(now_ns) -> list[can.Message]`` advances the physics by one control period (10 ms) with the
+ECU's current track targets and returns the frames the ECU sends at ``now_ns``; ``receive(msg, now_ns)``
+hands it a frame off the bus. Sensors sample on their own rates (IMU 100 Hz, attitude 50 Hz, odometry
+50 Hz, GNSS 10 Hz, LiDAR 10 Hz when enabled) on the simulation clock, so a lockstep test and the
+real-time ``offroad vehicle-sim`` process see the same vehicle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from sim_bridge.sensors.gnss import Gnss
+from sim_bridge.sensors.imu import Imu
+from sim_bridge.sensors.lidar import Lidar, LidarScan
+from sim_bridge.sensors.track_odometry import TrackOdometer
+from sim_bridge.sim_config import LidarConfig, SimConfig
+from sim_bridge.terrain.scenario import Scenario
+from sim_bridge.vehicle_ecu import DriveMode, EcuInputs, VehicleEcu
+from sim_bridge.world.physics_world import PhysicsWorld
+from vehicle.geo.local_utm import LocalUtmFrame
+from vehicle.rates import NS_PER_S
+
+CONTROL_PERIOD_NS = 10_000_000
+ATTITUDE_PERIOD_NS = 20_000_000
+ODOMETRY_PERIOD_NS = 20_000_000
+GNSS_PERIOD_NS = 100_000_000
+LIDAR_PERIOD_NS = 100_000_000
+ATTITUDE_NOISE_RAD = 0.002
+
+
+class SimulatedVehicle:
+    def __init__(self, scenario: Scenario, config: SimConfig, db, mode: DriveMode = DriveMode.UNMANNED,
+                 lidar_config: LidarConfig | None = None):
+        self.scenario, self.config = scenario, config
+        self.world = PhysicsWorld(scenario, config)
+        self.frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
+        seeds = np.random.SeedSequence([config.seed, scenario.seed, 7]).spawn(5)
+        imu_rng, gnss_rng, odo_rng, att_rng, lidar_rng = (np.random.default_rng(s) for s in seeds)
+        self.imu = Imu(config.imu, imu_rng, CONTROL_PERIOD_NS / NS_PER_S)
+        self.gnss = Gnss(config.gnss, self.frame, gnss_rng)
+        self.odometer = TrackOdometer(config.odometry, odo_rng)
+        self._att_rng = att_rng
+        self.lidar = (Lidar(self.world.client, lidar_config, lidar_rng, scenario.heightmap)
+                      if lidar_config is not None else None)
+        self.ecu = VehicleEcu(db, mode)
+        self.estop_active = False
+        self._dt_ns = int(round(config.physics.timestep_s * NS_PER_S))
+        if CONTROL_PERIOD_NS % self._dt_ns:
+            raise ValueError(f"physics.timestep_s {config.physics.timestep_s} does not divide the 10 ms control period")
+        self._odometry = (0.0, 0.0)
+        self.last_scan: LidarScan | None = None
+        self.applied_targets: tuple[float, float] = (0.0, 0.0)
+
+    def receive(self, msg, now_ns: int) -> None:
+        self.ecu.receive(msg, now_ns)
+
+    def truth(self):
+        return self.world.vehicle.truth()
+
+    def rotation(self, truth) -> np.ndarray:
+        return np.array(self.world.client.getMatrixFromQuaternion(truth.quaternion_xyzw.tolist())).reshape(3, 3)
+
+    def step(self, now_ns: int) -> list:
+        """Sense at ``now_ns``, send the due frames, then drive the physics to ``now_ns + 10 ms``."""
+        truth = self.truth()
+        rot = self.rotation(truth)
+        imu = self.imu.measure(rot, truth.velocity_mps, truth.angular_velocity_radps, now_ns)
+        attitude = None
+        if now_ns % ATTITUDE_PERIOD_NS == 0:
+            attitude = tuple(float(a) for a in truth.rpy_rad + self._att_rng.normal(0.0, ATTITUDE_NOISE_RAD, 3))
+        if now_ns % ODOMETRY_PERIOD_NS == 0:
+            m = self.odometer.measure(truth.track_speed_left_mps, truth.track_speed_right_mps, now_ns)
+            self._odometry = (m.left_mps, m.right_mps)
+        gnss = None
+        if now_ns % GNSS_PERIOD_NS == 0:
+            antenna = truth.position_m + rot @ np.array([0.0, 0.0, self.config.gnss.antenna_height_m])
+            gnss = self.gnss.measure(antenna, truth.velocity_mps, now_ns, now_ns / NS_PER_S)
+        if self.lidar is not None and now_ns % LIDAR_PERIOD_NS == 0:
+            origin, lidar_rot = self.world.vehicle.lidar_origin_world()
+            self.last_scan = self.lidar.scan(origin, lidar_rot, now_ns)
+        frames = self.ecu.step(EcuInputs(self._odometry, imu, attitude, gnss, self.estop_active), now_ns)
+        left, right = self.ecu.targets(now_ns) if not self.estop_active else (0.0, 0.0)
+        self.applied_targets = (left, right)
+        for _ in range(CONTROL_PERIOD_NS // self._dt_ns):
+            self.world.step(left, right)
+        return frames
+
+    def close(self) -> None:
+        self.world.close()
+
+    def __enter__(self) -> "SimulatedVehicle":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

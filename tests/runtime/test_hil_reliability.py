@@ -1,0 +1,176 @@
+"""Reliability of the whole chain, controller <-> CAN (virtual bus) <-> simulated vehicle, each a figure.
+
+Limits (VehicleLimits defaults): a_max = 1.5 m/s², j_max = 5 m/s³, control cycle dt = 10 ms, so a
+command may change by at most a_max·dt = 0.015 m/s per cycle.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim_bridge.sim_config import GnssConfig, GnssJump, GnssOutage
+from tests.runtime.hil_harness import Run, first
+
+A_MAX, J_MAX, DT = 1.5, 5.0, 0.01
+
+
+@pytest.fixture
+def run_factory():
+    runs = []
+
+    def make(**kw):
+        r = Run(**kw)
+        runs.append(r)
+        return r
+
+    yield make
+    for r in runs:
+        r.close()
+
+
+def test_engages_once_ready_and_drives_the_route(run_factory):
+    r = run_factory()
+    r.run(12.0)
+    engaged = first(r.trace, lambda row: row["state"] == "ENGAGED")
+    assert engaged is not None and engaged["t_ns"] == 1_000_000_000  # ready from t = 0, engage after 1 s settled
+    moved = np.hypot(*(r.trace[-1]["truth_xy"] - r.trace[0]["truth_xy"]))
+    # 11 s engaged: 0.8 m/s² to 5 m/s (6.25 s, 15.6 m) then ~4.75 s at 5 m/s (23.8 m) ≈ 39 m, minus the lag
+    assert moved > 30.0
+    err = [np.hypot(*(row["est_xy"] - row["truth_xy"])) for row in r.trace[100:]]
+    assert np.median(err) < 0.2 and max(err) < 0.5  # GNSS antenna above the body centre: roll/pitch lever
+    assert sum(r.controller.rx.rejections.values()) == 0 and r.vehicle.ecu.state.command_timeouts == 0
+
+
+def test_corrupted_repeated_and_skipped_feedback_is_rejected_counted_never_used(run_factory):
+    r = run_factory()
+    injected = {"bad_crc": 0, "repeated": 0, "dropped": 0}
+    seen = {"n": 0}
+    previous_imu = {}
+
+    def tamper(msg, now_ns):
+        name = {0x200: "VEHICLE_STATUS", 0x210: "IMU_RATES", 0x220: "ATTITUDE"}.get(msg.arbitration_id)
+        if name is None or now_ns < 2_000_000_000:
+            return msg
+        seen["n"] += 1
+        if name == "VEHICLE_STATUS" and seen["n"] % 7 == 0:  # 9.999 m/s left track, CRC left stale
+            data = bytearray(msg.data)
+            data[2:4] = (9999).to_bytes(2, "little")
+            injected["bad_crc"] += 1
+            return type(msg)(arbitration_id=msg.arbitration_id, data=bytes(data), is_extended_id=False,
+                             timestamp=msg.timestamp)
+        if name == "IMU_RATES":
+            if seen["n"] % 11 == 0 and "last" in previous_imu:
+                injected["repeated"] += 1
+                return previous_imu["last"]  # the previous frame again: same counter
+            previous_imu["last"] = msg
+        if name == "ATTITUDE" and seen["n"] % 13 == 0:
+            injected["dropped"] += 1
+            return None  # lost: the next ATTITUDE frame skips a counter value
+        return msg
+
+    r.hil.feedback_filter = tamper
+    speeds = []
+    r.run(8.0, lambda run, hil: speeds.append(run.controller.feedback.report.left_speed_mps))
+    rej = r.controller.rx.rejections
+    assert injected["bad_crc"] > 10 and injected["repeated"] > 10 and injected["dropped"] > 10
+    assert rej[("VEHICLE_STATUS", "BAD_CRC")] == injected["bad_crc"]
+    assert rej[("IMU_RATES", "REPEATED_COUNTER")] == injected["repeated"]
+    assert rej[("ATTITUDE", "SKIPPED_COUNTER")] == injected["dropped"]  # one per lost frame, then resync
+    assert max(speeds) < 6.0  # the forged 9.999 m/s never reached the controller (cruise is 5 m/s)
+    assert sum(row["state"] == "ENGAGED" for row in r.trace) > 0.85 * len(r.trace)  # single losses: no stop
+
+
+def test_silent_feedback_soft_stops_within_the_limits(run_factory):
+    r = run_factory()
+    r.run(9.0)
+    assert r.trace[-1]["state"] == "ENGAGED"
+    v0 = max(abs(r.trace[-1]["left"]), abs(r.trace[-1]["right"]))
+    assert v0 > 4.0
+    silenced_ns = r.hil.now_ns
+    r.hil.feedback_filter = lambda msg, now: None if msg.arbitration_id == 0x200 else msg  # VEHICLE_STATUS
+    r.run(6.0)
+    after = [row for row in r.trace if row["t_ns"] >= silenced_ns]
+    stop = first(after, lambda row: row["state"] == "SOFT_STOP")
+    # Stale after 3 cycle times of 20 ms = 60 ms without a valid frame (+ one 10 ms cycle).
+    assert stop is not None and stop["t_ns"] - silenced_ns <= 70_000_000
+    zero = first(after, lambda row: row["left"] == 0.0 and row["right"] == 0.0)
+    k = r.trace.index(stop)
+    a0 = max(0.0, max((r.trace[k - 1][s] - r.trace[k - 2][s]) / DT for s in ("left", "right")))
+    # Time-optimal jerk-limited stop from (v0, a0): jerk a0 -> −a_max, hold −a_max, jerk back to 0:
+    # T = v0/a + a/j + a0/j + a0²/(2 j a)  (a0 = 0: v0/a_max + a_max/j_max), plus one cycle.
+    bound = v0 / A_MAX + A_MAX / J_MAX + a0 / J_MAX + a0 ** 2 / (2 * J_MAX * A_MAX) + DT
+    assert (zero["t_ns"] - stop["t_ns"]) / 1e9 <= bound
+    cmds = np.array([[row["left"], row["right"]] for row in after])
+    assert np.max(np.abs(np.diff(cmds, axis=0))) <= A_MAX * DT + 1e-9  # never a step above a_max·dt
+    assert r.trace[-1]["state"] == "DISENGAGED"  # and it stays down: no automatic re-engage
+
+
+def test_planner_stall_of_300_ms_soft_stops(run_factory):
+    from planning.route_trajectory_planner import RouteTrajectoryPlanner
+
+    class StallingPlanner(RouteTrajectoryPlanner):
+        stall_after_ns = 6_000_000_000
+
+        def plan(self, inputs, now_ns):
+            return None if now_ns >= self.stall_after_ns else super().plan(inputs, now_ns)
+
+    r = run_factory()
+    r.controller.planner.planner = StallingPlanner(r.scenario.route_xy_m)
+    r.run(8.0)
+    stop = first(r.trace, lambda row: row["state"] == "SOFT_STOP")
+    # Last plan at 5.9 s (10 Hz); stale when older than 3 periods = 300 ms: first stale cycle 6.21 s.
+    assert stop is not None and stop["t_ns"] == 6_210_000_000
+
+
+def test_estop_zeroes_the_command_on_the_next_cycle(run_factory):
+    r = run_factory()
+    r.hil.keep_sent = True
+    r.run(6.0)
+    assert r.trace[-1]["state"] == "ENGAGED" and r.trace[-1]["left"] > 1.0
+    r.vehicle.estop_active = True
+    pressed_ns = r.hil.now_ns
+    r.run(0.2)
+    after = [row for row in r.trace if row["t_ns"] >= pressed_ns]
+    # The ESTOP frame goes out on its 50 ms schedule; the cycle that receives it sends zero, enable 0.
+    estop = first(after, lambda row: row["state"] == "ESTOP")
+    assert estop is not None and estop["t_ns"] - pressed_ns <= 50_000_000
+    assert estop["left"] == 0.0 and estop["right"] == 0.0 and estop["enable"] is False
+    before = [row for row in after if row["t_ns"] < estop["t_ns"]]
+    assert all(row["state"] == "ENGAGED" for row in before)  # no cycle in between sent anything else
+
+
+def test_frozen_controller_lets_the_ecu_stop_within_100_ms(run_factory):
+    r = run_factory()
+    r.run(6.0)
+    r.hil.controller_frozen = True  # the controller process hangs: no more commands
+    r.run(4.0)
+    events = r.vehicle.ecu.state.timeout_events
+    assert len(events) == 1
+    last_cmd_ns, zeroed_ns = events[0]
+    assert zeroed_ns - last_cmd_ns <= 100_000_000 + 10_000_000  # the 100 ms timeout, checked each 10 ms
+    # Targets zero from then on; the drives brake at their 1.5 m/s² limit: 5 m/s -> 0 in ~3.3 s (+ 0.15 s lag).
+    assert r.vehicle.applied_targets == (0.0, 0.0) and r.trace[-1]["speed"] < 0.2
+
+
+def test_gnss_outage_of_5_s_dead_reckons_within_1_m_and_flags_degraded(run_factory):
+    r = run_factory(gnss=GnssConfig(outages=[GnssOutage(start_s=8.0, duration_s=5.0)]))
+    r.run(13.0)
+    err_end = np.hypot(*(r.trace[-1]["est_xy"] - r.trace[-1]["truth_xy"]))
+    assert err_end < 1.0
+    degraded = [row for row in r.trace if row["degraded"]]
+    assert degraded and degraded[0]["t_ns"] <= 9_000_000_000 + 10_000_000  # 1 s without a fix
+    assert first(r.trace, lambda row: row["state"] == "SOFT_STOP")["t_ns"] == degraded[0]["t_ns"]
+    r.run(2.0)
+    assert not r.trace[-1]["degraded"]  # fixes accepted again
+
+
+def test_one_20_m_gnss_jump_is_rejected_and_the_estimate_moves_less_than_0_2_m(run_factory):
+    r = run_factory(gnss=GnssConfig(jumps=[GnssJump(start_s=8.0, duration_s=0.1, east_m=20.0)]))
+    r.run(10.0)
+    est = r.controller.estimate
+    assert est.gnss_rejected >= 1
+    window = [row for row in r.trace if 7_900_000_000 <= row["t_ns"] <= 9_000_000_000]
+    worst = max(np.hypot(*(row["est_xy"] - row["truth_xy"])) for row in window)
+    assert worst < 0.2
+    assert all(row["state"] == "ENGAGED" for row in window)

@@ -1,0 +1,8 @@
+"""CAN I/O of the controller: receive thread, frame validation, allow-listed transmit (DESIGN §5)."""
+
+from vehicle.can_io.receiver import CanReceiveThread
+from vehicle.can_io.rx_reason import RxReason, RxResult
+from vehicle.can_io.rx_validator import RxValidator
+from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
+
+__all__ = ["CanReceiveThread", "CanTransmitter", "RxReason", "RxResult", "RxValidator", "allowed_ids_for_sender"]

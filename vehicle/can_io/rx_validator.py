@@ -1,0 +1,121 @@
+"""``RxValidator``: end-to-end checks of the received streams and their freshness.
+
+On top of ``CanParser`` (id, length, CRC, value ranges) it checks each expected message's alive
+counter — a frame whose counter is not the previous one + 1 (mod 16) is rejected as
+``REPEATED_COUNTER`` or ``SKIPPED_COUNTER`` — and keeps the last valid frame of each stream with
+its receive time. The rejected frame's counter is remembered, so after a lost frame the stream
+resynchronises on the next in-sequence frame (one extra frame is dropped). The very first frame of
+a stream has nothing to compare with and is accepted.
+
+A message is *fresh* while its last valid frame is at most ``timeout_cycles`` × its DBC cycle time
+old (VEHICLE_STATUS at 20 ms, 3 cycles: fresh up to and including 60 ms, stale after).
+Every rejection is counted in ``rejections``; nothing here raises on bad frames.
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Iterable
+
+import can
+from cantools.database.can import Database
+
+from can_dbc.database import cycle_time_ns
+from can_dbc.e2e import counter_step
+from can_dbc.parser import CanParser
+from vehicle.can_io.rx_reason import RxReason, RxResult
+
+# Distinct unknown ids kept as separate rejection keys; beyond this they share one key, so a
+# flood of random ids cannot grow the counter without bound in a long-running process.
+MAX_UNKNOWN_ID_KEYS = 256
+OTHER_UNKNOWN_ID_KEY = "other"
+
+
+class RxValidator:
+    """Validates frames of the messages ``names`` (DBC names) for one receiver."""
+
+    def __init__(self, db: Database, names: Iterable[str], timeout_cycles: int = 3) -> None:
+        names = tuple(names)
+        known = {m.name for m in db.messages}
+        unknown = sorted(set(names) - known)
+        if unknown:
+            raise ValueError(f"RxValidator: unknown CAN message(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
+        if not names:
+            raise ValueError("RxValidator: names must list at least one message")
+        if isinstance(timeout_cycles, bool) or not isinstance(timeout_cycles, int) or timeout_cycles < 1:
+            raise ValueError(f"RxValidator: timeout_cycles must be an integer >= 1, got {timeout_cycles!r}")
+        self._parser = CanParser(db)
+        self._names = frozenset(names)
+        self.timeout_ns: dict[str, int] = {n: timeout_cycles * cycle_time_ns(db, n) for n in self._names}
+        self._last_counter: dict[str, int] = {}
+        self._latest: dict[str, tuple[dict, int]] = {}
+        self.rejections: Counter[tuple[str, str]] = Counter()
+        self.accepted: Counter[str] = Counter()
+        self._unknown_keys: set[str] = set()
+
+    @property
+    def names(self) -> frozenset[str]:
+        """The messages this validator accepts."""
+        return self._names
+
+    def accept(self, msg: can.Message, now_ns: int) -> RxResult:
+        """Judge one frame received at ``now_ns`` (monotonic ns); a valid frame becomes the message's latest."""
+        name = self._parser.message_name(msg)
+        if name is not None and name not in self._names:
+            return self._reject(name, RxResult(False, name, reason=RxReason.NOT_EXPECTED))
+        decoded = self._parser.decode(msg)
+        if not decoded.ok:
+            key = decoded.name if decoded.name is not None else self._unknown_key(msg)
+            return self._reject(key, RxResult(False, decoded.name, reason=RxReason[decoded.reason.name]))
+        assert decoded.name is not None and decoded.counter is not None  # ok implies both
+        name, counter = decoded.name, decoded.counter
+        last = self._last_counter.get(name)
+        self._last_counter[name] = counter
+        if last is not None:
+            step = counter_step(last, counter)
+            if step == 0:
+                return self._reject(name, RxResult(False, name, reason=RxReason.REPEATED_COUNTER, counter=counter))
+            if step != 1:
+                return self._reject(name, RxResult(False, name, reason=RxReason.SKIPPED_COUNTER, counter=counter))
+        self._latest[name] = (decoded.signals, now_ns)
+        self.accepted[name] += 1
+        return RxResult(True, name, decoded.signals, RxReason.OK, counter)
+
+    def latest(self, name: str) -> tuple[dict, int] | None:
+        """(signals, rx time ns) of ``name``'s last valid frame, however old; None before the first."""
+        self._check_name(name)
+        return self._latest.get(name)
+
+    def age_ns(self, name: str, now_ns: int) -> int | None:
+        """How long ago ``name``'s last valid frame arrived; None before the first."""
+        self._check_name(name)
+        entry = self._latest.get(name)
+        return None if entry is None else now_ns - entry[1]
+
+    def is_fresh(self, name: str, now_ns: int) -> bool:
+        """Whether a valid frame of ``name`` arrived within its timeout (0 <= age <= timeout_ns).
+
+        False before the first frame, and for an rx time in the future of ``now_ns`` (a clock mix-up
+        must not read as fresh).
+        """
+        age = self.age_ns(name, now_ns)
+        return age is not None and 0 <= age <= self.timeout_ns[name]
+
+    def _check_name(self, name: str) -> None:
+        if name not in self._names:
+            raise KeyError(f"{name!r} is not validated here; names: {', '.join(sorted(self._names))}")
+
+    def _reject(self, key: str, result: RxResult) -> RxResult:
+        self.rejections[(key, result.reason.name)] += 1
+        return result
+
+    def _unknown_key(self, msg: can.Message) -> str:
+        key = f"0x{msg.arbitration_id:08X}x" if msg.is_extended_id else f"0x{msg.arbitration_id:03X}"
+        if msg.is_error_frame:
+            key = "error_frame"
+        if key in self._unknown_keys:
+            return key
+        if len(self._unknown_keys) >= MAX_UNKNOWN_ID_KEYS:
+            return OTHER_UNKNOWN_ID_KEY
+        self._unknown_keys.add(key)
+        return key

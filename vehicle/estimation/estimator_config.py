@@ -1,0 +1,107 @@
+"""Tuning of the state estimator: noises, gates, health rules and input ranges, validated at start.
+
+Defaults suit the simulator's sensors (RTK GNSS 0.02 m at 10 Hz, gyro 0.002 rad/s white noise with a
+0.0005 rad/s bias, track odometry 0.01 m/s, INS attitude 0.002 rad) with margins for what the models
+leave out (side slip, time skew, skid-steer slip). Sensor timeouts derive from vehicle/rates.py.
+"""
+
+from __future__ import annotations
+
+import math
+
+import pydantic
+from pydantic import Field
+
+from vehicle.config.strict_model import StrictModel
+from vehicle.config.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
+from vehicle.rates import NS_PER_S, Rate, rate
+
+# The INS attitude message (CAN 0x220) is sent every 20 ms; the rate table has no entry for it yet.
+ATTITUDE_RATE = Rate("attitude", 50)
+
+
+def _stale_s(r: Rate) -> float:
+    return r.stale_after_ns / NS_PER_S
+
+
+class EstimatorConfig(StrictModel):
+    # --- process noise (continuous white noise, integrated over each prediction step) ---
+    position_noise_m_per_sqrt_s: float = Field(
+        0.05, gt=0.0, le=10.0, description="unmodelled horizontal motion (side slip of the tracks, terrain)")
+    yaw_noise_rad_per_sqrt_s: float = Field(0.002, gt=0.0, le=1.0)
+    speed_noise_mps_per_sqrt_s: float = Field(1.0, gt=0.0, le=20.0, description="longitudinal acceleration")
+    yaw_rate_noise_radps_per_sqrt_s: float = Field(0.5, gt=0.0, le=20.0, description="yaw acceleration")
+    gyro_bias_walk_radps_per_sqrt_s: float = Field(1e-4, gt=0.0, le=0.1)
+    track_slip_walk_per_sqrt_s: float = Field(
+        0.01, gt=0.0, le=1.0, description="change of the track slip fraction (terrain, turning)")
+    track_slip_time_constant_s: float = Field(
+        30.0, gt=0.1, le=3600.0, description="Gauss–Markov correlation time of the slip (stationary σ: walk·√(τ/2))")
+
+    # --- measurement noise (1σ) ---
+    gyro_noise_std_radps: float = Field(0.004, gt=0.0, le=1.0)
+    attitude_yaw_std_rad: float = Field(0.003, gt=0.0, le=1.0)
+    odometry_speed_std_mps: float = Field(0.02, gt=0.0, le=5.0)
+    odometry_speed_slip_std_per_mps: float = Field(
+        0.05, ge=0.0, le=2.0, description="extra speed std per m/s of |v_right − v_left| (slip grows in turns)")
+    odometry_yaw_rate_std_radps: float = Field(0.02, gt=0.0, le=5.0)
+    odometry_yaw_rate_slip_fraction: float = Field(
+        0.3, ge=0.0, le=2.0, description="extra yaw-rate std as a fraction of |(v_right − v_left)/B| (skid steer)")
+    gnss_min_std_m: float = Field(0.01, gt=0.0, le=10.0, description="floor under the receiver's horizontal_std_m")
+    gnss_antenna_body_m: tuple[float, float, float] = Field(
+        (0.0, 0.0, 1.6), description="antenna phase centre in the body frame from the estimated reference point")
+
+    # --- initial uncertainty of the states GNSS and attitude do not give ---
+    initial_speed_std_mps: float = Field(1.0, gt=0.0, le=20.0)
+    initial_yaw_rate_std_radps: float = Field(0.2, gt=0.0, le=10.0)
+    initial_gyro_bias_std_radps: float = Field(0.005, gt=0.0, le=1.0)
+    initial_track_slip_std: float = Field(0.05, gt=0.0, le=1.0)
+
+    # --- gating and recovery ---
+    gate_probability: float = Field(
+        0.999, gt=0.5, lt=1.0, description="χ² gate: a measurement whose NIS exceeds chi2.ppf(p, dof) is rejected")
+    gnss_reinit_after_s: float = Field(
+        3.0, gt=0.0, le=60.0, description="re-initialise position from GNSS after rejections persisting this long")
+    gnss_reinit_consistency_m: float = Field(
+        1.0, gt=0.0, le=100.0, description="... if the rejected fixes of that window agree within this radius")
+    attitude_realign_after_s: float = Field(
+        0.5, gt=0.0, le=60.0, description="re-align yaw to the INS after yaw rejections persisting this long")
+    attitude_realign_consistency_rad: float = Field(
+        0.05, gt=0.0, le=3.2, description="... if the rejected yaws of that window agree within this angle")
+
+    # --- health ---
+    gnss_outage_s: float = Field(1.0, gt=0.0, le=60.0, description="degraded once no fix was accepted this long")
+    max_position_std_m: float = Field(0.5, gt=0.0, le=100.0, description="healthy only below this 1σ")
+    imu_timeout_s: float = Field(_stale_s(rate("imu")), gt=0.0, le=10.0)
+    odometry_timeout_s: float = Field(_stale_s(rate("track_odometry")), gt=0.0, le=10.0)
+    attitude_timeout_s: float = Field(_stale_s(ATTITUDE_RATE), gt=0.0, le=10.0)
+
+    # --- time handling ---
+    max_sample_lag_s: float = Field(
+        0.25, ge=0.0, le=5.0, description="a sample older than the filter time by more is rejected (stale)")
+    max_future_s: float = Field(0.05, ge=0.0, le=5.0, description="a sample stamped later than now by more is rejected")
+    max_predict_step_s: float = Field(0.05, gt=0.0, le=1.0, description="longer gaps are integrated in sub-steps")
+
+    # --- input ranges (outside: rejected and counted) ---
+    max_gyro_radps: float = Field(10.0, gt=0.0, le=100.0)
+    max_accel_mps2: float = Field(160.0, gt=0.0, le=2000.0)
+    max_tilt_rad: float = Field(1.2, gt=0.0, lt=1.5707963, description="|roll|, |pitch| above this are rejected")
+    max_track_speed_mps: float = Field(1.25 * ABSOLUTE_MAX_SPEED_MPS, gt=0.0, le=100.0)
+    max_distance_from_origin_m: float = Field(100_000.0, gt=0.0, le=1_000_000.0)
+    min_satellites: int = Field(4, ge=0, le=64)
+    accepted_fix_types: tuple[int, ...] = Field(
+        (1, 2, 4, 5), min_length=1, description="NMEA GGA qualities used as measurements; others count as no fix")
+
+    @pydantic.field_validator("accepted_fix_types")
+    @classmethod
+    def _position_fix_types(cls, v: tuple[int, ...]) -> tuple[int, ...]:
+        bad = [t for t in v if t not in (1, 2, 4, 5)]
+        if bad:
+            raise ValueError(f"accepted_fix_types {bad} are not position fixes (allowed: 1, 2, 4, 5)")
+        return v
+
+    @pydantic.field_validator("gnss_antenna_body_m")
+    @classmethod
+    def _antenna_near(cls, v: tuple[float, float, float]) -> tuple[float, float, float]:
+        if not all(math.isfinite(c) and abs(c) <= 10.0 for c in v):
+            raise ValueError(f"gnss_antenna_body_m {v} is not finite or more than 10 m from the reference point")
+        return v

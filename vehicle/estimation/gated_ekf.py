@@ -1,0 +1,95 @@
+"""filterpy's ExtendedKalmanFilter with our motion model, χ² innovation gating and a finiteness guard.
+
+Why an EKF and not a UKF: the only nonlinearities are the heading rotation of the velocity and of the
+antenna lever arm, both smooth over one 10 ms step and with small, analytic Jacobians; a UKF would
+push 2n + 1 = 13 sigma points through every one of ~250 predictions and updates per second for no
+measurable gain in accuracy, and its sigma-point mean of a wrapped yaw needs extra care. filterpy's
+EKF update is the Joseph form, which keeps P symmetric positive semi-definite under rounding.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+from filterpy.kalman import ExtendedKalmanFilter
+
+from vehicle.estimation.motion_model import DIM, propagate
+
+
+class _UnicycleEkf(ExtendedKalmanFilter):
+    """``predict(u=dt_s)`` propagates the mean through ``propagate`` and sets F to its Jacobian before
+    filterpy applies P = F P Fᵀ + Q."""
+
+    slip_time_constant_s = 30.0
+
+    def predict_x(self, u=0):
+        self.x, self.F = propagate(self.x, float(u), self.slip_time_constant_s)
+
+
+class GatedEkf:
+    """Mean and covariance of the state with gated updates. Nothing here raises on bad numbers: an
+    update that would leave a non-finite state is undone and reported as not applied."""
+
+    def __init__(self, noise_density: np.ndarray, max_step_s: float, slip_time_constant_s: float):
+        self._q = np.asarray(noise_density, dtype=np.float64)
+        self._max_step_s = max_step_s
+        self._ekf = _UnicycleEkf(dim_x=DIM, dim_z=1)
+        self._ekf.slip_time_constant_s = slip_time_constant_s
+
+    @property
+    def x(self) -> np.ndarray:
+        """(6, 1) state column (the filter's own array: copy before keeping it)."""
+        return self._ekf.x
+
+    @property
+    def P(self) -> np.ndarray:
+        return self._ekf.P
+
+    def set(self, x: np.ndarray, p: np.ndarray) -> None:
+        self._ekf.x = np.asarray(x, dtype=np.float64).reshape(DIM, 1).copy()
+        self._ekf.P = np.asarray(p, dtype=np.float64).copy()
+
+    def predict(self, dt_s: float) -> None:
+        """Propagate by ``dt_s`` (≤ 0: nothing), in sub-steps no longer than ``max_step_s``."""
+        if dt_s <= 0.0:
+            return
+        n = int(np.ceil(dt_s / self._max_step_s))
+        h = dt_s / n
+        self._ekf.Q = np.diag(self._q * h)
+        for _ in range(n):
+            self._ekf.predict(u=h)
+
+    def predicted(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """(x, P) after ``dt_s`` without changing the filter (the output at ``now_ns``)."""
+        x, p = self._ekf.x.copy(), self._ekf.P.copy()
+        self.predict(dt_s)
+        out = self._ekf.x, self._ekf.P
+        self._ekf.x, self._ekf.P = x, p
+        return out
+
+    def nis(self, y: np.ndarray, h: np.ndarray, r: np.ndarray) -> float:
+        """Normalised innovation squared yᵀ S⁻¹ y, S = H P Hᵀ + R (inf if S is singular)."""
+        s = h @ self._ekf.P @ h.T + r
+        try:
+            return float((y.T @ np.linalg.solve(s, y))[0, 0])
+        except np.linalg.LinAlgError:
+            return float("inf")
+
+    def update(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, r: np.ndarray, gate: float,
+               residual: Callable[[np.ndarray, np.ndarray], np.ndarray] = np.subtract) -> tuple[bool, float]:
+        """Gated update with measurement ``z`` (m, 1), prediction ``hx`` (m, 1), Jacobian ``h`` (m, 6).
+
+        Returns (applied, NIS). Not applied when NIS > ``gate`` (pass ``inf`` for no gate), when NIS is
+        not finite, or when the update would make the state non-finite (then the state is unchanged)."""
+        nis = self.nis(residual(z, hx), h, r)
+        if not np.isfinite(nis) or nis > gate:
+            return False, nis
+        x0, p0 = self._ekf.x.copy(), self._ekf.P.copy()
+        self._ekf.update(z, HJacobian=lambda _s: h, Hx=lambda _s: hx, R=r, residual=residual)
+        p = self._ekf.P
+        if not (np.all(np.isfinite(self._ekf.x)) and np.all(np.isfinite(p)) and np.all(np.diag(p) > 0.0)):
+            self._ekf.x, self._ekf.P = x0, p0
+            return False, nis
+        self._ekf.P = 0.5 * (p + p.T)
+        return True, nis

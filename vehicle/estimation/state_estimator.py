@@ -1,0 +1,328 @@
+"""The vehicle state estimator (DESIGN §3): GNSS, INS attitude, IMU gyro and track odometry fused by
+an EKF (filterpy; why not a UKF: see gated_ekf.py) into the ego state, once per 100 Hz control cycle.
+
+``StateEstimator(config, frame, track_gauge_m).step(EstimatorInputs, now_ns) -> EstimatorOutput``.
+
+Time: the filter keeps its own time, that of the latest sample used. Each cycle's samples are sorted by
+stamp (at equal stamps: attitude, IMU, odometry, GNSS) and each is applied after predicting to its
+stamp; a sample stamped before the filter time (late, out of order) by at most ``max_sample_lag_s`` is
+applied at the filter time, an older one or one stamped after ``now_ns + max_future_s`` is rejected.
+The output is the state predicted to ``now_ns`` without moving the filter, so a sample arriving one
+cycle late is still usable.
+
+Initialisation: the first usable GNSS fix with an attitude no older than ``max_sample_lag_s`` sets
+position (minus the tilted lever arm), yaw (INS), speed (latest track odometry, else 0). Until then
+the output says initialised=False, healthy=False.
+
+Rules that change the state other than by a Kalman update (each counted in the output):
+- GNSS re-initialisation: fixes rejected by the χ² gate without a break for ``gnss_reinit_after_s``,
+  whose innovations over that window agree within ``gnss_reinit_consistency_m``, reset the position
+  (and its covariance) to the latest fix: the vehicle really is there (rejection_streak.py).
+- INS re-alignment: the same rule for yaw (``attitude_realign_after_s``, ``..._consistency_rad``).
+- Dead-reckoning limit: if the filter would have to predict over more than ``MAX_GAP_S`` without any
+  sample, the estimate is dropped (initialised=False) and waits for a new fix and attitude.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.stats import chi2
+
+from vehicle.estimation.attitude_sample import AttitudeSample
+from vehicle.estimation.estimator_config import EstimatorConfig
+from vehicle.estimation.estimator_inputs import EstimatorInputs
+from vehicle.estimation.estimator_output import EstimatorOutput
+from vehicle.estimation.gated_ekf import GatedEkf
+from vehicle.estimation.gnss_fix import GnssFix
+from vehicle.estimation.measurements import (H_GYRO, H_YAW, antenna_offset_world, gnss_model, gyro_yaw_rate,
+                                             odometry_model, odometry_speed_yaw_rate, yaw_residual)
+from vehicle.estimation.motion_model import DIM, SLIP, B, V, W, X, Y, YAW, process_noise_density, wrap_angle
+from vehicle.estimation.rejection_streak import RejectionStreak
+from vehicle.estimation.track_speeds import TrackSpeeds
+from vehicle.estimation.validation import attitude_problem, gnss_problem, gnss_usable, imu_problem, odometry_problem
+from vehicle.rates import NS_PER_S
+
+MAX_GAP_S = 2.0
+_KIND_ORDER = {"attitude": 0, "imu": 1, "odometry": 2, "gnss": 3}
+
+
+@dataclass
+class _Counters:
+    gnss_accepted: int = 0
+    gnss_rejected: int = 0
+    gnss_no_fix: int = 0
+    gnss_reinitialisations: int = 0
+    odometry_rejected: int = 0
+    attitude_rejected: int = 0
+    attitude_realignments: int = 0
+    inputs_rejected: int = 0
+
+
+class StateEstimator:
+    def __init__(self, config: EstimatorConfig, frame, track_gauge_m: float):
+        """``frame``: the world frame (vehicle.geo.LocalUtmFrame); ``track_gauge_m``: the vehicle
+        config's geometry.track_gauge_m. A non-positive or non-finite gauge is a ValueError."""
+        if not (isinstance(track_gauge_m, (int, float)) and math.isfinite(track_gauge_m) and track_gauge_m > 0.0):
+            raise ValueError(f"track_gauge_m must be a positive finite number, got {track_gauge_m!r}")
+        self.config = config
+        self.frame = frame
+        self.track_gauge_m = float(track_gauge_m)
+        self._gate_1 = float(chi2.ppf(config.gate_probability, 1))
+        self._gate_2 = float(chi2.ppf(config.gate_probability, 2))
+        self._lever = np.array(config.gnss_antenna_body_m, dtype=np.float64)
+        self.reset()
+
+    @property
+    def gnss_gate(self) -> float:
+        """The NIS threshold of a GNSS fix: chi2.ppf(gate_probability, 2)."""
+        return self._gate_2
+
+    def reset(self) -> None:
+        """Forget everything: state, counters, sensor history. The next fix + attitude initialise."""
+        cfg = self.config
+        self._ekf = GatedEkf(process_noise_density(cfg), cfg.max_predict_step_s, cfg.track_slip_time_constant_s)
+        self._counters = _Counters()
+        self._last_rejection: str | None = None
+        self._last_gnss_nis: float | None = None
+        self._drop_estimate()
+        self._attitude: AttitudeSample | None = None
+        self._odometry: TrackSpeeds | None = None
+        self._last_ns = {"imu": None, "attitude": None, "odometry": None}
+
+    def _drop_estimate(self) -> None:
+        cfg = self.config
+        self._initialised = False
+        self._t_ns: int | None = None
+        self._last_gnss_accepted_ns: int | None = None
+        self._gnss_streak = RejectionStreak(cfg.gnss_reinit_after_s, cfg.gnss_reinit_consistency_m)
+        self._yaw_streak = RejectionStreak(cfg.attitude_realign_after_s, cfg.attitude_realign_consistency_rad)
+
+    # ------------------------------------------------------------------ step
+
+    def step(self, inputs: EstimatorInputs, now_ns: int) -> EstimatorOutput:
+        """Apply every sample that arrived since the last cycle; the state predicted to ``now_ns``."""
+        events = []
+        for s in (inputs.imu or ()):
+            gyro, problem = imu_problem(s, self.config)
+            self._collect(events, "imu", s, problem, gyro)
+        if inputs.attitude is not None:
+            self._collect(events, "attitude", inputs.attitude, attitude_problem(inputs.attitude, self.config))
+        if inputs.odometry is not None:
+            self._collect(events, "odometry", inputs.odometry, odometry_problem(inputs.odometry, self.config))
+        if inputs.gnss is not None:
+            self._collect(events, "gnss", inputs.gnss, gnss_problem(inputs.gnss))
+        events.sort(key=lambda e: (e[0], _KIND_ORDER[e[1]]))
+        future_ns = now_ns + int(self.config.max_future_s * NS_PER_S)
+        for stamp_ns, kind, sample, payload in events:
+            if stamp_ns > future_ns:
+                self._reject(f"{kind} stamped {(stamp_ns - now_ns) / NS_PER_S:.3f} s after now")
+                continue
+            if self._initialised and stamp_ns < self._t_ns - int(self.config.max_sample_lag_s * NS_PER_S):
+                self._reject(f"{kind} stamped {(self._t_ns - stamp_ns) / NS_PER_S:.3f} s before the filter time")
+                continue
+            getattr(self, f"_on_{kind}")(int(stamp_ns), sample, payload)
+        return self._output(int(now_ns))
+
+    def _collect(self, events: list, kind: str, sample, problem: str | None, payload=None) -> None:
+        if problem is not None:
+            self._reject(problem)
+        else:
+            events.append((int(sample.stamp_ns), kind, sample, payload))
+
+    def _reject(self, reason: str) -> None:
+        self._counters.inputs_rejected += 1
+        self._last_rejection = reason
+
+    def _advance(self, stamp_ns: int) -> bool:
+        """Predict the filter to ``stamp_ns`` (no-op if earlier). False if the gap was too long to
+        dead-reckon: the estimate is then dropped."""
+        dt_ns = stamp_ns - self._t_ns
+        if dt_ns <= 0:
+            return True
+        if dt_ns > MAX_GAP_S * NS_PER_S:
+            self._drop_estimate()
+            return False
+        self._ekf.predict(dt_ns / NS_PER_S)
+        self._t_ns = stamp_ns
+        return True
+
+    def _tilt(self) -> tuple[float, float]:
+        a = self._attitude
+        return (a.roll_rad, a.pitch_rad) if a is not None else (0.0, 0.0)
+
+    # ------------------------------------------------------------------ sensors
+
+    def _mark(self, kind: str, stamp_ns: int) -> None:
+        last = self._last_ns[kind]
+        self._last_ns[kind] = stamp_ns if last is None else max(last, stamp_ns)
+
+    def _on_attitude(self, stamp_ns: int, a: AttitudeSample, _payload) -> None:
+        if self._attitude is None or stamp_ns >= self._attitude.stamp_ns:
+            self._attitude = a
+        self._mark("attitude", stamp_ns)
+        if not self._initialised or not self._advance(stamp_ns):
+            return
+        z = np.array([[wrap_angle(float(a.yaw_rad))]])
+        hx = np.array([[self._ekf.x[YAW, 0]]])
+        r = np.array([[self.config.attitude_yaw_std_rad ** 2]])
+        applied, _ = self._ekf.update(z, hx, H_YAW, r, self._gate_1, residual=yaw_residual)
+        if applied:
+            self._yaw_streak.accepted()
+            return
+        self._counters.attitude_rejected += 1
+        if self._yaw_streak.rejected(stamp_ns, yaw_residual(z, hx)):
+            x, p = self._ekf.x.copy(), self._ekf.P.copy()
+            x[YAW, 0] = z[0, 0]
+            _reset_block(p, (YAW,), r[0, 0])
+            self._ekf.set(x, p)
+            self._counters.attitude_realignments += 1
+
+    def _on_imu(self, stamp_ns: int, _sample, gyro: np.ndarray) -> None:
+        self._mark("imu", stamp_ns)
+        if not self._initialised or not self._advance(stamp_ns):
+            return
+        z = np.array([[gyro_yaw_rate(gyro, *self._tilt())]])
+        r = np.array([[self.config.gyro_noise_std_radps ** 2]])
+        self._ekf.update(z, H_GYRO @ self._ekf.x, H_GYRO, r, math.inf)
+
+    def _on_odometry(self, stamp_ns: int, o: TrackSpeeds, _payload) -> None:
+        if self._odometry is None or stamp_ns >= self._odometry.stamp_ns:
+            self._odometry = o
+        self._mark("odometry", stamp_ns)
+        if not self._initialised or not self._advance(stamp_ns):
+            return
+        cfg = self.config
+        speed, yaw_rate = odometry_speed_yaw_rate(float(o.left_mps), float(o.right_mps), self.track_gauge_m,
+                                                  *self._tilt())
+        difference = abs(float(o.right_mps) - float(o.left_mps))
+        speed_std = cfg.odometry_speed_std_mps + cfg.odometry_speed_slip_std_per_mps * difference
+        yaw_rate_std = cfg.odometry_yaw_rate_std_radps + cfg.odometry_yaw_rate_slip_fraction * abs(yaw_rate)
+        r = np.diag([speed_std ** 2, yaw_rate_std ** 2])
+        hx, h = odometry_model(self._ekf.x)
+        applied, _ = self._ekf.update(np.array([[speed], [yaw_rate]]), hx, h, r, self._gate_2)
+        if not applied:
+            self._counters.odometry_rejected += 1
+
+    def _on_gnss(self, stamp_ns: int, g: GnssFix, _payload) -> None:
+        cfg = self.config
+        if not gnss_usable(g, cfg):
+            self._counters.gnss_no_fix += 1
+            return
+        z = self._gnss_xy(g)
+        if z is None:
+            return
+        std = max(float(g.horizontal_std_m), cfg.gnss_min_std_m)
+        r = np.eye(2) * std ** 2
+        if self._initialised:
+            self._advance(stamp_ns)  # may drop the estimate after a long gap: then this fix initialises
+        if not self._initialised:
+            self._initialise(stamp_ns, z, std)
+            return
+        lever = antenna_offset_world(0.0, *self._tilt(), self._lever)
+        hx, h = gnss_model(self._ekf.x, lever)
+        applied, nis = self._ekf.update(z, hx, h, r, self._gate_2)
+        self._last_gnss_nis = nis
+        if applied:
+            self._counters.gnss_accepted += 1
+            self._last_gnss_accepted_ns = stamp_ns
+            self._gnss_streak.accepted()
+            return
+        self._counters.gnss_rejected += 1
+        if self._gnss_streak.rejected(stamp_ns, z - hx):
+            x, p = self._ekf.x.copy(), self._ekf.P.copy()
+            x[X, 0] += z[0, 0] - hx[0, 0]
+            x[Y, 0] += z[1, 0] - hx[1, 0]
+            _reset_block(p, (X, Y), std ** 2)
+            self._ekf.set(x, p)
+            self._counters.gnss_reinitialisations += 1
+            self._last_gnss_accepted_ns = stamp_ns
+
+    def _gnss_xy(self, g: GnssFix) -> np.ndarray | None:
+        """The fix in the world frame as a (2, 1) column, or None (rejected, counted)."""
+        try:
+            x, y = self.frame.from_latlon(float(g.latitude_deg), float(g.longitude_deg))
+            x, y = float(x), float(y)
+        except Exception as exc:  # pyproj raises its own errors on projection failure
+            self._reject(f"gnss position ({g.latitude_deg}, {g.longitude_deg}) does not project: {exc}")
+            return None
+        if not (math.isfinite(x) and math.isfinite(y)) or math.hypot(x, y) > self.config.max_distance_from_origin_m:
+            self._reject(f"gnss position ({g.latitude_deg}, {g.longitude_deg}) is {math.hypot(x, y):.0f} m from "
+                         f"the frame origin (limit {self.config.max_distance_from_origin_m:.0f} m)")
+            return None
+        return np.array([[x], [y]])
+
+    def _initialise(self, stamp_ns: int, z: np.ndarray, std_m: float) -> None:
+        cfg = self.config
+        lag_ns = int(cfg.max_sample_lag_s * NS_PER_S)
+        a = self._attitude
+        if a is None or abs(stamp_ns - a.stamp_ns) > lag_ns:
+            return  # wait for an attitude to go with a fix
+        yaw = wrap_angle(float(a.yaw_rad))
+        tilted = antenna_offset_world(0.0, a.roll_rad, a.pitch_rad, self._lever)
+        c, s = math.cos(yaw), math.sin(yaw)
+        x0 = np.zeros((DIM, 1))
+        x0[X, 0] = z[0, 0] - (c * tilted[0] - s * tilted[1])
+        x0[Y, 0] = z[1, 0] - (s * tilted[0] + c * tilted[1])
+        x0[YAW, 0] = yaw
+        o = self._odometry
+        if o is not None and abs(stamp_ns - o.stamp_ns) <= lag_ns:
+            x0[V, 0], x0[W, 0] = odometry_speed_yaw_rate(float(o.left_mps), float(o.right_mps), self.track_gauge_m,
+                                                         a.roll_rad, a.pitch_rad)
+        p0 = np.diag([std_m ** 2, std_m ** 2, cfg.attitude_yaw_std_rad ** 2, cfg.initial_speed_std_mps ** 2,
+                      cfg.initial_yaw_rate_std_radps ** 2, cfg.initial_gyro_bias_std_radps ** 2,
+                      cfg.initial_track_slip_std ** 2])
+        self._ekf.set(x0, p0)
+        self._t_ns = stamp_ns
+        self._initialised = True
+        self._counters.gnss_accepted += 1
+        self._last_gnss_accepted_ns = stamp_ns
+
+    # ------------------------------------------------------------------ output
+
+    def _output(self, now_ns: int) -> EstimatorOutput:
+        cfg = self.config
+        stale = tuple(k for k, timeout_s in (("imu", cfg.imu_timeout_s), ("attitude", cfg.attitude_timeout_s),
+                                             ("odometry", cfg.odometry_timeout_s))
+                      if self._last_ns[k] is None or now_ns - self._last_ns[k] > timeout_s * NS_PER_S)
+        if self._initialised and now_ns - self._t_ns > MAX_GAP_S * NS_PER_S:
+            self._drop_estimate()
+        c = self._counters
+        common = dict(stamp_ns=now_ns, stale_sensors=stale, gnss_accepted=c.gnss_accepted,
+                      gnss_rejected=c.gnss_rejected, gnss_no_fix=c.gnss_no_fix,
+                      gnss_reinitialisations=c.gnss_reinitialisations, odometry_rejected=c.odometry_rejected,
+                      attitude_rejected=c.attitude_rejected, attitude_realignments=c.attitude_realignments,
+                      inputs_rejected=c.inputs_rejected, last_rejection=self._last_rejection,
+                      last_gnss_nis=self._last_gnss_nis)
+        if not self._initialised:
+            return EstimatorOutput(initialised=False, x_m=0.0, y_m=0.0, yaw_rad=0.0, speed_mps=0.0,
+                                   yaw_rate_radps=0.0, velocity_xy_mps=np.zeros(2),
+                                   covariance=np.full((DIM, DIM), np.nan), position_std_m=math.inf,
+                                   gyro_bias_radps=0.0, track_slip=0.0, degraded=False, healthy=False, **common)
+        x, p = self._ekf.predicted((now_ns - self._t_ns) / NS_PER_S)
+        position_std_m = _worst_std(p[:2, :2])
+        degraded = now_ns - self._last_gnss_accepted_ns > cfg.gnss_outage_s * NS_PER_S
+        healthy = not degraded and not stale and position_std_m <= cfg.max_position_std_m
+        yaw, v = float(x[YAW, 0]), float(x[V, 0])
+        return EstimatorOutput(initialised=True, x_m=float(x[X, 0]), y_m=float(x[Y, 0]), yaw_rad=yaw, speed_mps=v,
+                               yaw_rate_radps=float(x[W, 0]),
+                               velocity_xy_mps=np.array([v * math.cos(yaw), v * math.sin(yaw)]),
+                               covariance=p.copy(), position_std_m=position_std_m,
+                               gyro_bias_radps=float(x[B, 0]), track_slip=float(x[SLIP, 0]), degraded=degraded, healthy=healthy, **common)
+
+
+def _reset_block(p: np.ndarray, indices: tuple[int, ...], variance: float) -> None:
+    """In place: the states ``indices`` become uncorrelated with everything, with ``variance`` each."""
+    for i in indices:
+        p[i, :] = 0.0
+        p[:, i] = 0.0
+        p[i, i] = variance
+
+
+def _worst_std(p_xy: np.ndarray) -> float:
+    """√ of the largest eigenvalue of a 2 × 2 covariance (closed form)."""
+    a, b, d = p_xy[0, 0], p_xy[0, 1], p_xy[1, 1]
+    half_trace = 0.5 * (a + d)
+    return math.sqrt(max(half_trace + math.sqrt(max(0.25 * (a - d) ** 2 + b * b, 0.0)), 0.0))

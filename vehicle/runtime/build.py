@@ -1,0 +1,35 @@
+"""Assemble the controller from a RuntimeConfig (the one place that knows every stage's constructor)."""
+
+from __future__ import annotations
+
+from planning.route_trajectory_planner import RoutePlannerConfig, RouteTrajectoryPlanner
+from vehicle.control.track_speed_retimer import TrackSpeedRetimer
+from vehicle.control.trajectory_tracker import TrajectoryTracker
+from vehicle.estimation import StateEstimator
+from vehicle.geo.local_utm import LocalUtmFrame
+from vehicle.rates import rate
+from vehicle.runtime.controller import Controller
+from vehicle.runtime.planner_slot import PlannerSlot
+from vehicle.runtime.runtime_config import RuntimeConfig
+from vehicle.safety.gate import SafetyGate
+
+CYCLE_NS = rate("control").period_ns
+
+
+def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame, log=None, planner=None,
+                     threaded: bool | None = None) -> Controller:
+    v = config.vehicle
+    cycle_s = CYCLE_NS / 1e9
+    p = config.planner
+    if planner is None:
+        planner = RouteTrajectoryPlanner(route_xy_m, RoutePlannerConfig(
+            cruise_speed_mps=min(p.cruise_speed_mps, v.limits.max_speed_mps),
+            max_lateral_accel_mps2=p.max_lateral_accel_mps2, accel_mps2=min(p.accel_mps2, v.limits.max_accel_mps2),
+            brake_decel_mps2=min(p.brake_decel_mps2, v.limits.max_accel_mps2)))
+    slot = PlannerSlot(planner, rate("planner").period_ns, threaded=p.threaded if threaded is None else threaded)
+    return Controller(
+        db, StateEstimator(config.estimator, frame, v.geometry.track_gauge_m), slot,
+        TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits),
+        TrackSpeedRetimer(v.limits, cycle_s), SafetyGate(v.limits, cycle_s),
+        plan_stale_ns=rate("planner").stale_after_ns, log=log,
+        engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS)

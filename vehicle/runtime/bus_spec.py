@@ -1,0 +1,31 @@
+"""``interface:channel`` on the command line -> a python-can bus (python-can picks the backend by name).
+
+    socketcan:can0          the vehicle (SocketCAN; 500 kbit/s is set when the link is brought up)
+    socketcan:vcan0         a Linux host with vcan
+    udp_multicast:239.74.163.2   two processes on one host without kernel CAN (inside a network namespace)
+    virtual:name            in one process (tests)
+"""
+
+from __future__ import annotations
+
+import can
+
+INTERFACES = ("socketcan", "udp_multicast", "virtual")
+
+
+def parse_bus_spec(spec: str) -> tuple[str, str]:
+    interface, sep, channel = spec.partition(":")
+    if not sep or not channel:
+        raise ValueError(f"bus {spec!r}: expected 'interface:channel', e.g. socketcan:can0 or udp_multicast:239.74.163.2")
+    if interface not in INTERFACES:
+        raise ValueError(f"bus {spec!r}: interface {interface!r} is not one of {', '.join(INTERFACES)}")
+    return interface, channel
+
+
+def open_bus(interface: str, channel: str, bitrate: int = 500_000) -> can.BusABC:
+    """Open the bus; errors name the interface and channel."""
+    kwargs = {"bitrate": bitrate} if interface == "socketcan" else {}
+    try:
+        return can.Bus(interface=interface, channel=channel, **kwargs)
+    except (can.CanError, OSError, ValueError) as exc:
+        raise ValueError(f"cannot open CAN bus {interface}:{channel}: {exc}") from None

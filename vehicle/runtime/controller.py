@@ -1,0 +1,136 @@
+"""One 100 Hz cycle of the onboard controller: frames in, frames out (DESIGN §3).
+
+    rx frames -> RxValidator (CRC, counter, timeout; rejections counted) -> feedback -> estimator
+    estimator -> planner slot (10 Hz) -> tracker -> ruckig retimer -> safety gate -> TRACK_SPEED_CMD
+    every cycle a fresh TRACK_SPEED_CMD (the gate's output, new counter), every 5th a heartbeat
+
+``Controller.step(frames, now_ns) -> list[can.Message]`` does no I/O of its own: the CAN bus, the
+clock and the log are the caller's (the real-time loop, a lockstep test, a log replay), so the same
+object runs onboard, in HIL and in tests.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import can
+
+from can_dbc.database import cycle_time_ns
+from can_dbc.packer import CanPacker
+from planning.route_trajectory_planner import PlannerInputs
+from vehicle.can_io.rx_validator import RxValidator
+from vehicle.control.track_speed_retimer import TrackSpeedRetimer
+from vehicle.control.trajectory_tracker import TrackerInputs, TrajectoryTracker
+from vehicle.estimation import StateEstimator
+from vehicle.runtime.feedback import FEEDBACK_MESSAGES, REQUIRED_MESSAGES, FeedbackAssembler
+from vehicle.runtime.planner_slot import PlannerSlot
+from vehicle.runtime import log_records
+from vehicle.safety.gate import GateInputs, GateState, SafetyGate
+
+BUS_SILENCE_NS = 500_000_000  # nothing valid at all for 0.5 s: the bus is lost (ESTOP)
+ENGAGE_SETTLE_NS = 1_000_000_000  # auto-engage only after everything has been ready for 1 s
+
+
+@dataclass
+class ControllerStats:
+    cycles: int = 0
+    frames_in: int = 0
+    frames_out: int = 0
+    engaged_cycles: int = 0
+    events: list = field(default_factory=list)  # (now_ns, name, detail), newest last (bounded)
+
+
+class Controller:
+    def __init__(self, db, estimator: StateEstimator, planner_slot: PlannerSlot, tracker: TrajectoryTracker,
+                 retimer: TrackSpeedRetimer, gate: SafetyGate, plan_stale_ns: int, log=None,
+                 engage_when_ready: bool = False, cycle_ns: int = 10_000_000):
+        self.db = db
+        self.packer = CanPacker(db)
+        self.rx = RxValidator(db, FEEDBACK_MESSAGES)
+        self.feedback = FeedbackAssembler()
+        self.estimator, self.planner, self.tracker = estimator, planner_slot, tracker
+        self.retimer, self.gate = retimer, gate
+        self.plan_stale_ns = plan_stale_ns
+        self.log = log
+        self.engage_when_ready = engage_when_ready
+        self.engage_request = False  # an operator's request (held high while wanted)
+        self._auto_engage_used = False
+        self._ready_since_ns: int | None = None
+        self.cycle_ns = cycle_ns
+        self._heartbeat_every = max(1, cycle_time_ns(db, "CONTROLLER_HEARTBEAT") // cycle_ns)
+        self.stats = ControllerStats()
+        self.last_valid_rx_ns: int | None = None
+        self.loop_overruns = 0
+        self.estimate = None
+        self.gate_output = None
+
+    def step(self, frames: list[can.Message], now_ns: int) -> list[can.Message]:
+        st = self.stats
+        for msg in frames:
+            st.frames_in += 1
+            if self.log is not None:
+                self.log.write_can_frame(msg, "rx", now_ns)
+            result = self.rx.accept(msg, now_ns)
+            if not result.ok:
+                continue
+            self.last_valid_rx_ns = now_ns
+            counter = result.counter
+            self.feedback.add(result.name, result.signals, counter, now_ns)
+            if self.log is not None:
+                self.log.write_decoded(result.name, result.signals, counter, now_ns)
+        est = self.estimator.step(self.feedback.take(), now_ns)
+        self.estimate = est
+        if est.initialised:
+            self.planner.offer(PlannerInputs(est.x_m, est.y_m, est.yaw_rad, est.speed_mps), now_ns)
+        latest = self.planner.latest()
+        plan = latest[0] if latest is not None else None
+        plan_fresh = latest is not None and now_ns - latest[1] <= self.plan_stale_ns
+        if plan is not None and est.initialised:
+            track = self.tracker.step(TrackerInputs(plan, est.x_m, est.y_m, est.yaw_rad, est.speed_mps), now_ns)
+            want = (track.left_mps, track.right_mps) if track.ok else (0.0, 0.0)
+            plan_fresh = plan_fresh and track.ok
+        else:
+            track, want = None, (0.0, 0.0)
+        retimed = self.retimer.step(*want)
+        report = self.feedback.report
+        inputs_valid = all(self.rx.is_fresh(name, now_ns) for name in REQUIRED_MESSAGES)
+        bus_alive = self.last_valid_rx_ns is not None and now_ns - self.last_valid_rx_ns <= BUS_SILENCE_NS
+        ready = (inputs_valid and est.healthy and not est.degraded and plan_fresh and report.drive_mode == 1)
+        engage = self.engage_request
+        self._ready_since_ns = (self._ready_since_ns if self._ready_since_ns is not None else now_ns) if ready else None
+        if (self.engage_when_ready and not self._auto_engage_used and self._ready_since_ns is not None
+                and now_ns - self._ready_since_ns >= ENGAGE_SETTLE_NS):
+            engage, self._auto_engage_used = True, True  # one rising edge per process start, never again
+        out = self.gate.step(GateInputs(
+            drive_mode=report.drive_mode if report.drive_mode is not None else 0, inputs_valid=inputs_valid,
+            estimator_healthy=bool(est.healthy), estimator_degraded=bool(est.degraded), plan_fresh=plan_fresh,
+            estop_active=report.estop_active, bus_alive=bus_alive or self.last_valid_rx_ns is None,
+            engage_request=engage, requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps),
+            now_ns)
+        self.gate_output = out
+        if out.state != GateState.ENGAGED:  # resume from what the gate actually sends
+            self.retimer.reset(out.left_mps, out.right_mps)
+        else:
+            st.engaged_cycles += 1
+        for name, detail in out.events:
+            st.events.append((now_ns, name, detail))
+            del st.events[:-1000]
+        tx = [self.packer.pack("TRACK_SPEED_CMD", {"LEFT_SPEED_CMD": _finite(out.left_mps),
+                                                   "RIGHT_SPEED_CMD": _finite(out.right_mps),
+                                                   "ENABLE": int(bool(out.enable))}, timestamp_s=now_ns / 1e9)]
+        if st.cycles % self._heartbeat_every == 0:
+            tx.append(self.packer.pack("CONTROLLER_HEARTBEAT", {
+                "GATE_STATE": int(out.state), "FAULTS": int(out.faults) & 0xFFFF,
+                "LOOP_OVERRUNS": min(255, self.loop_overruns)}, timestamp_s=now_ns / 1e9))
+        st.cycles += 1
+        st.frames_out += len(tx)
+        if self.log is not None:
+            log_records.write_cycle(self.log, now_ns, est, out, want, retimed, track)
+            for msg in tx:
+                self.log.write_can_frame(msg, "tx", now_ns)
+        return tx
+
+
+def _finite(v: float) -> float:
+    return float(v) if math.isfinite(v) else 0.0

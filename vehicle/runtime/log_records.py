@@ -1,0 +1,65 @@
+"""What the controller records each cycle, besides the CAN frames: estimate, setpoints, gate, timing.
+
+Channels (JSON, own schemas): /estimator/state, /control/setpoints, /safety/state (every cycle),
+/safety/events (when they happen), /runtime/timing (from the real-time loop), and the estimate as a
+foxglove.PoseInFrame on /estimator/pose so Foxglove draws the vehicle.
+"""
+
+from __future__ import annotations
+
+import math
+
+from vehicle.recording import foxglove_messages as fm
+
+_NUM = {"type": "number"}
+ESTIMATOR_SCHEMA = {"title": "offroad.EstimatorState", "type": "object", "properties": {
+    "stamp_ns": {"type": "integer"}, "initialised": {"type": "boolean"}, "healthy": {"type": "boolean"},
+    "degraded": {"type": "boolean"}, "x_m": _NUM, "y_m": _NUM, "yaw_rad": _NUM, "speed_mps": _NUM,
+    "yaw_rate_radps": _NUM, "position_std_m": _NUM, "gnss_accepted": {"type": "integer"},
+    "gnss_rejected": {"type": "integer"}, "inputs_rejected": {"type": "integer"}}}
+SETPOINT_SCHEMA = {"title": "offroad.Setpoints", "type": "object", "properties": {
+    "stamp_ns": {"type": "integer"}, "tracker_left_mps": _NUM, "tracker_right_mps": _NUM,
+    "retimed_left_mps": _NUM, "retimed_right_mps": _NUM, "sent_left_mps": _NUM, "sent_right_mps": _NUM,
+    "enable": {"type": "boolean"}, "cross_track_m": _NUM}}
+SAFETY_SCHEMA = {"title": "offroad.SafetyState", "type": "object", "properties": {
+    "stamp_ns": {"type": "integer"}, "state": {"type": "string"}, "faults": {"type": "integer"}}}
+EVENT_SCHEMA = {"title": "offroad.SafetyEvent", "type": "object", "properties": {
+    "stamp_ns": {"type": "integer"}, "name": {"type": "string"}, "detail": {"type": "string"}}}
+TIMING_SCHEMA = {"title": "offroad.LoopTiming", "type": "object", "properties": {
+    "stamp_ns": {"type": "integer"}, "cycle_cpu_us": _NUM, "period_error_us": _NUM, "lagging": {"type": "boolean"},
+    "overruns": {"type": "integer"}}}
+
+
+def _num(v) -> float | None:
+    return float(v) if v is not None and math.isfinite(float(v)) else None
+
+
+def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None:
+    log.write_json("/estimator/state", ESTIMATOR_SCHEMA["title"], ESTIMATOR_SCHEMA, {
+        "stamp_ns": now_ns, "initialised": bool(est.initialised), "healthy": bool(est.healthy),
+        "degraded": bool(est.degraded), "x_m": _num(est.x_m), "y_m": _num(est.y_m), "yaw_rad": _num(est.yaw_rad),
+        "speed_mps": _num(est.speed_mps), "yaw_rate_radps": _num(est.yaw_rate_radps),
+        "position_std_m": _num(est.position_std_m), "gnss_accepted": int(est.gnss_accepted),
+        "gnss_rejected": int(est.gnss_rejected), "inputs_rejected": int(est.inputs_rejected)}, now_ns)
+    if est.initialised:
+        yaw = float(est.yaw_rad)
+        log.write_proto("/estimator/pose", fm.pose_in_frame((est.x_m, est.y_m, 0.0),
+                                                            (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)),
+                                                            "world", now_ns), now_ns)
+    log.write_json("/control/setpoints", SETPOINT_SCHEMA["title"], SETPOINT_SCHEMA, {
+        "stamp_ns": now_ns, "tracker_left_mps": _num(wanted[0]), "tracker_right_mps": _num(wanted[1]),
+        "retimed_left_mps": _num(retimed.left_mps), "retimed_right_mps": _num(retimed.right_mps),
+        "sent_left_mps": _num(gate_out.left_mps), "sent_right_mps": _num(gate_out.right_mps),
+        "enable": bool(gate_out.enable), "cross_track_m": _num(track.cross_track_m) if track is not None else None},
+        now_ns)
+    log.write_json("/safety/state", SAFETY_SCHEMA["title"], SAFETY_SCHEMA,
+                   {"stamp_ns": now_ns, "state": gate_out.state.name, "faults": int(gate_out.faults)}, now_ns)
+    for name, detail in gate_out.events:
+        log.write_json("/safety/events", EVENT_SCHEMA["title"], EVENT_SCHEMA,
+                       {"stamp_ns": now_ns, "name": str(name), "detail": str(detail)}, now_ns)
+
+
+def write_timing(log, now_ns: int, cycle_cpu_ns: int, period_error_ns: int, lagging: bool, overruns: int) -> None:
+    log.write_json("/runtime/timing", TIMING_SCHEMA["title"], TIMING_SCHEMA, {
+        "stamp_ns": now_ns, "cycle_cpu_us": cycle_cpu_ns / 1e3, "period_error_us": period_error_ns / 1e3,
+        "lagging": bool(lagging), "overruns": int(overruns)}, now_ns)

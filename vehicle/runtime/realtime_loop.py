@@ -1,0 +1,51 @@
+"""The onboard 100 Hz loop: CAN receive thread -> Controller.step -> transmitter, on a rate keeper.
+
+Each cycle: drain the frames the receive thread queued, run the controller on the monotonic clock,
+send its frames (a fresh counter every cycle, allow-listed ids only — never the kernel's cyclic send,
+which would keep commanding if this process hung), tell the service notifier the loop is alive, record
+the cycle's CPU time and period error, sleep to the next deadline. The loop ends on ``stop`` (set by a
+signal handler) or after ``duration_s``.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from dataclasses import dataclass, field
+
+from vehicle.runtime import log_records
+from vehicle.runtime.rate_keeper import RateKeeper
+
+
+@dataclass
+class LoopStats:
+    cycles: int = 0
+    overruns: int = 0
+    cpu_ns: list[int] = field(default_factory=list)
+    period_errors_ns: list[int] = field(default_factory=list)
+
+
+def run_loop(controller, receiver, transmitter, period_ns: int, stop: threading.Event, notifier=None, log=None,
+             duration_s: float | None = None, clock=time.monotonic_ns, keep_history: int = 100_000) -> LoopStats:
+    stats = LoopStats()
+    rk = RateKeeper(period_ns, clock=clock)
+    end = None if duration_s is None else clock() + int(duration_s * 1e9)
+    while not stop.is_set() and (end is None or clock() < end):
+        t_cpu = time.thread_time_ns()
+        now = clock()
+        for msg in controller.step(receiver.drain(), now):
+            transmitter.send(msg)
+        cpu = time.thread_time_ns() - t_cpu
+        if notifier is not None:
+            notifier.loop_alive(now)
+        lagging = rk.keep_time()
+        controller.loop_overruns = rk.overruns
+        err = rk.period_errors_ns[-1] if rk.period_errors_ns else 0
+        if len(stats.cpu_ns) < keep_history:
+            stats.cpu_ns.append(cpu)
+            stats.period_errors_ns.append(err)
+        if log is not None:
+            log_records.write_timing(log, now, cpu, err, lagging, rk.overruns)
+        stats.cycles += 1
+    stats.overruns = rk.overruns
+    return stats

@@ -1,0 +1,79 @@
+"""The onboard process's configuration: one TOML file per deployment (DESIGN §4), validated at start.
+
+Every section is optional except the route; an error names the key and the allowed range
+(vehicle.config.load). Example (`deploy/config.example.toml`):
+
+    [can]
+    interface = "socketcan"
+    channel = "can0"
+    [route]
+    file = "/etc/offroad-pilot/route.gpx"
+    [log]
+    directory = "/var/log/offroad-pilot"
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Literal
+
+from pydantic import Field
+
+from perception.map_config import MapConfig
+from vehicle.config.strict_model import StrictModel
+from vehicle.config.vehicle_config import VehicleConfig
+from vehicle.control.tracker_config import TrackerConfig
+from vehicle.estimation import EstimatorConfig
+
+
+class CanConfig(StrictModel):
+    interface: Literal["socketcan", "udp_multicast", "virtual"] = "socketcan"
+    channel: str = Field("can0", min_length=1, max_length=64)
+    bitrate: int = Field(500_000, ge=10_000, le=1_000_000, description="set when the link is brought up (systemd)")
+
+
+class RouteConfig(StrictModel):
+    file: Path = Field(description="GPX or CSV (lat, lon) of the global route")
+    max_point_gap_m: float = Field(1000.0, gt=0.0, le=100_000.0)
+    origin_latitude_deg: float | None = Field(None, ge=-90.0, le=90.0,
+                                              description="local frame origin (default: the route's first point)")
+    origin_longitude_deg: float | None = Field(None, ge=-180.0, le=180.0)
+
+
+class PlannerConfig(StrictModel):
+    cruise_speed_mps: float = Field(5.0, gt=0.0, le=12.0)
+    max_lateral_accel_mps2: float = Field(1.0, gt=0.0, le=4.0)
+    accel_mps2: float = Field(0.8, gt=0.0, le=4.0)
+    brake_decel_mps2: float = Field(0.8, gt=0.0, le=4.0)
+    threaded: bool = Field(True, description="own thread (onboard); false: inline every 10th cycle (replay)")
+
+
+class LidarSourceConfig(StrictModel):
+    source: Literal["none", "udp"] = "none"
+    host: str = "127.0.0.1"
+    port: int = Field(2368, ge=1, le=65535)
+
+
+class LogConfig(StrictModel):
+    directory: Path = Path("logs")
+    max_file_mb: float = Field(256.0, gt=0.1, le=16_384.0)
+    enabled: bool = True
+
+
+class SafetyConfig(StrictModel):
+    engage_when_ready: bool = Field(
+        False, description="raise one engage request the first time everything is ready (HIL, tests); "
+                           "never again after a stop — a restart or an operator request re-engages")
+
+
+class RuntimeConfig(StrictModel):
+    can: CanConfig = CanConfig()
+    vehicle: VehicleConfig = VehicleConfig()
+    route: RouteConfig
+    estimator: EstimatorConfig = EstimatorConfig()
+    tracker: TrackerConfig = TrackerConfig()
+    planner: PlannerConfig = PlannerConfig()
+    lidar: LidarSourceConfig = LidarSourceConfig()
+    maps: MapConfig = MapConfig()
+    log: LogConfig = LogConfig()
+    safety: SafetyConfig = SafetyConfig()

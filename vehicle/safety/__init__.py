@@ -1,0 +1,1 @@
+"""Safety: the gate between the controller's setpoints and the CAN track-speed command (DESIGN §3)."""

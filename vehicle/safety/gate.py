@@ -1,0 +1,192 @@
+"""The safety gate: the last stage before the track-speed command (DESIGN §3), a small explicit state machine.
+
+``SafetyGate(limits, cycle_s).step(GateInputs, now_ns) -> GateOutput``, once per control cycle.
+
+States (``GATE_STATE`` of the heartbeat) and what each sends:
+
+- DISENGAGED: the inactive command (enable False, 0, 0). Start state.
+- ENGAGED: the requested setpoint through the hard caps (vehicle/safety/setpoint_limiter.py), enable True.
+- SOFT_STOP: the gate's own ruckig ramp to zero (vehicle/safety/stop_ramp.py) from its last setpoint
+  and acceleration, through the same caps, enable True; DISENGAGED in the cycle both tracks reach 0.
+- ESTOP: zero at once, enable False (the ECU brakes on its own).
+
+Transitions, evaluated in this order each cycle:
+
+1. any state -> ESTOP on ``estop_active``, ``DriveMode.ESTOP`` (or a drive mode outside the DBC
+   table), or ``bus_alive`` not True.
+2. ESTOP -> DISENGAGED once none of 1. holds (the only way out of ESTOP).
+3. DISENGAGED -> ENGAGED on a *rising edge* of ``engage_request`` if the mode is UNMANNED, all inputs
+   are valid, the estimator healthy and not degraded, the plan fresh and the request finite; otherwise
+   the edge is refused with an ``engage_refused`` event naming every reason. The edge memory starts
+   as "pressed", so a request already held at start-up is no edge.
+4. ENGAGED -> SOFT_STOP on a stale plan, invalid inputs, an unhealthy or degraded estimator, leaving
+   UNMANNED, or a non-finite request.
+5. SOFT_STOP -> DISENGAGED when both tracks are at zero. A soft stop is never cancelled: after any stop
+   only a new rising edge in DISENGAGED engages again (no automatic re-engage).
+
+A NaN / inf / non-number request: the request is replaced by zero, a ``request_non_finite`` event and
+the REQUEST_NON_FINITE fault are raised, and an ENGAGED gate goes to SOFT_STOP. SOFT_STOP rather than
+ESTOP because the gate's own setpoint state is intact: a jerk-limited stop on the path is the safer
+reaction for a 3 t vehicle than an abrupt zero command, and it does not use the bad value.
+
+Guarantees (tests/safety): the output is always finite, |v_l|, |v_r| ≤ max_track_speed, |v_r − v_l| ≤
+max_track_speed_difference, |v_l + v_r| / 2 ≤ max_speed; in ENGAGED and SOFT_STOP each track changes by
+at most max_accel · cycle_s per cycle. ``step`` never raises. ``now_ns`` is not used by the rules
+(freshness arrives as flags); it is taken for the stage shape and for replay.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from vehicle.config.vehicle_config import VehicleLimits
+from vehicle.safety.gate_types import DriveMode, GateFault, GateInputs, GateOutput, GateState
+from vehicle.safety.limits_check import check_limits
+from vehicle.safety.setpoint_limiter import SetpointLimiter
+from vehicle.safety.stop_ramp import StopRamp
+
+
+def _is_true(flag: object) -> bool:
+    return flag is True or (isinstance(flag, np.bool_) and bool(flag))
+
+
+def _is_false(flag: object) -> bool:
+    return flag is False or (isinstance(flag, np.bool_) and not bool(flag))
+
+
+def _finite(value: object) -> float | None:
+    """The value as a float, or None when it is not a finite number."""
+    if isinstance(value, bool):
+        return None
+    try:
+        number = float(value)  # type: ignore[arg-type]
+    except (TypeError, ValueError, OverflowError):
+        return None
+    return number if math.isfinite(number) else None
+
+
+class SafetyGate:
+    """Counters: ``non_finite_requests``, ``limited_requests``, ``refused_engages`` and the limiter's
+    ``jerk_yields`` / the ramp's ``errors`` (via ``stop_ramp_errors``)."""
+
+    def __init__(self, limits: VehicleLimits, cycle_s: float = 0.01):
+        check_limits(limits)
+        if isinstance(cycle_s, bool) or not isinstance(cycle_s, (int, float)) or not (
+                math.isfinite(cycle_s) and 0.0 < cycle_s <= 0.1):
+            raise ValueError(f"cycle_s must be a number in (0, 0.1] s, got {cycle_s!r}")
+        self.limits = limits
+        self.cycle_s = float(cycle_s)
+        self.state = GateState.DISENGAGED
+        self._limiter = SetpointLimiter(limits, self.cycle_s)
+        self._ramp = StopRamp(limits, self.cycle_s)
+        self._engage_was_pressed = True
+        self.non_finite_requests = 0
+        self.limited_requests = 0
+        self.refused_engages = 0
+
+    @property
+    def stop_ramp_errors(self) -> int:
+        return self._ramp.errors
+
+    @property
+    def jerk_yields(self) -> int:
+        return self._limiter.jerk_yields
+
+    def step(self, inputs: GateInputs, now_ns: int) -> GateOutput:
+        events: list[tuple[str, str]] = []
+        faults = GateFault(0)
+        try:
+            mode: DriveMode | None = DriveMode(inputs.drive_mode)
+        except (ValueError, TypeError):
+            mode = None
+
+        estop_reasons = []
+        if not _is_false(inputs.estop_active):
+            faults |= GateFault.ESTOP_ACTIVE
+            estop_reasons.append("e-stop active")
+        if mode is None:
+            faults |= GateFault.DRIVE_MODE_INVALID
+            estop_reasons.append(f"invalid drive mode {inputs.drive_mode!r}")
+        elif mode == DriveMode.ESTOP:
+            faults |= GateFault.DRIVE_MODE_ESTOP
+            estop_reasons.append("drive mode ESTOP")
+        if not _is_true(inputs.bus_alive):
+            faults |= GateFault.BUS_LOST
+            estop_reasons.append("CAN bus lost")
+
+        stop_reasons = []
+        if not _is_true(inputs.inputs_valid):
+            faults |= GateFault.INPUTS_INVALID
+            stop_reasons.append("inputs stale or invalid")
+        if not _is_true(inputs.estimator_healthy):
+            faults |= GateFault.ESTIMATOR_UNHEALTHY
+            stop_reasons.append("estimator unhealthy")
+        if not _is_false(inputs.estimator_degraded):
+            faults |= GateFault.ESTIMATOR_DEGRADED
+            stop_reasons.append("estimator degraded")
+        if not _is_true(inputs.plan_fresh):
+            faults |= GateFault.PLAN_STALE
+            stop_reasons.append("plan stale")
+        if mode is not None and mode != DriveMode.UNMANNED:
+            stop_reasons.append(f"drive mode {mode.name}")
+
+        left, right = _finite(inputs.requested_left_mps), _finite(inputs.requested_right_mps)
+        if left is None or right is None:
+            self.non_finite_requests += 1
+            faults |= GateFault.REQUEST_NON_FINITE
+            detail = f"left={inputs.requested_left_mps!r} right={inputs.requested_right_mps!r}"
+            events.append(("request_non_finite", detail))
+            stop_reasons.append(f"non-finite request ({detail})")
+            left = right = 0.0
+
+        pressed = _is_true(inputs.engage_request)
+        rising_edge = pressed and not self._engage_was_pressed
+        self._engage_was_pressed = pressed
+
+        if estop_reasons:
+            if self.state != GateState.ESTOP:
+                self._go(GateState.ESTOP, "; ".join(estop_reasons), events)
+        elif self.state == GateState.ESTOP:
+            self._go(GateState.DISENGAGED, "e-stop cleared", events)
+        elif self.state == GateState.DISENGAGED and rising_edge:
+            if stop_reasons:
+                self.refused_engages += 1
+                events.append(("engage_refused", "; ".join(stop_reasons)))
+            else:
+                self._limiter.reset()
+                self._go(GateState.ENGAGED, "engage request", events)
+        elif self.state == GateState.ENGAGED and stop_reasons:
+            self._ramp.start(self._limiter.setpoint, self._limiter.acceleration_mps2)
+            self._go(GateState.SOFT_STOP, "; ".join(stop_reasons), events)
+        elif self.state == GateState.SOFT_STOP and rising_edge:
+            self.refused_engages += 1
+            events.append(("engage_refused", "soft stop in progress"))
+
+        if self.state == GateState.ENGAGED:
+            return self._drive(left, right, events, faults)
+        if self.state == GateState.SOFT_STOP:
+            ramp_left, ramp_right, ok = self._ramp.step()
+            if not ok:
+                faults |= GateFault.STOP_RAMP_ERROR
+                events.append(("stop_ramp_error", "ruckig failed; linear ramp"))
+            out = self._limiter.limit(ramp_left, ramp_right)
+            if out.left_mps == 0.0 and out.right_mps == 0.0:
+                self._go(GateState.DISENGAGED, "stopped", events)
+                self._limiter.reset()
+                return GateOutput(self.state, 0.0, 0.0, False, events, int(faults))
+            return GateOutput(self.state, out.left_mps, out.right_mps, True, events, int(faults))
+        self._limiter.reset()
+        return GateOutput(self.state, 0.0, 0.0, False, events, int(faults))
+
+    def _drive(self, left: float, right: float, events: list, faults: GateFault) -> GateOutput:
+        out = self._limiter.limit(left, right)
+        if out.limited:
+            self.limited_requests += 1
+            faults |= GateFault.REQUEST_LIMITED
+        return GateOutput(self.state, out.left_mps, out.right_mps, True, events, int(faults))
+
+    def _go(self, state: GateState, why: str, events: list) -> None:
+        events.append(("transition", f"{self.state.name} -> {state.name}: {why}"))
+        self.state = state

@@ -1,0 +1,65 @@
+"""The safety gate's inputs, outputs, states and fault bits (vehicle/safety/gate.py)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from enum import IntFlag
+
+from can_dbc.values import DriveMode, GateState
+
+__all__ = ["DriveMode", "GateFault", "GateInputs", "GateOutput", "GateState"]
+
+
+class GateFault(IntFlag):
+    """``CONTROLLER_HEARTBEAT.FAULTS`` (16 bits): the conditions present *this cycle* (not latched; the
+    events say when each started). A flag is set in every state, so an operator sees why an engage
+    would be refused before pressing the button."""
+
+    INPUTS_INVALID = 1 << 0  # a required CAN input stale or invalid
+    ESTIMATOR_UNHEALTHY = 1 << 1
+    ESTIMATOR_DEGRADED = 1 << 2
+    PLAN_STALE = 1 << 3
+    ESTOP_ACTIVE = 1 << 4  # the ESTOP message says active
+    DRIVE_MODE_ESTOP = 1 << 5  # VEHICLE_STATUS.DRIVE_MODE is ESTOP
+    DRIVE_MODE_INVALID = 1 << 6  # a drive mode outside the DBC table (treated as ESTOP)
+    BUS_LOST = 1 << 7
+    REQUEST_NON_FINITE = 1 << 8  # a requested setpoint was NaN / inf / not a number
+    REQUEST_LIMITED = 1 << 9  # a requested setpoint was changed by a cap (speed, difference, accel, jerk)
+    STOP_RAMP_ERROR = 1 << 10  # ruckig failed in the soft-stop ramp; linear fallback used
+
+
+@dataclass(frozen=True)
+class GateInputs:
+    """One cycle's view of the world.
+
+    Flags are read *fail-safe*: a permissive flag (``inputs_valid``, ``estimator_healthy``,
+    ``plan_fresh``, ``bus_alive``, ``engage_request``) counts only when it is exactly True; a hazard
+    flag (``estimator_degraded``, ``estop_active``) is taken as set unless it is exactly False. So a
+    None or a garbage value never permits motion. ``drive_mode`` is a ``DriveMode`` or its int value;
+    anything else is treated as ESTOP.
+    """
+
+    drive_mode: DriveMode | int
+    inputs_valid: bool
+    estimator_healthy: bool
+    estimator_degraded: bool
+    plan_fresh: bool
+    estop_active: bool
+    bus_alive: bool
+    engage_request: bool
+    requested_left_mps: float
+    requested_right_mps: float
+
+
+@dataclass(frozen=True)
+class GateOutput:
+    """The command to send. ``enable`` is the ``TRACK_SPEED_CMD.ENABLE`` bit; ``events`` are (name,
+    detail) pairs of this cycle (transitions, refused engages, rejected requests); ``faults`` is the
+    ``GateFault`` bit set for the heartbeat."""
+
+    state: GateState
+    left_mps: float
+    right_mps: float
+    enable: bool
+    events: list[tuple[str, str]] = field(default_factory=list)
+    faults: int = 0

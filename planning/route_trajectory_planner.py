@@ -37,6 +37,8 @@ class PlannerInputs:
     y_m: float
     yaw_rad: float
     speed_mps: float
+    roll_rad: float = 0.0  # from the INS (for levelling the maps)
+    pitch_rad: float = 0.0
 
 
 class RouteTrajectoryPlanner:

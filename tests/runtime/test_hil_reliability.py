@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from sim_bridge.sim_config import GnssConfig, GnssJump, GnssOutage
-from tests.runtime.hil_harness import Run, first
+from sim_bridge.lockstep_run import Run, first
 
 A_MAX, J_MAX, DT = 1.5, 5.0, 0.01
 

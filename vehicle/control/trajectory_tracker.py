@@ -79,11 +79,11 @@ def wrap_angle(a: float) -> float:
     return a - 2.0 * math.pi * math.ceil((a - math.pi) / (2.0 * math.pi))
 
 
-def sample(trajectory: TimedTrajectory, t_s: float) -> Reference:
+def sample(trajectory: TimedTrajectory, t_s: float, unwrapped_yaw: np.ndarray | None = None) -> Reference:
     """Linear interpolation at ``t_s`` (relative to the stamp, within ``[t_s[0], t_s[-1]]``); the yaw
     rate is the slope of the unwrapped yaw on the segment holding ``t_s``. Needs a valid trajectory."""
     t = trajectory.t_s
-    yaw = np.unwrap(trajectory.yaw_rad)
+    yaw = np.unwrap(trajectory.yaw_rad) if unwrapped_yaw is None else unwrapped_yaw
     k = int(np.clip(np.searchsorted(t, t_s, side="right") - 1, 0, len(t) - 2))
     w = (t_s - t[k]) / (t[k + 1] - t[k])
     lerp = lambda a: float(a[k] + w * (a[k + 1] - a[k]))  # noqa: E731
@@ -111,6 +111,14 @@ class TrajectoryTracker:
         self.config = config
         self.track_gauge_m = track_gauge_m
         self.limits = limits
+        # A plan is immutable and is tracked for ~10 cycles: check it and unwrap its yaw once.
+        self._checked: tuple[TimedTrajectory, str | None, np.ndarray | None] | None = None
+
+    def _check(self, trajectory: TimedTrajectory) -> tuple[str | None, np.ndarray | None]:
+        if self._checked is None or self._checked[0] is not trajectory:
+            problem = trajectory.problem(self.limits)
+            self._checked = (trajectory, problem, np.unwrap(trajectory.yaw_rad) if problem is None else None)
+        return self._checked[1], self._checked[2]
 
     def _refuse(self, reason: str) -> TrackerOutput:
         return TrackerOutput(0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, False, reason)
@@ -129,7 +137,7 @@ class TrajectoryTracker:
         if not all(math.isfinite(p) for p in (x, y, yaw, speed)):
             return self._refuse(f"pose not finite: x={inputs.x_m!r} y={inputs.y_m!r} yaw={inputs.yaw_rad!r} "
                                 f"speed={inputs.speed_mps!r}")
-        problem = trajectory.problem(self.limits)
+        problem, unwrapped_yaw = self._check(trajectory)
         if problem is not None:
             return self._refuse(f"malformed trajectory: {problem}")
         age_s = (now_ns - trajectory.stamp_ns) / NS_PER_S
@@ -142,7 +150,7 @@ class TrajectoryTracker:
             return self._refuse(f"trajectory starts at t = {trajectory.t_s[0]:.3f} s, now t = {t_s:.3f} s")
         if t_s > trajectory.t_s[-1]:
             return self._refuse(f"trajectory exhausted: ends at t = {trajectory.t_s[-1]:.3f} s, now t = {t_s:.3f} s")
-        ref = sample(trajectory, t_s)
+        ref = sample(trajectory, t_s, unwrapped_yaw)
         c, s = math.cos(yaw), math.sin(yaw)
         dx, dy = ref.x_m - x, ref.y_m - y
         e_x, e_y = c * dx + s * dy, -s * dx + c * dy

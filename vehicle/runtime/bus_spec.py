@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import can
 
+from vehicle.runtime.echo_filter import EchoSuppressingBus
+
 INTERFACES = ("socketcan", "udp_multicast", "virtual")
 
 
@@ -22,10 +24,11 @@ def parse_bus_spec(spec: str) -> tuple[str, str]:
     return interface, channel
 
 
-def open_bus(interface: str, channel: str, bitrate: int = 500_000) -> can.BusABC:
-    """Open the bus; errors name the interface and channel."""
+def open_bus(interface: str, channel: str, bitrate: int = 500_000):
+    """Open the bus; errors name the interface and channel. udp_multicast gets its own echoes removed."""
     kwargs = {"bitrate": bitrate} if interface == "socketcan" else {}
     try:
-        return can.Bus(interface=interface, channel=channel, **kwargs)
-    except (can.CanError, OSError, ValueError) as exc:
+        bus = can.Bus(interface=interface, channel=channel, **kwargs)
+    except (can.CanError, OSError, ValueError, ImportError) as exc:
         raise ValueError(f"cannot open CAN bus {interface}:{channel}: {exc}") from None
+    return EchoSuppressingBus(bus) if interface == "udp_multicast" else bus

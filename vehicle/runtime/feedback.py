@@ -25,6 +25,8 @@ class VehicleReport:
     left_speed_mps: float = 0.0
     right_speed_mps: float = 0.0
     estop_active: bool = False
+    roll_rad: float = 0.0  # the INS attitude (ATTITUDE)
+    pitch_rad: float = 0.0
 
 
 class FeedbackAssembler:
@@ -52,6 +54,7 @@ class FeedbackAssembler:
             self._gyro = None
         elif name == "ATTITUDE":
             self._attitude = AttitudeSample(rx_ns, float(signals["ROLL"]), float(signals["PITCH"]), float(signals["YAW"]))
+            self.report.roll_rad, self.report.pitch_rad = self._attitude.roll_rad, self._attitude.pitch_rad
         elif name == "VEHICLE_STATUS":
             r = self.report
             r.drive_mode = int(signals["DRIVE_MODE"])

@@ -24,6 +24,8 @@ from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
+from vehicle.logging.log_config import LoggingConfig
+from vehicle.service.service_config import ServiceConfig
 
 
 class CanConfig(StrictModel):
@@ -49,15 +51,14 @@ class PlannerConfig(StrictModel):
 
 
 class LidarSourceConfig(StrictModel):
+    """The LiDAR's UDP stream (Velodyne HDL-64E packets, docs/lidar_packets.md) and its calibration."""
+
     source: Literal["none", "udp"] = "none"
     host: str = "127.0.0.1"
     port: int = Field(2368, ge=1, le=65535)
-
-
-class LogConfig(StrictModel):
-    directory: Path = Path("logs")
-    max_file_mb: float = Field(256.0, gt=0.1, le=16_384.0)
-    enabled: bool = True
+    upper_fov_deg: float = Field(2.0, ge=-30.0, le=45.0)
+    lower_fov_deg: float = Field(-24.8, ge=-60.0, le=30.0)
+    azimuth_steps: int = Field(1024, ge=16, le=4096)
 
 
 class SafetyConfig(StrictModel):
@@ -75,5 +76,6 @@ class RuntimeConfig(StrictModel):
     planner: PlannerConfig = PlannerConfig()
     lidar: LidarSourceConfig = LidarSourceConfig()
     maps: MapConfig = MapConfig()
-    log: LogConfig = LogConfig()
+    log: LoggingConfig = LoggingConfig()
+    service: ServiceConfig = ServiceConfig()
     safety: SafetyConfig = SafetyConfig()

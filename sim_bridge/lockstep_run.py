@@ -1,4 +1,5 @@
-"""A controller and a simulated vehicle on one virtual CAN bus (lockstep), for the reliability tests."""
+"""A controller and a simulated vehicle on one virtual CAN bus (lockstep), built from defaults: the
+reliability tests, the loop benchmark and quick experiments use it."""
 
 from __future__ import annotations
 

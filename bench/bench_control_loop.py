@@ -1,0 +1,104 @@
+"""The onboard 100 Hz loop in real time: period error and CPU time per cycle, with and without the work.
+
+Feedback frames are first recorded from a lockstep run of the simulated vehicle (12 s on `base`), then
+replayed on a python-can virtual bus at their original times by a feeder thread while the real
+controller runs on its rate keeper — CAN receive thread, RxValidator, estimator, route planner (own
+thread), tracker, ruckig, gate, packer, allow-listed transmitter and the runtime MCAP log, as onboard.
+Peer, in the same run: the same loop with a controller that does nothing (the rate keeper and the
+OS alone). Targets: p99 period error ≤ 1 ms (idle machine), ≤ 1 ms CPU per cycle.
+
+    python bench/bench_control_loop.py [--seconds 10]
+"""
+
+from __future__ import annotations
+
+import argparse
+import tempfile
+import threading
+import time
+
+import can
+import numpy as np
+
+from sim_bridge.lockstep_run import Run
+from vehicle.can_io.receiver import CanReceiveThread
+from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
+from vehicle.logging.runtime_log import RuntimeLog
+from vehicle.runtime.build import CYCLE_NS, build_controller
+from vehicle.runtime.realtime_loop import run_loop
+
+
+def record_feedback(seconds: float) -> tuple[list[tuple[int, can.Message]], Run]:
+    run = Run()
+    frames: list[tuple[int, can.Message]] = []
+
+    def tap(msg, now_ns):
+        frames.append((now_ns, msg))
+        return msg
+
+    run.hil.feedback_filter = tap
+    run.run(seconds)
+    return frames, run
+
+
+def feeder(bus: can.BusABC, frames, start_ns: int, stop: threading.Event) -> None:
+    t0 = frames[0][0]
+    for t, msg in frames:
+        if stop.is_set():
+            return
+        delay = (start_ns + (t - t0) - time.monotonic_ns()) / 1e9
+        if delay > 0:
+            time.sleep(delay)
+        bus.send(can.Message(arbitration_id=msg.arbitration_id, data=msg.data, is_extended_id=False))
+
+
+class IdleController:
+    def step(self, frames, now_ns):
+        return []
+
+
+def measure(controller, frames, seconds: float, log=None) -> tuple[np.ndarray, np.ndarray, int]:
+    channel = f"bench-{time.monotonic_ns()}"
+    vehicle_bus = can.Bus(interface="virtual", channel=channel)
+    controller_bus = can.Bus(interface="virtual", channel=channel)
+    stop = threading.Event()
+    feed = threading.Thread(target=feeder, args=(vehicle_bus, frames, time.monotonic_ns(), stop), daemon=True)
+    feed.start()
+    with CanReceiveThread(controller_bus) as receiver:
+        stats = run_loop(controller, receiver, CanTransmitter(controller_bus, {0x100, 0x101}), CYCLE_NS,
+                         threading.Event(), log=log, duration_s=seconds)
+    stop.set()
+    feed.join()
+    vehicle_bus.shutdown()
+    controller_bus.shutdown()
+    return np.array(stats.period_errors_ns[1:]) / 1e3, np.array(stats.cpu_ns[1:]) / 1e3, stats.overruns
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--seconds", type=float, default=10.0)
+    args = ap.parse_args()
+    frames, run = record_feedback(args.seconds + 2.0)
+    run.close()
+    print(f"{len(frames)} feedback frames recorded ({len(frames) / (args.seconds + 2.0):.0f}/s)")
+    rows = []
+    err, cpu, over = measure(IdleController(), frames, args.seconds)
+    rows.append(("idle loop (peer)", err, cpu, over))
+    with tempfile.TemporaryDirectory() as tmp:
+        log = RuntimeLog(tmp, fsync=True)
+        controller = build_controller(run.config, run.db, run.scenario.route_xy_m, run.controller.estimator.frame,
+                                      log=log, threaded=True)
+        err, cpu, over = measure(controller, frames, args.seconds, log)
+        controller.planner.close()
+        log.close()
+        rows.append(("controller + log", err, cpu, over))
+    print(f"{'loop':18s} {'period err p50':>14s} {'p99 µs':>8s} {'cpu/cycle p50':>14s} {'p99 µs':>8s} {'overruns':>9s}")
+    for name, err, cpu, over in rows:
+        print(f"{name:18s} {np.median(err):14.0f} {np.percentile(err, 99):8.0f} {np.median(cpu):14.0f} "
+              f"{np.percentile(cpu, 99):8.0f} {over:9d}")
+    print(f"work/idle cpu ratio {np.median(rows[1][2]) / max(1e-9, np.median(rows[0][2])):.0f}×; "
+          f"{len(rows[1][2])} cycles at 100 Hz")
+
+
+if __name__ == "__main__":
+    main()

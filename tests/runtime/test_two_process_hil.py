@@ -1,0 +1,80 @@
+"""HIL as on the bench: `offroad run` and `offroad vehicle-sim` as two processes on one CAN bus.
+
+The kernel here has no CAN, so the bus is python-can's udp_multicast — only inside a private network
+namespace this test makes (`unshare -n`, loopback up with multicast, 224.0.0.0/4 routed to it), so no
+datagram can leave the machine. Where a namespace cannot be made the tests skip, saying why.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+OFFROAD = str(Path(sys.executable).with_name("offroad"))
+GROUP = "239.74.163.2"
+
+
+def _namespace_available() -> str | None:
+    try:
+        r = subprocess.run(["unshare", "-n", "sh", "-c", "ip link set lo up multicast on && ip route add 224.0.0.0/4 dev lo"],
+                           capture_output=True, text=True, timeout=20)
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return f"cannot run unshare: {exc}"
+    return None if r.returncode == 0 else f"cannot make a network namespace: {r.stderr.strip() or r.returncode}"
+
+
+SKIP = _namespace_available()
+pytestmark = pytest.mark.skipif(SKIP is not None, reason=SKIP or "")
+
+
+def _hil(tmp_path: Path, body: str, timeout_s: float = 120) -> tuple[dict, dict, str]:
+    (tmp_path / "sim.toml").write_text("[terrain]\nextent_m = 100.0\n")
+    (tmp_path / "run.toml").write_text(
+        f'[can]\ninterface = "udp_multicast"\nchannel = "{GROUP}"\n'
+        f'[route]\nfile = "{tmp_path / "route.gpx"}"\n[log]\ndirectory = "{tmp_path / "logs"}"\nfsync = false\n')
+    script = f"""set -e
+ip link set lo up multicast on
+ip route add 224.0.0.0/4 dev lo
+cd {tmp_path}
+{OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 16 \\
+    --write-route route.gpx --summary vs.json > vs.log 2>&1 &
+VS=$!
+for i in $(seq 100); do [ -f route.gpx ] && break; sleep 0.1; done
+{OFFROAD} run --config run.toml --duration 12 --engage-when-ready --summary run.json > run.log 2>&1 &
+RUN=$!
+{body}
+wait $RUN
+wait $VS
+"""
+    r = subprocess.run(["unshare", "-n", "bash", "-c", script], capture_output=True, text=True, timeout=timeout_s)
+    logs = "".join(f"--- {n}\n{(tmp_path / n).read_text()}" for n in ("vs.log", "run.log") if (tmp_path / n).exists())
+    assert r.returncode == 0, f"{r.stderr}\n{logs}"
+    return (json.loads((tmp_path / "run.json").read_text()), json.loads((tmp_path / "vs.json").read_text()), logs)
+
+
+def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
+    run, vs, _ = _hil(tmp_path, "")
+    # 12 s of controller: ready from its start, engaged after 1 s settled -> ~11 s engaged (1100 cycles).
+    assert run["states"].get("ENGAGED", 0) >= 1000
+    assert vs["distance_m"] > 30.0  # 0.8 m/s² to 5 m/s, then cruise: ~40 m in 11 s
+    assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}  # every frame's CRC and counter good
+    assert run["tx_refused"] == 0 and run["overruns"] <= 5
+    assert vs["timeout_events_ms"] and vs["timeout_events_ms"][0] <= 110.0  # after `run` exits
+    info = subprocess.run([OFFROAD, "log", "info", run["log_files"][0]], capture_output=True, text=True)
+    assert info.returncode == 0 and "/can/rx" in info.stdout and "/estimator/state" in info.stdout
+
+
+def test_a_frozen_controller_process_is_stopped_by_the_ecu_within_100_ms(tmp_path):
+    body = "sleep 7\nkill -STOP $RUN\nsleep 1.5\nkill -CONT $RUN"
+    run, vs, logs = _hil(tmp_path, body)
+    # The first command timeout is the SIGSTOP: the ECU zeroes its targets 100 ms (+ its 10 ms cycle)
+    # after the last command it received.
+    assert vs["command_timeouts"] >= 2, logs  # the freeze, then the end of `run`
+    assert vs["timeout_events_ms"][0] <= 110.0
+    transitions = [e[2] for e in run["events"] if e[1] == "transition"]
+    assert sum("-> ENGAGED" in t for t in transitions) == 1  # after the freeze: stopped, never re-engaged
+    assert any("-> ESTOP" in t or "-> SOFT_STOP" in t for t in transitions)

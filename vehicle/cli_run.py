@@ -1,0 +1,139 @@
+"""`offroad run --config FILE`: the onboard controller process (systemd runs this on the vehicle).
+
+Start-up refuses before anything moves: a bad configuration, a malformed or empty route file, a
+bus that cannot be opened, a log directory that cannot be written. Then: READY to systemd, the
+100 Hz loop until SIGTERM / SIGINT (or ``--duration``), and on the way out three inactive commands
+(ENABLE 0, zero speeds) so the ECU stops at once rather than after its 100 ms timeout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import threading
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+
+from can_dbc.database import load_database
+from perception.map_builder import MapBuilder
+from sim_bridge.perception_inputs import lidar_mount
+from vehicle.can_io.receiver import CanReceiveThread
+from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
+from vehicle.config.load import load_config
+from vehicle.geo.local_utm import LocalUtmFrame
+from vehicle.logging.runtime_log import RuntimeLog
+from vehicle.route.route_file import load_route
+from vehicle.runtime.build import CYCLE_NS, build_controller
+from vehicle.runtime.bus_spec import open_bus
+from vehicle.runtime.realtime_loop import run_loop
+from vehicle.runtime.runtime_config import RuntimeConfig
+from vehicle.service.notifier import ServiceNotifier
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, required=True, help="deployment TOML (see deploy/config.example.toml)")
+    p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until SIGTERM)")
+    p.add_argument("--engage-when-ready", action="store_true",
+                   help="request engagement once, the first time everything has been ready for 1 s (HIL)")
+    p.add_argument("--summary", type=Path, help="write a JSON summary of the run here on exit")
+
+
+def run(args: argparse.Namespace) -> int:
+    cfg = load_config(args.config, RuntimeConfig)
+    db = load_database()
+    first = load_route(cfg.route.file, None, max_segment_m=cfg.route.max_point_gap_m)
+    lat0 = cfg.route.origin_latitude_deg if cfg.route.origin_latitude_deg is not None else float(first.latitude_deg[0])
+    lon0 = cfg.route.origin_longitude_deg if cfg.route.origin_longitude_deg is not None else float(first.longitude_deg[0])
+    frame = LocalUtmFrame(lat0, lon0)
+    route = load_route(cfg.route.file, frame, max_segment_m=cfg.route.max_point_gap_m)
+    bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate)
+    lc = cfg.log
+    log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
+                     flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)
+    notifier = ServiceNotifier(cfg.service.stall_limit_ns)
+    source = planner = None
+    try:
+        if cfg.lidar.source == "udp":
+            from planning.route_trajectory_planner import RoutePlannerConfig, RouteTrajectoryPlanner
+            from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
+            from vehicle.pointcloud.udp_source import UdpPointCloudSource
+            from vehicle.runtime.perception_planner import PerceptionPlanner
+
+            lid = cfg.lidar
+            source = UdpPointCloudSource(lid.port, lid.host, calibration=Hdl64Calibration.evenly_spaced(
+                lid.upper_fov_deg, lid.lower_fov_deg, lid.azimuth_steps))
+            p = cfg.planner
+            limits = cfg.vehicle.limits
+            route_planner = RouteTrajectoryPlanner(route.xy_m, RoutePlannerConfig(
+                cruise_speed_mps=min(p.cruise_speed_mps, limits.max_speed_mps),
+                max_lateral_accel_mps2=p.max_lateral_accel_mps2, accel_mps2=min(p.accel_mps2, limits.max_accel_mps2),
+                brake_decel_mps2=min(p.brake_decel_mps2, limits.max_accel_mps2)))
+            planner = PerceptionPlanner(route_planner, source,
+                                        MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log)
+        if args.engage_when_ready:
+            cfg = cfg.model_copy(update={"safety": cfg.safety.model_copy(update={"engage_when_ready": True})})
+        controller = build_controller(cfg, db, route.xy_m, frame, log=log, planner=planner)
+        transmitter = CanTransmitter(bus, allowed_ids_for_sender(db))
+        stop = threading.Event()
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(sig, lambda *_: stop.set())
+        states: Counter = Counter()
+        with CanReceiveThread(bus) as receiver:
+            notifier.ready()
+            notifier.status(f"running: route {route.name or cfg.route.file} ({route.length_m:.0f} m)")
+            stats = run_loop(_Counting(controller, states), receiver, transmitter, CYCLE_NS, stop, notifier, log,
+                             duration_s=args.duration)
+            for _ in range(3):
+                transmitter.send(controller.packer.pack("TRACK_SPEED_CMD", {
+                    "LEFT_SPEED_CMD": 0.0, "RIGHT_SPEED_CMD": 0.0, "ENABLE": 0}))
+        notifier.stopping()
+    finally:
+        controller_planner = locals().get("controller")
+        if controller_planner is not None:
+            controller_planner.planner.close()
+        if source is not None:
+            source.close()
+        log.close()
+        notifier.close()
+        bus.shutdown()
+    cpu = np.array(stats.cpu_ns) / 1e3
+    err = np.array(stats.period_errors_ns) / 1e3
+    summary = {
+        "cycles": stats.cycles, "overruns": stats.overruns, "states": dict(states),
+        "cycle_cpu_us_p50": float(np.median(cpu)) if len(cpu) else None,
+        "period_error_us_p99": float(np.percentile(err, 99)) if len(err) else None,
+        "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in controller.rx.rejections.items()},
+        "tx_refused": transmitter.refused, "tx_bus_errors": transmitter.bus_errors,
+        "events": [(t, n, d) for t, n, d in controller.stats.events[-50:]],
+        "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
+        "maps_built": getattr(planner, "maps_built", 0), "plans": controller.planner.plans,
+    }
+    if args.summary:
+        args.summary.write_text(json.dumps(summary, indent=1))
+    print(f"offroad run: {stats.cycles} cycles, {stats.overruns} overruns, states {dict(states)}, "
+          f"{sum(controller.rx.rejections.values())} rx rejections, log {', '.join(summary['log_files'])}")
+    return 0
+
+
+class _Counting:
+    """The controller, counting the gate state of every cycle for the summary."""
+
+    def __init__(self, controller, states: Counter):
+        self._c, self._states = controller, states
+
+    def __getattr__(self, name):
+        return getattr(self._c, name)
+
+    def __setattr__(self, name, value):
+        if name in ("_c", "_states"):
+            object.__setattr__(self, name, value)
+        else:
+            setattr(self._c, name, value)
+
+    def step(self, frames, now_ns):
+        out = self._c.step(frames, now_ns)
+        self._states[self._c.gate_output.state.name] += 1
+        return out

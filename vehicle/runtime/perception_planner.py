@@ -1,0 +1,48 @@
+"""The 10 Hz planner slot's work onboard: the newest LiDAR revolution -> the paper's maps, then the plan.
+
+Wraps a planner: each call polls the point-cloud source (UDP HDL-64 packets, or in-process), builds
+the map stack from the newest revolution with the current estimate (x, y, yaw from the estimator,
+roll and pitch from the INS; the map frame only needs heights relative to the footprint, so z = 0),
+records it (/perception/maps, /perception/map_info), then plans. The route planner does not read
+the maps yet; the CNN-LSTM and the primitive planner will (issues #5–#7). A malformed frame is
+counted (``rejected_frames``), never raised into the loop.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from perception import map_channels
+from perception.ego_state import EgoState, MapInputError
+from perception.map_builder import MapBuilder, MapInputs
+from planning.route_trajectory_planner import PlannerInputs
+
+
+class PerceptionPlanner:
+    def __init__(self, planner, source, builder: MapBuilder, route_xy_m: np.ndarray, log=None):
+        self.planner, self.source, self.builder = planner, source, builder
+        self.route_xy_m = np.asarray(route_xy_m, dtype=np.float64)
+        self.log = log
+        self.maps_built = 0
+        self.rejected_frames = 0
+        self.last_stack = None
+
+    def plan(self, inputs: PlannerInputs, now_ns: int):
+        frame = self.source.poll(now_ns)
+        if frame is not None:
+            t0 = time.perf_counter()
+            try:
+                ego = EgoState(np.array([inputs.x_m, inputs.y_m, 0.0]), inputs.roll_rad, inputs.pitch_rad,
+                               inputs.yaw_rad, np.array([inputs.speed_mps, 0.0]))
+                stack = self.builder.step(MapInputs(frame.points_sensor, ego, self.route_xy_m), now_ns)
+            except MapInputError:
+                self.rejected_frames += 1
+            else:
+                self.maps_built += 1
+                self.last_stack = stack
+                if self.log is not None:
+                    map_channels.write_maps(self.log, stack, self.builder.mount, frame.stamp_ns,
+                                            (time.perf_counter() - t0) * 1e3, now_ns)
+        return self.planner.plan(inputs, now_ns)

@@ -39,8 +39,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--mode", choices=["unmanned", "manned"], default="unmanned", help="drive mode the ECU reports")
     p.add_argument("--write-route", type=Path, help="write the scenario's route as GPX here before starting")
     p.add_argument("--lidar-port", type=int, help="stream the LiDAR as HDL-64E UDP packets to 127.0.0.1:PORT")
-    p.add_argument("--lidar-steps", type=int, default=96,
-                   help="azimuth steps of the streamed LiDAR (64 beams; default 96 keeps the loop real-time here)")
+    p.add_argument("--lidar-steps", type=int, default=120,
+                   help="azimuth steps of the streamed LiDAR (64 beams, swept one sector per 10 ms cycle; the "
+                        "default 120 keeps simulator, controller and perception real-time on 2 cores)")
     p.add_argument("--summary", type=Path, help="write a JSON summary here on exit")
 
 
@@ -67,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
     try:
-        with SimulatedVehicle(scenario, config, db, mode, lidar_cfg) as vehicle:
+        with SimulatedVehicle(scenario, config, db, mode, lidar_cfg, lidar_sweep=True) as vehicle:
             summary = _loop(vehicle, bus, sender, lidar_cfg, stop, args.duration)
     finally:
         bus.shutdown()
@@ -97,10 +98,11 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
         while (msg := bus.recv(timeout=0.0)) is not None:
             vehicle.receive(msg, now)
             received += 1
-        if sender is not None and now % LIDAR_PERIOD_NS == 0 and vehicle.last_scan is not None:
+        if sender is not None and vehicle.last_scan is not None:  # a revolution completed this cycle
             from sim_bridge.lidar_packets.encoder import encode_scan
 
-            sender.send(encode_scan(vehicle.last_scan, lidar_cfg, epoch_ns + now))
+            sender.send(encode_scan(vehicle.last_scan, lidar_cfg, epoch_ns + vehicle.last_scan.stamp_ns))
+            vehicle.last_scan = None
         xy = vehicle.truth().position_m[:2]
         distance += float(np.hypot(*(xy - last_xy)))
         last_xy = xy.copy()

@@ -32,7 +32,10 @@ ATTITUDE_NOISE_RAD = 0.002
 
 class SimulatedVehicle:
     def __init__(self, scenario: Scenario, config: SimConfig, db, mode: DriveMode = DriveMode.UNMANNED,
-                 lidar_config: LidarConfig | None = None):
+                 lidar_config: LidarConfig | None = None, lidar_sweep: bool = False):
+        """``lidar_sweep``: cast the revolution sector by sector, one per 10 ms cycle from that cycle's
+        pose (a spinning sensor's motion skew; the cost spread so the loop stays real-time), instead of
+        all rays at the revolution's start."""
         self.scenario, self.config = scenario, config
         self.world = PhysicsWorld(scenario, config)
         self.frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
@@ -51,6 +54,9 @@ class SimulatedVehicle:
             raise ValueError(f"physics.timestep_s {config.physics.timestep_s} does not divide the 10 ms control period")
         self._odometry = (0.0, 0.0)
         self.last_scan: LidarScan | None = None
+        self._sweep = lidar_sweep
+        self._sweep_ranges: np.ndarray | None = None
+        self._sweep_stamp_ns = 0
         self.applied_targets: tuple[float, float] = (0.0, 0.0)
 
     def receive(self, msg, now_ns: int) -> None:
@@ -77,15 +83,37 @@ class SimulatedVehicle:
         if now_ns % GNSS_PERIOD_NS == 0:
             antenna = truth.position_m + rot @ np.array([0.0, 0.0, self.config.gnss.antenna_height_m])
             gnss = self.gnss.measure(antenna, truth.velocity_mps, now_ns, now_ns / NS_PER_S)
-        if self.lidar is not None and now_ns % LIDAR_PERIOD_NS == 0:
-            origin, lidar_rot = self.world.vehicle.lidar_origin_world()
-            self.last_scan = self.lidar.scan(origin, lidar_rot, now_ns)
+        if self.lidar is not None:
+            self._sense_lidar(now_ns)
         frames = self.ecu.step(EcuInputs(self._odometry, imu, attitude, gnss, self.estop_active), now_ns)
         left, right = self.ecu.targets(now_ns) if not self.estop_active else (0.0, 0.0)
         self.applied_targets = (left, right)
         for _ in range(CONTROL_PERIOD_NS // self._dt_ns):
             self.world.step(left, right)
         return frames
+
+    def _sense_lidar(self, now_ns: int) -> None:
+        origin, lidar_rot = self.world.vehicle.lidar_origin_world()
+        if not self._sweep:
+            if now_ns % LIDAR_PERIOD_NS == 0:
+                self.last_scan = self.lidar.scan(origin, lidar_rot, now_ns)
+            return
+        sectors = LIDAR_PERIOD_NS // CONTROL_PERIOD_NS
+        k = (now_ns % LIDAR_PERIOD_NS) // CONTROL_PERIOD_NS
+        steps = self.lidar.config.azimuth_steps
+        first, last = (k * steps) // sectors, ((k + 1) * steps) // sectors
+        if k == 0:
+            self._sweep_ranges = np.full((self.lidar.config.beams, steps), np.nan, dtype=np.float32)
+            self._sweep_stamp_ns = now_ns
+        if self._sweep_ranges is None:
+            return  # joined mid-revolution: wait for the next one
+        part = self.lidar.scan_rays(origin, lidar_rot, now_ns, self.lidar.column_rays(first, last - first))
+        self._sweep_ranges[:, first:last] = part.ranges_m[:, first:last]
+        if k == sectors - 1:
+            ranges = self._sweep_ranges
+            points = (self.lidar.directions_sensor * ranges.reshape(-1, 1)).astype(np.float32)
+            self.last_scan = LidarScan(self._sweep_stamp_ns, ranges, points, self.lidar.ring)
+            self._sweep_ranges = None
 
     def close(self) -> None:
         self.world.close()

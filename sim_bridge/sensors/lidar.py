@@ -108,15 +108,31 @@ class Lidar:
 
     def scan(self, origin_world: np.ndarray, rotation_world: np.ndarray, stamp_ns: int) -> LidarScan:
         """Cast every ray from ``origin_world`` with the sensor's rotation (sensor -> world)."""
+        return self.scan_rays(origin_world, rotation_world, stamp_ns, None)
+
+    def column_rays(self, first_column: int, columns: int) -> np.ndarray:
+        """Ray indices of azimuth columns [first, first + columns) of every beam (a sector of the sweep)."""
         cfg = self.config
-        dirs_world = self.directions_sensor @ rotation_world.T
-        n_rays = len(dirs_world)
+        cols = np.arange(first_column, first_column + columns) % cfg.azimuth_steps
+        return (np.arange(cfg.beams)[:, None] * cfg.azimuth_steps + cols[None, :]).ravel()
+
+    def scan_rays(self, origin_world: np.ndarray, rotation_world: np.ndarray, stamp_ns: int,
+                  rays: np.ndarray | None) -> LidarScan:
+        """Cast the rays ``rays`` (indices; None: all) from this pose; the others come back NaN.
+
+        A spinning sensor sweeps its columns over the revolution: casting one sector per control
+        cycle from that cycle's pose gives the motion skew of a real scan and spreads the cost."""
+        cfg = self.config
+        n_all = self.rays_per_scan
+        idx = np.arange(n_all) if rays is None else np.asarray(rays, dtype=np.intp)
+        dirs_world = self.directions_sensor[idx] @ rotation_world.T
+        n_rays = len(idx)
         z_min, z_max = self._bounds.within(origin_world[0], origin_world[1], cfg.max_range_m)
         t_near, t_far = _slab_interval(origin_world[2], dirs_world[:, 2], z_min - SLAB_MARGIN_M,
                                        z_max + SLAB_MARGIN_M, cfg.max_range_m)
         no_return = self._rng.random(n_rays) < cfg.dropout_probability  # lost rays need no casting
         cast = np.nonzero((t_far > t_near) & ~no_return)[0]
-        t_end = self._bracket_end(origin_world, t_far)[cast]
+        t_end = self._bracket_end(origin_world, idx, t_far)[cast]
         t_lo, t_hi = t_near[cast], t_far[cast]
         fraction = self._cast(origin_world, dirs_world[cast], t_lo, t_end)
         hit = fraction < 1.0  # pybullet reports a miss as hit fraction 1.0 (and object id -1)
@@ -129,19 +145,24 @@ class Lidar:
             t_hit[again[found]] = t_end[again[found]] + rest[found] * (t_hi[again[found]] - t_end[again[found]])
         true_range = np.full(n_rays, np.nan)
         true_range[cast] = t_hit
-        self._previous_range, self._previous_origin = true_range, np.array(origin_world, dtype=np.float64)
-        ranges = true_range + self._rng.normal(0.0, cfg.range_noise_std_m, n_rays)
-        no_return |= ~np.isfinite(ranges) | (ranges < cfg.min_range_m) | (ranges > cfg.max_range_m)
-        ranges = np.where(no_return, np.nan, ranges)
+        if self._previous_range is None:
+            self._previous_range = np.full(n_all, np.nan)
+            self._previous_origin = np.full((n_all, 3), np.nan)
+        self._previous_range[idx] = true_range
+        self._previous_origin[idx] = origin_world
+        ranges_sub = true_range + self._rng.normal(0.0, cfg.range_noise_std_m, n_rays)
+        no_return |= ~np.isfinite(ranges_sub) | (ranges_sub < cfg.min_range_m) | (ranges_sub > cfg.max_range_m)
+        ranges = np.full(n_all, np.nan)
+        ranges[idx] = np.where(no_return, np.nan, ranges_sub)
         points = (self.directions_sensor * ranges[:, None]).astype(np.float32)
         return LidarScan(stamp_ns, ranges.reshape(cfg.beams, cfg.azimuth_steps).astype(np.float32), points, self.ring)
 
-    def _bracket_end(self, origin: np.ndarray, t_far: np.ndarray) -> np.ndarray:
-        """Where the first cast of each ray stops: past the previous return, or the ray's end."""
+    def _bracket_end(self, origin: np.ndarray, idx: np.ndarray, t_far: np.ndarray) -> np.ndarray:
+        """Where the first cast of each ray stops: past its previous return, or the ray's end."""
         if self._previous_range is None:
             return t_far
-        moved = float(np.linalg.norm(np.asarray(origin) - self._previous_origin))
-        guess = self._previous_range + (2.0 * moved + BRACKET_MARGIN_M)
+        moved = np.linalg.norm(np.asarray(origin) - self._previous_origin[idx], axis=1)
+        guess = self._previous_range[idx] + (2.0 * moved + BRACKET_MARGIN_M)
         return np.where(np.isfinite(guess), np.minimum(guess, t_far), t_far)
 
     def _cast(self, origin: np.ndarray, dirs: np.ndarray, t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:

@@ -15,6 +15,7 @@ import argparse
 import time
 
 import numpy as np
+from timing import timed
 from scipy.stats import binned_statistic_2d
 
 from perception.cell_statistics import bin_coordinates
@@ -44,17 +45,6 @@ def simulated_scans(scenario_name: str):
             scans[beams * steps] = lidar.scan(origin, rot, 0).points_sensor
     ego = EgoState.from_rotation(origin - rot @ mount.translation_m, rot, np.array([6.0, 0.0]))
     return scans, ego, mount, s.route_xy_m
-
-
-def timed(fn, repeats: int) -> np.ndarray:
-    for _ in range(5):  # warm caches and allocator
-        fn()
-    out = np.empty(repeats)
-    for k in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        out[k] = (time.perf_counter() - t0) * 1e3
-    return out
 
 
 def peer_statistics(xyz: np.ndarray, builder: MapBuilder) -> None:

@@ -39,6 +39,7 @@ class PlannerInputs:
     speed_mps: float
     roll_rad: float = 0.0  # from the INS (for levelling the maps)
     pitch_rad: float = 0.0
+    yaw_rate_radps: float = 0.0
 
 
 class RouteTrajectoryPlanner:

@@ -164,11 +164,11 @@ class VehicleEcu:
             return out
         self._gnss_counter = (self._gnss_counter + 1) % 16
         c = self._gnss_counter
+        ve, vn, vu = m.velocity_enu_mps  # velocity first: the position pair completes the epoch
+        out.append(self._pack("GNSS_VELOCITY", {"VEL_EAST": float(ve), "VEL_NORTH": float(vn), "VEL_UP": float(vu)},
+                              now_ns))
         out.append(self._pack("GNSS_LATITUDE", {"LATITUDE": float(m.latitude_deg), "ALTITUDE": float(m.altitude_m)},
                               now_ns, counter=c))
         out.append(self._pack("GNSS_LONGITUDE", {"LONGITUDE": float(m.longitude_deg),
                                                  "HORIZONTAL_STD": float(m.horizontal_std_m)}, now_ns, counter=c))
-        ve, vn, vu = m.velocity_enu_mps
-        out.append(self._pack("GNSS_VELOCITY", {"VEL_EAST": float(ve), "VEL_NORTH": float(vn), "VEL_UP": float(vu)},
-                              now_ns))
         return out

@@ -131,7 +131,11 @@ def _gnss_fix(truth: Truth, k: int, r: np.ndarray, model: SensorModel, frame: Lo
     antenna = np.array([truth.x_m[k], truth.y_m[k], 0.0]) + r @ ANTENNA_BODY_M
     east, north = model.gnss_offset.get(t, (0.0, 0.0))
     lat, lon = frame.to_latlon(antenna[0] + noise[0] + east, antenna[1] + noise[1] + north)
-    return GnssFix(stamp, float(lat), float(lon), 1200.0, model.gnss_std_m, 4, 14, 0.8)
+    # The receiver's ground velocity, as the simulator's and a real INS/GNSS unit's (0.03 m/s noise).
+    v_noise = rng.normal(0, 0.03, 2)
+    ve = truth.speed_mps[k] * np.cos(truth.yaw_rad[k]) + v_noise[0]
+    vn = truth.speed_mps[k] * np.sin(truth.yaw_rad[k]) + v_noise[1]
+    return GnssFix(stamp, float(lat), float(lon), 1200.0, model.gnss_std_m, 4, 14, 0.8, float(ve), float(vn))
 
 
 def run(estimator, cycles) -> list:

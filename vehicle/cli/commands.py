@@ -6,10 +6,12 @@ loads only where it is used. Adding a command is one line here plus its module.
 """
 
 COMMANDS: dict[str, tuple[str, str]] = {
+    "demo": ("sim_bridge.cli_demo", "the closed loop: simulator + maps + planner + vehicle runtime over CAN, to the goal"),
     "sim": ("sim_bridge.cli_sim", "drive a scenario's route in the simulator and record MCAP"),
     "scenarios": ("sim_bridge.cli_scenarios", "list the built-in scenarios (or render one to PNG)"),
     "run": ("vehicle.cli_run", "the onboard controller: CAN I/O, estimator, planner, safety gate, 100 Hz loop"),
     "vehicle-sim": ("sim_bridge.cli_vehicle_sim", "the simulated vehicle ECU on a CAN bus (HIL counterpart of `run`)"),
     "log": ("vehicle.logging.cli_log", "inspect a runtime MCAP log (info) or export its CAN frames (candump, asc)"),
+    "primitives": ("planning.primitives.cli_primitives", "build the behaviour-primitive library (CasADi: IPOPT + CVODES)"),
     "maps": ("perception.cli_maps", "replay a recorded scan into the five perception maps and render them to PNG"),
 }

@@ -33,7 +33,8 @@ class EstimatorConfig(StrictModel):
     yaw_rate_noise_radps_per_sqrt_s: float = Field(0.5, gt=0.0, le=20.0, description="yaw acceleration")
     gyro_bias_walk_radps_per_sqrt_s: float = Field(1e-4, gt=0.0, le=0.1)
     track_slip_walk_per_sqrt_s: float = Field(
-        0.01, gt=0.0, le=1.0, description="change of the track slip fraction (terrain, turning)")
+        0.1, gt=0.0, le=1.0, description="change of the track slip fraction: climbing a 30 % ramp the belts go "
+                                          "from ~2 % to ~25 % slip within a second (measured in the simulator)")
     track_slip_time_constant_s: float = Field(
         30.0, gt=0.1, le=3600.0, description="Gauss–Markov correlation time of the slip (stationary σ: walk·√(τ/2))")
 
@@ -47,6 +48,12 @@ class EstimatorConfig(StrictModel):
     odometry_yaw_rate_slip_fraction: float = Field(
         0.3, ge=0.0, le=2.0, description="extra yaw-rate std as a fraction of |(v_right − v_left)/B| (skid steer)")
     gnss_min_std_m: float = Field(0.01, gt=0.0, le=10.0, description="floor under the receiver's horizontal_std_m")
+    gnss_velocity_std_mps: float = Field(
+        0.3, gt=0.0, le=10.0,
+        description="1σ of the GNSS ground velocity as a measurement of v along the heading: receiver noise plus "
+                    "side slip and the antenna mast swinging with roll/pitch rates (0.3 rad/s × 1.6 m ≈ 0.5 m/s "
+                    "on rough ground, hence generous). It makes track slip observable: climbing a 30 % ramp "
+                    "the belts run ~25 % faster than the ground (measured), which odometry alone cannot see")
     gnss_antenna_body_m: tuple[float, float, float] = Field(
         (0.0, 0.0, 1.6), description="antenna phase centre in the body frame from the estimated reference point")
 

@@ -37,3 +37,5 @@ class GnssFix:
     fix_type: int
     satellites: int
     hdop: float
+    velocity_east_mps: float = float("nan")  # the receiver's horizontal velocity (NaN: not reported)
+    velocity_north_mps: float = float("nan")

@@ -53,6 +53,7 @@ _KIND_ORDER = {"attitude": 0, "imu": 1, "odometry": 2, "gnss": 3}
 class _Counters:
     gnss_accepted: int = 0
     gnss_rejected: int = 0
+    gnss_velocity_rejected: int = 0
     gnss_no_fix: int = 0
     gnss_reinitialisations: int = 0
     odometry_rejected: int = 0
@@ -225,6 +226,7 @@ class StateEstimator:
         hx, h = gnss_model(self._ekf.x, lever)
         applied, nis = self._ekf.update(z, hx, h, r, self._gate_2)
         self._last_gnss_nis = nis
+        self._gnss_velocity(g)
         if applied:
             self._counters.gnss_accepted += 1
             self._last_gnss_accepted_ns = stamp_ns
@@ -239,6 +241,23 @@ class StateEstimator:
             self._ekf.set(x, p)
             self._counters.gnss_reinitialisations += 1
             self._last_gnss_accepted_ns = stamp_ns
+
+    def _gnss_velocity(self, g: GnssFix) -> None:
+        """Ground velocity update: z = (v_e, v_n), h(x) = v (cos θ, sin θ); gated like the position."""
+        ve, vn = float(g.velocity_east_mps), float(g.velocity_north_mps)
+        if not (math.isfinite(ve) and math.isfinite(vn)) or math.hypot(ve, vn) > 100.0:
+            return
+        x = self._ekf.x
+        v, yaw = float(x[V, 0]), float(x[YAW, 0])
+        c, s = math.cos(yaw), math.sin(yaw)
+        hx = np.array([[v * c], [v * s]])
+        h = np.zeros((2, DIM))
+        h[0, YAW], h[0, V] = -v * s, c
+        h[1, YAW], h[1, V] = v * c, s
+        r = np.eye(2) * self.config.gnss_velocity_std_mps ** 2
+        applied, _ = self._ekf.update(np.array([[ve], [vn]]), hx, h, r, self._gate_2)
+        if not applied:
+            self._counters.gnss_velocity_rejected += 1
 
     def _gnss_xy(self, g: GnssFix) -> np.ndarray | None:
         """The fix in the world frame as a (2, 1) column, or None (rejected, counted)."""

@@ -83,8 +83,8 @@ class Controller:
         self.estimate = est
         if est.initialised:
             rep = self.feedback.report
-            self.planner.offer(PlannerInputs(est.x_m, est.y_m, est.yaw_rad, est.speed_mps, rep.roll_rad, rep.pitch_rad),
-                               now_ns)
+            self.planner.offer(PlannerInputs(est.x_m, est.y_m, est.yaw_rad, est.speed_mps, rep.roll_rad, rep.pitch_rad,
+                                             est.yaw_rate_radps), now_ns)
         latest = self.planner.latest()
         plan = latest[0] if latest is not None else None
         plan_fresh = latest is not None and now_ns - latest[1] <= self.plan_stale_ns

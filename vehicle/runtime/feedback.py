@@ -36,6 +36,7 @@ class FeedbackAssembler:
         self._lat: tuple[int, dict] | None = None
         self._lon: tuple[int, dict] | None = None
         self._gnss_status: dict | None = None
+        self._gnss_velocity: tuple[float, float] | None = None
         self.unpaired_gnss = 0
         self._reset_cycle()
 
@@ -65,6 +66,8 @@ class FeedbackAssembler:
             self.report.estop_active = int(signals["ESTOP_ACTIVE"]) == 1
         elif name == "GNSS_STATUS":
             self._gnss_status = dict(signals)
+        elif name == "GNSS_VELOCITY":
+            self._gnss_velocity = (float(signals["VEL_EAST"]), float(signals["VEL_NORTH"]))
         elif name == "GNSS_LATITUDE":
             self._lat = (counter, dict(signals))
             self._pair_gnss(rx_ns)
@@ -79,9 +82,11 @@ class FeedbackAssembler:
             self.unpaired_gnss += 1
             return
         lat, lon, st = self._lat[1], self._lon[1], self._gnss_status or {}
+        ve, vn = self._gnss_velocity if self._gnss_velocity is not None else (float("nan"), float("nan"))
         self._gnss = GnssFix(rx_ns, float(lat["LATITUDE"]), float(lon["LONGITUDE"]), float(lat["ALTITUDE"]),
                              float(lon["HORIZONTAL_STD"]), int(st.get("FIX_TYPE", 1)), int(st.get("SATELLITES", 0)),
-                             float(st.get("HDOP", 99.0)))
+                             float(st.get("HDOP", 99.0)), ve, vn)
+        self._gnss_velocity = None
         self._lat = self._lon = None
 
     def take(self) -> EstimatorInputs:

@@ -45,4 +45,6 @@ class PerceptionPlanner:
                 if self.log is not None:
                     map_channels.write_maps(self.log, stack, self.builder.mount, frame.stamp_ns,
                                             (time.perf_counter() - t0) * 1e3, now_ns)
+        if getattr(self.planner, "wants_maps", False):
+            return self.planner.plan(inputs, now_ns, stack=self.last_stack)
         return self.planner.plan(inputs, now_ns)

@@ -1,0 +1,157 @@
+"""The closed loop: the simulated vehicle driven by the onboard controller over CAN, to the goal.
+
+Simulator (pybullet vehicle, ECU, sensors, LiDAR) <-> python-can virtual bus <-> controller (RX
+validation, EKF, planner slot with the perception maps, tracker, ruckig, safety gate), stepped in
+lockstep on the simulation clock (deterministic; slower or faster than real time as the machine
+allows). The LiDAR reaches the controller through an in-process point-cloud source, as the UDP
+source would deliver it onboard. Everything the controller logs, plus the simulator's ground truth
+and point clouds, goes into one MCAP file.
+
+``run_demo(...) -> DemoSummary``: time to goal, mean deviation from the route, max roll / pitch, RMS
+vertical acceleration, safety events.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+from tqdm import tqdm
+
+from can_dbc.database import load_database
+from perception.map_builder import MapBuilder
+from sim_bridge.lockstep_hil import LockstepHil
+from sim_bridge.perception_inputs import lidar_mount
+from sim_bridge.recording import channels
+from sim_bridge.sim_config import SimConfig
+from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, SimulatedVehicle
+from sim_bridge.terrain.scenario import Scenario
+from vehicle.geo.local_utm import LocalUtmFrame
+from vehicle.logging.runtime_log import RuntimeLog
+from vehicle.pointcloud.inprocess_source import InProcessPointCloudSource
+from vehicle.pointcloud.source import PointCloudFrame
+from vehicle.recording import foxglove_messages as fm
+from vehicle.runtime.build import build_controller
+from vehicle.runtime.perception_planner import PerceptionPlanner
+from vehicle.runtime.runtime_config import RouteConfig, RuntimeConfig, SafetyConfig
+
+GRAVITY_MPS2 = 9.81
+
+
+@dataclass
+class DemoSummary:
+    scenario: str
+    planner: str
+    goal_reached_s: float | None
+    simulated_s: float
+    wall_s: float
+    distance_m: float
+    mean_route_deviation_m: float
+    max_roll_deg: float
+    max_pitch_deg: float
+    rms_vertical_accel_mps2: float
+    safety_events: list = field(default_factory=list)
+    engaged_fraction: float = 0.0
+    rx_rejections: int = 0
+    log_files: list = field(default_factory=list)
+
+    @property
+    def stopped_by_safety(self) -> bool:
+        return any(("SOFT_STOP" in d or "ESTOP" in d) for _, n, d in self.safety_events if n == "transition")
+
+    def line(self) -> str:
+        goal = f"goal at {self.goal_reached_s:.1f} s" if self.goal_reached_s is not None else "goal NOT reached"
+        stops = [d for _, n, d in self.safety_events if n == "transition" and ("SOFT_STOP" in d or "ESTOP" in d)]
+        return (f"{self.scenario} ({self.planner}): {goal}, {self.distance_m:.0f} m, mean deviation "
+                f"{self.mean_route_deviation_m:.2f} m, max roll {self.max_roll_deg:.1f}°, max pitch "
+                f"{self.max_pitch_deg:.1f}°, RMS vertical accel {self.rms_vertical_accel_mps2:.2f} m/s², "
+                f"{len(stops)} safety stops, {self.rx_rejections} CAN rejections "
+                f"({self.simulated_s:.0f} s simulated in {self.wall_s:.0f} s)")
+
+
+def _route_deviation(route: np.ndarray, xy: np.ndarray) -> float:
+    a, b = route[:-1], route[1:]
+    ab = b - a
+    t = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0, 1)
+    return float(np.min(np.hypot(*(a + t[:, None] * ab - xy).T)))
+
+
+def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
+             planner_name: str = "route") -> DemoSummary:
+    db = load_database()
+    frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
+    config = RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True))
+    log = RuntimeLog(out_dir, prefix=f"demo_{scenario.name}", fsync=False)
+    source = InProcessPointCloudSource()
+    started = time.perf_counter()
+    with SimulatedVehicle(scenario, sim_config, db, lidar_config=sim_config.lidar, lidar_sweep=True) as vehicle:
+        if planner_name == "primitives":
+            from planning.primitive_planner import PrimitivePlanner
+            from planning.primitives.library import PrimitiveLibrary, default_library_path
+
+            inner = PrimitivePlanner(PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked"),
+                                     scenario.route_xy_m)
+        elif planner_name == "route":
+            from planning.route_trajectory_planner import RouteTrajectoryPlanner
+
+            inner = RouteTrajectoryPlanner(scenario.route_xy_m)
+        else:
+            raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
+        planner = PerceptionPlanner(inner, source, MapBuilder(config.maps, lidar_mount(config.vehicle.geometry)),
+                                    scenario.route_xy_m, log)
+        controller = build_controller(config, db, scenario.route_xy_m, frame, log=log, planner=planner,
+                                      threaded=False)
+        hil = LockstepHil(controller, vehicle)
+        route = scenario.route_xy_m
+        goal = route[-1]
+        rolls, pitches, vz_acc, deviations = [], [], [], []
+        last_vz, distance, last_xy = None, 0.0, vehicle.truth().position_m[:2].copy()
+        goal_s, engaged = None, 0
+        steps = int(max_s * 1e9 / CONTROL_PERIOD_NS)
+        bar = tqdm(total=steps, disable=not progress, leave=False, desc=f"demo {scenario.name}", unit="cycle")
+        for k in range(steps):
+            hil.step()
+            now = hil.now_ns
+            truth = vehicle.truth()
+            if vehicle.last_scan is not None:  # the LiDAR's revolution, as the UDP source would hand it over
+                scan = vehicle.last_scan
+                source.push(PointCloudFrame(scan.stamp_ns, scan.points_sensor, scan.ring))
+                log.write_proto(channels.LIDAR, fm.point_cloud(scan.points_sensor, scan.ring, channels.LIDAR_FRAME,
+                                                               scan.stamp_ns), now)
+                vehicle.last_scan = None
+            if k % 10 == 0:
+                log.write_proto(channels.TRUTH_POSE, fm.pose_in_frame(truth.position_m, truth.quaternion_xyzw,
+                                                                      channels.WORLD, now), now)
+            rolls.append(truth.rpy_rad[0])
+            pitches.append(truth.rpy_rad[1])
+            vz = float(truth.velocity_mps[2])
+            if last_vz is not None:
+                vz_acc.append((vz - last_vz) / (CONTROL_PERIOD_NS / 1e9))
+            last_vz = vz
+            xy = truth.position_m[:2]
+            distance += float(np.hypot(*(xy - last_xy)))
+            last_xy = xy.copy()
+            if k % 10 == 0:
+                deviations.append(_route_deviation(route, xy))
+            if controller.gate_output is not None and controller.gate_output.state.name == "ENGAGED":
+                engaged += 1
+            if goal_s is None and np.hypot(*(xy - goal)) < 2.0 and np.hypot(*truth.velocity_mps[:2]) < 0.2:
+                goal_s = now / 1e9
+                break
+            bar.update(1)
+        bar.close()
+        simulated = hil.now_ns / 1e9
+        rejections = sum(controller.rx.rejections.values())
+        events = list(controller.stats.events)
+        hil.close()
+        controller.planner.close()
+    log.close()
+    return DemoSummary(
+        scenario=scenario.name, planner=planner_name, goal_reached_s=goal_s, simulated_s=simulated,
+        wall_s=time.perf_counter() - started, distance_m=distance,
+        mean_route_deviation_m=float(np.mean(deviations)) if deviations else 0.0,
+        max_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
+        rms_vertical_accel_mps2=float(np.sqrt(np.mean(np.square(vz_acc)))) if vz_acc else 0.0,
+        safety_events=events, engaged_fraction=engaged / max(1, k + 1), rx_rejections=rejections,
+        log_files=[str(f) for f in log.files])

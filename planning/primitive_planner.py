@@ -55,7 +55,7 @@ class PrimitivePlanner:
 
     def __init__(self, library, route_xy_m, weights=PAPER_WEIGHTS["base"], cost_config: CostConfig = CostConfig(),
                  cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True), grid: GridConfig = GridConfig(),
-                 stop_planner_config: RoutePlannerConfig = RoutePlannerConfig()):
+                 stop_planner_config: RoutePlannerConfig = RoutePlannerConfig(), corridor_m: float = 3.0):
         self.library = library
         self.route_xy_m = np.asarray(route_xy_m, dtype=np.float64)
         self.weights = np.asarray(weights, dtype=np.float64)
@@ -68,6 +68,7 @@ class PrimitivePlanner:
         self._brake = stop_planner_config.brake_decel_mps2
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
+        self.corridor_m = corridor_m
 
     def plan(self, inputs: PlannerInputs, now_ns: int, stack=None) -> TimedTrajectory | None:
         remaining = self._stop_planner.length_m - self._stop_planner.progress_m(inputs.x_m, inputs.y_m)
@@ -81,9 +82,9 @@ class PrimitivePlanner:
         curvature = inputs.yaw_rate_radps / inputs.speed_mps if inputs.speed_mps > 1.0 else 0.0
         cands = self.clusters.for_state(v_start, curvature)
         ego = EgoState(np.array([inputs.x_m, inputs.y_m, 0.0]), 0.0, 0.0, inputs.yaw_rad, np.zeros(2))
+        route_map = route_to_map(self.route_xy_m, ego)
         try:
-            costs = cost_matrix(cands, stack if stack is not None else self._flat, route_to_map(self.route_xy_m, ego),
-                                self.cost_config)
+            costs = cost_matrix(cands, stack if stack is not None else self._flat, route_map, self.cost_config)
         except CostInputError:
             return None  # counted by the planner slot as a failure; the plan goes stale, the gate stops
         f = total_cost(costs, self.weights)
@@ -97,6 +98,12 @@ class PrimitivePlanner:
             cands.x_m[:, 0], cands.y_m[:, 0])
         gap = np.abs(covered - ref_distance)
         f = np.where(gap <= gap.min() + PROGRESS_TOLERANCE * max(ref_distance, 1.0), f, np.inf)
+        # A corridor around the route: the costs may choose a line beside it (around a rough patch), but
+        # a candidate ending more than ``corridor_m`` off the route is out unless nothing else is left.
+        end_off = _distance_to_polyline(route_map, np.column_stack([cands.x_m[:, -1], cands.y_m[:, -1]]))
+        inside = end_off <= self.corridor_m
+        if np.any(inside & np.isfinite(f)):
+            f = np.where(inside, f, np.inf)
         start_gap = np.abs(cands.speed_mps[:, 0] - v_start)  # candidates that start where the vehicle is
         best_start = float(start_gap[np.isfinite(f)].min()) if np.isfinite(f).any() else 0.0
         f = np.where(start_gap <= best_start + START_SPEED_TOLERANCE_MPS, f, np.inf)
@@ -124,3 +131,12 @@ class PrimitivePlanner:
             return measured
         planned = float(np.interp(t, last.t_s, last.speed_mps))
         return planned if abs(planned - measured) <= 1.5 else measured
+
+
+def _distance_to_polyline(polyline: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """Distance of each point (n × 2) to the polyline (k × 2)."""
+    a, b = polyline[:-1][None, :, :], polyline[1:][None, :, :]
+    ab = b - a
+    p = points[:, None, :]
+    t = np.clip(np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-12), 0.0, 1.0)
+    return np.min(np.linalg.norm(a + t[..., None] * ab - p, axis=2), axis=1)

@@ -57,7 +57,7 @@ class IdleController:
         return []
 
 
-def measure(controller, frames, seconds: float, log=None) -> tuple[np.ndarray, np.ndarray, int]:
+def measure(controller, frames, seconds: float, allowed_ids, log=None) -> tuple[np.ndarray, np.ndarray, int]:
     channel = f"bench-{time.monotonic_ns()}"
     vehicle_bus = can.Bus(interface="virtual", channel=channel)
     controller_bus = can.Bus(interface="virtual", channel=channel)
@@ -65,7 +65,7 @@ def measure(controller, frames, seconds: float, log=None) -> tuple[np.ndarray, n
     feed = threading.Thread(target=feeder, args=(vehicle_bus, frames, time.monotonic_ns(), stop), daemon=True)
     feed.start()
     with CanReceiveThread(controller_bus) as receiver:
-        stats = run_loop(controller, receiver, CanTransmitter(controller_bus, {0x100, 0x101}), CYCLE_NS,
+        stats = run_loop(controller, receiver, CanTransmitter(controller_bus, allowed_ids), CYCLE_NS,
                          threading.Event(), log=log, duration_s=seconds)
     stop.set()
     feed.join()
@@ -82,13 +82,14 @@ def main() -> None:
     run.close()
     print(f"{len(frames)} feedback frames recorded ({len(frames) / (args.seconds + 2.0):.0f}/s)")
     rows = []
-    err, cpu, over = measure(IdleController(), frames, args.seconds)
+    allowed = allowed_ids_for_sender(run.db)
+    err, cpu, over = measure(IdleController(), frames, args.seconds, allowed)
     rows.append(("idle loop (peer)", err, cpu, over))
     with tempfile.TemporaryDirectory() as tmp:
         log = RuntimeLog(tmp, fsync=True)
         controller = build_controller(run.config, run.db, run.scenario.route_xy_m, run.controller.estimator.frame,
                                       log=log, threaded=True)
-        err, cpu, over = measure(controller, frames, args.seconds, log)
+        err, cpu, over = measure(controller, frames, args.seconds, allowed, log)
         controller.planner.close()
         log.close()
         rows.append(("controller + log", err, cpu, over))

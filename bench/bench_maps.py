@@ -12,7 +12,6 @@ organised with their no-return NaN rows as a driver delivers them. Sizes: 64 × 
 from __future__ import annotations
 
 import argparse
-import time
 
 import numpy as np
 from timing import timed
@@ -20,9 +19,8 @@ from scipy.stats import binned_statistic_2d
 
 from perception.cell_statistics import bin_coordinates
 from perception.cloud_transform import sensor_to_map
-from perception.ego_state import EgoState
+from perception.ego_state import EgoState, lidar_mount
 from perception.map_builder import MapBuilder, MapInputs
-from sim_bridge.perception_inputs import lidar_mount
 from sim_bridge.sensors.lidar import Lidar
 from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
 from sim_bridge.terrain.registry import make_scenario

@@ -62,6 +62,12 @@ class SensorMount:
         object.__setattr__(self, "rotation", r)
 
 
+def lidar_mount(geometry) -> SensorMount:
+    """The LiDAR on the vehicle (a ``VehicleGeometry``): ``lidar_forward_m`` ahead of the footprint,
+    ``lidar_height_m`` above it (at rest), axes = body."""
+    return SensorMount(np.array([geometry.lidar_forward_m, 0.0, geometry.lidar_height_m]))
+
+
 def rot_x(a: float) -> np.ndarray:
     c, s = np.cos(a), np.sin(a)
     return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])

@@ -28,7 +28,6 @@ class FilledStatistics:
     observed_level: np.ndarray  # int8: level the value came from; == levels where pre-filled
 
 
-
 def fill_from_coarser(binned: BinnedCloud, geometry: GridGeometry, min_points: int,
                       unobserved_elevation_m: float) -> FilledStatistics:
     L = geometry.levels

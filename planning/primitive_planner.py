@@ -100,7 +100,7 @@ class PrimitivePlanner:
         f = np.where(gap <= gap.min() + PROGRESS_TOLERANCE * max(ref_distance, 1.0), f, np.inf)
         # A corridor around the route: the costs may choose a line beside it (around a rough patch), but
         # a candidate ending more than ``corridor_m`` off the route is out unless nothing else is left.
-        end_off = _distance_to_polyline(route_map, np.column_stack([cands.x_m[:, -1], cands.y_m[:, -1]]))
+        end_off = distance_to_polyline(route_map, np.column_stack([cands.x_m[:, -1], cands.y_m[:, -1]]))
         inside = end_off <= self.corridor_m
         if np.any(inside & np.isfinite(f)):
             f = np.where(inside, f, np.inf)
@@ -133,7 +133,7 @@ class PrimitivePlanner:
         return planned if abs(planned - measured) <= 1.5 else measured
 
 
-def _distance_to_polyline(polyline: np.ndarray, points: np.ndarray) -> np.ndarray:
+def distance_to_polyline(polyline: np.ndarray, points: np.ndarray) -> np.ndarray:
     """Distance of each point (n × 2) to the polyline (k × 2)."""
     a, b = polyline[:-1][None, :, :], polyline[1:][None, :, :]
     ab = b - a

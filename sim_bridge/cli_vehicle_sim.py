@@ -23,7 +23,8 @@ from can_dbc.database import load_database
 from can_dbc.values import DriveMode
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import LidarConfig, SimConfig
-from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, LIDAR_PERIOD_NS, SimulatedVehicle
+from sim_bridge.lidar_packets.encoder import encode_scan
+from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, SimulatedVehicle
 from sim_bridge.terrain.registry import SCENARIO_NAMES
 from vehicle.config.load import load_config
 from vehicle.runtime.bus_spec import open_bus, parse_bus_spec
@@ -99,8 +100,6 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
             vehicle.receive(msg, now)
             received += 1
         if sender is not None and vehicle.last_scan is not None:  # a revolution completed this cycle
-            from sim_bridge.lidar_packets.encoder import encode_scan
-
             sender.send(encode_scan(vehicle.last_scan, lidar_cfg, epoch_ns + vehicle.last_scan.stamp_ns))
             vehicle.last_scan = None
         xy = vehicle.truth().position_m[:2]

@@ -20,9 +20,10 @@ import numpy as np
 from tqdm import tqdm
 
 from can_dbc.database import load_database
+from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
+from planning.primitive_planner import distance_to_polyline
 from sim_bridge.lockstep_hil import LockstepHil
-from sim_bridge.perception_inputs import lidar_mount
 from sim_bridge.recording import channels
 from sim_bridge.sim_config import SimConfig
 from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, SimulatedVehicle
@@ -70,13 +71,6 @@ class DemoSummary:
                 f"({self.simulated_s:.0f} s simulated in {self.wall_s:.0f} s)")
 
 
-def _route_deviation(route: np.ndarray, xy: np.ndarray) -> float:
-    a, b = route[:-1], route[1:]
-    ab = b - a
-    t = np.clip(np.einsum("ij,ij->i", xy - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-12), 0, 1)
-    return float(np.min(np.hypot(*(a + t[:, None] * ab - xy).T)))
-
-
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
              planner_name: str = "route") -> DemoSummary:
     db = load_database()
@@ -107,7 +101,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []
         last_vz, distance, last_xy = None, 0.0, vehicle.truth().position_m[:2].copy()
-        goal_s, engaged = None, 0
+        goal_s = None
         steps = int(max_s * 1e9 / CONTROL_PERIOD_NS)
         bar = tqdm(total=steps, disable=not progress, leave=False, desc=f"demo {scenario.name}", unit="cycle")
         for k in range(steps):
@@ -133,9 +127,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
             distance += float(np.hypot(*(xy - last_xy)))
             last_xy = xy.copy()
             if k % 10 == 0:
-                deviations.append(_route_deviation(route, xy))
-            if controller.gate_output is not None and controller.gate_output.state.name == "ENGAGED":
-                engaged += 1
+                deviations.append(float(distance_to_polyline(route, xy[None, :])[0]))
             if goal_s is None and np.hypot(*(xy - goal)) < 2.0 and np.hypot(*truth.velocity_mps[:2]) < 0.2:
                 goal_s = now / 1e9
                 break
@@ -153,5 +145,5 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         mean_route_deviation_m=float(np.mean(deviations)) if deviations else 0.0,
         max_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
         rms_vertical_accel_mps2=float(np.sqrt(np.mean(np.square(vz_acc)))) if vz_acc else 0.0,
-        safety_events=events, engaged_fraction=engaged / max(1, k + 1), rx_rejections=rejections,
+        safety_events=events, engaged_fraction=controller.stats.states["ENGAGED"] / max(1, controller.stats.cycles), rx_rejections=rejections,
         log_files=[str(f) for f in log.files])

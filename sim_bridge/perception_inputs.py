@@ -1,4 +1,4 @@
-"""What the simulated vehicle hands the map builder: the LiDAR mount and the ego state.
+"""What the simulated vehicle hands the map builder: the ego state (the mount: perception.ego_state).
 
 At this stage the ego state is the simulator's ground truth (as for the route follower); the
 vehicle runtime of a later issue replaces it with the estimator's output.
@@ -9,12 +9,6 @@ from __future__ import annotations
 import numpy as np
 
 from perception.ego_state import EgoState, SensorMount
-from vehicle.config.vehicle_config import VehicleGeometry
-
-
-def lidar_mount(geometry: VehicleGeometry) -> SensorMount:
-    """The LiDAR above the footprint: ``lidar_forward_m`` ahead, ``lidar_height_m`` up (at rest), axes = body."""
-    return SensorMount(np.array([geometry.lidar_forward_m, 0.0, geometry.lidar_height_m]))
 
 
 def ego_from_truth(lidar_origin_world: np.ndarray, body_to_world: np.ndarray, velocity_world_mps: np.ndarray,

@@ -15,10 +15,10 @@ import numpy as np
 from tqdm import tqdm
 
 from perception import map_channels
-from perception.ego_state import MapInputError
+from perception.ego_state import MapInputError, lidar_mount
 from perception.map_builder import MapBuilder, MapInputs
 from planning.route_follower import FollowerConfig, Pose2D, RouteFollower
-from sim_bridge.perception_inputs import ego_from_truth, lidar_mount
+from sim_bridge.perception_inputs import ego_from_truth
 from sim_bridge.recording import channels
 from sim_bridge.sensors.gnss import Gnss
 from sim_bridge.sensors.imu import Imu

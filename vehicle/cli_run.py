@@ -12,21 +12,20 @@ import argparse
 import json
 import signal
 import threading
-from collections import Counter
 from pathlib import Path
 
 import numpy as np
 
 from can_dbc.database import load_database
+from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
-from sim_bridge.perception_inputs import lidar_mount
 from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
 from vehicle.config.load import load_config
 from vehicle.geo.local_utm import LocalUtmFrame
 from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.route.route_file import load_route
-from vehicle.runtime.build import CYCLE_NS, build_controller
+from vehicle.runtime.build import CYCLE_NS, build_controller, route_planner
 from vehicle.runtime.bus_spec import open_bus
 from vehicle.runtime.realtime_loop import run_loop
 from vehicle.runtime.runtime_config import RuntimeConfig
@@ -54,10 +53,9 @@ def run(args: argparse.Namespace) -> int:
     log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
                      flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)
     notifier = ServiceNotifier(cfg.service.stall_limit_ns)
-    source = planner = None
+    source = planner = controller = None
     try:
         if cfg.lidar.source == "udp":
-            from planning.route_trajectory_planner import RoutePlannerConfig, RouteTrajectoryPlanner
             from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
             from vehicle.pointcloud.udp_source import UdpPointCloudSource
             from vehicle.runtime.perception_planner import PerceptionPlanner
@@ -65,13 +63,7 @@ def run(args: argparse.Namespace) -> int:
             lid = cfg.lidar
             source = UdpPointCloudSource(lid.port, lid.host, calibration=Hdl64Calibration.evenly_spaced(
                 lid.upper_fov_deg, lid.lower_fov_deg, lid.azimuth_steps))
-            p = cfg.planner
-            limits = cfg.vehicle.limits
-            route_planner = RouteTrajectoryPlanner(route.xy_m, RoutePlannerConfig(
-                cruise_speed_mps=min(p.cruise_speed_mps, limits.max_speed_mps),
-                max_lateral_accel_mps2=p.max_lateral_accel_mps2, accel_mps2=min(p.accel_mps2, limits.max_accel_mps2),
-                brake_decel_mps2=min(p.brake_decel_mps2, limits.max_accel_mps2)))
-            planner = PerceptionPlanner(route_planner, source,
+            planner = PerceptionPlanner(route_planner(cfg, route.xy_m), source,
                                         MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log)
         if args.engage_when_ready:
             cfg = cfg.model_copy(update={"safety": cfg.safety.model_copy(update={"engage_when_ready": True})})
@@ -80,20 +72,18 @@ def run(args: argparse.Namespace) -> int:
         stop = threading.Event()
         for sig in (signal.SIGTERM, signal.SIGINT):
             signal.signal(sig, lambda *_: stop.set())
-        states: Counter = Counter()
         with CanReceiveThread(bus) as receiver:
             notifier.ready()
             notifier.status(f"running: route {route.name or cfg.route.file} ({route.length_m:.0f} m)")
-            stats = run_loop(_Counting(controller, states), receiver, transmitter, CYCLE_NS, stop, notifier, log,
+            stats = run_loop(controller, receiver, transmitter, CYCLE_NS, stop, notifier, log,
                              duration_s=args.duration)
             for _ in range(3):
                 transmitter.send(controller.packer.pack("TRACK_SPEED_CMD", {
                     "LEFT_SPEED_CMD": 0.0, "RIGHT_SPEED_CMD": 0.0, "ENABLE": 0}))
         notifier.stopping()
     finally:
-        controller_planner = locals().get("controller")
-        if controller_planner is not None:
-            controller_planner.planner.close()
+        if controller is not None:
+            controller.planner.close()
         if source is not None:
             source.close()
         log.close()
@@ -101,8 +91,9 @@ def run(args: argparse.Namespace) -> int:
         bus.shutdown()
     cpu = np.array(stats.cpu_ns) / 1e3
     err = np.array(stats.period_errors_ns) / 1e3
+    states = dict(controller.stats.states)
     summary = {
-        "cycles": stats.cycles, "overruns": stats.overruns, "states": dict(states),
+        "cycles": stats.cycles, "overruns": stats.overruns, "states": states,
         "cycle_cpu_us_p50": float(np.median(cpu)) if len(cpu) else None,
         "period_error_us_p99": float(np.percentile(err, 99)) if len(err) else None,
         "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in controller.rx.rejections.items()},
@@ -113,27 +104,7 @@ def run(args: argparse.Namespace) -> int:
     }
     if args.summary:
         args.summary.write_text(json.dumps(summary, indent=1))
-    print(f"offroad run: {stats.cycles} cycles, {stats.overruns} overruns, states {dict(states)}, "
+    print(f"offroad run: {stats.cycles} cycles, {stats.overruns} overruns, states {states}, "
           f"{sum(controller.rx.rejections.values())} rx rejections, log {', '.join(summary['log_files'])}")
     return 0
 
-
-class _Counting:
-    """The controller, counting the gate state of every cycle for the summary."""
-
-    def __init__(self, controller, states: Counter):
-        self._c, self._states = controller, states
-
-    def __getattr__(self, name):
-        return getattr(self._c, name)
-
-    def __setattr__(self, name, value):
-        if name in ("_c", "_states"):
-            object.__setattr__(self, name, value)
-        else:
-            setattr(self._c, name, value)
-
-    def step(self, frames, now_ns):
-        out = self._c.step(frames, now_ns)
-        self._states[self._c.gate_output.state.name] += 1
-        return out

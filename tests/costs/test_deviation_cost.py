@@ -7,7 +7,7 @@ from planning.costs.cost_config import DeviationCostConfig
 from planning.costs.deviation_cost import deviation_cost, gaussian_weights
 from planning.costs.equidistant import equidistant_points
 from planning.costs.route_lookup import RouteLookup
-from tests.costs.conftest import Batch, arc, straight
+from tests.costs.conftest import Batch, straight
 
 EXTENT = (-20.0, -42.0, 64.0, 42.0)  # the default map plus 10 m
 CFG4 = DeviationCostConfig(points=4)

@@ -15,9 +15,8 @@ import numpy as np
 import pytest
 
 from perception.cell_statistics import bin_cloud
-from perception.ego_state import EgoState
+from perception.ego_state import EgoState, lidar_mount
 from perception.map_builder import MapBuilder, MapInputs
-from sim_bridge.perception_inputs import lidar_mount
 from sim_bridge.sensors.lidar import Lidar
 from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
 from sim_bridge.terrain.registry import make_scenario

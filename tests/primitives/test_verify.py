@@ -1,6 +1,5 @@
 """The CVODES verifier must fail tampered primitives, naming what is wrong."""
 
-import numpy as np
 
 from planning.primitives.verify import CvodesVerifier
 from planning.primitives.vehicle_models import make_model

@@ -16,16 +16,22 @@ from vehicle.safety.gate import SafetyGate
 CYCLE_NS = rate("control").period_ns
 
 
+def route_planner(config: RuntimeConfig, route_xy_m) -> RouteTrajectoryPlanner:
+    """The route planner of ``[planner]``, capped by the vehicle's limits."""
+    p, limits = config.planner, config.vehicle.limits
+    return RouteTrajectoryPlanner(route_xy_m, RoutePlannerConfig(
+        cruise_speed_mps=min(p.cruise_speed_mps, limits.max_speed_mps),
+        max_lateral_accel_mps2=p.max_lateral_accel_mps2, accel_mps2=min(p.accel_mps2, limits.max_accel_mps2),
+        brake_decel_mps2=min(p.brake_decel_mps2, limits.max_accel_mps2)))
+
+
 def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame, log=None, planner=None,
                      threaded: bool | None = None) -> Controller:
     v = config.vehicle
     cycle_s = CYCLE_NS / 1e9
     p = config.planner
     if planner is None:
-        planner = RouteTrajectoryPlanner(route_xy_m, RoutePlannerConfig(
-            cruise_speed_mps=min(p.cruise_speed_mps, v.limits.max_speed_mps),
-            max_lateral_accel_mps2=p.max_lateral_accel_mps2, accel_mps2=min(p.accel_mps2, v.limits.max_accel_mps2),
-            brake_decel_mps2=min(p.brake_decel_mps2, v.limits.max_accel_mps2)))
+        planner = route_planner(config, route_xy_m)
     slot = PlannerSlot(planner, rate("planner").period_ns, threaded=p.threaded if threaded is None else threaded)
     return Controller(
         db, StateEstimator(config.estimator, frame, v.geometry.track_gauge_m), slot,

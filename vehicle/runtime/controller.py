@@ -12,6 +12,7 @@ object runs onboard, in HIL and in tests.
 from __future__ import annotations
 
 import math
+from collections import Counter
 from dataclasses import dataclass, field
 
 import can
@@ -37,7 +38,7 @@ class ControllerStats:
     cycles: int = 0
     frames_in: int = 0
     frames_out: int = 0
-    engaged_cycles: int = 0
+    states: Counter = field(default_factory=Counter)  # cycles spent in each gate state
     events: list = field(default_factory=list)  # (now_ns, name, detail), newest last (bounded)
 
 
@@ -113,8 +114,7 @@ class Controller:
         self.gate_output = out
         if out.state != GateState.ENGAGED:  # resume from what the gate actually sends
             self.retimer.reset(out.left_mps, out.right_mps)
-        else:
-            st.engaged_cycles += 1
+        st.states[out.state.name] += 1
         for name, detail in out.events:
             st.events.append((now_ns, name, detail))
             del st.events[:-1000]

@@ -48,7 +48,8 @@ class PlannerSlot:
         with self._lock:
             self._inputs = inputs
         if not self.threaded and inputs is not None and (self._next_ns is None or now_ns >= self._next_ns):
-            self._next_ns = now_ns + self.period_ns if self._next_ns is None else max(self._next_ns + self.period_ns, now_ns)
+            nxt = now_ns if self._next_ns is None else self._next_ns
+            self._next_ns = nxt + self.period_ns if nxt + self.period_ns > now_ns else now_ns + self.period_ns
             self._plan(inputs, now_ns)
 
     def latest(self) -> tuple[TimedTrajectory, int] | None:

@@ -25,15 +25,10 @@ class RateKeeper:
         self._resync_ns = resync_periods * period_ns
         self._next_ns = clock() + period_ns
         self._last_wake_ns: int | None = None
-        self.frame = 0
         self.overruns = 0
         self.resyncs = 0
         self.lagging = False
         self.period_errors_ns: deque[int] = deque(maxlen=history)  # |actual − nominal| cycle period
-
-    @property
-    def remaining_ns(self) -> int:
-        return self._next_ns - self._clock()
 
     def keep_time(self) -> bool:
         """Sleep to the next deadline; True if this cycle overran (the loop is lagging)."""
@@ -53,5 +48,4 @@ class RateKeeper:
         if self._last_wake_ns is not None:
             self.period_errors_ns.append(abs((wake - self._last_wake_ns) - self.period_ns))
         self._last_wake_ns = wake
-        self.frame += 1
         return self.lagging

@@ -29,6 +29,8 @@ from sim_bridge.terrain.registry import SCENARIO_NAMES
 from vehicle.config.load import load_config
 from vehicle.runtime.bus_spec import open_bus, parse_bus_spec
 from vehicle.runtime.rate_keeper import RateKeeper
+from vehicle.runtime.realtime_loop import use_realtime_switch_interval
+
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -47,6 +49,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    use_realtime_switch_interval()
     config = load_config(args.config, SimConfig) if args.config else SimConfig()
     interface, channel = parse_bus_spec(args.bus)
     scenario = load_scenario(args.scenario, config.terrain, config.seed, None, None, None, None)

@@ -27,9 +27,10 @@ from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.route.route_file import load_route
 from vehicle.runtime.build import CYCLE_NS, build_controller, route_planner
 from vehicle.runtime.bus_spec import open_bus
-from vehicle.runtime.realtime_loop import run_loop
+from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
 from vehicle.service.notifier import ServiceNotifier
+
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -41,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    use_realtime_switch_interval()
     cfg = load_config(args.config, RuntimeConfig)
     db = load_database()
     first = load_route(cfg.route.file, None, max_segment_m=cfg.route.max_point_gap_m)

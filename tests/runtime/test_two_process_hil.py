@@ -60,7 +60,7 @@ wait $VS
 def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
     run, vs, _ = _hil(tmp_path, "")
     # 12 s of controller: ready from its start, engaged after 1 s settled -> ~11 s engaged (1100 cycles).
-    assert run["states"].get("ENGAGED", 0) >= 1000
+    assert run["states"].get("ENGAGED", 0) >= 1000, run["events"]
     assert vs["distance_m"] > 30.0  # 0.8 m/s² to 5 m/s, then cruise: ~40 m in 11 s
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}  # every frame's CRC and counter good
     assert run["tx_refused"] == 0  # (overruns are timing: measured in bench/, not asserted here)

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
+
 from vehicle.recording import foxglove_messages as fm
 
 _NUM = {"type": "number"}
 ESTIMATOR_SCHEMA = {"title": "offroad.EstimatorState", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "initialised": {"type": "boolean"}, "healthy": {"type": "boolean"},
     "degraded": {"type": "boolean"}, "x_m": _NUM, "y_m": _NUM, "yaw_rad": _NUM, "speed_mps": _NUM,
-    "yaw_rate_radps": _NUM, "position_std_m": _NUM, "gnss_accepted": {"type": "integer"},
+    "yaw_rate_radps": _NUM, "position_std_m": _NUM, "covariance_diagonal": {"type": "array", "items": _NUM},
+    "gnss_accepted": {"type": "integer"},
     "gnss_rejected": {"type": "integer"}, "inputs_rejected": {"type": "integer"}}}
 SETPOINT_SCHEMA = {"title": "offroad.Setpoints", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "tracker_left_mps": _NUM, "tracker_right_mps": _NUM,
@@ -39,7 +42,9 @@ def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None
         "stamp_ns": now_ns, "initialised": bool(est.initialised), "healthy": bool(est.healthy),
         "degraded": bool(est.degraded), "x_m": _num(est.x_m), "y_m": _num(est.y_m), "yaw_rad": _num(est.yaw_rad),
         "speed_mps": _num(est.speed_mps), "yaw_rate_radps": _num(est.yaw_rate_radps),
-        "position_std_m": _num(est.position_std_m), "gnss_accepted": int(est.gnss_accepted),
+        "position_std_m": _num(est.position_std_m),
+        "covariance_diagonal": [_num(v) for v in np.diag(est.covariance)],  # [x, y, yaw, v, ω, gyro bias, slip]
+        "gnss_accepted": int(est.gnss_accepted),
         "gnss_rejected": int(est.gnss_rejected), "inputs_rejected": int(est.inputs_rejected)}, now_ns)
     if est.initialised:
         yaw = float(est.yaw_rad)

@@ -9,12 +9,23 @@ signal handler) or after ``duration_s``.
 
 from __future__ import annotations
 
+import sys
 import threading
 import time
 from dataclasses import dataclass, field
 
 from vehicle.runtime import log_records
 from vehicle.runtime.rate_keeper import RateKeeper
+
+
+GIL_SWITCH_INTERVAL_S = 0.001
+
+
+def use_realtime_switch_interval() -> None:
+    """The 100 Hz loop shares the interpreter with the receive, planner and log threads: hand the GIL
+    over every 1 ms instead of CPython's 5 ms, so a busy thread delays a cycle by at most ~1 ms
+    (in the two-process HIL test this took the runs lost to stale inputs from 2 in 11 to 0 in 6)."""
+    sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
 
 
 @dataclass

@@ -7,24 +7,35 @@ expanded primitive by primitive into timed points over the 6 s horizon — moved
 the world frame as a TimedTrajectory starting at the ego. The weights are fixed from configuration for
 now (default: the paper's base-scenario row); the weight learner plugs in through ``weights``.
 
-Two decisions the paper leaves open, here: (1) before the first map stack exists the costs read flat,
-smooth layers (only deviation and smoothness then matter); (2) within the braking distance of the
-route's end the route planner lays out the stop (the primitives do not aim at a point), so the
-vehicle halts on the goal.
+Decisions the paper leaves open, here: (1) before the first map stack exists the costs read flat,
+smooth layers (only deviation and smoothness then matter); (2) progress and the stop at the goal come
+from the reference — the route's speed profile (cruise, curvature and braking caps, a stop at the
+route's end, planning/route_trajectory_planner.py) gives the distance to cover over the horizon and
+whether the horizon ends standing; the candidates that match it best are the ones the costs choose
+among (none of J_h, J_r, J_Γ, J_s rewards progress, so otherwise standing still would always win);
+(3) a corridor around the route bounds the candidates' end points. The stop itself is a chain of the
+library's decelerate and stop primitives, like every other manoeuvre: it starts at the ego wherever it
+is, not on the route.
+
+Speed: a bin's candidates are the same arrays in the map frame at every step, so their geometry-only
+cost terms are prepared once (planning/candidate_cache.py), and the route's nearest-segment lookup is
+kept in the world frame (planning/costs/route_window.py); a step samples two layers and queries the
+route (bench/bench_planner.py).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
-from perception.cloud_transform import route_to_map
-from perception.ego_state import EgoState
 from perception.grid_geometry import GridGeometry
 from perception.map_config import GridConfig
+from planning.candidate_cache import PreparedClusterCache
 from planning.clusters import BehaviourClusters, ClusterConfig
-from planning.costs import CostConfig, CostInputError, CostLayers, cost_matrix, total_cost
+from planning.costs import CostConfig, CostInputError, CostLayers, evaluate_costs, total_cost
+from planning.costs.layer_warp import layers_in_current_frame, relative_pose
+from planning.costs.route_window import RouteWindowLookup
 from planning.route_trajectory_planner import PlannerInputs, RoutePlannerConfig, RouteTrajectoryPlanner
 from planning.timed_trajectory import TimedTrajectory
 
@@ -35,8 +46,15 @@ PAPER_WEIGHTS = {  # paper Table (cost weights per scenario): (w_h, w_r, w_Γ, w
 }
 
 
-START_SPEED_TOLERANCE_MPS = 0.002  # continue the very primitive state the last plan reached
-PROGRESS_TOLERANCE = 0.15
+START_SPEED_TOLERANCE_MPS = 0.002  # candidates continue the previous plan's primitive state (no speed step)
+PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
+CONTINUITY_COST = 0.05  # normalised cost units (the four J are O(1)) per START_SPEED_TOLERANCE_MPS of speed step
+STANDING_MPS = 0.05
+GOAL_TOLERANCE_M = 0.5  # stopping: candidates ending within this of the closest stop to the goal  # a candidate ending slower than this ends standing
+CONTINUE_TOLERANCE_MPS = 1.5
+STITCH_POSITION_M = 1.0  # … the position this close …
+STITCH_HEADING_RAD = float(np.deg2rad(15.0))  # … and the heading this close
+SAME_POSE_M, SAME_POSE_RAD = 0.02, 0.002  # a map stack built closer than this to the current pose: same frame  # the previous plan's speed is continued while the measured one is this close
 
 
 @dataclass
@@ -46,91 +64,185 @@ class PlanRecord:
     candidates: int = 0
     chosen: int = -1
     costs: np.ndarray | None = None  # (m, 4) normalised J
-    total: np.ndarray | None = None
+    total: np.ndarray | None = None  # (m,) f = w·J, +inf where filtered out
     mode: str = ""
+    bin: tuple[int, int] = (-1, -1)
+    reference_distance_m: float = 0.0
 
 
 class PrimitivePlanner:
     wants_maps = True  # the perception planner hands over the newest map stack
 
     def __init__(self, library, route_xy_m, weights=PAPER_WEIGHTS["base"], cost_config: CostConfig = CostConfig(),
-                 cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True), grid: GridConfig = GridConfig(),
-                 stop_planner_config: RoutePlannerConfig = RoutePlannerConfig(), corridor_m: float = 3.0):
+                 cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
+                 grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
+                 corridor_m: float = 3.0, clusters: BehaviourClusters | None = None):
+        """``clusters``: warmed-up clusters of this library and configuration to share between planners
+        (building all bins takes seconds); None builds them."""
+        if clusters is not None and (clusters.config != cluster_config or not np.array_equal(
+                clusters.library.states, library.states, equal_nan=True)):
+            raise ValueError("shared clusters must be of this library and cluster configuration")
+        if not cluster_config.include_start_point:
+            raise ValueError("the primitive planner needs candidates with their start point (include_start_point)")
         self.library = library
         self.route_xy_m = np.asarray(route_xy_m, dtype=np.float64)
         self.weights = np.asarray(weights, dtype=np.float64)
         self.cost_config = cost_config
-        self.clusters = BehaviourClusters(library, cluster_config)
-        self.clusters.warm_up()
+        if clusters is None:
+            clusters = BehaviourClusters(library, cluster_config)
+            clusters.warm_up()
+        self.clusters = clusters
         geometry = GridGeometry.from_config(grid)
+        self.candidates = PreparedClusterCache(self.clusters, geometry, cost_config)
+        self.route = RouteWindowLookup(self.route_xy_m, geometry, cost_config.deviation)
         self._flat = CostLayers(geometry, np.zeros(geometry.shape), np.zeros(geometry.shape))
-        self._stop_planner = RouteTrajectoryPlanner(self.route_xy_m, stop_planner_config)
-        self._brake = stop_planner_config.brake_decel_mps2
+        self._reference = RouteTrajectoryPlanner(self.route_xy_m, reference_config)
+        self._dt = cluster_config.dt_s
+        self.corridor_m = corridor_m
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
-        self.corridor_m = corridor_m
+        self._last_curvature = np.zeros(0)
+        self._last_chain: tuple[np.ndarray, float] | None = None  # chosen (p, q, third) and its start offset in p
+        self._primitive_s = float(np.asarray(library.t_s)[-1])
 
     def plan(self, inputs: PlannerInputs, now_ns: int, stack=None) -> TimedTrajectory | None:
-        remaining = self._stop_planner.length_m - self._stop_planner.progress_m(inputs.x_m, inputs.y_m)
-        if remaining <= inputs.speed_mps ** 2 / (2 * self._brake) + 5.0:
-            self.last = PlanRecord(mode="stop at the goal (route planner)")
-            return self._stop_planner.plan(inputs, now_ns)
-        # The start state continues the previous plan at this time (re-planning from the measured speed
-        # would restart every 0.1 s from a standstill primitive and never get going — measured); the
-        # measured state takes over when the two disagree. Curvature ω / v is straight below 1 m/s.
-        v_start = self._continued_speed(inputs, now_ns)
-        curvature = inputs.yaw_rate_radps / inputs.speed_mps if inputs.speed_mps > 1.0 else 0.0
-        cands = self.clusters.for_state(v_start, curvature)
-        ego = EgoState(np.array([inputs.x_m, inputs.y_m, 0.0]), 0.0, 0.0, inputs.yaw_rad, np.zeros(2))
-        route_map = route_to_map(self.route_xy_m, ego)
+        start = self._start_state(inputs, now_ns)
+        bin_, rows, cands = self.candidates.for_state(start.speed_mps, start.curvature_per_m, start.bin)
+        route = self.route.in_map_frame(start.x_m, start.y_m, start.yaw_rad)
         try:
-            costs = cost_matrix(cands, stack if stack is not None else self._flat, route_map, self.cost_config)
+            report = evaluate_costs(cands, self._layers_at(start, inputs, stack), route, self.cost_config)
         except CostInputError:
             return None  # counted by the planner slot as a failure; the plan goes stale, the gate stops
-        f = total_cost(costs, self.weights)
-        # Progress comes from the reference: the route's speed profile (cruise, curvature and braking caps)
-        # gives the distance to cover over the horizon; the four costs choose the path among the
-        # candidates that cover it best (within 15 % of the closest any candidate gets). None of J_h,
-        # J_r, J_Γ, J_s rewards progress, so without this a standing candidate would always win.
-        ref = self._stop_planner.plan(inputs, now_ns)
+        f = total_cost(report.costs, self.weights)
+        ref = self._reference.plan(replace(inputs, x_m=start.x_m, y_m=start.y_m, yaw_rad=start.yaw_rad,
+                                           speed_mps=start.speed_mps), now_ns)
         ref_distance = float(np.sum(np.hypot(np.diff(ref.x_m), np.diff(ref.y_m))))
-        covered = np.sum(np.hypot(np.diff(cands.x_m, axis=1), np.diff(cands.y_m, axis=1)), axis=1) + np.hypot(
-            cands.x_m[:, 0], cands.y_m[:, 0])
-        gap = np.abs(covered - ref_distance)
-        f = np.where(gap <= gap.min() + PROGRESS_TOLERANCE * max(ref_distance, 1.0), f, np.inf)
-        # A corridor around the route: the costs may choose a line beside it (around a rough patch), but
-        # a candidate ending more than ``corridor_m`` off the route is out unless nothing else is left.
-        end_off = distance_to_polyline(route_map, np.column_stack([cands.x_m[:, -1], cands.y_m[:, -1]]))
-        inside = end_off <= self.corridor_m
-        if np.any(inside & np.isfinite(f)):
-            f = np.where(inside, f, np.inf)
-        start_gap = np.abs(cands.speed_mps[:, 0] - v_start)  # candidates that start where the vehicle is
-        best_start = float(start_gap[np.isfinite(f)].min()) if np.isfinite(f).any() else 0.0
-        f = np.where(start_gap <= best_start + START_SPEED_TOLERANCE_MPS, f, np.inf)
+        stopping = ref.speed_mps[-1] < STANDING_MPS
+        # Filters, hardest first; each keeps the candidates it prefers unless none of those is left.
+        # 1. Drivable now: the candidate starts at the start state's speed (the clusters already match κ).
+        start_gap = np.abs(cands.at_point("speed_mps", 0) - start.speed_mps)
+        f = _prefer(f, start_gap <= np.min(start_gap[np.isfinite(f)], initial=np.inf) + START_SPEED_TOLERANCE_MPS)
+        # … and among those, a speed step costs CONTINUITY_COST per tolerance: the candidate that continues
+        # the previous plan's primitive exactly wins a tie (without it a candidate restarting the same
+        # primitive at its beginning ties on flat ground, and the vehicle never gets going — measured).
+        f = f + CONTINUITY_COST * start_gap / START_SPEED_TOLERANCE_MPS
+        goal, finish = self._goal_in(start)
+        if self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(cands.length_m.max()):
+            # 2. The goal is within reach of the horizon: the plan must not run past it — no point beyond the
+            # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
+            # With 3 s primitives continued exactly, the stop has to be chosen at a primitive junction up to
+            # 3 s before it brakes; without this line it was chosen too late and overran (measured: 9 m).
+            past = (cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]
+            f = _prefer(f, past.max(axis=1) <= GOAL_TOLERANCE_M)
+        if stopping:
+            # 3. The reference stands at the goal within the horizon: so must the plan, as close to the goal
+            # as any candidate stands (within GOAL_TOLERANCE_M of the closest).
+            f = _prefer(f, cands.at_point("speed_mps", -1) < STANDING_MPS)
+            to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
+            f = _prefer(f, to_goal <= np.min(to_goal[np.isfinite(f)], initial=np.inf) + GOAL_TOLERANCE_M)
+        else:
+            # 3. Progress: cover the reference's distance (within 15 % of the closest any candidate left gets).
+            gap = np.abs(cands.length_m - ref_distance)
+            f = _prefer(f, gap <= np.min(gap[np.isfinite(f)], initial=np.inf)
+                        + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
+        # 4. The corridor around the route for the end point.
+        end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
+        f = _prefer(f, end_off <= self.corridor_m)
         k = int(np.argmin(f))
         if not np.isfinite(f[k]):
             return None
-        self.last = PlanRecord(len(f), k, costs, f, "primitives")
-        c, s = np.cos(inputs.yaw_rad), np.sin(inputs.yaw_rad)
-        xm, ym = cands.x_m[k], cands.y_m[k]  # from the start point (t = 0: the ego) on
-        x = inputs.x_m + c * xm - s * ym
-        y = inputs.y_m + s * xm + c * ym
-        yaw = inputs.yaw_rad + cands.theta_rad[k]
-        v = cands.speed_mps[k]
-        t = cands.t_s[k] - cands.t_s[k][0]
-        self._last_plan = TimedTrajectory(now_ns, t, x, y, yaw, v)
+        mode = ("stop" if stopping else "primitives") + ("" if start.stitched else ", from the measured state")
+        self.last = PlanRecord(len(f), k, report.costs, f, mode, bin_, ref_distance)
+        c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
+        xm, ym, theta, speed, curvature = cands.row(k)  # from the start point (t = 0) on
+        x = start.x_m + c * xm - s * ym
+        y = start.y_m + s * xm + c * ym
+        t = np.arange(len(xm)) * self._dt
+        self._last_plan = TimedTrajectory(now_ns, t, x, y, start.yaw_rad + theta, speed.copy())
+        self._last_curvature = curvature.copy()
+        segs = self.clusters.segments(*bin_)
+        self._last_chain = (segs.primitives[rows[k]].copy(), float(segs.start_offset_s[rows[k]]))
         return self._last_plan
 
-    def _continued_speed(self, inputs: PlannerInputs, now_ns: int) -> float:
-        measured = max(0.0, float(inputs.speed_mps))
+    def _start_state(self, inputs: PlannerInputs, now_ns: int) -> "StartState":
+        """Where the plan starts: the previous plan at this time (stitching), or the measured state.
+
+        Stitching, as production planners do (Apollo's trajectory stitcher): while the vehicle is within
+        STITCH_POSITION_M / STITCH_HEADING_RAD / CONTINUE_TOLERANCE_MPS of the previous plan, the new plan
+        starts at that plan's pose, speed and curvature now. Re-planning from the measured state instead
+        removes the tracker's feedback — each plan starts exactly at the vehicle, so the tracking error
+        is always zero — and a tracked vehicle that under-steers on loose ground is then never corrected
+        (measured on `cross`: commanded κ = 0.1 /m for 4 s, yaw unchanged, off the route). It also
+        restarts every 0.1 s from a standstill primitive (never gets going) and follows every yaw-rate
+        spike of a slipping track into a hard-turning bin (both measured). Farther off, the measured state
+        (κ = ω / v, straight below 1 m/s) restarts the plan."""
+        measured = StartState(inputs.x_m, inputs.y_m, inputs.yaw_rad, max(0.0, float(inputs.speed_mps)),
+                              inputs.yaw_rate_radps / inputs.speed_mps if inputs.speed_mps > 1.0 else 0.0, False, None)
         last = self._last_plan
         if last is None:
             return measured
-        t = (now_ns - last.stamp_ns) / 1e9 + 0.1  # where the plan will be by the time this one is tracked
+        t = (now_ns - last.stamp_ns) / 1e9
         if not 0.0 <= t <= float(last.t_s[-1]):
             return measured
-        planned = float(np.interp(t, last.t_s, last.speed_mps))
-        return planned if abs(planned - measured) <= 1.5 else measured
+        at = lambda a: float(np.interp(t, last.t_s, a))  # noqa: E731
+        planned = StartState(at(last.x_m), at(last.y_m), at(last.yaw_rad), at(last.speed_mps),
+                             at(self._last_curvature), True, self._bin_on_chain(t))
+        dx, dy, dyaw = relative_pose((planned.x_m, planned.y_m, planned.yaw_rad), (measured.x_m, measured.y_m,
+                                                                                  measured.yaw_rad))
+        if (np.hypot(dx, dy) > STITCH_POSITION_M or abs(dyaw) > STITCH_HEADING_RAD
+                or abs(planned.speed_mps - measured.speed_mps) > CONTINUE_TOLERANCE_MPS):
+            return measured
+        return planned
+
+    def _goal_in(self, start: "StartState") -> tuple[np.ndarray, np.ndarray]:
+        """The route's end and its direction of travel there, in the start frame."""
+        c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
+        to_start = lambda v: np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])  # noqa: E731
+        end = self._reference.xy[-1]
+        direction = end - self._reference.xy[-2]
+        return to_start(end - (start.x_m, start.y_m)), to_start(direction / np.linalg.norm(direction))
+
+    def _bin_on_chain(self, t_s: float) -> tuple[int, int] | None:
+        """The start bin of the primitive the last plan's chain is on ``t_s`` after it started (p, then q,
+        then the hold), so the next plan continues that very primitive; None past the chain."""
+        chain, offset = self._last_chain
+        k = int((offset + t_s + 1e-9) // self._primitive_s)
+        if k > 2 or chain[k] < 0:
+            return None
+        return tuple(int(b) for b in self.library.start_bin[chain[k]])
+
+    def _layers_at(self, start: "StartState", inputs: PlannerInputs, stack):
+        """The cost layers in the frame of the plan's start pose, where the candidates start. A map stack
+        is built in the ego frame of the last LiDAR revolution, up to ~0.1 s ago (0.5 m at 5 m/s), and the
+        start may be the stitched pose: where the two differ, M_h and M_r are resampled into the start's
+        frame (planning/costs/layer_warp.py). Layers without an ego pose are taken to be in the measured
+        ego's frame."""
+        if stack is None:
+            return self._flat
+        e = getattr(stack, "ego", None)
+        built = (float(e.position_m[0]), float(e.position_m[1]), float(e.yaw_rad)) if e is not None else (
+            inputs.x_m, inputs.y_m, inputs.yaw_rad)
+        now = (start.x_m, start.y_m, start.yaw_rad)
+        dx, dy, dyaw = relative_pose(built, now)
+        if np.hypot(dx, dy) < SAME_POSE_M and abs(dyaw) < SAME_POSE_RAD:
+            return stack
+        return layers_in_current_frame(stack, built, now)
+
+
+@dataclass(frozen=True)
+class StartState:
+    x_m: float
+    y_m: float
+    yaw_rad: float
+    speed_mps: float
+    curvature_per_m: float
+    stitched: bool  # True: the previous plan's state now; False: the measured state
+    bin: tuple[int, int] | None  # the bin of the primitive the stitched state lies on; None: the nearest
+
+
+def _prefer(f: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """f with the candidates outside ``keep`` ruled out (+inf) — unless that would rule out all that are left."""
+    return np.where(keep, f, np.inf) if np.any(keep & np.isfinite(f)) else f
 
 
 def distance_to_polyline(polyline: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -10,7 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from sim_bridge.demo_runner import run_demo
+from sim_bridge.demo_runner import demo_config, run_demo
+from vehicle.runtime.build import shared_clusters
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import SimConfig
 from sim_bridge.terrain.registry import SCENARIO_NAMES
@@ -23,8 +24,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, default=Path("demo_logs"), help="directory for the MCAP logs (default demo_logs)")
     p.add_argument("--config", type=Path, help="simulator configuration TOML")
     p.add_argument("--max-time", type=float, default=300.0, help="give up after this many simulated seconds")
-    p.add_argument("--planner", choices=["route", "primitives"], default="route",
-                   help="the 10 Hz planner: the route planner (default) or the primitive planner (paper §4.3)")
+    p.add_argument("--planner", choices=["primitives", "route"], default="primitives",
+                   help="the 10 Hz planner: the primitive planner (paper §4.3, default) or the stand-in route planner")
     p.add_argument("--no-progress", action="store_true")
 
 
@@ -36,10 +37,13 @@ def run(args: argparse.Namespace) -> int:
     names = list(SCENARIO_NAMES) if args.all else [args.scenario]
     args.out.mkdir(parents=True, exist_ok=True)
     ok = True
+    clusters = None
     for name in names:
         scenario = load_scenario(name, config.terrain, config.seed, None, None, None, None)
+        if clusters is None and len(names) > 1:  # warm the primitive planner's clusters once for all runs
+            clusters = shared_clusters(demo_config(args.planner), scenario.route_xy_m)
         summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
-                           planner_name=args.planner)
+                           planner_name=args.planner, clusters=clusters)
         print(summary.line() + f"; log {', '.join(summary.log_files)}")
         ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
     return 0 if ok else 1

@@ -33,9 +33,9 @@ from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.pointcloud.inprocess_source import InProcessPointCloudSource
 from vehicle.pointcloud.source import PointCloudFrame
 from vehicle.recording import foxglove_messages as fm
-from vehicle.runtime.build import build_controller
+from vehicle.runtime.build import build_controller, build_planner
 from vehicle.runtime.perception_planner import PerceptionPlanner
-from vehicle.runtime.runtime_config import RouteConfig, RuntimeConfig, SafetyConfig
+from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig, SafetyConfig
 
 GRAVITY_MPS2 = 9.81
 
@@ -56,6 +56,9 @@ class DemoSummary:
     engaged_fraction: float = 0.0
     rx_rejections: int = 0
     log_files: list = field(default_factory=list)
+    plan_ms_p50: float = 0.0  # the planner's step (maps excluded), this machine, in the lockstep loop
+    plan_ms_p99: float = 0.0
+    map_ms_p50: float = 0.0
 
     @property
     def stopped_by_safety(self) -> bool:
@@ -67,31 +70,31 @@ class DemoSummary:
         return (f"{self.scenario} ({self.planner}): {goal}, {self.distance_m:.0f} m, mean deviation "
                 f"{self.mean_route_deviation_m:.2f} m, max roll {self.max_roll_deg:.1f}°, max pitch "
                 f"{self.max_pitch_deg:.1f}°, RMS vertical accel {self.rms_vertical_accel_mps2:.2f} m/s², "
-                f"{len(stops)} safety stops, {self.rx_rejections} CAN rejections "
+                f"{len(stops)} safety stops, {self.rx_rejections} CAN rejections, plan {self.plan_ms_p50:.1f}/"
+                f"{self.plan_ms_p99:.1f} ms p50/p99, maps {self.map_ms_p50:.1f} ms "
                 f"({self.simulated_s:.0f} s simulated in {self.wall_s:.0f} s)")
 
 
+def demo_config(planner_name: str = "primitives") -> RuntimeConfig:
+    """The runtime configuration of the demo: defaults, engaged once ready, the named planner."""
+    if planner_name not in ("primitives", "route"):
+        raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
+    return RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True),
+                         planner=PlannerConfig(kind=planner_name))
+
+
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
-             planner_name: str = "route") -> DemoSummary:
+             planner_name: str = "primitives", clusters=None) -> DemoSummary:
+    """``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
+    ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s)."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
-    config = RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True))
+    config = demo_config(planner_name)
     log = RuntimeLog(out_dir, prefix=f"demo_{scenario.name}", fsync=False)
     source = InProcessPointCloudSource()
     started = time.perf_counter()
     with SimulatedVehicle(scenario, sim_config, db, lidar_config=sim_config.lidar, lidar_sweep=True) as vehicle:
-        if planner_name == "primitives":
-            from planning.primitive_planner import PrimitivePlanner
-            from planning.primitives.library import PrimitiveLibrary, default_library_path
-
-            inner = PrimitivePlanner(PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked"),
-                                     scenario.route_xy_m)
-        elif planner_name == "route":
-            from planning.route_trajectory_planner import RouteTrajectoryPlanner
-
-            inner = RouteTrajectoryPlanner(scenario.route_xy_m)
-        else:
-            raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
+        inner = build_planner(config, scenario.route_xy_m, clusters=clusters)
         planner = PerceptionPlanner(inner, source, MapBuilder(config.maps, lidar_mount(config.vehicle.geometry)),
                                     scenario.route_xy_m, log)
         controller = build_controller(config, db, scenario.route_xy_m, frame, log=log, planner=planner,
@@ -146,4 +149,9 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         max_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
         rms_vertical_accel_mps2=float(np.sqrt(np.mean(np.square(vz_acc)))) if vz_acc else 0.0,
         safety_events=events, engaged_fraction=controller.stats.states["ENGAGED"] / max(1, controller.stats.cycles), rx_rejections=rejections,
-        log_files=[str(f) for f in log.files])
+        log_files=[str(f) for f in log.files], plan_ms_p50=_percentile(planner.plan_ms, 50),
+        plan_ms_p99=_percentile(planner.plan_ms, 99), map_ms_p50=_percentile(planner.map_ms, 50))
+
+
+def _percentile(values, q: float) -> float:
+    return float(np.percentile(np.asarray(values), q)) if len(values) else 0.0

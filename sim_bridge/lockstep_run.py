@@ -12,7 +12,7 @@ from sim_bridge.simulated_vehicle import SimulatedVehicle
 from sim_bridge.terrain.registry import make_scenario
 from vehicle.geo.local_utm import LocalUtmFrame
 from vehicle.runtime.build import build_controller
-from vehicle.runtime.runtime_config import RouteConfig, RuntimeConfig, SafetyConfig
+from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig, SafetyConfig
 
 EXTENT_M = 100.0
 
@@ -24,7 +24,10 @@ class Run:
         self.db = load_database()
         self.scenario = make_scenario(scenario, extent_m=EXTENT_M)
         self.sim_config = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), gnss=gnss)
-        self.config = RuntimeConfig(route=RouteConfig(file="unused.gpx"), safety=SafetyConfig(engage_when_ready=True))
+        # The route planner unless one is given: these runs test the runtime (stops, timeouts, faults), and
+        # its plans are the same every run without the 5 s warm-up of the primitive planner's clusters.
+        self.config = RuntimeConfig(route=RouteConfig(file="unused.gpx"), safety=SafetyConfig(engage_when_ready=True),
+                                    planner=PlannerConfig(kind="route"))
         frame = LocalUtmFrame(self.scenario.origin_lat_deg, self.scenario.origin_lon_deg)  # = the sim's frame
         self.vehicle = SimulatedVehicle(self.scenario, self.sim_config, self.db)
         self.controller = build_controller(self.config, self.db, self.scenario.route_xy_m, frame, planner=planner,

@@ -98,7 +98,20 @@ class BehaviourClusters:
     def for_state(self, speed_mps: float, curvature_per_m: float, start_pose=(0.0, 0.0, 0.0)) -> Candidates:
         """Γ(S_i) for the ego's actual (v, κ): the nearest bin's segments, filtered by start state
         (``start_tolerance_bins``), at most ``max_candidates``, placed at ``start_pose`` (x, y, θ)."""
-        bin_ = nearest_bin(self._speed_bins, self._curvature_bins, speed_mps, curvature_per_m)
+        bin_, rows = self.rows_for_state(speed_mps, curvature_per_m)
+        return self._place(self.segments(*bin_), rows, bin_, start_pose)
+
+    def rows_for_state(self, speed_mps: float, curvature_per_m: float, bin_: tuple[int, int] | None = None
+                       ) -> tuple[tuple[int, int], np.ndarray]:
+        """The nearest bin (or ``bin_``) and the rows of its ``segments(...)`` that ``for_state`` returns, in
+        its order — for callers that keep per-bin data (planning/costs/prepared_candidates.py) and pick rows.
+        ``bin_``: the bin whose primitive the state lies on (a plan continuing mid-primitive: at 0.5 m/s an
+        accelerating primitive of bin 0 and a braking one of bin 1 pass the same speed)."""
+        if bin_ is None:
+            bin_ = nearest_bin(self._speed_bins, self._curvature_bins, speed_mps, curvature_per_m)
+        elif not (np.isfinite(speed_mps) and np.isfinite(curvature_per_m)):
+            raise ClusterInputError(f"start state must be finite, got v = {speed_mps} m/s, κ = {curvature_per_m} /m")
+        bin_ = (int(bin_[0]), int(bin_[1]))
         segs = self.segments(*bin_)
         keep = np.ones(len(segs.states), dtype=bool)
         tol = self.config.start_tolerance_bins
@@ -106,12 +119,18 @@ class BehaviourClusters:
             keep = (np.abs(segs.states[:, 0, 3] - speed_mps) <= tol * _spacing(self._speed_bins)) & \
                    (np.abs(segs.states[:, 0, 4] - curvature_per_m) <= tol * _spacing(self._curvature_bins))
             keep |= segs.start_offset_s == 0.0
-        return self._output(segs, np.flatnonzero(keep), bin_, start_pose)
+        return bin_, self._chosen(segs, np.flatnonzero(keep))
 
     def for_bin(self, speed_idx: int, curvature_idx: int, start_pose=(0.0, 0.0, 0.0)) -> Candidates:
         """Γ(S_i) of a bin (no start-state filter), at most ``max_candidates``, placed at ``start_pose``."""
         segs = self.segments(speed_idx, curvature_idx)
-        return self._output(segs, np.arange(len(segs.states)), (int(speed_idx), int(curvature_idx)), start_pose)
+        return self._place(segs, self._chosen(segs, np.arange(len(segs.states))), (int(speed_idx), int(curvature_idx)),
+                           start_pose)
+
+    def all_segments(self, speed_idx: int, curvature_idx: int) -> Candidates:
+        """Every segment of the bin (no filter, no cap) at the origin pose, row k = ``segments(...)`` row k."""
+        segs = self.segments(speed_idx, curvature_idx)
+        return self._place(segs, np.arange(len(segs.states)), (int(speed_idx), int(curvature_idx)), (0.0, 0.0, 0.0))
 
     def segments(self, speed_idx: int, curvature_idx: int) -> BinSegments:
         key = (int(speed_idx), int(curvature_idx))
@@ -172,17 +191,20 @@ class BehaviourClusters:
         return BinSegments(states[order], np.asarray(prims, dtype=np.intp)[order], np.asarray(offsets)[order],
                            order, len(states), no_continuation)
 
-    def _output(self, segs: BinSegments, allowed: np.ndarray, bin_: tuple[int, int], start_pose) -> Candidates:
+    def _chosen(self, segs: BinSegments, allowed: np.ndarray) -> np.ndarray:
+        """At most ``max_candidates`` of the allowed rows (``allowed`` is in selection order), in generation order."""
+        chosen = allowed[: self.config.max_candidates]
+        return chosen[np.argsort(segs.generation_index[chosen], kind="stable")]
+
+    def _place(self, segs: BinSegments, rows: np.ndarray, bin_: tuple[int, int], start_pose) -> Candidates:
         pose = np.asarray(start_pose, dtype=np.float64)
         if pose.shape != (3,) or not np.all(np.isfinite(pose)):
             raise ClusterInputError(f"start pose must be 3 finite numbers (x, y, θ), got {start_pose}")
-        chosen = allowed[: self.config.max_candidates]  # ``allowed`` is in selection order
-        chosen = chosen[np.argsort(segs.generation_index[chosen], kind="stable")]
         first = 0 if self.config.include_start_point else 1
-        s = place_at(segs.states[chosen, first:], pose)
+        s = place_at(segs.states[rows, first:], pose)
         t = np.broadcast_to(np.arange(first, self._h + 1) * self.config.dt_s, s.shape[:2]).copy()
-        return Candidates(s[..., 0], s[..., 1], s[..., 2], s[..., 3], s[..., 4], t, segs.primitives[chosen],
-                          segs.start_offset_s[chosen], bin_)
+        return Candidates(s[..., 0], s[..., 1], s[..., 2], s[..., 3], s[..., 4], t, segs.primitives[rows],
+                          segs.start_offset_s[rows], bin_)
 
 
 def _join(first: np.ndarray, second: np.ndarray) -> np.ndarray:

@@ -8,6 +8,11 @@ Candidates: any object with ``x_m, y_m, theta_rad, speed_mps, curvature_per_m`` 
 (m, H ≥ 2), in the map frame (planning/clusters Candidates is one). Layers: a perception MapStack or a
 CostLayers (anything with ``geometry``, ``elevation_m``, ``roughness_m2``).
 
+Per call, everything that depends on the candidates' geometry alone is computed first
+(prepared_candidates.py); a caller whose candidates repeat (the planner: a bin's segments are the same
+arrays in the map frame every step) passes PreparedCandidates and a prepared route lookup
+(route_window.py) and pays only for the layer samples and the route query.
+
 Errors: a structural problem (shapes, a non-finite map layer, a bad route) raises CostInputError
 before anything is computed. A candidate with a non-finite value is *rejected*: its row is +inf in
 the normalised matrix (never selected, probability 0 under softmax(−f)) and counted in the report.
@@ -23,16 +28,14 @@ import numpy as np
 from perception.grid_geometry import GridGeometry
 from planning.costs.cost_config import CostConfig
 from planning.costs.cost_errors import CostInputError
-from planning.costs.deviation_cost import deviation_cost
-from planning.costs.height_cost import height_cost
-from planning.costs.map_sampling import BilinearSampler
+from planning.costs.deviation_cost import deviation_cost_at
+from planning.costs.height_cost import height_cost_from_chords
 from planning.costs.normalisation import normalise
+from planning.costs.prepared_candidates import PreparedCandidates
 from planning.costs.roughness_cost import roughness_cost
 from planning.costs.route_lookup import RouteLookup
-from planning.costs.smoothness_cost import smoothness_cost, step_lengths
 
 COST_NAMES = ("height", "roughness", "deviation", "smoothness")
-CANDIDATE_FIELDS = ("x_m", "y_m", "theta_rad", "speed_mps", "curvature_per_m")
 
 
 @dataclass(frozen=True)
@@ -57,30 +60,36 @@ class CostReport:
         return int(np.count_nonzero(~self.valid))
 
 
-def evaluate_costs(candidates, layers, route_map_xy: np.ndarray, config: CostConfig = CostConfig()) -> CostReport:
-    arrays = _candidate_arrays(candidates)
-    x, y, theta, _, kappa = arrays
-    m, _ = x.shape
+def evaluate_costs(candidates, layers, route, config: CostConfig = CostConfig()) -> CostReport:
+    """``candidates``: raw candidate arrays or a PreparedCandidates for the layers' grid; ``route``: the
+    route polyline (M × 2) in the map frame, or a prepared lookup with ``query`` (route_window.py)."""
     geometry = layers.geometry
     elevation, roughness = _layer(layers, "elevation_m"), _layer(layers, "roughness_m2")
-    d = config.deviation
-    margin = d.lookup_margin_m
-    route = RouteLookup.build(route_map_xy, (geometry.x_min_m - margin, geometry.y_min_m - margin,
-                                             geometry.x_max_m + margin, geometry.y_max_m + margin),
-                              d.lookup_cell_m, d.refine_segments, d.route_step_m)
-    valid = np.ones(m, dtype=bool)
-    for a in arrays:
-        valid &= np.isfinite(a).all(axis=1)
-    raw = np.full((m, 4), np.nan)
-    outside = np.zeros(m, dtype=np.int64)
-    if valid.all():
-        _fill(raw, outside, x, y, theta, kappa, geometry, elevation, roughness, route, config)
-    elif valid.any():
-        part_raw, part_out = np.full((int(valid.sum()), 4), np.nan), np.zeros(int(valid.sum()), dtype=np.int64)
-        _fill(part_raw, part_out, x[valid], y[valid], theta[valid], kappa[valid], geometry, elevation, roughness,
-              route, config)
-        raw[valid], outside[valid] = part_raw, part_out
-    return CostReport(raw, normalise(raw, valid, config.normalisation), valid, outside, route.fallback)
+    if isinstance(candidates, PreparedCandidates):
+        prepared = candidates
+        if prepared.geometry != geometry or prepared.deviation_points != config.deviation.points:
+            raise CostInputError(f"candidates were prepared for grid {prepared.geometry} and N_p = "
+                                 f"{prepared.deviation_points}, the layers are on {geometry} with N_p = "
+                                 f"{config.deviation.points}")
+    else:
+        prepared = PreparedCandidates.build(candidates, geometry, config)
+    return evaluate_prepared(prepared, elevation, roughness, _route_lookup(route, geometry, config), config)
+
+
+def evaluate_prepared(prepared: PreparedCandidates, elevation_m: np.ndarray, roughness_m2: np.ndarray, route,
+                      config: CostConfig = CostConfig()) -> CostReport:
+    """The costs of prepared candidates on two checked layers and a route lookup: per step only the layer
+    samples (J_h, J_r) and the route query (J_Γ) are computed; J_s and the geometry come prepared."""
+    sampler = prepared.sampler
+    raw = np.empty((len(prepared), 4))
+    raw[:, 0] = height_cost_from_chords(sampler.sample(elevation_m), prepared.chord_m, config.height)
+    raw[:, 1] = roughness_cost(sampler.sample(roughness_m2))
+    raw[:, 2] = deviation_cost_at(*prepared.equidistant_xy_theta, route, config.deviation)
+    raw[:, 3] = prepared.smoothness_raw
+    valid = prepared.valid
+    raw[~valid] = np.nan
+    outside = np.where(valid, sampler.outside.sum(axis=1), 0)
+    return CostReport(raw, normalise(raw, valid, config.normalisation), valid, outside, bool(route.fallback))
 
 
 def cost_matrix(candidates, layers, route_map_xy: np.ndarray, config: CostConfig = CostConfig()) -> np.ndarray:
@@ -100,29 +109,14 @@ def total_cost(costs: np.ndarray, weights) -> np.ndarray:
     return np.where(finite, np.where(finite[:, None], c, 0.0) @ (w / w.sum()), np.inf)
 
 
-def _fill(raw, outside, x, y, theta, kappa, geometry, elevation, roughness, route, config) -> None:
-    sampler = BilinearSampler(geometry, x, y)
-    steps = step_lengths(x, y)
-    raw[:, 0] = height_cost(sampler.sample(elevation), x, y, config.height)
-    raw[:, 1] = roughness_cost(sampler.sample(roughness))
-    raw[:, 2] = deviation_cost(x, y, theta, route, config.deviation, steps)
-    raw[:, 3] = smoothness_cost(kappa, x, y, steps)
-    outside[:] = sampler.outside.sum(axis=1)
-
-
-def _candidate_arrays(candidates) -> tuple[np.ndarray, ...]:
-    arrays = []
-    for name in CANDIDATE_FIELDS:
-        if not hasattr(candidates, name):
-            raise CostInputError(f"candidates have no {name!r}; need {', '.join(CANDIDATE_FIELDS)}")
-        arrays.append(np.asarray(getattr(candidates, name), dtype=np.float64))
-    shape = arrays[0].shape
-    if len(shape) != 2 or shape[1] < 2:
-        raise CostInputError(f"candidate x_m must be (m, H ≥ 2), got {shape}")
-    for name, a in zip(CANDIDATE_FIELDS, arrays):
-        if a.shape != shape:
-            raise CostInputError(f"candidate {name} has shape {a.shape}, x_m has {shape}")
-    return tuple(arrays)
+def _route_lookup(route, geometry: GridGeometry, config: CostConfig):
+    if hasattr(route, "query"):
+        return route
+    d = config.deviation
+    margin = d.lookup_margin_m
+    return RouteLookup.build(route, (geometry.x_min_m - margin, geometry.y_min_m - margin,
+                                     geometry.x_max_m + margin, geometry.y_max_m + margin),
+                             d.lookup_cell_m, d.refine_segments, d.route_step_m)
 
 
 def _layer(layers, name: str) -> np.ndarray:

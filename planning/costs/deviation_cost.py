@@ -39,8 +39,14 @@ def deviation_cost(x_m: np.ndarray, y_m: np.ndarray, theta_rad: np.ndarray, rout
     x, y, th = (np.asarray(a, dtype=np.float64) for a in (x_m, y_m, theta_rad))
     if x.ndim != 2 or x.shape[1] < 2:
         raise ValueError(f"deviation cost needs (m, H ≥ 2) arrays, got {x.shape}")
-    n_p = config.points
-    ex, ey, eth = equidistant_points(x, y, th, n_p, steps_m)
+    return deviation_cost_at(*equidistant_points(x, y, th, config.points, steps_m), route, config)
+
+
+def deviation_cost_at(ex: np.ndarray, ey: np.ndarray, eth: np.ndarray, route,
+                      config: DeviationCostConfig = DeviationCostConfig()) -> np.ndarray:
+    """J_Γ (eqs. 12–13) from the N_p + 1 equidistant points (each (m, N_p + 1)); ``route``: anything with
+    ``query(x, y) -> (distance_m, route_heading_rad)`` in the points' frame (RouteLookup, MapFrameRoute)."""
+    n_p = ex.shape[1] - 1
     distance_m, route_heading = route.query(ex, ey)
     j = config.distance_weight * distance_m + config.heading_weight * wrap_abs(eth - route_heading)
     return j @ gaussian_weights(n_p) / (n_p + 1)

@@ -24,17 +24,30 @@ def point_slopes(height_m: np.ndarray, x_m: np.ndarray, y_m: np.ndarray,
     h, x, y = (np.asarray(a, dtype=np.float64) for a in (height_m, x_m, y_m))
     if h.ndim != 2 or h.shape[1] < 2:
         raise ValueError(f"height cost needs (m, H ≥ 2) arrays, got {h.shape}")
+    return slopes_over_chords(h, chord_lengths(x, y), config)
+
+
+def chord_lengths(x_m: np.ndarray, y_m: np.ndarray) -> np.ndarray:
+    """|G_{k+1} − G_{k−1}| of eq. 9 at every point, (m, H): one-sided at the ends (geometry only, so a
+    fixed candidate set computes it once: planning/costs/prepared_candidates.py)."""
+    chord = np.empty_like(x_m)
+    chord[:, 1:-1] = _norm(x_m[:, 2:] - x_m[:, :-2], y_m[:, 2:] - y_m[:, :-2])
+    chord[:, 0] = _norm(x_m[:, 1] - x_m[:, 0], y_m[:, 1] - y_m[:, 0])
+    chord[:, -1] = _norm(x_m[:, -1] - x_m[:, -2], y_m[:, -1] - y_m[:, -2])
+    return chord
+
+
+def slopes_over_chords(height_m: np.ndarray, chord_m: np.ndarray,
+                       config: HeightCostConfig = HeightCostConfig()) -> np.ndarray:
+    """|C_h^k| (eq. 9) from sampled heights (m, H) and the chords of ``chord_lengths``; 0 where the
+    vehicle stands (chord < min_chord_m)."""
+    h = height_m
     dh = np.empty_like(h)
-    chord = np.empty_like(h)
     dh[:, 1:-1] = h[:, 2:] - h[:, :-2]
-    chord[:, 1:-1] = _norm(x[:, 2:] - x[:, :-2], y[:, 2:] - y[:, :-2])
     dh[:, 0], dh[:, -1] = h[:, 1] - h[:, 0], h[:, -1] - h[:, -2]
-    chord[:, 0] = _norm(x[:, 1] - x[:, 0], y[:, 1] - y[:, 0])
-    chord[:, -1] = _norm(x[:, -1] - x[:, -2], y[:, -1] - y[:, -2])
-    moving = chord >= config.min_chord_m
     np.abs(dh, out=dh)
-    dh /= np.maximum(chord, config.min_chord_m)
-    dh *= moving
+    dh /= np.maximum(chord_m, config.min_chord_m)
+    dh *= chord_m >= config.min_chord_m
     return dh
 
 
@@ -46,3 +59,9 @@ def height_cost(height_m: np.ndarray, x_m: np.ndarray, y_m: np.ndarray,
                 config: HeightCostConfig = HeightCostConfig()) -> np.ndarray:
     """J_h of each candidate, (m,): the mean |slope| along it (dimensionless, rise over run)."""
     return point_slopes(height_m, x_m, y_m, config).mean(axis=1)
+
+
+def height_cost_from_chords(height_m: np.ndarray, chord_m: np.ndarray,
+                            config: HeightCostConfig = HeightCostConfig()) -> np.ndarray:
+    """J_h (eq. 10) from sampled heights and precomputed chords, (m,)."""
+    return slopes_over_chords(height_m, chord_m, config).mean(axis=1)

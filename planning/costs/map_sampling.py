@@ -61,6 +61,18 @@ class BilinearSampler:
         self._fu, self._fv = u.ravel(), v.ravel()
         self._nx = nx
 
+    def take_rows(self, rows: np.ndarray) -> "BilinearSampler":
+        """The sampler of some rows of a 2-D (m, H) point set, without recomputing indices or weights."""
+        if len(self.shape) != 2:
+            raise ValueError(f"take_rows needs a sampler of (m, H) points, this one has shape {self.shape}")
+        rows = np.asarray(rows, dtype=np.intp)
+        out = object.__new__(BilinearSampler)
+        out.geometry, out._nx = self.geometry, self._nx
+        out.shape = (len(rows), self.shape[1])
+        out.outside = self.outside[rows]
+        out._base, out._fu, out._fv = (a.reshape(self.shape)[rows].ravel() for a in (self._base, self._fu, self._fv))
+        return out
+
     @property
     def outside_count(self) -> int:
         return int(np.count_nonzero(self.outside))

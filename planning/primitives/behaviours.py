@@ -17,7 +17,14 @@ turn_left_sharp    same                         two bins to the left
 turn_right_sharp   same                         two bins to the right
 shift_left         same                         same; end pose = keep arc's end moved lateral_shift_m
 shift_right        same                         to the left / right along its normal, same heading
+accelerate_strong  two bins up                  same
+decelerate_strong  two bins down                same
 =================  ===========================  =================================================
+
+With 1 m/s bins and 3 s primitives, "accelerate" alone gains 1 m/s per 3 s (0.33 m/s²): a plan that
+continues its primitives exactly (planning/primitive_planner.py stitches) would take 15 s to reach 5 m/s.
+The two-bin behaviours (0.67 m/s² mean) let it use the tracked vehicle's 0.8 m/s² acceleration and brake
+as the route's speed profile asks.
 
 At 0 m/s a turn only changes the curvature state (the vehicle does not move: the path has zero length).
 """
@@ -51,6 +58,8 @@ BEHAVIOURS: dict[str, BehaviourSpec] = {
         BehaviourSpec("turn_right_sharp", 0, -2),
         BehaviourSpec("shift_left", 0, 0, +1),
         BehaviourSpec("shift_right", 0, 0, -1),
+        BehaviourSpec("accelerate_strong", +2, 0),
+        BehaviourSpec("decelerate_strong", -2, 0),
     )
 }
 

@@ -22,13 +22,9 @@ VEHICLE_NAMES: tuple[str, ...] = ("tracked", "wheeled")
 BehaviourName = Literal[
     "keep", "accelerate", "decelerate", "stop",
     "turn_left", "turn_right", "turn_left_sharp", "turn_right_sharp",
-    "shift_left", "shift_right",
+    "shift_left", "shift_right", "accelerate_strong", "decelerate_strong",
 ]
-ALL_BEHAVIOURS: tuple[str, ...] = (
-    "keep", "accelerate", "decelerate", "stop",
-    "turn_left", "turn_right", "turn_left_sharp", "turn_right_sharp",
-    "shift_left", "shift_right",
-)
+ALL_BEHAVIOURS: tuple[str, ...] = tuple(BehaviourName.__args__)
 
 
 class _ControlRateWeighted(StrictModel):

@@ -2,7 +2,14 @@
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import numpy as np
+import pytest
+
+from perception.ego_state import EgoState
+from perception.grid_geometry import GridGeometry
+from perception.map_config import GridConfig
 
 from planning.primitive_planner import PAPER_WEIGHTS, PrimitivePlanner
 from planning.primitives.library import PrimitiveLibrary, default_library_path
@@ -12,29 +19,100 @@ from vehicle.config.vehicle_config import VehicleLimits
 ROUTE = np.array([[0.0, 0.0], [300.0, 0.0]])
 
 
-def _planner(route=ROUTE) -> PrimitivePlanner:
+@pytest.fixture(scope="module")
+def shared():
     lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
-    return PrimitivePlanner(lib, route, weights=PAPER_WEIGHTS["base"])
+    planner = PrimitivePlanner(lib, ROUTE, weights=PAPER_WEIGHTS["base"])
+    return lib, planner.clusters
 
 
-def test_replanning_from_standstill_accelerates_along_the_route():
+def _planner(shared, route=ROUTE) -> PrimitivePlanner:
+    lib, clusters = shared
+    return PrimitivePlanner(lib, route, weights=PAPER_WEIGHTS["base"], clusters=clusters)
+
+
+def _drive(planner, x, y, yaw, v, steps, stop_within_m=None):
+    """Ideal tracking: each plan is followed exactly for 0.1 s, then the next one starts there."""
+    for k in range(steps):
+        plan = planner.plan(PlannerInputs(x, y, yaw, v), k * 100_000_000)
+        assert plan is not None and plan.problem(VehicleLimits()) is None
+        assert plan.t_s[0] == 0.0 and abs(plan.x_m[0] - x) < 1e-6 and abs(plan.y_m[0] - y) < 1e-6  # at the ego
+        x, y, yaw, v = (float(np.interp(0.1, plan.t_s, a)) for a in (plan.x_m, plan.y_m, plan.yaw_rad, plan.speed_mps))
+        yield k, x, y, yaw, v
+
+
+def test_replanning_from_standstill_accelerates_along_the_route(shared):
     # Re-plan every 0.1 s from where the last plan put the vehicle 0.1 s later (ideal tracking):
     # the speed must build up (continuity), not restart from a standstill primitive each time.
-    p = _planner()
-    x, v, speeds = 5.0, 0.0, []
-    for k in range(40):  # 4 s
-        plan = p.plan(PlannerInputs(x, 0.0, 0.0, v), k * 100_000_000)
-        assert plan is not None and plan.problem(VehicleLimits()) is None
-        assert plan.t_s[0] == 0.0 and abs(plan.x_m[0] - x) < 1e-9 and abs(plan.y_m[0]) < 1e-9  # starts at the ego
-        v = float(np.interp(0.1, plan.t_s, plan.speed_mps))
-        x = float(np.interp(0.1, plan.t_s, plan.x_m))
-        speeds.append(v)
+    p = _planner(shared)
+    speeds = [v for _, _, _, _, v in _drive(p, 5.0, 0.0, 0.0, 0.0, 40)]  # 4 s
     assert np.all(np.diff(speeds) >= -1e-9)  # never slows down on a straight, flat, empty route
     # The jerk-limited library reaches 1 m/s bins one per ~1.3 s: after 4 s well above 2 m/s.
     assert speeds[-1] >= 2.0 and p.last.mode == "primitives"
 
 
-def test_the_stop_at_the_goal_is_the_route_planners():
-    p = _planner(np.array([[0.0, 0.0], [20.0, 0.0]]))
-    plan = p.plan(PlannerInputs(17.0, 0.0, 0.0, 1.0), 0)  # 3 m from the end, within v²/2a + 5 m = 5.6 m
-    assert p.last.mode.startswith("stop at the goal") and plan.speed_mps[-1] == 0.0
+def test_stops_on_the_goal_from_beside_the_route_with_primitives(shared):
+    # 2.5 m left of an 80 m route, standing: it drives, converges (a lateral shift once cruising) and stops
+    # on the goal — the stop is the library's decelerate/stop chain from wherever the vehicle is (the route
+    # planner's stop started on the route, which a tracker refuses from > 5 m off it), chosen early enough
+    # not to pass the finish line through the goal.
+    goal = np.array([80.0, 0.0])
+    p = _planner(shared, np.array([[0.0, 0.0], goal]))
+    modes, track = set(), []
+    for k, x, y, yaw, v in _drive(p, 0.0, 2.5, 0.0, 0.0, 500):
+        modes.add(p.last.mode.split(",")[0])  # the first plan is ", from the measured state"
+        track.append((k, x, y, v))
+        if v < 1e-3 and k > 10:
+            break
+    k, x, y, v = track[-1]
+    assert modes == {"primitives", "stop"}
+    assert np.hypot(x - goal[0], y - goal[1]) < 2.0 and v < 1e-3  # the demo's goal radius: 2 m
+    assert x <= goal[0] + 0.5  # never past the finish line by more than GOAL_TOLERANCE_M
+    assert max(abs(y) for _, x_, y, _ in track if x_ > 50.0) < 1.0  # on the route for the last 30 m
+    assert k < 400  # 80 m at up to 5 m/s and a 0.8 m/s² stop: well under 40 s
+
+
+def _patch_stack(ego_x: float, patch_world_x: float):
+    """Layers with a rough, raised patch 4 m long across y ∈ [−2, 2] at world x ∈ [patch_x, patch_x + 4),
+    built at the ego (ego_x, 0), heading +x."""
+    g = GridGeometry.from_config(GridConfig())
+    x, y = g.centres_xy
+    patch = (x + ego_x >= patch_world_x) & (x + ego_x < patch_world_x + 4.0) & (np.abs(y) < 2.0)
+    ego = EgoState(np.array([ego_x, 0.0, 0.0]), 0.0, 0.0, 0.0, np.array([4.0, 0.0]))
+    return SimpleNamespace(geometry=g, elevation_m=0.3 * patch, roughness_m2=0.02 * patch, ego=ego)
+
+
+def test_a_map_stack_from_an_earlier_pose_is_read_in_its_own_frame(shared):
+    # The same world (patch at x = 20 m) mapped from x = 0 (a revolution ago) and from x = 5 (now, the ego):
+    # the costs of the candidates starting at x = 5 must be the same from both (5 m = 10 whole cells, so the
+    # bilinear samples agree to rounding); read without the shift, the old stack's patch would sit 5 m late.
+    now = PlannerInputs(5.0, 0.0, 0.0, 4.0)
+    costs = []
+    for stack_x in (0.0, 5.0):
+        p = _planner(shared)
+        assert p.plan(now, 0, stack=_patch_stack(stack_x, 20.0)) is not None
+        costs.append(p.last.costs)
+    np.testing.assert_allclose(costs[0], costs[1], rtol=1e-9, atol=1e-12)
+    assert np.max(costs[1][:, 1]) > 0.5  # some candidates cross the patch: J_r = 0.02 m² × share / 0.01 m²
+    p = _planner(shared)
+    stale = _patch_stack(0.0, 20.0)
+    stale.ego = now_pose = EgoState(np.array([5.0, 0.0, 0.0]), 0.0, 0.0, 0.0, np.zeros(2))  # mislabelled: read as now
+    assert now_pose is stale.ego and p.plan(now, 0, stack=stale) is not None
+    assert not np.allclose(p.last.costs[:, 1], costs[1][:, 1])  # the patch 5 m off: other roughness costs
+
+
+def test_plans_stitch_to_the_previous_plan_and_restart_from_the_vehicle_when_far_off(shared):
+    p = _planner(shared)
+    first = p.plan(PlannerInputs(5.0, 0.0, 0.0, 3.0), 0)
+    assert p.last.mode.endswith("from the measured state")
+    # 0.1 s later the vehicle is 0.4 m right of where the plan put it: the next plan starts on the
+    # previous one (its pose at t = 0.1 s), so the tracker sees the 0.4 m error and corrects it
+    x1, y1 = float(np.interp(0.1, first.t_s, first.x_m)), float(np.interp(0.1, first.t_s, first.y_m))
+    second = p.plan(PlannerInputs(x1, y1 - 0.4, 0.0, 3.0), 100_000_000)
+    assert p.last.mode == "primitives"
+    assert abs(second.x_m[0] - x1) < 1e-9 and abs(second.y_m[0] - y1) < 1e-9
+    # 1.5 m off (> STITCH_POSITION_M = 1 m): the plan restarts at the vehicle
+    x2, y2 = float(np.interp(0.1, second.t_s, second.x_m)), float(np.interp(0.1, second.t_s, second.y_m))
+    third = p.plan(PlannerInputs(x2, y2 - 1.5, 0.0, 3.0), 200_000_000)
+    assert p.last.mode.endswith("from the measured state")
+    assert abs(third.x_m[0] - x2) < 1e-9 and abs(third.y_m[0] - (y2 - 1.5)) < 1e-9

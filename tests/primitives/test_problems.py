@@ -18,8 +18,8 @@ def tracked():
 
 def test_count_and_index_order():
     problems = enumerate_problems(CFG, make_model("wheeled", CFG))
-    assert len(problems) == 9 * 5 * 10  # speed × curvature × behaviour
-    p = problems[(3 * 5 + 2) * 10 + 1]  # p = (speed · 5 + curvature) · 10 + behaviour
+    assert len(problems) == 9 * 5 * 12  # speed × curvature × behaviour
+    p = problems[(3 * 5 + 2) * 12 + 1]  # p = (speed · 5 + curvature) · 12 + behaviour
     assert (p.speed_idx, p.curvature_idx, p.behaviour_idx) == (3, 2, 1)
     assert p.name == "accelerate@v=3.00m/s,k=+0.00/m" and (p.end_speed_idx, p.end_curvature_idx) == (4, 2)
 

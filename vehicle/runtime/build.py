@@ -25,13 +25,42 @@ def route_planner(config: RuntimeConfig, route_xy_m) -> RouteTrajectoryPlanner:
         brake_decel_mps2=min(p.brake_decel_mps2, limits.max_accel_mps2)))
 
 
+def build_planner(config: RuntimeConfig, route_xy_m, clusters=None):
+    """The 10 Hz planner of ``[planner]``. A primitive library that is missing, unreadable, for another
+    vehicle or for a wheeled vehicle raises here (LibraryError / ValueError naming the file and key),
+    before anything is sent. ``clusters``: warmed-up behaviour clusters to share (demo --all)."""
+    p = config.planner
+    if p.kind == "route":
+        return route_planner(config, route_xy_m)
+    if p.vehicle != "tracked":
+        raise ValueError(f"[planner] vehicle = {p.vehicle!r}: this runtime commands track speeds; a {p.vehicle} "
+                         f"library's primitives cannot be driven by it (use vehicle = 'tracked')")
+    if sum(p.weights) <= 0 or min(p.weights) < 0:
+        raise ValueError(f"[planner] weights {p.weights}: need 4 values ≥ 0 with a positive sum")
+    from planning.primitive_planner import PrimitivePlanner
+    from planning.primitives.library import PrimitiveLibrary, default_library_path
+
+    library = clusters.library if clusters is not None else PrimitiveLibrary.load(
+        p.library or default_library_path(p.vehicle), vehicle=p.vehicle)
+    return PrimitivePlanner(library, route_xy_m, weights=p.weights, grid=config.maps.grid,
+                            reference_config=route_planner(config, route_xy_m).config, corridor_m=p.corridor_m,
+                            clusters=clusters)
+
+
+def shared_clusters(config: RuntimeConfig, route_xy_m):
+    """The warmed-up behaviour clusters of the configured primitive planner, for several runs to share."""
+    if config.planner.kind != "primitives":
+        return None
+    return build_planner(config, route_xy_m).clusters
+
+
 def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame, log=None, planner=None,
                      threaded: bool | None = None) -> Controller:
     v = config.vehicle
     cycle_s = CYCLE_NS / 1e9
     p = config.planner
     if planner is None:
-        planner = route_planner(config, route_xy_m)
+        planner = build_planner(config, route_xy_m)
     slot = PlannerSlot(planner, rate("planner").period_ns, threaded=p.threaded if threaded is None else threaded)
     return Controller(
         db, StateEstimator(config.estimator, frame, v.geometry.track_gauge_m), slot,

@@ -3,20 +3,23 @@
 Wraps a planner: each call polls the point-cloud source (UDP HDL-64 packets, or in-process), builds
 the map stack from the newest revolution with the current estimate (x, y, yaw from the estimator,
 roll and pitch from the INS; the map frame only needs heights relative to the footprint, so z = 0),
-records it (/perception/maps, /perception/map_info), then plans. The route planner does not read
-the maps yet; the CNN-LSTM and the primitive planner will (issues #5–#7). A malformed frame is
-counted (``rejected_frames``), never raised into the loop.
+records it (/perception/maps, /perception/map_info), then plans — a planner with ``wants_maps`` (the
+primitive planner) on the newest stack, and its choice goes to /planning/plan (planning/plan_channel.py).
+Map and plan times are kept (``map_ms``, ``plan_ms``, the last 100,000). A malformed frame is counted
+(``rejected_frames``), never raised into the loop.
 """
 
 from __future__ import annotations
 
 import time
+from collections import deque
 
 import numpy as np
 
 from perception import map_channels
 from perception.ego_state import EgoState, MapInputError
 from perception.map_builder import MapBuilder, MapInputs
+from planning.plan_channel import write_plan
 from planning.route_trajectory_planner import PlannerInputs
 
 
@@ -28,6 +31,8 @@ class PerceptionPlanner:
         self.maps_built = 0
         self.rejected_frames = 0
         self.last_stack = None
+        self.map_ms: deque[float] = deque(maxlen=100_000)
+        self.plan_ms: deque[float] = deque(maxlen=100_000)
 
     def plan(self, inputs: PlannerInputs, now_ns: int):
         frame = self.source.poll(now_ns)
@@ -42,9 +47,18 @@ class PerceptionPlanner:
             else:
                 self.maps_built += 1
                 self.last_stack = stack
+                self.map_ms.append((time.perf_counter() - t0) * 1e3)
                 if self.log is not None:
-                    map_channels.write_maps(self.log, stack, self.builder.mount, frame.stamp_ns,
-                                            (time.perf_counter() - t0) * 1e3, now_ns)
-        if getattr(self.planner, "wants_maps", False):
-            return self.planner.plan(inputs, now_ns, stack=self.last_stack)
-        return self.planner.plan(inputs, now_ns)
+                    map_channels.write_maps(self.log, stack, self.builder.mount, frame.stamp_ns, self.map_ms[-1],
+                                            now_ns)
+        t0 = time.perf_counter()
+        if not getattr(self.planner, "wants_maps", False):
+            plan = self.planner.plan(inputs, now_ns)
+            self.plan_ms.append((time.perf_counter() - t0) * 1e3)
+            return plan
+        plan = self.planner.plan(inputs, now_ns, stack=self.last_stack)
+        self.plan_ms.append((time.perf_counter() - t0) * 1e3)
+        if self.log is not None and plan is not None:
+            age = (now_ns - self.last_stack.stamp_ns) / 1e6 if self.last_stack is not None else None
+            write_plan(self.log, self.planner.last, self.planner.weights, self.plan_ms[-1], age, now_ns)
+        return plan

@@ -42,7 +42,20 @@ class RouteConfig(StrictModel):
     origin_longitude_deg: float | None = Field(None, ge=-180.0, le=180.0)
 
 
+PAPER_BASE_WEIGHTS = (0.184, 0.377, 0.167, 0.272)  # the paper's base-scenario row (w_h, w_r, w_Γ, w_s)
+
+
 class PlannerConfig(StrictModel):
+    kind: Literal["primitives", "route"] = Field(
+        "primitives", description="primitives: the primitive planner (paper §4.3, on the perception maps when a "
+                                  "LiDAR source is configured, flat layers otherwise); route: the stand-in route planner")
+    vehicle: Literal["tracked", "wheeled"] = Field(
+        "tracked", description="vehicle model of the primitive library; the runtime commands track speeds, so "
+                               "only a tracked library can drive it (a wheeled one is refused at start)")
+    library: Path | None = Field(None, description="primitive library .npz (default: the one shipped for `vehicle`)")
+    weights: tuple[float, float, float, float] = Field(
+        PAPER_BASE_WEIGHTS, description="fixed cost weights (w_h, w_r, w_Γ, w_s), eq. 15; default: the paper's base row")
+    corridor_m: float = Field(3.0, gt=0.0, le=50.0, description="candidate end points farther off the route are out")
     cruise_speed_mps: float = Field(5.0, gt=0.0, le=12.0)
     max_lateral_accel_mps2: float = Field(1.0, gt=0.0, le=4.0)
     accel_mps2: float = Field(0.8, gt=0.0, le=4.0)

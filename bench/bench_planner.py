@@ -1,0 +1,102 @@
+"""Primitive planner latency (issue #5: ≤ 5 ms p50 at m ≥ 1,000; the paper's planner: 24 ms).
+
+1. The whole plan step (``PrimitivePlanner.plan``: clusters of the start bin, the four costs on a real
+   128 × 128 map stack, f = w·J, the progress / stop / corridor / start-state filters, argmin, expansion
+   to a timed trajectory) with the shipped tracked library, m capped at 100 and 1,000 (a bin of the
+   library holds up to ~2,500 segments, ~1,000 after the start-state filter), re-planning along a
+   straight route at 4 m/s: steady state (same bin, map stack at the current pose, and one revolution
+   old: the candidates moved into its frame), and the first plan in a bin not yet prepared.
+2. The selection core at m = 100, 1,000, 5,000 (tiled, rotated copies of a bin's segments, as
+   bench_costs): prepared candidates + the world-frame route lookup (this planner) against the
+   per-call path (costs from the raw candidates and the route polyline: the peer), same inputs, with
+   their ratio.
+
+    python bench/bench_planner.py [--repeats 200]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from types import SimpleNamespace
+
+import numpy as np
+from bench_costs import ROUTE, WEIGHTS, candidates_of_size, real_map_stack
+from timing import timed
+
+from perception.cloud_transform import route_to_map
+from perception.ego_state import EgoState
+from planning.clusters import ClusterConfig
+from planning.costs import evaluate_costs, total_cost
+from planning.costs.prepared_candidates import PreparedCandidates
+from planning.costs.route_window import RouteWindowLookup
+from planning.primitive_planner import PrimitivePlanner
+from planning.primitives.library import PrimitiveLibrary, default_library_path
+from planning.route_trajectory_planner import PlannerInputs
+
+
+def _moved_stack(stack, dx_m: float):
+    """The stack as if built dx_m behind the current pose (one LiDAR revolution at 4 m/s: 0.4 m)."""
+    e = stack.ego
+    ego = EgoState(e.position_m - np.array([dx_m, 0.0, 0.0]), e.roll_rad, e.pitch_rad, e.yaw_rad, e.velocity_xy_mps)
+    return SimpleNamespace(geometry=stack.geometry, elevation_m=stack.elevation_m, roughness_m2=stack.roughness_m2,
+                           ego=ego, stamp_ns=stack.stamp_ns)
+
+
+def plan_step(library, clusters, m: int, stack, repeats: int) -> tuple[np.ndarray, np.ndarray, float, int]:
+    cfg = ClusterConfig(start_step_s=0.1, include_start_point=True, max_candidates=m)
+    planner = PrimitivePlanner(library, ROUTE, weights=WEIGHTS, cluster_config=cfg,
+                               clusters=clusters if clusters.config == cfg else None)
+    inputs = PlannerInputs(0.0, 0.0, 0.0, 4.0)
+    k = [0]
+
+    def step(s):
+        k[0] += 1
+        return planner.plan(inputs, k[0] * 100_000_000, stack=s)
+
+    t0 = time.perf_counter()
+    step(stack)  # first plan: the bin is prepared
+    first = (time.perf_counter() - t0) * 1e3
+    same = timed(lambda: step(stack), repeats)
+    old = _moved_stack(stack, 0.4)
+    moved = timed(lambda: step(old), repeats)
+    return same, moved, first, planner.last.candidates
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--repeats", type=int, default=200)
+    args = ap.parse_args()
+    stack = real_map_stack()
+    library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    t0 = time.perf_counter()
+    warm = PrimitivePlanner(library, ROUTE, weights=WEIGHTS)
+    print(f"planner start-up (all 45 bins' clusters): {time.perf_counter() - t0:.1f} s")
+    print("1. plan step, tracked library, 4 m/s straight (bin (4, 2)), 128 × 128 map stack")
+    print(f"{'m cap':>6s} {'m':>5s} | {'same pose p50':>13s} {'p99':>6s} | {'stack 0.4 m old p50':>19s} {'p99':>6s} | "
+          f"first plan in a bin")
+    for m in (100, 1000):
+        same, moved, first, got = plan_step(library, warm.clusters, m, stack, args.repeats)
+        print(f"{m:6d} {got:5d} | {np.percentile(same, 50):13.2f} {np.percentile(same, 99):6.2f} | "
+              f"{np.percentile(moved, 50):19.2f} {np.percentile(moved, 99):6.2f} | {first:.1f} ms")
+
+    print("2. selection core (costs + f = w·J + argmin), tiled candidates, ms")
+    print(f"{'m':>6s} | {'prepared p50':>12s} {'p99':>6s} | {'per-call p50':>12s} {'p99':>6s} | per-call / prepared")
+    base = warm.clusters.all_segments(4, 2)
+    rng = np.random.default_rng(1)
+    window = RouteWindowLookup(ROUTE, stack.geometry)
+    route_map = route_to_map(ROUTE, EgoState(np.zeros(3), 0.0, 0.0, 0.0, np.zeros(2)))
+    for m in (100, 1000, 5000):
+        cand = candidates_of_size(base, m, rng)
+        prepared = PreparedCandidates.build(cand, stack.geometry)
+        ours = timed(lambda: np.argmin(total_cost(evaluate_costs(
+            prepared, stack, window.in_map_frame(0.0, 0.0, 0.0)).costs, WEIGHTS)), args.repeats)
+        peer = timed(lambda: np.argmin(total_cost(evaluate_costs(cand, stack, route_map).costs, WEIGHTS)),
+                     args.repeats)
+        o50, p50 = np.percentile(ours, 50), np.percentile(peer, 50)
+        print(f"{m:6d} | {o50:12.2f} {np.percentile(ours, 99):6.2f} | {p50:12.2f} {np.percentile(peer, 99):6.2f} | "
+              f"{p50 / o50:.1f}×")
+
+
+if __name__ == "__main__":
+    main()

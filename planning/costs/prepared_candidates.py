@@ -1,0 +1,116 @@
+"""The part of the four costs that depends only on the candidates' geometry, computed once per candidate set.
+
+The map frame is the ego's footprint frame (perception/map_builder.py: origin at the ego, x along its
+heading), and every behaviour cluster Γ(S_i) starts at that pose, so the candidates of a bin are the
+same arrays in the map frame at every planning step — only the map layers and the route under them
+change. Everything of eqs. 9–14 that reads geometry alone is therefore computed here once per bin:
+
+- the bilinear sampling indices and weights of all m × H points on the grid (map_sampling.py);
+- the chords |G_{k+1} − G_{k−1}| of eq. 9 (height_cost.py);
+- J_s entirely (eq. 14 reads κ and Δs only);
+- the N_p + 1 equidistant points of eq. 12 (equidistant.py), which the route is queried at;
+- each candidate's length (the planner's progress filter reads it).
+
+A planning step then samples two layers and queries the route: `evaluate_prepared` in cost_matrix.py.
+A candidate with a non-finite value is kept as a row (so rows keep their indices) computed on zeros and
+marked invalid; the cost matrix rejects it (+inf), as it does for raw candidates.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from perception.grid_geometry import GridGeometry
+from planning.costs.cost_config import CostConfig
+from planning.costs.cost_errors import CostInputError
+from planning.costs.equidistant import equidistant_points
+from planning.costs.height_cost import chord_lengths
+from planning.costs.map_sampling import BilinearSampler
+from planning.costs.smoothness_cost import smoothness_cost, step_lengths
+
+CANDIDATE_FIELDS = ("x_m", "y_m", "theta_rad", "speed_mps", "curvature_per_m")
+
+
+FIELD_INDEX = {name: i for i, name in enumerate(CANDIDATE_FIELDS)}
+
+
+@dataclass(frozen=True)
+class PreparedCandidates:
+    """m candidates with their geometry-only cost terms. The candidates are ``rows`` of ``coordinates``
+    (the source set's (5, n, H) x, y, θ, v, κ, shared, never copied per step); read them with
+    ``at_point`` / ``row`` (cheap) or the x_m … curvature_per_m properties (a copy)."""
+
+    geometry: GridGeometry  # the grid the sampler was built for: layers must have it
+    deviation_points: int  # N_p the equidistant points were built for
+    coordinates: np.ndarray  # (5, n, H) map frame, invalid rows zeroed
+    rows: np.ndarray  # (m,) rows of ``coordinates``
+    valid: np.ndarray  # (m,) bool
+    sampler: BilinearSampler
+    chord_m: np.ndarray  # (m, H)
+    smoothness_raw: np.ndarray  # (m,) J_s in 1/m
+    equidistant_xy_theta: tuple[np.ndarray, np.ndarray, np.ndarray]  # each (m, N_p + 1)
+    length_m: np.ndarray  # (m,) arc length of each candidate
+
+    def __len__(self) -> int:
+        return len(self.rows)
+
+    @classmethod
+    def build(cls, candidates, geometry: GridGeometry, config: CostConfig = CostConfig()) -> "PreparedCandidates":
+        """``candidates``: anything with ``x_m, y_m, theta_rad, speed_mps, curvature_per_m`` of one shape
+        (m, H ≥ 2) in the map frame; ``geometry``: the grid of the map stacks it will be costed on."""
+        arrays = candidate_arrays(candidates)
+        valid = np.ones(arrays[0].shape[0], dtype=bool)
+        for a in arrays:
+            valid &= np.isfinite(a).all(axis=1)
+        coordinates = np.stack(arrays)
+        if not valid.all():
+            coordinates[:, ~valid] = 0.0
+        x, y, theta, _, kappa = coordinates
+        steps = step_lengths(x, y)
+        n_p = config.deviation.points
+        return cls(geometry, n_p, coordinates, np.arange(len(valid)), valid, BilinearSampler(geometry, x, y),
+                   chord_lengths(x, y), smoothness_cost(kappa, x, y, steps),
+                   equidistant_points(x, y, theta, n_p, steps), steps.sum(axis=1))
+
+    def take(self, rows) -> "PreparedCandidates":
+        """A subset of the candidates (in the given order); the coordinates stay shared."""
+        rows = np.asarray(rows, dtype=np.intp)
+        return PreparedCandidates(
+            self.geometry, self.deviation_points, self.coordinates, self.rows[rows], self.valid[rows],
+            self.sampler.take_rows(rows), self.chord_m[rows], self.smoothness_raw[rows],
+            tuple(a[rows] for a in self.equidistant_xy_theta), self.length_m[rows])
+
+    def at_point(self, field: str, point: int) -> np.ndarray:
+        """One field (``x_m`` … ``curvature_per_m``) of every candidate at one point index, (m,)."""
+        return self.coordinates[FIELD_INDEX[field]][self.rows, point]
+
+    def row(self, k: int) -> np.ndarray:
+        """Candidate k's (5, H) x, y, θ, v, κ."""
+        return self.coordinates[:, self.rows[k]]
+
+    def _field(self, name: str) -> np.ndarray:
+        return self.coordinates[FIELD_INDEX[name]][self.rows]
+
+    x_m = property(lambda self: self._field("x_m"))
+    y_m = property(lambda self: self._field("y_m"))
+    theta_rad = property(lambda self: self._field("theta_rad"))
+    speed_mps = property(lambda self: self._field("speed_mps"))
+    curvature_per_m = property(lambda self: self._field("curvature_per_m"))
+
+
+def candidate_arrays(candidates) -> tuple[np.ndarray, ...]:
+    """The five candidate arrays as float64, checked for names and one (m, H ≥ 2) shape."""
+    arrays = []
+    for name in CANDIDATE_FIELDS:
+        if not hasattr(candidates, name):
+            raise CostInputError(f"candidates have no {name!r}; need {', '.join(CANDIDATE_FIELDS)}")
+        arrays.append(np.asarray(getattr(candidates, name), dtype=np.float64))
+    shape = arrays[0].shape
+    if len(shape) != 2 or shape[1] < 2:
+        raise CostInputError(f"candidate x_m must be (m, H ≥ 2), got {shape}")
+    for name, a in zip(CANDIDATE_FIELDS, arrays):
+        if a.shape != shape:
+            raise CostInputError(f"candidate {name} has shape {a.shape}, x_m has {shape}")
+    return tuple(arrays)

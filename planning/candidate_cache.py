@@ -36,11 +36,11 @@ class PreparedClusterCache:
         self._last: PreparedCandidates | None = None
         self._last_rows = np.zeros(0, dtype=np.intp)
 
-    def for_state(self, speed_mps: float, curvature_per_m: float, bin_: tuple[int, int] | None = None
+    def for_state(self, speed_mps: float, curvature_per_m: float
                   ) -> tuple[tuple[int, int], np.ndarray, PreparedCandidates]:
-        """The bin of the state (or ``bin_``), the rows of its segments and their prepared candidates
+        """The bin of the state, the rows of its segments and their prepared candidates
         (``BehaviourClusters.rows_for_state``, order kept)."""
-        bin_, rows = self.clusters.rows_for_state(speed_mps, curvature_per_m, bin_)
+        bin_, rows = self.clusters.rows_for_state(speed_mps, curvature_per_m)
         key = (bin_, rows.tobytes())
         if key != self._last_key:
             self._last = self._bin(bin_).take(rows)

@@ -46,11 +46,12 @@ PAPER_WEIGHTS = {  # paper Table (cost weights per scenario): (w_h, w_r, w_Γ, w
 }
 
 
-START_SPEED_TOLERANCE_MPS = 0.002  # candidates continue the previous plan's primitive state (no speed step)
+START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of the start speed (the clusters' filter)
 PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
-CONTINUITY_COST = 0.05  # normalised cost units (the four J are O(1)) per START_SPEED_TOLERANCE_MPS of speed step
+CONTINUITY_COST_PER_MPS = 0.5  # normalised cost units (the four J are O(1)) per m/s of speed step at the start
 STANDING_MPS = 0.05
-GOAL_TOLERANCE_M = 0.5  # stopping: candidates ending within this of the closest stop to the goal  # a candidate ending slower than this ends standing
+GOAL_TOLERANCE_M = 0.5
+CORRIDOR_SLACK_M = 1.0  # outside the corridor: candidates ending within this of the closest to the route  # stopping: candidates ending within this of the closest stop to the goal  # a candidate ending slower than this ends standing
 CONTINUE_TOLERANCE_MPS = 1.5
 STITCH_POSITION_M = 1.0  # … the position this close …
 STITCH_HEADING_RAD = float(np.deg2rad(15.0))  # … and the heading this close
@@ -102,12 +103,10 @@ class PrimitivePlanner:
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
         self._last_curvature = np.zeros(0)
-        self._last_chain: tuple[np.ndarray, float] | None = None  # chosen (p, q, third) and its start offset in p
-        self._primitive_s = float(np.asarray(library.t_s)[-1])
 
     def plan(self, inputs: PlannerInputs, now_ns: int, stack=None) -> TimedTrajectory | None:
         start = self._start_state(inputs, now_ns)
-        bin_, rows, cands = self.candidates.for_state(start.speed_mps, start.curvature_per_m, start.bin)
+        bin_, rows, cands = self.candidates.for_state(start.speed_mps, start.curvature_per_m)
         route = self.route.in_map_frame(start.x_m, start.y_m, start.yaw_rad)
         try:
             report = evaluate_costs(cands, self._layers_at(start, inputs, stack), route, self.cost_config)
@@ -119,21 +118,26 @@ class PrimitivePlanner:
         ref_distance = float(np.sum(np.hypot(np.diff(ref.x_m), np.diff(ref.y_m))))
         stopping = ref.speed_mps[-1] < STANDING_MPS
         # Filters, hardest first; each keeps the candidates it prefers unless none of those is left.
-        # 1. Drivable now: the candidate starts at the start state's speed (the clusters already match κ).
+        # 1. Drivable now: the candidate starts near the start state's speed (the clusters match κ too);
+        # the step is absorbed by the tracker and ruckig. Requiring the exact speed instead leaves only the
+        # segments of the very primitive being driven — committed for up to 3 s, the vehicle could neither
+        # return to the route nor stop in time (measured: parallel 2.5 m off for 40 m, overruns of 9 m).
         start_gap = np.abs(cands.at_point("speed_mps", 0) - start.speed_mps)
         f = _prefer(f, start_gap <= np.min(start_gap[np.isfinite(f)], initial=np.inf) + START_SPEED_TOLERANCE_MPS)
-        # … and among those, a speed step costs CONTINUITY_COST per tolerance: the candidate that continues
-        # the previous plan's primitive exactly wins a tie (without it a candidate restarting the same
-        # primitive at its beginning ties on flat ground, and the vehicle never gets going — measured).
-        f = f + CONTINUITY_COST * start_gap / START_SPEED_TOLERANCE_MPS
+        # … and a speed step costs CONTINUITY_COST_PER_MPS: without it a candidate restarting an
+        # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never
+        # gets going (measured).
+        f = f + CONTINUITY_COST_PER_MPS * start_gap
         goal, finish = self._goal_in(start)
         if self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(cands.length_m.max()):
             # 2. The goal is within reach of the horizon: the plan must not run past it — no point beyond the
             # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
-            # With 3 s primitives continued exactly, the stop has to be chosen at a primitive junction up to
-            # 3 s before it brakes; without this line it was chosen too late and overran (measured: 9 m).
-            past = (cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]
-            f = _prefer(f, past.max(axis=1) <= GOAL_TOLERANCE_M)
+            # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
+            # step never ended (measured).
+            # Where every candidate crosses it (a stop chosen too late, or the goal already passed), the ones
+            # that cross it least: the stop is never given up.
+            past = ((cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]).max(axis=1)
+            f = _prefer(f, past <= max(GOAL_TOLERANCE_M, np.min(past[np.isfinite(f)], initial=np.inf)))
         if stopping:
             # 3. The reference stands at the goal within the horizon: so must the plan, as close to the goal
             # as any candidate stands (within GOAL_TOLERANCE_M of the closest).
@@ -146,8 +150,11 @@ class PrimitivePlanner:
             f = _prefer(f, gap <= np.min(gap[np.isfinite(f)], initial=np.inf)
                         + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
         # 4. The corridor around the route for the end point.
+        # Where none ends inside (the vehicle is already farther off), those that end closest to it (within
+        # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.
         end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
-        f = _prefer(f, end_off <= self.corridor_m)
+        closest = np.min(end_off[np.isfinite(f)], initial=np.inf)
+        f = _prefer(f, end_off <= max(self.corridor_m, closest + CORRIDOR_SLACK_M))
         k = int(np.argmin(f))
         if not np.isfinite(f[k]):
             return None
@@ -160,8 +167,6 @@ class PrimitivePlanner:
         t = np.arange(len(xm)) * self._dt
         self._last_plan = TimedTrajectory(now_ns, t, x, y, start.yaw_rad + theta, speed.copy())
         self._last_curvature = curvature.copy()
-        segs = self.clusters.segments(*bin_)
-        self._last_chain = (segs.primitives[rows[k]].copy(), float(segs.start_offset_s[rows[k]]))
         return self._last_plan
 
     def _start_state(self, inputs: PlannerInputs, now_ns: int) -> "StartState":
@@ -174,24 +179,25 @@ class PrimitivePlanner:
         is always zero — and a tracked vehicle that under-steers on loose ground is then never corrected
         (measured on `cross`: commanded κ = 0.1 /m for 4 s, yaw unchanged, off the route). It also
         restarts every 0.1 s from a standstill primitive (never gets going) and follows every yaw-rate
-        spike of a slipping track into a hard-turning bin (both measured). Farther off, the measured state
-        (κ = ω / v, straight below 1 m/s) restarts the plan."""
-        measured = StartState(inputs.x_m, inputs.y_m, inputs.yaw_rad, max(0.0, float(inputs.speed_mps)),
-                              inputs.yaw_rate_radps / inputs.speed_mps if inputs.speed_mps > 1.0 else 0.0, False, None)
+        spike of a slipping track into a hard-turning bin (both measured). Farther off, the plan restarts
+        at the measured pose and speed with the commanded curvature (straight for the very first plan)."""
         last = self._last_plan
-        if last is None:
-            return measured
-        t = (now_ns - last.stamp_ns) / 1e9
-        if not 0.0 <= t <= float(last.t_s[-1]):
-            return measured
+        t = (now_ns - last.stamp_ns) / 1e9 if last is not None else -1.0
+        if last is None or not 0.0 <= t <= float(last.t_s[-1]):
+            return StartState(inputs.x_m, inputs.y_m, inputs.yaw_rad, max(0.0, float(inputs.speed_mps)), 0.0, False)
         at = lambda a: float(np.interp(t, last.t_s, a))  # noqa: E731
         planned = StartState(at(last.x_m), at(last.y_m), at(last.yaw_rad), at(last.speed_mps),
-                             at(self._last_curvature), True, self._bin_on_chain(t))
-        dx, dy, dyaw = relative_pose((planned.x_m, planned.y_m, planned.yaw_rad), (measured.x_m, measured.y_m,
-                                                                                  measured.yaw_rad))
+                             at(self._last_curvature), True)
+        dx, dy, dyaw = relative_pose((planned.x_m, planned.y_m, planned.yaw_rad), (inputs.x_m, inputs.y_m,
+                                                                                  inputs.yaw_rad))
         if (np.hypot(dx, dy) > STITCH_POSITION_M or abs(dyaw) > STITCH_HEADING_RAD
-                or abs(planned.speed_mps - measured.speed_mps) > CONTINUE_TOLERANCE_MPS):
-            return measured
+                or abs(planned.speed_mps - inputs.speed_mps) > CONTINUE_TOLERANCE_MPS):
+            # Restart at the measured pose and speed; the curvature stays the commanded one — the measured
+            # ω / v of a tracked vehicle on rough ground swings by ±0.1 /m within a second, and a bin
+            # picked from it holds only candidates turning hard that way (measured on `rough`: 17 m off
+            # the route in one plan).
+            return StartState(inputs.x_m, inputs.y_m, inputs.yaw_rad, max(0.0, float(inputs.speed_mps)),
+                              planned.curvature_per_m, False)
         return planned
 
     def _goal_in(self, start: "StartState") -> tuple[np.ndarray, np.ndarray]:
@@ -201,15 +207,6 @@ class PrimitivePlanner:
         end = self._reference.xy[-1]
         direction = end - self._reference.xy[-2]
         return to_start(end - (start.x_m, start.y_m)), to_start(direction / np.linalg.norm(direction))
-
-    def _bin_on_chain(self, t_s: float) -> tuple[int, int] | None:
-        """The start bin of the primitive the last plan's chain is on ``t_s`` after it started (p, then q,
-        then the hold), so the next plan continues that very primitive; None past the chain."""
-        chain, offset = self._last_chain
-        k = int((offset + t_s + 1e-9) // self._primitive_s)
-        if k > 2 or chain[k] < 0:
-            return None
-        return tuple(int(b) for b in self.library.start_bin[chain[k]])
 
     def _layers_at(self, start: "StartState", inputs: PlannerInputs, stack):
         """The cost layers in the frame of the plan's start pose, where the candidates start. A map stack
@@ -237,7 +234,6 @@ class StartState:
     speed_mps: float
     curvature_per_m: float
     stitched: bool  # True: the previous plan's state now; False: the measured state
-    bin: tuple[int, int] | None  # the bin of the primitive the stitched state lies on; None: the nearest
 
 
 def _prefer(f: np.ndarray, keep: np.ndarray) -> np.ndarray:

@@ -101,17 +101,10 @@ class BehaviourClusters:
         bin_, rows = self.rows_for_state(speed_mps, curvature_per_m)
         return self._place(self.segments(*bin_), rows, bin_, start_pose)
 
-    def rows_for_state(self, speed_mps: float, curvature_per_m: float, bin_: tuple[int, int] | None = None
-                       ) -> tuple[tuple[int, int], np.ndarray]:
-        """The nearest bin (or ``bin_``) and the rows of its ``segments(...)`` that ``for_state`` returns, in
-        its order — for callers that keep per-bin data (planning/costs/prepared_candidates.py) and pick rows.
-        ``bin_``: the bin whose primitive the state lies on (a plan continuing mid-primitive: at 0.5 m/s an
-        accelerating primitive of bin 0 and a braking one of bin 1 pass the same speed)."""
-        if bin_ is None:
-            bin_ = nearest_bin(self._speed_bins, self._curvature_bins, speed_mps, curvature_per_m)
-        elif not (np.isfinite(speed_mps) and np.isfinite(curvature_per_m)):
-            raise ClusterInputError(f"start state must be finite, got v = {speed_mps} m/s, κ = {curvature_per_m} /m")
-        bin_ = (int(bin_[0]), int(bin_[1]))
+    def rows_for_state(self, speed_mps: float, curvature_per_m: float) -> tuple[tuple[int, int], np.ndarray]:
+        """The nearest bin and the rows of its ``segments(...)`` that ``for_state`` returns, in its order —
+        for callers that keep per-bin data (planning/costs/prepared_candidates.py) and only pick rows."""
+        bin_ = nearest_bin(self._speed_bins, self._curvature_bins, speed_mps, curvature_per_m)
         segs = self.segments(*bin_)
         keep = np.ones(len(segs.states), dtype=bool)
         tol = self.config.start_tolerance_bins

@@ -92,3 +92,19 @@ def test_persistent_consistent_offset_reinitialises_from_gnss(frame, truth):
                              np.array([o.y_m for o in outputs]) - (truth.y_m + 5.0))
     assert shifted_error[2400:].max() < 0.1  # follows the fixes after the re-initialisation
 
+
+
+def test_a_small_consistent_offset_is_the_estimates_drift_and_reinitialises_before_degrading(frame, truth):
+    # From 20 s the fixes sit 0.9 m east of where the filter had the vehicle (as after a track slipped on
+    # rough ground: the odometry dead-reckoned it ahead). If the gate rejects them, they are within
+    # gnss_drift_reinit_m = 1.5 m of the estimate and agree: the drift rule re-initialises after 0.5 s —
+    # before gnss_outage_s = 1.0 s would mark the estimator degraded (and the gate stop the vehicle).
+    shift = {round(20.0 + 0.1 * i, 1): (0.9, 0.0) for i in range(400)}
+    outputs, _ = drive(frame, truth, gnss_offset=shift)
+    last = outputs[-1]
+    # rejected 20.0 … 20.5 s (6 fixes); at 20.5 s the streak has lasted 0.5 s: the 6th re-initialises
+    assert last.gnss_reinitialisations == 1 and last.gnss_rejected == 6
+    assert not any(o.degraded for o in outputs[2000:])  # never an outage of 1 s
+    shifted_error = np.hypot(np.array([o.x_m for o in outputs]) - (truth.x_m + 0.9),
+                             np.array([o.y_m for o in outputs]) - truth.y_m)
+    assert shifted_error[2200:].max() < 0.1  # on the fixes from 22 s

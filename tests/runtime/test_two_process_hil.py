@@ -31,7 +31,9 @@ SKIP = _namespace_available()
 pytestmark = pytest.mark.skipif(SKIP is not None, reason=SKIP or "")
 
 
-def _hil(tmp_path: Path, body: str, timeout_s: float = 120) -> tuple[dict, dict, str]:
+def _hil(tmp_path: Path, body: str, timeout_s: float = 150) -> tuple[dict, dict, str]:
+    # `offroad run` plans with the primitive planner (the default): it builds its behaviour clusters
+    # (~6–10 s here) before its 12 s loop starts, so the simulated vehicle runs 32 s.
     (tmp_path / "sim.toml").write_text("[terrain]\nextent_m = 100.0\n")
     (tmp_path / "run.toml").write_text(
         f'[can]\ninterface = "udp_multicast"\nchannel = "{GROUP}"\n'
@@ -41,7 +43,7 @@ def _hil(tmp_path: Path, body: str, timeout_s: float = 120) -> tuple[dict, dict,
 ip link set lo up multicast on
 ip route add 224.0.0.0/4 dev lo
 cd {tmp_path}
-{OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 16 \\
+{OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 32 \\
     --write-route route.gpx --summary vs.json --lidar-port 2368 --lidar-steps 120 > vs.log 2>&1 &
 VS=$!
 for i in $(seq 100); do [ -f route.gpx ] && break; sleep 0.1; done
@@ -72,7 +74,10 @@ def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
 
 
 def test_a_frozen_controller_process_is_stopped_by_the_ecu_within_100_ms(tmp_path):
-    body = "sleep 7\nkill -STOP $RUN\nsleep 1.5\nkill -CONT $RUN"
+    # Freeze it 4 s after its loop has started (the log grows past 200 kB; the planner's start-up before
+    # that takes seconds), i.e. while engaged.
+    body = ("for i in $(seq 600); do [ $(cat logs/*.mcap 2>/dev/null | wc -c) -gt 200000 ] && break; sleep 0.1; done\n"
+            "sleep 4\nkill -STOP $RUN\nsleep 1.5\nkill -CONT $RUN")
     run, vs, logs = _hil(tmp_path, body)
     # The first command timeout is the SIGSTOP: the ECU zeroes its targets 100 ms (+ its 10 ms cycle)
     # after the last command it received.

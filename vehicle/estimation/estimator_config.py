@@ -70,6 +70,14 @@ class EstimatorConfig(StrictModel):
         3.0, gt=0.0, le=60.0, description="re-initialise position from GNSS after rejections persisting this long")
     gnss_reinit_consistency_m: float = Field(
         1.0, gt=0.0, le=100.0, description="... if the rejected fixes of that window agree within this radius")
+    gnss_drift_reinit_m: float = Field(
+        1.5, gt=0.0, le=20.0,
+        description="rejected fixes all within this of the estimate are the estimate's own drift (a track slipping "
+                    "on rough ground dead-reckons it ahead), not a GNSS fault: they re-initialise sooner …")
+    gnss_drift_reinit_after_s: float = Field(
+        0.5, gt=0.0, le=60.0,
+        description="… after this long (before gnss_outage_s would declare the estimator degraded and stop the "
+                    "vehicle; measured on `rough`: a 0.7 m offset after a slip was rejected until the soft stop)")
     attitude_realign_after_s: float = Field(
         0.5, gt=0.0, le=60.0, description="re-align yaw to the INS after yaw rejections persisting this long")
     attitude_realign_consistency_rad: float = Field(

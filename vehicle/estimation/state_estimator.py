@@ -17,7 +17,9 @@ the output says initialised=False, healthy=False.
 Rules that change the state other than by a Kalman update (each counted in the output):
 - GNSS re-initialisation: fixes rejected by the χ² gate without a break for ``gnss_reinit_after_s``,
   whose innovations over that window agree within ``gnss_reinit_consistency_m``, reset the position
-  (and its covariance) to the latest fix: the vehicle really is there (rejection_streak.py).
+  (and its covariance) to the latest fix: the vehicle really is there (rejection_streak.py). Rejected
+  fixes that all lie within ``gnss_drift_reinit_m`` of the estimate do so after
+  ``gnss_drift_reinit_after_s`` already: a small consistent offset is the filter's own drift (slip).
 - INS re-alignment: the same rule for yaw (``attitude_realign_after_s``, ``..._consistency_rad``).
 - Dead-reckoning limit: if the filter would have to predict over more than ``MAX_GAP_S`` without any
   sample, the estimate is dropped (initialised=False) and waits for a new fix and attitude.
@@ -99,6 +101,7 @@ class StateEstimator:
         self._t_ns: int | None = None
         self._last_gnss_accepted_ns: int | None = None
         self._gnss_streak = RejectionStreak(cfg.gnss_reinit_after_s, cfg.gnss_reinit_consistency_m)
+        self._gnss_drift_streak = RejectionStreak(cfg.gnss_drift_reinit_after_s, cfg.gnss_reinit_consistency_m)
         self._yaw_streak = RejectionStreak(cfg.attitude_realign_after_s, cfg.attitude_realign_consistency_rad)
 
     # ------------------------------------------------------------------ step
@@ -231,9 +234,14 @@ class StateEstimator:
             self._counters.gnss_accepted += 1
             self._last_gnss_accepted_ns = stamp_ns
             self._gnss_streak.accepted()
+            self._gnss_drift_streak.accepted()
             return
         self._counters.gnss_rejected += 1
-        if self._gnss_streak.rejected(stamp_ns, z - hx):
+        small = float(np.hypot(*(z - hx)[:, 0])) <= cfg.gnss_drift_reinit_m
+        drift = self._gnss_drift_streak.rejected(stamp_ns, z - hx) if small else self._gnss_drift_streak.accepted()
+        if self._gnss_streak.rejected(stamp_ns, z - hx) or drift:
+            self._gnss_streak.accepted()
+            self._gnss_drift_streak.accepted()
             x, p = self._ekf.x.copy(), self._ekf.P.copy()
             x[X, 0] += z[0, 0] - hx[0, 0]
             x[Y, 0] += z[1, 0] - hx[1, 0]

@@ -58,6 +58,7 @@ class SimulatedVehicle:
         self._sweep_ranges: np.ndarray | None = None
         self._sweep_stamp_ns = 0
         self.applied_targets: tuple[float, float] = (0.0, 0.0)
+        self.driver_targets: tuple[float, float] | None = None  # MANNED: the person's controls (sim_bridge/human)
 
     def receive(self, msg, now_ns: int) -> None:
         self.ecu.receive(msg, now_ns)
@@ -86,7 +87,12 @@ class SimulatedVehicle:
         if self.lidar is not None:
             self._sense_lidar(now_ns)
         frames = self.ecu.step(EcuInputs(self._odometry, imu, attitude, gnss, self.estop_active), now_ns)
-        left, right = self.ecu.targets(now_ns) if not self.estop_active else (0.0, 0.0)
+        if self.estop_active:
+            left, right = 0.0, 0.0
+        elif self.ecu.state.mode == DriveMode.MANNED:  # the driver drives; CAN commands are ignored
+            left, right = self.driver_targets if self.driver_targets is not None else (0.0, 0.0)
+        else:
+            left, right = self.ecu.targets(now_ns)
         self.applied_targets = (left, right)
         for _ in range(CONTROL_PERIOD_NS // self._dt_ns):
             self.world.step(left, right)

@@ -25,7 +25,7 @@ from vehicle.config.load import load_config
 from vehicle.geo.local_utm import LocalUtmFrame
 from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.route.route_file import load_route
-from vehicle.runtime.build import CYCLE_NS, build_controller, route_planner
+from vehicle.runtime.build import CYCLE_NS, build_controller, build_planner
 from vehicle.runtime.bus_spec import open_bus
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
@@ -50,6 +50,9 @@ def run(args: argparse.Namespace) -> int:
     lon0 = cfg.route.origin_longitude_deg if cfg.route.origin_longitude_deg is not None else float(first.longitude_deg[0])
     frame = LocalUtmFrame(lat0, lon0)
     route = load_route(cfg.route.file, frame, max_segment_m=cfg.route.max_point_gap_m)
+    # The planner first: a bad [planner] (library missing, for another vehicle) fails here, before the bus
+    # is opened or anything is sent; its behaviour clusters take seconds to build, before READY.
+    inner_planner = build_planner(cfg, route.xy_m)
     bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate)
     lc = cfg.log
     log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
@@ -65,11 +68,12 @@ def run(args: argparse.Namespace) -> int:
             lid = cfg.lidar
             source = UdpPointCloudSource(lid.port, lid.host, calibration=Hdl64Calibration.evenly_spaced(
                 lid.upper_fov_deg, lid.lower_fov_deg, lid.azimuth_steps))
-            planner = PerceptionPlanner(route_planner(cfg, route.xy_m), source,
+            planner = PerceptionPlanner(inner_planner, source,
                                         MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log)
         if args.engage_when_ready:
             cfg = cfg.model_copy(update={"safety": cfg.safety.model_copy(update={"engage_when_ready": True})})
-        controller = build_controller(cfg, db, route.xy_m, frame, log=log, planner=planner)
+        controller = build_controller(cfg, db, route.xy_m, frame, log=log,
+                                      planner=planner if planner is not None else inner_planner)
         transmitter = CanTransmitter(bus, allowed_ids_for_sender(db))
         stop = threading.Event()
         for sig in (signal.SIGTERM, signal.SIGINT):

@@ -43,3 +43,45 @@ def test_a_config_beyond_the_absolute_caps_names_the_key(tmp_path, capsys):
     assert main(["run", "--config", str(f)]) == 2
     err = capsys.readouterr().err
     assert "vehicle.limits.max_speed_mps" in err and "12" in err  # allowed: 0 < x ≤ 12 m/s
+
+
+def _route(tmp_path) -> Path:
+    route = tmp_path / "route.csv"
+    route.write_text("lat,lon\n36.0,-115.0\n36.0005,-115.0\n")  # ~55 m north
+    return route
+
+
+def _with_planner(tmp_path, planner_toml: str) -> Path:
+    f = _config(tmp_path, _route(tmp_path))
+    f.write_text(f.read_text() + "[planner]\n" + planner_toml)
+    return f
+
+
+def test_an_unknown_planner_vehicle_names_the_key(tmp_path, capsys):
+    assert main(["run", "--config", str(_with_planner(tmp_path, 'vehicle = "truck"\n')), "--duration", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "planner.vehicle" in err and "tracked" in err and "wheeled" in err
+    assert not (tmp_path / "logs").exists()
+
+
+def test_a_missing_primitive_library_is_named_before_anything_starts(tmp_path, capsys):
+    missing = tmp_path / "nowhere.npz"
+    assert main(["run", "--config", str(_with_planner(tmp_path, f'library = "{missing}"\n')), "--duration", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "nowhere.npz" in err and "no such file" in err and "offroad primitives build" in err
+    assert not (tmp_path / "logs").exists()  # refused before the bus and the log opened
+
+
+def test_a_library_for_another_vehicle_is_refused(tmp_path, capsys):
+    from planning.primitives.library import default_library_path
+
+    wheeled = default_library_path("wheeled")
+    assert main(["run", "--config", str(_with_planner(tmp_path, f'library = "{wheeled}"\n')), "--duration", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "wheeled.npz" in err and "built for vehicle 'wheeled', not 'tracked'" in err
+
+
+def test_a_wheeled_planner_cannot_drive_the_tracked_runtime(tmp_path, capsys):
+    assert main(["run", "--config", str(_with_planner(tmp_path, 'vehicle = "wheeled"\n')), "--duration", "1"]) == 2
+    err = capsys.readouterr().err
+    assert "vehicle = 'wheeled'" in err and "track speeds" in err

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.route_resample import resample_route
 from planning.timed_trajectory import TimedTrajectory
 
 
@@ -44,16 +45,8 @@ class PlannerInputs:
 
 class RouteTrajectoryPlanner:
     def __init__(self, route_xy_m: np.ndarray, config: RoutePlannerConfig = RoutePlannerConfig()):
-        r = np.asarray(route_xy_m, dtype=np.float64)
-        if r.ndim != 2 or r.shape[1] != 2 or len(r) < 2 or not np.all(np.isfinite(r)):
-            raise ValueError(f"route must be a finite K × 2 polyline with K ≥ 2, got shape {r.shape}")
-        seg = np.hypot(*np.diff(r, axis=0).T)
-        s = np.concatenate([[0.0], np.cumsum(seg)])
-        if s[-1] <= 0:
-            raise ValueError("route has zero length")
-        n = max(2, int(np.ceil(s[-1] / config.resample_m)) + 1)
-        self.s_m = np.linspace(0.0, s[-1], n)
-        self.xy = np.column_stack([np.interp(self.s_m, s, r[:, 0]), np.interp(self.s_m, s, r[:, 1])])
+        self.s_m, self.xy = resample_route(route_xy_m, config.resample_m)
+        n = len(self.s_m)
         d = np.gradient(self.xy, self.s_m, axis=0)
         self.yaw = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
         curvature = np.gradient(self.yaw, self.s_m)

@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.route_resample import resample_route
+
 
 @dataclass(frozen=True)
 class RouteFrame:
@@ -25,15 +27,7 @@ class RouteFrame:
 
     @classmethod
     def of(cls, route_xy_m: np.ndarray, step_m: float = 0.5) -> "RouteFrame":
-        r = np.asarray(route_xy_m, dtype=np.float64)
-        if r.ndim != 2 or r.shape[1] != 2 or len(r) < 2 or not np.all(np.isfinite(r)):
-            raise ValueError(f"route must be a finite K × 2 polyline with K ≥ 2, got shape {r.shape}")
-        seg = np.hypot(*np.diff(r, axis=0).T)
-        s = np.concatenate([[0.0], np.cumsum(seg)])
-        if s[-1] <= 0:
-            raise ValueError("route has zero length")
-        grid = np.linspace(0.0, s[-1], max(2, int(np.ceil(s[-1] / step_m)) + 1))
-        xy = np.column_stack([np.interp(grid, s, r[:, 0]), np.interp(grid, s, r[:, 1])])
+        grid, xy = resample_route(route_xy_m, step_m)
         t = np.gradient(xy, grid, axis=0)
         return cls(grid, xy, t / np.linalg.norm(t, axis=1, keepdims=True))
 

@@ -20,9 +20,11 @@ import numpy as np
 from tqdm import tqdm
 
 from can_dbc.database import load_database
+from can_dbc.values import DriveMode
 from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
 from planning.primitive_planner import distance_to_polyline
+from sim_bridge.human.ground_truth import write_decision
 from sim_bridge.lockstep_hil import LockstepHil
 from sim_bridge.recording import channels
 from sim_bridge.sim_config import SimConfig
@@ -84,16 +86,24 @@ def demo_config(planner_name: str = "primitives") -> RuntimeConfig:
 
 
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
-             planner_name: str = "primitives", clusters=None) -> DemoSummary:
+             planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo") -> DemoSummary:
     """``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
-    ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s)."""
+    ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s).
+    ``human``: a HumanDriver (sim_bridge/human) — the vehicle is then in MANNED mode and the person
+    drives; the controller runs as onboard (estimator, maps, planner: everything recorded) but never
+    engages, and each of the person's decisions goes to /ground_truth/human (never read by learning).
+    The run ends on the goal (the person's: standing at the route's end)."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
     config = demo_config(planner_name)
-    log = RuntimeLog(out_dir, prefix=f"demo_{scenario.name}", fsync=False)
+    if human is not None:
+        config = config.model_copy(update={"safety": SafetyConfig(engage_when_ready=False)})
+    log = RuntimeLog(out_dir, prefix=f"{prefix}_{scenario.name}", fsync=False)
     source = InProcessPointCloudSource()
     started = time.perf_counter()
-    with SimulatedVehicle(scenario, sim_config, db, lidar_config=sim_config.lidar, lidar_sweep=True) as vehicle:
+    mode = DriveMode.MANNED if human is not None else DriveMode.UNMANNED
+    with SimulatedVehicle(scenario, sim_config, db, mode=mode, lidar_config=sim_config.lidar,
+                          lidar_sweep=True) as vehicle:
         inner = build_planner(config, scenario.route_xy_m, clusters=clusters)
         planner = PerceptionPlanner(inner, source, MapBuilder(config.maps, lidar_mount(config.vehicle.geometry)),
                                     scenario.route_xy_m, log)
@@ -108,6 +118,10 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         steps = int(max_s * 1e9 / CONTROL_PERIOD_NS)
         bar = tqdm(total=steps, disable=not progress, leave=False, desc=f"demo {scenario.name}", unit="cycle")
         for k in range(steps):
+            if human is not None:
+                vehicle.driver_targets = human.step(vehicle.truth(), hil.now_ns)
+                if human.decisions and human.decisions[-1].stamp_ns == hil.now_ns:
+                    write_decision(log, human.decisions[-1], hil.now_ns)
             hil.step()
             now = hil.now_ns
             truth = vehicle.truth()
@@ -131,7 +145,9 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
             last_xy = xy.copy()
             if k % 10 == 0:
                 deviations.append(float(distance_to_polyline(route, xy[None, :])[0]))
-            if goal_s is None and np.hypot(*(xy - goal)) < 2.0 and np.hypot(*truth.velocity_mps[:2]) < 0.2:
+            at_goal = human.finished if human is not None else (
+                np.hypot(*(xy - goal)) < 2.0 and np.hypot(*truth.velocity_mps[:2]) < 0.2)
+            if goal_s is None and at_goal:
                 goal_s = now / 1e9
                 break
             bar.update(1)

@@ -7,6 +7,7 @@ loads only where it is used. Adding a command is one line here plus its module.
 
 COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("sim_bridge.cli_demo", "the closed loop: simulator + maps + planner + vehicle runtime over CAN, to the goal"),
+    "collect": ("sim_bridge.cli_collect", "record MANNED driving logs: the simulated human drives, the controller records"),
     "sim": ("sim_bridge.cli_sim", "drive a scenario's route in the simulator and record MCAP"),
     "scenarios": ("sim_bridge.cli_scenarios", "list the built-in scenarios (or render one to PNG)"),
     "run": ("vehicle.cli_run", "the onboard controller: CAN I/O, estimator, planner, safety gate, 100 Hz loop"),

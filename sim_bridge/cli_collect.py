@@ -1,0 +1,71 @@
+"""`offroad collect --scenarios all --minutes M --out DIR`: training logs from MANNED driving (issue #6).
+
+The simulated human (sim_bridge/human) drives each scenario's route in MANNED mode while the onboard
+controller does what it does on the real vehicle when a person drives: it records — CAN frames,
+estimator state, the perception maps from every LiDAR revolution — and never commands. Scenarios are
+driven in turn, each run with a new seed for the human's choices and noise, until M minutes of
+driving are recorded. Every run is an MCAP log under DIR; the human's hidden weights and decisions are
+on /ground_truth/human only. DIR/collection.json lists the runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+from pathlib import Path
+
+from tqdm import tqdm
+
+from sim_bridge.demo_runner import run_demo
+from sim_bridge.human.human_config import HumanConfig
+from sim_bridge.human.human_driver import HumanDriver
+from sim_bridge.scenario_source import load_scenario
+from sim_bridge.sim_config import SimConfig
+from sim_bridge.terrain.registry import SCENARIO_NAMES
+from vehicle.config.load import load_config
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenarios", nargs="+", default=["all"],
+                   help=f"scenarios to drive in turn: 'all' or names of {', '.join(SCENARIO_NAMES)}")
+    p.add_argument("--minutes", type=float, required=True, help="stop once this much driving is recorded")
+    p.add_argument("--out", type=Path, required=True, help="directory for the logs and collection.json")
+    p.add_argument("--config", type=Path, help="simulator configuration TOML (terrain size, sensors)")
+    p.add_argument("--human", type=Path, help="the simulated human's TOML (hidden weights, temperature, ...)")
+    p.add_argument("--max-run-time", type=float, default=300.0, help="give up a run after this many seconds")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    names = list(SCENARIO_NAMES) if args.scenarios == ["all"] else args.scenarios
+    unknown = sorted(set(names) - set(SCENARIO_NAMES))
+    if unknown:
+        raise ValueError(f"unknown scenarios {unknown}; built-in: {', '.join(SCENARIO_NAMES)} (or 'all')")
+    if not args.minutes > 0:
+        raise ValueError(f"--minutes must be > 0, got {args.minutes}")
+    sim = load_config(args.config, SimConfig) if args.config else SimConfig()
+    if sim.lidar.azimuth_steps == 1024 and not args.config:
+        sim = sim.model_copy(update={"lidar": sim.lidar.model_copy(update={"azimuth_steps": 512})})
+    human_cfg = load_config(args.human, HumanConfig) if args.human else HumanConfig()
+    args.out.mkdir(parents=True, exist_ok=True)
+    runs, recorded_s = [], 0.0
+    bar = tqdm(total=round(args.minutes * 60), unit="s", desc="collect", disable=args.no_progress)
+    for k, name in zip(itertools.count(), itertools.cycle(names)):
+        if recorded_s >= args.minutes * 60:
+            break
+        scenario = load_scenario(name, sim.terrain, sim.seed, None, None, None, None)
+        human = HumanDriver(scenario, human_cfg.model_copy(update={"seed": human_cfg.seed + k}))
+        summary = run_demo(scenario, sim, args.out, max_s=args.max_run_time, progress=False, human=human,
+                           prefix=f"collect_{k:03d}")
+        recorded_s += summary.simulated_s
+        bar.update(round(summary.simulated_s))
+        runs.append({"run": k, "scenario": name, "human_seed": human_cfg.seed + k, "files": summary.log_files,
+                     "seconds": summary.simulated_s, "finished": summary.goal_reached_s is not None,
+                     "decisions": len(human.decisions)})
+        print(f"run {k}: {name}, {summary.simulated_s:.0f} s, {len(human.decisions)} decisions, "
+              f"{'at the goal' if summary.goal_reached_s is not None else 'NOT at the goal'}", flush=True)
+    bar.close()
+    (args.out / "collection.json").write_text(json.dumps({"runs": runs, "seconds": recorded_s}, indent=1))
+    print(f"offroad collect: {len(runs)} runs, {recorded_s / 60:.1f} min in {args.out}")
+    return 0

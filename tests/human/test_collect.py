@@ -1,0 +1,38 @@
+"""`offroad collect`: MANNED logs — the human drives, the controller records and never commands."""
+
+import json
+
+from mcap.reader import make_reader
+
+from vehicle.cli.main import main
+
+
+def test_collect_records_a_manned_run_with_maps_and_ground_truth(tmp_path, capsys):
+    sim = tmp_path / "sim.toml"
+    sim.write_text("[terrain]\nextent_m = 100.0\n[lidar]\nazimuth_steps = 256\n")
+    out = tmp_path / "logs"
+    assert main(["collect", "--scenarios", "base", "--minutes", "0.1", "--out", str(out), "--config", str(sim),
+                 "--no-progress"]) == 0
+    manifest = json.loads((out / "collection.json").read_text())
+    # one run is enough for 6 s: base on 100 m is ~60 m of route, ~20 s
+    assert len(manifest["runs"]) == 1 and manifest["runs"][0]["finished"] and manifest["seconds"] >= 6.0
+    run = manifest["runs"][0]
+    assert abs(run["decisions"] - run["seconds"] / 0.5) <= 2  # a decision every 0.5 s
+    topics, states = {}, set()
+    for f in run["files"]:
+        with open(f, "rb") as fh:
+            reader = make_reader(fh)
+            s = reader.get_summary()
+            for c, n in s.statistics.channel_message_counts.items():
+                topics[s.channels[c].topic] = topics.get(s.channels[c].topic, 0) + n
+            for _, _, m in reader.iter_messages(topics=["/safety/state"]):
+                states.add(json.loads(m.data)["state"])
+    assert topics["/ground_truth/human"] == run["decisions"]
+    assert {"/perception/maps", "/can/rx", "/estimator/state", "/lidar/points"} <= set(topics)
+    assert topics["/perception/maps"] >= 10 * run["seconds"] - 5  # one map stack per 10 Hz revolution
+    assert states == {"DISENGAGED"}  # MANNED: the controller never engaged
+
+
+def test_collect_refuses_an_unknown_scenario(tmp_path, capsys):
+    assert main(["collect", "--scenarios", "moon", "--minutes", "1", "--out", str(tmp_path)]) == 2
+    assert "moon" in capsys.readouterr().err

@@ -77,7 +77,7 @@ class PrimitivePlanner:
     def __init__(self, library, route_xy_m, weights=PAPER_WEIGHTS["base"], cost_config: CostConfig = CostConfig(),
                  cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
-                 corridor_m: float = 3.0, clusters: BehaviourClusters | None = None):
+                 corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0):
         """``clusters``: warmed-up clusters of this library and configuration to share between planners
         (building all bins takes seconds); None builds them."""
         if clusters is not None and (clusters.config != cluster_config or not np.array_equal(
@@ -100,6 +100,7 @@ class PrimitivePlanner:
         self._reference = RouteTrajectoryPlanner(self.route_xy_m, reference_config)
         self._dt = cluster_config.dt_s
         self.corridor_m = corridor_m
+        self._max_cross_slope = float(np.tan(np.deg2rad(max_roll_deg)))
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
         self._last_curvature = np.zeros(0)
@@ -108,8 +109,9 @@ class PrimitivePlanner:
         start = self._start_state(inputs, now_ns)
         bin_, rows, cands = self.candidates.for_state(start.speed_mps, start.curvature_per_m)
         route = self.route.in_map_frame(start.x_m, start.y_m, start.yaw_rad)
+        layers = self._layers_at(start, inputs, stack)
         try:
-            report = evaluate_costs(cands, self._layers_at(start, inputs, stack), route, self.cost_config)
+            report = evaluate_costs(cands, layers, route, self.cost_config)
         except CostInputError:
             return None  # counted by the planner slot as a failure; the plan goes stale, the gate stops
         f = total_cost(report.costs, self.weights)
@@ -128,6 +130,11 @@ class PrimitivePlanner:
         # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never
         # gets going (measured).
         f = f + CONTINUITY_COST_PER_MPS * start_gap
+        # … and safe: no candidate that would drive at more than max_roll_deg of roll (cross slope of M_h
+        # under the two tracks). Beyond the paper: J_h only sees the slope along the path, and on
+        # long_curve the plan ran along the road bed's embankment at 33° of roll (measured).
+        roll_ok = cands.max_cross_slope(np.asarray(layers.elevation_m)) <= self._max_cross_slope
+        f = _prefer(f, roll_ok)
         goal, finish = self._goal_in(start)
         if self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(cands.length_m.max()):
             # 2. The goal is within reach of the horizon: the plan must not run past it — no point beyond the

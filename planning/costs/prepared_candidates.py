@@ -9,7 +9,8 @@ change. Everything of eqs. 9–14 that reads geometry alone is therefore compute
 - the chords |G_{k+1} − G_{k−1}| of eq. 9 (height_cost.py);
 - J_s entirely (eq. 14 reads κ and Δs only);
 - the N_p + 1 equidistant points of eq. 12 (equidistant.py), which the route is queried at;
-- each candidate's length (the planner's progress filter reads it).
+- each candidate's length (the planner's progress filter reads it);
+- the sampling points under the left and right tracks every 0.5 s, for the cross slope (the roll).
 
 A planning step then samples two layers and queries the route: `evaluate_prepared` in cost_matrix.py.
 A candidate with a non-finite value is kept as a row (so rows keep their indices) computed on zeros and
@@ -31,6 +32,8 @@ from planning.costs.map_sampling import BilinearSampler
 from planning.costs.smoothness_cost import smoothness_cost, step_lengths
 
 CANDIDATE_FIELDS = ("x_m", "y_m", "theta_rad", "speed_mps", "curvature_per_m")
+SIDE_OFFSET_M = 1.0  # half the track gauge (vehicle/config: track_gauge_m = 2.0 m)
+SIDE_STEP = 5  # cross slope every 0.5 s of the 0.1 s candidates
 
 
 FIELD_INDEX = {name: i for i, name in enumerate(CANDIDATE_FIELDS)}
@@ -52,6 +55,7 @@ class PreparedCandidates:
     smoothness_raw: np.ndarray  # (m,) J_s in 1/m
     equidistant_xy_theta: tuple[np.ndarray, np.ndarray, np.ndarray]  # each (m, N_p + 1)
     length_m: np.ndarray  # (m,) arc length of each candidate
+    side_samplers: tuple[BilinearSampler, BilinearSampler]  # left / right track at every SIDE_STEP-th point
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -70,9 +74,12 @@ class PreparedCandidates:
         x, y, theta, _, kappa = coordinates
         steps = step_lengths(x, y)
         n_p = config.deviation.points
+        xs, ys, ts = x[:, ::SIDE_STEP], y[:, ::SIDE_STEP], theta[:, ::SIDE_STEP]
+        nx, ny = -np.sin(ts) * SIDE_OFFSET_M, np.cos(ts) * SIDE_OFFSET_M  # left normal × half the gauge
+        sides = (BilinearSampler(geometry, xs + nx, ys + ny), BilinearSampler(geometry, xs - nx, ys - ny))
         return cls(geometry, n_p, coordinates, np.arange(len(valid)), valid, BilinearSampler(geometry, x, y),
                    chord_lengths(x, y), smoothness_cost(kappa, x, y, steps),
-                   equidistant_points(x, y, theta, n_p, steps), steps.sum(axis=1))
+                   equidistant_points(x, y, theta, n_p, steps), steps.sum(axis=1), sides)
 
     def take(self, rows) -> "PreparedCandidates":
         """A subset of the candidates (in the given order); the coordinates stay shared."""
@@ -80,7 +87,15 @@ class PreparedCandidates:
         return PreparedCandidates(
             self.geometry, self.deviation_points, self.coordinates, self.rows[rows], self.valid[rows],
             self.sampler.take_rows(rows), self.chord_m[rows], self.smoothness_raw[rows],
-            tuple(a[rows] for a in self.equidistant_xy_theta), self.length_m[rows])
+            tuple(a[rows] for a in self.equidistant_xy_theta), self.length_m[rows],
+            tuple(side.take_rows(rows) for side in self.side_samplers))
+
+    def max_cross_slope(self, elevation_m: np.ndarray) -> np.ndarray:
+        """(m,) the largest |M_h(left track) − M_h(right track)| / gauge along each candidate: the tangent of
+        the roll it would drive at (every SIDE_STEP-th point). J_h (eq. 9) differentiates along the path
+        only, so a path along a side slope costs nothing there — this is what keeps it off embankments."""
+        left, right = (side.sample(elevation_m) for side in self.side_samplers)
+        return np.abs(left - right).max(axis=1) / (2.0 * SIDE_OFFSET_M)
 
     def at_point(self, field: str, point: int) -> np.ndarray:
         """One field (``x_m`` … ``curvature_per_m``) of every candidate at one point index, (m,)."""

@@ -116,3 +116,24 @@ def test_plans_stitch_to_the_previous_plan_and_restart_from_the_vehicle_when_far
     third = p.plan(PlannerInputs(x2, y2 - 1.5, 0.0, 3.0), 200_000_000)
     assert p.last.mode.endswith("from the measured state")
     assert abs(third.x_m[0] - x2) < 1e-9 and abs(third.y_m[0] - (y2 - 1.5)) < 1e-9
+
+
+def test_no_plan_along_a_side_slope_steeper_than_the_roll_limit(shared):
+    # Flat for y < 2 m, then a 0.5 rise over run across (26.6° of roll for a vehicle driving along x); the
+    # route runs along y = 4 m, on the slope, so the deviation cost pulls the plan up there. Candidates
+    # whose tracks (±1 m) straddle the slope by Δh/2 m > tan 15° = 0.268 are ruled out: ending at y = 4
+    # they sit at 0.5 · (5 − 2) − 0.5 · (3 − 2) = 1.0 over 2 m → 0.5 (26.6°).
+    g = GridGeometry.from_config(GridConfig())
+    _, yc = g.centres_xy
+    layers = SimpleNamespace(geometry=g, elevation_m=0.5 * np.maximum(yc - 2.0, 0.0), roughness_m2=np.zeros(g.shape))
+    route = np.array([[-50.0, 4.0], [300.0, 4.0]])
+    ends = {}
+    for limit in (15.0, 90.0):
+        lib, clusters = shared
+        p = PrimitivePlanner(lib, route, weights=PAPER_WEIGHTS["long_curve"], clusters=clusters, max_roll_deg=limit)
+        plan = p.plan(PlannerInputs(0.0, 0.0, 0.0, 4.0), 0, stack=layers)
+        ends[limit] = float(plan.y_m[-1])
+    assert ends[90.0] > 3.0  # no limit: onto the route, on the slope
+    # with the limit: the tracks' cross slope ≤ 0.268 → the left track at most 0.268·2/0.5 + 2 ≈ 3.07 m … so
+    # the centre stays below ≈ 2.1 m
+    assert ends[15.0] < 2.2

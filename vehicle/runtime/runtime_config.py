@@ -56,6 +56,8 @@ class PlannerConfig(StrictModel):
     weights: tuple[float, float, float, float] = Field(
         PAPER_BASE_WEIGHTS, description="fixed cost weights (w_h, w_r, w_Γ, w_s), eq. 15; default: the paper's base row")
     corridor_m: float = Field(3.0, gt=0.0, le=50.0, description="candidate end points farther off the route are out")
+    max_roll_deg: float = Field(15.0, gt=0.0, le=45.0,
+                                description="candidates whose tracks straddle a steeper cross slope are out")
     cruise_speed_mps: float = Field(5.0, gt=0.0, le=12.0)
     max_lateral_accel_mps2: float = Field(1.0, gt=0.0, le=4.0)
     accel_mps2: float = Field(0.8, gt=0.0, le=4.0)

@@ -4,8 +4,9 @@
    128 × 128 map stack, f = w·J, the progress / stop / corridor / start-state filters, argmin, expansion
    to a timed trajectory) with the shipped tracked library, m capped at 100 and 1,000 (a bin of the
    library holds up to ~2,500 segments, ~1,000 after the start-state filter), re-planning along a
-   straight route at 4 m/s: steady state (same bin, map stack at the current pose, and one revolution
-   old: the candidates moved into its frame), and the first plan in a bin not yet prepared.
+   straight route from 4 m/s, each plan from where the previous one put the vehicle 0.1 s later (ideal
+   tracking: the plans stitch), with the map stack built at the current pose, or one revolution (0.1 s)
+   earlier (then resampled into the plan's frame); and the first plan in a bin not yet prepared.
 2. The selection core at m = 100, 1,000, 5,000 (tiled, rotated copies of a bin's segments, as
    bench_costs): prepared candidates + the world-frame route lookup (this planner) against the
    per-call path (costs from the raw candidates and the route polyline: the peer), same inputs, with
@@ -35,31 +36,38 @@ from planning.primitives.library import PrimitiveLibrary, default_library_path
 from planning.route_trajectory_planner import PlannerInputs
 
 
-def _moved_stack(stack, dx_m: float):
-    """The stack as if built dx_m behind the current pose (one LiDAR revolution at 4 m/s: 0.4 m)."""
+def _stack_at(stack, x_m: float, y_m: float, yaw_rad: float):
+    """The stack's layers as if built at the ego pose (x, y, yaw) — the same terrain under a moving vehicle
+    is not needed for timing, only the frame bookkeeping the planner does."""
     e = stack.ego
-    ego = EgoState(e.position_m - np.array([dx_m, 0.0, 0.0]), e.roll_rad, e.pitch_rad, e.yaw_rad, e.velocity_xy_mps)
+    ego = EgoState(np.array([x_m, y_m, 0.0]), e.roll_rad, e.pitch_rad, yaw_rad, e.velocity_xy_mps)
     return SimpleNamespace(geometry=stack.geometry, elevation_m=stack.elevation_m, roughness_m2=stack.roughness_m2,
                            ego=ego, stamp_ns=stack.stamp_ns)
 
 
 def plan_step(library, clusters, m: int, stack, repeats: int) -> tuple[np.ndarray, np.ndarray, float, int]:
+    """Re-planning as in the loop: each plan from where the previous one put the vehicle 0.1 s later
+    (ideal tracking, so plans stitch), on a stack built at the current pose or one revolution (0.1 s) ago."""
     cfg = ClusterConfig(start_step_s=0.1, include_start_point=True, max_candidates=m)
     planner = PrimitivePlanner(library, ROUTE, weights=WEIGHTS, cluster_config=cfg,
                                clusters=clusters if clusters.config == cfg else None)
-    inputs = PlannerInputs(0.0, 0.0, 0.0, 4.0)
-    k = [0]
+    state = {"k": 0, "pose": (0.0, 0.0, 0.0, 4.0), "last": (0.0, 0.0, 0.0)}
 
-    def step(s):
-        k[0] += 1
-        return planner.plan(inputs, k[0] * 100_000_000, stack=s)
+    def step(old: bool):
+        x, y, yaw, v = state["pose"]
+        built = state["last"] if old else (x, y, yaw)
+        plan = planner.plan(PlannerInputs(x, y, yaw, v), state["k"] * 100_000_000, stack=_stack_at(stack, *built))
+        state["k"] += 1
+        state["last"] = (x, y, yaw)
+        state["pose"] = tuple(float(np.interp(0.1, plan.t_s, a)) for a in (plan.x_m, plan.y_m, plan.yaw_rad,
+                                                                            plan.speed_mps))
+        return plan
 
     t0 = time.perf_counter()
-    step(stack)  # first plan: the bin is prepared
+    step(False)  # first plan: the bin is prepared
     first = (time.perf_counter() - t0) * 1e3
-    same = timed(lambda: step(stack), repeats)
-    old = _moved_stack(stack, 0.4)
-    moved = timed(lambda: step(old), repeats)
+    same = timed(lambda: step(False), repeats)
+    moved = timed(lambda: step(True), repeats)
     return same, moved, first, planner.last.candidates
 
 
@@ -72,8 +80,8 @@ def main() -> None:
     t0 = time.perf_counter()
     warm = PrimitivePlanner(library, ROUTE, weights=WEIGHTS)
     print(f"planner start-up (all 45 bins' clusters): {time.perf_counter() - t0:.1f} s")
-    print("1. plan step, tracked library, 4 m/s straight (bin (4, 2)), 128 × 128 map stack")
-    print(f"{'m cap':>6s} {'m':>5s} | {'same pose p50':>13s} {'p99':>6s} | {'stack 0.4 m old p50':>19s} {'p99':>6s} | "
+    print("1. plan step, tracked library, from 4 m/s along a straight route, 128 × 128 map stack")
+    print(f"{'m cap':>6s} {'m':>5s} | {'same pose p50':>13s} {'p99':>6s} | {'stack 0.1 s old p50':>19s} {'p99':>6s} | "
           f"first plan in a bin")
     for m in (100, 1000):
         same, moved, first, got = plan_step(library, warm.clusters, m, stack, args.repeats)

@@ -4,7 +4,8 @@ Each 10 Hz plan: the behaviour clusters Γ(S_i) of the ego's state bin (§4.3.2,
 the four costs on the current map stack (§4.1, `planning/costs`), f = w·J with w/Σw (eq. 15), and the
 argmin — a chain of dynamically feasible primitives (§4.3.1, `planning/primitives`), each already
 expanded primitive by primitive into timed points over the 6 s horizon — moved from the map frame into
-the world frame as a TimedTrajectory starting at the ego. The weights are fixed from configuration for
+the world frame as a TimedTrajectory from the plan's start (the previous plan now, stitched, or the
+measured state). The weights are fixed from configuration for
 now (default: the paper's base-scenario row); the weight learner plugs in through ``weights``.
 
 Decisions the paper leaves open, here: (1) before the first map stack exists the costs read flat,
@@ -13,9 +14,11 @@ from the reference — the route's speed profile (cruise, curvature and braking 
 route's end, planning/route_trajectory_planner.py) gives the distance to cover over the horizon and
 whether the horizon ends standing; the candidates that match it best are the ones the costs choose
 among (none of J_h, J_r, J_Γ, J_s rewards progress, so otherwise standing still would always win);
-(3) a corridor around the route bounds the candidates' end points. The stop itself is a chain of the
-library's decelerate and stop primitives, like every other manoeuvre: it starts at the ego wherever it
-is, not on the route.
+(3) a corridor around the route bounds the candidates' end points, a finish line through the goal
+bounds how far they run, and a roll limit keeps them off side slopes (beyond the paper: J_h sees only
+the slope along a path). The stop itself is a chain of the library's decelerate and stop primitives,
+like every other manoeuvre: it starts wherever the vehicle is, not on the route. docs/primitive_planner.md
+explains each choice and what was measured without it.
 
 Speed: a bin's candidates are the same arrays in the map frame at every step, so their geometry-only
 cost terms are prepared once (planning/candidate_cache.py), and the route's nearest-segment lookup is

@@ -23,13 +23,14 @@ from planning.costs.prepared_candidates import PreparedCandidates
 
 class PreparedClusterCache:
     def __init__(self, clusters: BehaviourClusters, geometry: GridGeometry, config: CostConfig = CostConfig(),
-                 bins_kept: int = 8):
+                 bins_kept: int = 8, track_gauge_m: float = 2.0):
         if bins_kept < 1:
             raise ValueError(f"bins_kept must be ≥ 1, got {bins_kept}")
         self.clusters = clusters
         self.geometry = geometry
         self.config = config
         self.bins_kept = bins_kept
+        self.track_gauge_m = track_gauge_m
         self.bin_builds = 0
         self._bins: OrderedDict[tuple[int, int], PreparedCandidates] = OrderedDict()
         self._last_key: tuple | None = None
@@ -52,7 +53,8 @@ class PreparedClusterCache:
         if bin_ in self._bins:
             self._bins.move_to_end(bin_)
             return self._bins[bin_]
-        prepared = PreparedCandidates.build(self.clusters.all_segments(*bin_), self.geometry, self.config)
+        prepared = PreparedCandidates.build(self.clusters.all_segments(*bin_), self.geometry, self.config,
+                                            self.track_gauge_m)
         self.bin_builds += 1
         self._bins[bin_] = prepared
         while len(self._bins) > self.bins_kept:

@@ -39,26 +39,20 @@ from planning.clusters import BehaviourClusters, ClusterConfig
 from planning.costs import CostConfig, CostInputError, CostLayers, evaluate_costs, total_cost
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
 from planning.costs.route_window import RouteWindowLookup
+from planning.paper_weights import PAPER_WEIGHTS
 from planning.route_trajectory_planner import PlannerInputs, RoutePlannerConfig, RouteTrajectoryPlanner
 from planning.timed_trajectory import TimedTrajectory
-
-PAPER_WEIGHTS = {  # paper Table (cost weights per scenario): (w_h, w_r, w_Γ, w_s)
-    "base": (0.184, 0.377, 0.167, 0.272), "ramp": (0.879, 0.085, 0.007, 0.028),
-    "cross": (0.241, 0.542, 0.114, 0.102), "long_curve": (0.010, 0.019, 0.875, 0.097),
-    "undulate": (0.848, 0.072, 0.014, 0.065), "rough": (0.177, 0.797, 0.012, 0.013),
-}
-
 
 START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of the start speed (the clusters' filter)
 PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
 CONTINUITY_COST_PER_MPS = 0.5  # normalised cost units (the four J are O(1)) per m/s of speed step at the start
-STANDING_MPS = 0.05
-GOAL_TOLERANCE_M = 0.5
-CORRIDOR_SLACK_M = 1.0  # outside the corridor: candidates ending within this of the closest to the route  # stopping: candidates ending within this of the closest stop to the goal  # a candidate ending slower than this ends standing
-CONTINUE_TOLERANCE_MPS = 1.5
+STANDING_MPS = 0.05  # a candidate ending slower than this ends standing
+GOAL_TOLERANCE_M = 0.5  # finish line overrun allowed; stopping: within this of the closest stop to the goal
+CORRIDOR_SLACK_M = 1.0  # outside the corridor: candidates ending within this of the closest to the route
+CONTINUE_TOLERANCE_MPS = 1.5  # the previous plan is continued while the measured speed is this close …
 STITCH_POSITION_M = 1.0  # … the position this close …
 STITCH_HEADING_RAD = float(np.deg2rad(15.0))  # … and the heading this close
-SAME_POSE_M, SAME_POSE_RAD = 0.02, 0.002  # a map stack built closer than this to the current pose: same frame  # the previous plan's speed is continued while the measured one is this close
+SAME_POSE_M, SAME_POSE_RAD = 0.02, 0.002  # a map stack built closer than this to the plan's start: same frame
 
 
 @dataclass
@@ -80,9 +74,11 @@ class PrimitivePlanner:
     def __init__(self, library, route_xy_m, weights=PAPER_WEIGHTS["base"], cost_config: CostConfig = CostConfig(),
                  cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
-                 corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0):
+                 corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0,
+                 track_gauge_m: float = 2.0):
         """``clusters``: warmed-up clusters of this library and configuration to share between planners
-        (building all bins takes seconds); None builds them."""
+        (building all bins takes seconds); None builds them. ``track_gauge_m``: where the roll limit
+        samples M_h under the two tracks (the vehicle's geometry)."""
         if clusters is not None and (clusters.config != cluster_config or not np.array_equal(
                 clusters.library.states, library.states, equal_nan=True)):
             raise ValueError("shared clusters must be of this library and cluster configuration")
@@ -97,7 +93,7 @@ class PrimitivePlanner:
             clusters.warm_up()
         self.clusters = clusters
         geometry = GridGeometry.from_config(grid)
-        self.candidates = PreparedClusterCache(self.clusters, geometry, cost_config)
+        self.candidates = PreparedClusterCache(self.clusters, geometry, cost_config, track_gauge_m=track_gauge_m)
         self.route = RouteWindowLookup(self.route_xy_m, geometry, cost_config.deviation)
         self._flat = CostLayers(geometry, np.zeros(geometry.shape), np.zeros(geometry.shape))
         self._reference = RouteTrajectoryPlanner(self.route_xy_m, reference_config)

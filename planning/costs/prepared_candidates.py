@@ -32,7 +32,6 @@ from planning.costs.map_sampling import BilinearSampler
 from planning.costs.smoothness_cost import smoothness_cost, step_lengths
 
 CANDIDATE_FIELDS = ("x_m", "y_m", "theta_rad", "speed_mps", "curvature_per_m")
-SIDE_OFFSET_M = 1.0  # half the track gauge (vehicle/config: track_gauge_m = 2.0 m)
 SIDE_STEP = 5  # cross slope every 0.5 s of the 0.1 s candidates
 
 
@@ -56,14 +55,19 @@ class PreparedCandidates:
     equidistant_xy_theta: tuple[np.ndarray, np.ndarray, np.ndarray]  # each (m, N_p + 1)
     length_m: np.ndarray  # (m,) arc length of each candidate
     side_samplers: tuple[BilinearSampler, BilinearSampler]  # left / right track at every SIDE_STEP-th point
+    track_gauge_m: float  # distance between those two
 
     def __len__(self) -> int:
         return len(self.rows)
 
     @classmethod
-    def build(cls, candidates, geometry: GridGeometry, config: CostConfig = CostConfig()) -> "PreparedCandidates":
+    def build(cls, candidates, geometry: GridGeometry, config: CostConfig = CostConfig(),
+              track_gauge_m: float = 2.0) -> "PreparedCandidates":
         """``candidates``: anything with ``x_m, y_m, theta_rad, speed_mps, curvature_per_m`` of one shape
-        (m, H ≥ 2) in the map frame; ``geometry``: the grid of the map stacks it will be costed on."""
+        (m, H ≥ 2) in the map frame; ``geometry``: the grid of the map stacks it will be costed on;
+        ``track_gauge_m``: the vehicle's track gauge (where the cross slope is sampled)."""
+        if not track_gauge_m > 0:
+            raise CostInputError(f"track_gauge_m must be > 0, got {track_gauge_m}")
         arrays = candidate_arrays(candidates)
         valid = np.ones(arrays[0].shape[0], dtype=bool)
         for a in arrays:
@@ -75,11 +79,12 @@ class PreparedCandidates:
         steps = step_lengths(x, y)
         n_p = config.deviation.points
         xs, ys, ts = x[:, ::SIDE_STEP], y[:, ::SIDE_STEP], theta[:, ::SIDE_STEP]
-        nx, ny = -np.sin(ts) * SIDE_OFFSET_M, np.cos(ts) * SIDE_OFFSET_M  # left normal × half the gauge
+        half = 0.5 * track_gauge_m
+        nx, ny = -np.sin(ts) * half, np.cos(ts) * half  # left normal × half the gauge
         sides = (BilinearSampler(geometry, xs + nx, ys + ny), BilinearSampler(geometry, xs - nx, ys - ny))
         return cls(geometry, n_p, coordinates, np.arange(len(valid)), valid, BilinearSampler(geometry, x, y),
                    chord_lengths(x, y), smoothness_cost(kappa, x, y, steps),
-                   equidistant_points(x, y, theta, n_p, steps), steps.sum(axis=1), sides)
+                   equidistant_points(x, y, theta, n_p, steps), steps.sum(axis=1), sides, float(track_gauge_m))
 
     def take(self, rows) -> "PreparedCandidates":
         """A subset of the candidates (in the given order); the coordinates stay shared."""
@@ -88,14 +93,14 @@ class PreparedCandidates:
             self.geometry, self.deviation_points, self.coordinates, self.rows[rows], self.valid[rows],
             self.sampler.take_rows(rows), self.chord_m[rows], self.smoothness_raw[rows],
             tuple(a[rows] for a in self.equidistant_xy_theta), self.length_m[rows],
-            tuple(side.take_rows(rows) for side in self.side_samplers))
+            tuple(side.take_rows(rows) for side in self.side_samplers), self.track_gauge_m)
 
     def max_cross_slope(self, elevation_m: np.ndarray) -> np.ndarray:
         """(m,) the largest |M_h(left track) − M_h(right track)| / gauge along each candidate: the tangent of
         the roll it would drive at (every SIDE_STEP-th point). J_h (eq. 9) differentiates along the path
         only, so a path along a side slope costs nothing there — this is what keeps it off embankments."""
         left, right = (side.sample(elevation_m) for side in self.side_samplers)
-        return np.abs(left - right).max(axis=1) / (2.0 * SIDE_OFFSET_M)
+        return np.abs(left - right).max(axis=1) / self.track_gauge_m
 
     def at_point(self, field: str, point: int) -> np.ndarray:
         """One field (``x_m`` … ``curvature_per_m``) of every candidate at one point index, (m,)."""

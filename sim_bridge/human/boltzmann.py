@@ -21,6 +21,8 @@ def choice_probabilities(costs: np.ndarray, temperature: float) -> np.ndarray:
     return p / p.sum()
 
 
-def boltzmann_choice(costs: np.ndarray, temperature: float, rng: np.random.Generator) -> int:
+def boltzmann_choice(costs: np.ndarray, temperature: float, rng: np.random.Generator) -> tuple[int, float]:
+    """(the chosen index, its probability)."""
     p = choice_probabilities(costs, temperature)
-    return int(rng.choice(len(p), p=p))
+    k = int(rng.choice(len(p), p=p))
+    return k, float(p[k])

@@ -9,21 +9,16 @@ from __future__ import annotations
 
 from pydantic import Field, field_validator
 
+from planning.paper_weights import PAPER_WEIGHTS
 from sim_bridge.terrain.terrain_class import TerrainClass
 from vehicle.config.strict_model import StrictModel
 
-# paper Table (optimal human-like weights per scenario): (w_h, w_r, w_Γ, w_s)
-PAPER_HUMAN_WEIGHTS: dict[str, tuple[float, float, float, float]] = {
-    "base": (0.184, 0.377, 0.167, 0.272), "ramp": (0.879, 0.085, 0.007, 0.028),
-    "cross": (0.241, 0.542, 0.114, 0.102), "long_curve": (0.010, 0.019, 0.875, 0.097),
-    "undulate": (0.848, 0.072, 0.014, 0.065), "rough": (0.177, 0.797, 0.012, 0.013),
-}
 CLASS_NAMES = tuple(c.name.lower() for c in TerrainClass)
 
 
 class HumanConfig(StrictModel):
     weights: dict[str, tuple[float, float, float, float]] = Field(
-        default_factory=lambda: dict(PAPER_HUMAN_WEIGHTS),
+        default_factory=lambda: dict(PAPER_WEIGHTS),
         description="hidden (w_h, w_r, w_Γ, w_s) per terrain class (base, ramp, cross, long_curve, undulate, rough)")
     temperature: float = Field(
         0.05, gt=0.0, le=10.0,

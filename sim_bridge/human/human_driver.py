@@ -17,7 +17,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim_bridge.human.boltzmann import boltzmann_choice, choice_probabilities
+from sim_bridge.human.boltzmann import boltzmann_choice
 from sim_bridge.human.human_config import HumanConfig
 from sim_bridge.human.lane_paths import RouteFrame, lane_paths
 from sim_bridge.human.terrain_feel import TerrainFeel
@@ -96,16 +96,15 @@ class HumanDriver:
         costs = self.feel.costs(paths.xy, paths.offset_m, np.broadcast_to(tangent_heading, paths.offset_m.shape),
                                 np.array([x, y]))
         f = costs @ w
-        k = boltzmann_choice(f, c.temperature, self._rng)
+        k, probability = boltzmann_choice(f, c.temperature, self._rng)
         self.path = paths.xy[k]
         ahead = self.path[: max(2, int(c.lookahead_s * 10) * 2)]
         slope = float(np.nanmean(np.abs(self.scenario.heightmap.slope_at(ahead[:, 0], ahead[:, 1]))))
         sigma = float(np.sqrt(np.mean(self.feel.variance_at(ahead[:, 0], ahead[:, 1]))))
         self._target_speed = max(c.min_speed_mps, c.cruise_speed_mps / (1 + c.slope_slowdown * slope)
                                  / (1 + c.roughness_slowdown_per_m * sigma))
-        p = choice_probabilities(f, c.temperature)
         self.decisions.append(HumanDecision(now_ns, klass, tuple(float(a) for a in w), float(paths.end_offset_m[k]),
-                                            float(paths.blend_m[k]), float(p[k]), self._target_speed))
+                                            float(paths.blend_m[k]), probability, self._target_speed))
 
     def _pursuit(self, x: float, y: float, yaw: float) -> float:
         """Pure-pursuit curvature towards the point of the path a look-ahead distance ahead."""

@@ -83,3 +83,14 @@ def test_world_window_covers_the_whole_map_until_it_recentres():
     assert window.half_size_m == pytest.approx(np.hypot(54.0, 32.0) + 10.0 + 25.0)
     with pytest.raises(ValueError, match="finite"):
         window.in_map_frame(np.nan, 0.0, 0.0)
+
+
+def test_cross_slope_under_the_tracks_is_the_planes_slope_for_any_gauge():
+    # M_h = 0.3·y: a straight candidate along x has its left track 0.3·gauge higher → tan(roll) = 0.3
+    layers = plane_layers(G, cy=0.3)
+    for gauge in (1.0, 2.0, 3.0):
+        pc = PreparedCandidates.build(straight(0.0, start=(0.0, 1.0)), G, RAW, track_gauge_m=gauge)
+        assert pc.max_cross_slope(layers.elevation_m)[0] == pytest.approx(0.3, rel=1e-9)
+        assert pc.take([0]).max_cross_slope(layers.elevation_m)[0] == pytest.approx(0.3, rel=1e-9)
+    with pytest.raises(CostInputError, match="track_gauge_m"):
+        PreparedCandidates.build(straight(0.0), G, RAW, track_gauge_m=0.0)

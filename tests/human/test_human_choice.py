@@ -70,9 +70,10 @@ def test_boltzmann_probabilities_and_sampling():
     # e^0 : e^−2 : 0 → 0.8808, 0.1192, 0
     np.testing.assert_allclose(p, [1 / (1 + np.exp(-2)), np.exp(-2) / (1 + np.exp(-2)), 0.0], rtol=1e-12)
     rng = np.random.default_rng(7)
-    picks = np.bincount([boltzmann_choice(np.array([0.0, 0.1, np.inf]), 0.05, rng) for _ in range(4000)], minlength=3)
+    picks = np.bincount([boltzmann_choice(np.array([0.0, 0.1, np.inf]), 0.05, rng)[0] for _ in range(4000)],
+                        minlength=3)
     assert picks[2] == 0 and abs(picks[1] / 4000 - 0.1192) < 0.02  # binomial σ = 0.005
-    assert boltzmann_choice(np.array([0.3, 0.0, 0.2]), 1e-6, rng) == 1  # T → 0: the least cost
+    assert boltzmann_choice(np.array([0.3, 0.0, 0.2]), 1e-6, rng) == (1, 1.0)  # T → 0: the least cost, surely
     with pytest.raises(ValueError, match="finite"):
         choice_probabilities(np.array([np.inf, np.nan]), 0.1)
     with pytest.raises(ValueError, match="temperature"):

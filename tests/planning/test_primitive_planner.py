@@ -11,7 +11,8 @@ from perception.ego_state import EgoState
 from perception.grid_geometry import GridGeometry
 from perception.map_config import GridConfig
 
-from planning.primitive_planner import PAPER_WEIGHTS, PrimitivePlanner
+from planning.paper_weights import PAPER_WEIGHTS
+from planning.primitive_planner import PrimitivePlanner
 from planning.primitives.library import PrimitiveLibrary, default_library_path
 from planning.route_trajectory_planner import PlannerInputs
 from vehicle.config.vehicle_config import VehicleLimits

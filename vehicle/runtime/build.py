@@ -44,7 +44,7 @@ def build_planner(config: RuntimeConfig, route_xy_m, clusters=None):
         p.library or default_library_path(p.vehicle), vehicle=p.vehicle)
     return PrimitivePlanner(library, route_xy_m, weights=p.weights, grid=config.maps.grid,
                             reference_config=route_planner(config, route_xy_m).config, corridor_m=p.corridor_m,
-                            max_roll_deg=p.max_roll_deg,
+                            max_roll_deg=p.max_roll_deg, track_gauge_m=config.vehicle.geometry.track_gauge_m,
                             clusters=clusters)
 
 

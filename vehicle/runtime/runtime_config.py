@@ -20,6 +20,7 @@ from typing import Literal
 from pydantic import Field
 
 from perception.map_config import MapConfig
+from planning.paper_weights import PAPER_WEIGHTS
 from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 from vehicle.control.tracker_config import TrackerConfig
@@ -42,7 +43,6 @@ class RouteConfig(StrictModel):
     origin_longitude_deg: float | None = Field(None, ge=-180.0, le=180.0)
 
 
-PAPER_BASE_WEIGHTS = (0.184, 0.377, 0.167, 0.272)  # the paper's base-scenario row (w_h, w_r, w_Γ, w_s)
 
 
 class PlannerConfig(StrictModel):
@@ -54,7 +54,7 @@ class PlannerConfig(StrictModel):
                                "only a tracked library can drive it (a wheeled one is refused at start)")
     library: Path | None = Field(None, description="primitive library .npz (default: the one shipped for `vehicle`)")
     weights: tuple[float, float, float, float] = Field(
-        PAPER_BASE_WEIGHTS, description="fixed cost weights (w_h, w_r, w_Γ, w_s), eq. 15; default: the paper's base row")
+        PAPER_WEIGHTS["base"], description="fixed cost weights (w_h, w_r, w_Γ, w_s), eq. 15; default: the paper's base row")
     corridor_m: float = Field(3.0, gt=0.0, le=50.0, description="candidate end points farther off the route are out")
     max_roll_deg: float = Field(15.0, gt=0.0, le=45.0,
                                 description="candidates whose tracks straddle a steeper cross slope are out")

@@ -6,7 +6,9 @@
    library holds up to ~2,500 segments, ~1,000 after the start-state filter), re-planning along a
    straight route from 4 m/s, each plan from where the previous one put the vehicle 0.1 s later (ideal
    tracking: the plans stitch), with the map stack built at the current pose, or one revolution (0.1 s)
-   earlier (then resampled into the plan's frame); and the first plan in a bin not yet prepared.
+   earlier (then resampled into the plan's frame); and the first plan. The planner costs only the
+   candidates its filters keep; the peer, same run: the same planner costing all m
+   (``cost_every_candidate``, the same choice).
 2. The selection core at m = 100, 1,000, 5,000 (tiled, rotated copies of a bin's segments, as
    bench_costs): prepared candidates + the world-frame route lookup (this planner) against the
    per-call path (costs from the raw candidates and the route polyline: the peer), same inputs, with
@@ -45,30 +47,32 @@ def _stack_at(stack, x_m: float, y_m: float, yaw_rad: float):
                            ego=ego, stamp_ns=stack.stamp_ns)
 
 
-def plan_step(library, clusters, m: int, stack, repeats: int) -> tuple[np.ndarray, np.ndarray, float, int]:
+def plan_step(library, clusters, m: int, stack, repeats: int, cost_every: bool = False
+              ) -> tuple[np.ndarray, np.ndarray, float, int, float]:
     """Re-planning as in the loop: each plan from where the previous one put the vehicle 0.1 s later
     (ideal tracking, so plans stitch), on a stack built at the current pose or one revolution (0.1 s) ago."""
     cfg = ClusterConfig(start_step_s=0.1, include_start_point=True, max_candidates=m)
     planner = PrimitivePlanner(library, ROUTE, weights=WEIGHTS, cluster_config=cfg,
-                               clusters=clusters if clusters.config == cfg else None)
-    state = {"k": 0, "pose": (0.0, 0.0, 0.0, 4.0), "last": (0.0, 0.0, 0.0)}
+                               clusters=clusters if clusters.config == cfg else None, cost_every_candidate=cost_every)
+    state = {"k": 0, "pose": (0.0, 0.0, 0.0, 4.0), "last": (0.0, 0.0, 0.0), "costed": []}
 
     def step(old: bool):
         x, y, yaw, v = state["pose"]
         built = state["last"] if old else (x, y, yaw)
         plan = planner.plan(PlannerInputs(x, y, yaw, v), state["k"] * 100_000_000, stack=_stack_at(stack, *built))
         state["k"] += 1
+        state["costed"].append(planner.last.costed)
         state["last"] = (x, y, yaw)
         state["pose"] = tuple(float(np.interp(0.1, plan.t_s, a)) for a in (plan.x_m, plan.y_m, plan.yaw_rad,
                                                                             plan.speed_mps))
         return plan
 
     t0 = time.perf_counter()
-    step(False)  # first plan: the bin is prepared
+    step(False)  # the first plan (every bin was prepared at start-up)
     first = (time.perf_counter() - t0) * 1e3
     same = timed(lambda: step(False), repeats)
     moved = timed(lambda: step(True), repeats)
-    return same, moved, first, planner.last.candidates
+    return same, moved, first, planner.last.candidates, float(np.median(state["costed"]))
 
 
 def main() -> None:
@@ -79,14 +83,20 @@ def main() -> None:
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     t0 = time.perf_counter()
     warm = PrimitivePlanner(library, ROUTE, weights=WEIGHTS)
-    print(f"planner start-up (all 45 bins' clusters): {time.perf_counter() - t0:.1f} s")
-    print("1. plan step, tracked library, from 4 m/s along a straight route, 128 × 128 map stack")
-    print(f"{'m cap':>6s} {'m':>5s} | {'same pose p50':>13s} {'p99':>6s} | {'stack 0.1 s old p50':>19s} {'p99':>6s} | "
-          f"first plan in a bin")
+    print(f"planner start-up (all 45 bins' clusters, prepared): {time.perf_counter() - t0:.1f} s, prepared bins "
+          f"{warm.candidates.prepared_bytes / 2**20:.0f} MiB")
+    print("1. plan step, tracked library, from 4 m/s along a straight route, 128 × 128 map stack, ms")
+    print(f"{'m cap':>6s} {'m':>5s} {'costing':>9s} {'costed':>7s} | {'same pose p50':>13s} {'p99':>6s} | "
+          f"{'stack 0.1 s old p50':>19s} {'p99':>6s} | first plan")
     for m in (100, 1000):
-        same, moved, first, got = plan_step(library, warm.clusters, m, stack, args.repeats)
-        print(f"{m:6d} {got:5d} | {np.percentile(same, 50):13.2f} {np.percentile(same, 99):6.2f} | "
-              f"{np.percentile(moved, 50):19.2f} {np.percentile(moved, 99):6.2f} | {first:.1f} ms")
+        rows = {}
+        for every in (False, True):
+            same, moved, first, got, costed = plan_step(library, warm.clusters, m, stack, args.repeats, every)
+            rows[every] = same
+            print(f"{m:6d} {got:5d} {'all' if every else 'survivors':>9s} {costed:7.0f} | {np.percentile(same, 50):13.2f} "
+                  f"{np.percentile(same, 99):6.2f} | {np.percentile(moved, 50):19.2f} {np.percentile(moved, 99):6.2f} | "
+                  f"{first:.1f}")
+        print(f"{'':6s} costing all / survivors (p50, same pose): {np.median(rows[True]) / np.median(rows[False]):.1f}×")
 
     print("2. selection core (costs + f = w·J + argmin), tiled candidates, ms")
     print(f"{'m':>6s} | {'prepared p50':>12s} {'p99':>6s} | {'per-call p50':>12s} {'p99':>6s} | per-call / prepared")

@@ -36,7 +36,7 @@ from perception.grid_geometry import GridGeometry
 from perception.map_config import GridConfig
 from planning.candidate_cache import PreparedClusterCache
 from planning.clusters import BehaviourClusters, ClusterConfig
-from planning.costs import CostConfig, CostInputError, CostLayers, evaluate_costs, total_cost
+from planning.costs import CostConfig, CostInputError, CostLayers, checked_layers, evaluate_costs, total_cost
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
 from planning.costs.route_window import RouteWindowLookup
 from planning.paper_weights import PAPER_WEIGHTS
@@ -61,11 +61,12 @@ class PlanRecord:
 
     candidates: int = 0
     chosen: int = -1
-    costs: np.ndarray | None = None  # (m, 4) normalised J
-    total: np.ndarray | None = None  # (m,) f = w·J, +inf where filtered out
+    costs: np.ndarray | None = None  # (m, 4) normalised J; NaN rows: filtered out before costing
+    total: np.ndarray | None = None  # (m,) f = w·J (+ the continuity cost), +inf where filtered out
     mode: str = ""
     bin: tuple[int, int] = (-1, -1)
     reference_distance_m: float = 0.0
+    costed: int = 0  # candidates whose four costs were computed (the filters' survivors, or all)
 
 
 class PrimitivePlanner:
@@ -75,10 +76,11 @@ class PrimitivePlanner:
                  cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
                  corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0,
-                 track_gauge_m: float = 2.0):
+                 track_gauge_m: float = 2.0, cost_every_candidate: bool = False):
         """``clusters``: warmed-up clusters of this library and configuration to share between planners
         (building all bins takes seconds); None builds them. ``track_gauge_m``: where the roll limit
-        samples M_h under the two tracks (the vehicle's geometry)."""
+        samples M_h under the two tracks (the vehicle's geometry). ``cost_every_candidate``: compute the four
+        costs of all m candidates, not only the filters' survivors (same choice; for analysis, ``last.costs``)."""
         if clusters is not None and (clusters.config != cluster_config or not np.array_equal(
                 clusters.library.states, library.states, equal_nan=True)):
             raise ValueError("shared clusters must be of this library and cluster configuration")
@@ -94,12 +96,15 @@ class PrimitivePlanner:
         self.clusters = clusters
         geometry = GridGeometry.from_config(grid)
         self.candidates = PreparedClusterCache(self.clusters, geometry, cost_config, track_gauge_m=track_gauge_m)
+        self.candidates.warm_up()  # every bin now: a plan never builds one (candidate_cache.py)
         self.route = RouteWindowLookup(self.route_xy_m, geometry, cost_config.deviation)
         self._flat = CostLayers(geometry, np.zeros(geometry.shape), np.zeros(geometry.shape))
         self._reference = RouteTrajectoryPlanner(self.route_xy_m, reference_config)
         self._dt = cluster_config.dt_s
         self.corridor_m = corridor_m
         self._max_cross_slope = float(np.tan(np.deg2rad(max_roll_deg)))
+        # min–max normalisation spans the candidates of a call: then the survivors' costs depend on the rest
+        self.cost_every_candidate = cost_every_candidate or cost_config.normalisation.mode == "minmax"
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
         self._last_curvature = np.zeros(0)
@@ -110,30 +115,27 @@ class PrimitivePlanner:
         route = self.route.in_map_frame(start.x_m, start.y_m, start.yaw_rad)
         layers = self._layers_at(start, inputs, stack)
         try:
-            report = evaluate_costs(cands, layers, route, self.cost_config)
+            elevation, _ = checked_layers(layers)
         except CostInputError:
             return None  # counted by the planner slot as a failure; the plan goes stale, the gate stops
-        f = total_cost(report.costs, self.weights)
         ref = self._reference.plan(replace(inputs, x_m=start.x_m, y_m=start.y_m, yaw_rad=start.yaw_rad,
                                            speed_mps=start.speed_mps), now_ns)
         ref_distance = float(np.sum(np.hypot(np.diff(ref.x_m), np.diff(ref.y_m))))
         stopping = ref.speed_mps[-1] < STANDING_MPS
-        # Filters, hardest first; each keeps the candidates it prefers unless none of those is left.
+        # Filters, hardest first; each keeps the candidates it prefers unless none of those is left. None of
+        # them reads a cost, and the costs of a candidate do not depend on the others (fixed-scale
+        # normalisation), so the four costs are computed for the survivors only (about a tenth of m).
+        alive = cands.valid.copy()
         # 1. Drivable now: the candidate starts near the start state's speed (the clusters match κ too);
         # the step is absorbed by the tracker and ruckig. Requiring the exact speed instead leaves only the
         # segments of the very primitive being driven — committed for up to 3 s, the vehicle could neither
         # return to the route nor stop in time (measured: parallel 2.5 m off for 40 m, overruns of 9 m).
         start_gap = np.abs(cands.at_point("speed_mps", 0) - start.speed_mps)
-        f = _prefer(f, start_gap <= np.min(start_gap[np.isfinite(f)], initial=np.inf) + START_SPEED_TOLERANCE_MPS)
-        # … and a speed step costs CONTINUITY_COST_PER_MPS: without it a candidate restarting an
-        # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never
-        # gets going (measured).
-        f = f + CONTINUITY_COST_PER_MPS * start_gap
+        alive = _prefer(alive, start_gap <= np.min(start_gap[alive], initial=np.inf) + START_SPEED_TOLERANCE_MPS)
         # … and safe: no candidate that would drive at more than max_roll_deg of roll (cross slope of M_h
         # under the two tracks). Beyond the paper: J_h only sees the slope along the path, and on
         # long_curve the plan ran along the road bed's embankment at 33° of roll (measured).
-        roll_ok = cands.max_cross_slope(np.asarray(layers.elevation_m)) <= self._max_cross_slope
-        f = _prefer(f, roll_ok)
+        alive = _prefer(alive, cands.max_cross_slope(elevation) <= self._max_cross_slope)
         goal, finish = self._goal_in(start)
         if self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(cands.length_m.max()):
             # 2. The goal is within reach of the horizon: the plan must not run past it — no point beyond the
@@ -143,29 +145,43 @@ class PrimitivePlanner:
             # Where every candidate crosses it (a stop chosen too late, or the goal already passed), the ones
             # that cross it least: the stop is never given up.
             past = ((cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]).max(axis=1)
-            f = _prefer(f, past <= max(GOAL_TOLERANCE_M, np.min(past[np.isfinite(f)], initial=np.inf)))
+            alive = _prefer(alive, past <= max(GOAL_TOLERANCE_M, np.min(past[alive], initial=np.inf)))
         if stopping:
             # 3. The reference stands at the goal within the horizon: so must the plan, as close to the goal
             # as any candidate stands (within GOAL_TOLERANCE_M of the closest).
-            f = _prefer(f, cands.at_point("speed_mps", -1) < STANDING_MPS)
+            alive = _prefer(alive, cands.at_point("speed_mps", -1) < STANDING_MPS)
             to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
-            f = _prefer(f, to_goal <= np.min(to_goal[np.isfinite(f)], initial=np.inf) + GOAL_TOLERANCE_M)
+            alive = _prefer(alive, to_goal <= np.min(to_goal[alive], initial=np.inf) + GOAL_TOLERANCE_M)
         else:
             # 3. Progress: cover the reference's distance (within 15 % of the closest any candidate left gets).
             gap = np.abs(cands.length_m - ref_distance)
-            f = _prefer(f, gap <= np.min(gap[np.isfinite(f)], initial=np.inf)
-                        + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
+            alive = _prefer(alive, gap <= np.min(gap[alive], initial=np.inf)
+                            + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
         # 4. The corridor around the route for the end point.
         # Where none ends inside (the vehicle is already farther off), those that end closest to it (within
         # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.
         end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
-        closest = np.min(end_off[np.isfinite(f)], initial=np.inf)
-        f = _prefer(f, end_off <= max(self.corridor_m, closest + CORRIDOR_SLACK_M))
+        closest = np.min(end_off[alive], initial=np.inf)
+        alive = _prefer(alive, end_off <= max(self.corridor_m, closest + CORRIDOR_SLACK_M))
+        # The four costs (eqs. 9–14) and f = w·J (eq. 15) of the survivors (of all: cost_every_candidate);
+        # a speed step at the start costs CONTINUITY_COST_PER_MPS more: without it a candidate restarting an
+        # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never
+        # gets going (measured).
+        costed = np.arange(len(cands)) if self.cost_every_candidate else np.flatnonzero(alive)
+        try:
+            report = evaluate_costs(cands.take(costed), layers, route, self.cost_config)
+        except CostInputError:
+            return None
+        costs = np.full((len(cands), 4), np.nan)
+        costs[costed] = report.costs
+        f = np.full(len(cands), np.inf)
+        f[costed] = total_cost(report.costs, self.weights) + CONTINUITY_COST_PER_MPS * start_gap[costed]
+        f[~alive] = np.inf
         k = int(np.argmin(f))
         if not np.isfinite(f[k]):
             return None
         mode = ("stop" if stopping else "primitives") + ("" if start.stitched else ", from the measured state")
-        self.last = PlanRecord(len(f), k, report.costs, f, mode, bin_, ref_distance)
+        self.last = PlanRecord(len(f), k, costs, f, mode, bin_, ref_distance, len(costed))
         c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
         xm, ym, theta, speed, curvature = cands.row(k)  # from the start point (t = 0) on
         x = start.x_m + c * xm - s * ym
@@ -242,9 +258,10 @@ class StartState:
     stitched: bool  # True: the previous plan's state now; False: the measured state
 
 
-def _prefer(f: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """f with the candidates outside ``keep`` ruled out (+inf) — unless that would rule out all that are left."""
-    return np.where(keep, f, np.inf) if np.any(keep & np.isfinite(f)) else f
+def _prefer(alive: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """The candidates still ``alive`` and in ``keep`` — unless that would rule out all that are left."""
+    both = alive & keep
+    return both if both.any() else alive
 
 
 def distance_to_polyline(polyline: np.ndarray, points: np.ndarray) -> np.ndarray:

@@ -64,7 +64,7 @@ def evaluate_costs(candidates, layers, route, config: CostConfig = CostConfig())
     """``candidates``: raw candidate arrays or a PreparedCandidates for the layers' grid; ``route``: the
     route polyline (M × 2) in the map frame, or a prepared lookup with ``query`` (route_window.py)."""
     geometry = layers.geometry
-    elevation, roughness = _layer(layers, "elevation_m"), _layer(layers, "roughness_m2")
+    elevation, roughness = checked_layers(layers)
     if isinstance(candidates, PreparedCandidates):
         prepared = candidates
         if prepared.geometry != geometry or prepared.deviation_points != config.deviation.points:
@@ -117,6 +117,12 @@ def _route_lookup(route, geometry: GridGeometry, config: CostConfig):
     return RouteLookup.build(route, (geometry.x_min_m - margin, geometry.y_min_m - margin,
                                      geometry.x_max_m + margin, geometry.y_max_m + margin),
                              d.lookup_cell_m, d.refine_segments, d.route_step_m)
+
+
+def checked_layers(layers) -> tuple[np.ndarray, np.ndarray]:
+    """(M_h, M_r) of a MapStack or CostLayers, each checked for its grid's shape and finite cells
+    (CostInputError naming the layer otherwise)."""
+    return _layer(layers, "elevation_m"), _layer(layers, "roughness_m2")
 
 
 def _layer(layers, name: str) -> np.ndarray:

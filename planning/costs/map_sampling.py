@@ -74,6 +74,11 @@ class BilinearSampler:
         return out
 
     @property
+    def nbytes(self) -> int:
+        """Bytes of the indices, weights and flags kept."""
+        return self._base.nbytes + self._fu.nbytes + self._fv.nbytes + self.outside.nbytes
+
+    @property
     def outside_count(self) -> int:
         return int(np.count_nonzero(self.outside))
 

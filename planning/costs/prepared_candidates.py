@@ -95,6 +95,13 @@ class PreparedCandidates:
             tuple(a[rows] for a in self.equidistant_xy_theta), self.length_m[rows],
             tuple(side.take_rows(rows) for side in self.side_samplers), self.track_gauge_m)
 
+    @property
+    def nbytes(self) -> int:
+        """Bytes of this set's own arrays (the shared ``coordinates`` counted once, here)."""
+        arrays = [self.coordinates, self.rows, self.valid, self.chord_m, self.smoothness_raw, self.length_m,
+                  *self.equidistant_xy_theta]
+        return sum(a.nbytes for a in arrays) + sum(s.nbytes for s in (self.sampler, *self.side_samplers))
+
     def max_cross_slope(self, elevation_m: np.ndarray) -> np.ndarray:
         """(m,) the largest |M_h(left track) − M_h(right track)| / gauge along each candidate: the tangent of
         the roll it would drive at (every SIDE_STEP-th point). J_h (eq. 9) differentiates along the path

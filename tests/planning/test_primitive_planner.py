@@ -27,9 +27,9 @@ def shared():
     return lib, planner.clusters
 
 
-def _planner(shared, route=ROUTE) -> PrimitivePlanner:
+def _planner(shared, route=ROUTE, **kw) -> PrimitivePlanner:
     lib, clusters = shared
-    return PrimitivePlanner(lib, route, weights=PAPER_WEIGHTS["base"], clusters=clusters)
+    return PrimitivePlanner(lib, route, weights=PAPER_WEIGHTS["base"], clusters=clusters, **kw)
 
 
 def _drive(planner, x, y, yaw, v, steps, stop_within_m=None):
@@ -90,12 +90,12 @@ def test_a_map_stack_from_an_earlier_pose_is_read_in_its_own_frame(shared):
     now = PlannerInputs(5.0, 0.0, 0.0, 4.0)
     costs = []
     for stack_x in (0.0, 5.0):
-        p = _planner(shared)
+        p = _planner(shared, cost_every_candidate=True)  # the costs of all m candidates, not only the survivors
         assert p.plan(now, 0, stack=_patch_stack(stack_x, 20.0)) is not None
         costs.append(p.last.costs)
     np.testing.assert_allclose(costs[0], costs[1], rtol=1e-9, atol=1e-12)
     assert np.max(costs[1][:, 1]) > 0.5  # some candidates cross the patch: J_r = 0.02 m² × share / 0.01 m²
-    p = _planner(shared)
+    p = _planner(shared, cost_every_candidate=True)
     stale = _patch_stack(0.0, 20.0)
     stale.ego = now_pose = EgoState(np.array([5.0, 0.0, 0.0]), 0.0, 0.0, 0.0, np.zeros(2))  # mislabelled: read as now
     assert now_pose is stale.ego and p.plan(now, 0, stack=stale) is not None
@@ -138,3 +138,22 @@ def test_no_plan_along_a_side_slope_steeper_than_the_roll_limit(shared):
     # with the limit: the tracks' cross slope ≤ 0.268 → the left track at most 0.268·2/0.5 + 2 ≈ 3.07 m … so
     # the centre stays below ≈ 2.1 m
     assert ends[15.0] < 2.2
+
+
+def test_costing_only_the_filters_survivors_chooses_what_costing_all_would(shared):
+    # The filters read no cost and a candidate's fixed-scale costs do not depend on the others, so costing
+    # only the survivors must choose exactly the candidate that costing all m chooses — checked over 30
+    # re-plans past a rough, raised patch (J_h and J_r matter there), stitched as in the loop.
+    fast, full = _planner(shared), _planner(shared, cost_every_candidate=True)
+    x, y, yaw, v = 5.0, 0.5, 0.0, 3.0
+    for k in range(30):
+        stack = _patch_stack(x, 20.0)
+        a = fast.plan(PlannerInputs(x, y, yaw, v), k * 100_000_000, stack=stack)
+        b = full.plan(PlannerInputs(x, y, yaw, v), k * 100_000_000, stack=stack)
+        assert fast.last.chosen == full.last.chosen and fast.last.candidates == full.last.candidates
+        np.testing.assert_array_equal(a.x_m, b.x_m)
+        np.testing.assert_allclose(fast.last.costs[fast.last.chosen], full.last.costs[full.last.chosen], rtol=1e-12)
+        assert full.last.costed == full.last.candidates and fast.last.costed < 0.5 * fast.last.candidates
+        x, y, yaw, v = (float(np.interp(0.1, a.t_s, q)) for q in (a.x_m, a.y_m, a.yaw_rad, a.speed_mps))
+    # The rows not costed read NaN in the record, the chosen one is finite.
+    assert np.isnan(fast.last.costs).any() and np.isfinite(fast.last.costs[fast.last.chosen]).all()

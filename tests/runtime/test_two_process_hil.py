@@ -31,9 +31,11 @@ SKIP = _namespace_available()
 pytestmark = pytest.mark.skipif(SKIP is not None, reason=SKIP or "")
 
 
-def _hil(tmp_path: Path, body: str, timeout_s: float = 150) -> tuple[dict, dict, str]:
+def _hil(tmp_path: Path, body: str, timeout_s: float = 200) -> tuple[dict, dict, str]:
     # `offroad run` plans with the primitive planner (the default): it builds its behaviour clusters
-    # (~6–10 s here) before its 12 s loop starts, so the simulated vehicle runs 32 s.
+    # (~6–10 s here, far longer on a loaded machine) before its 12 s loop starts, so the simulated
+    # vehicle runs until `run` has exited and 1 s more (its --duration only bounds a hung test) —
+    # a fixed vehicle duration once ended the vehicle under a slow-starting controller.
     (tmp_path / "sim.toml").write_text("[terrain]\nextent_m = 100.0\n")
     (tmp_path / "run.toml").write_text(
         f'[can]\ninterface = "udp_multicast"\nchannel = "{GROUP}"\n'
@@ -43,7 +45,7 @@ def _hil(tmp_path: Path, body: str, timeout_s: float = 150) -> tuple[dict, dict,
 ip link set lo up multicast on
 ip route add 224.0.0.0/4 dev lo
 cd {tmp_path}
-{OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 32 \\
+{OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 140 \\
     --write-route route.gpx --summary vs.json --lidar-port 2368 --lidar-steps 120 > vs.log 2>&1 &
 VS=$!
 for i in $(seq 100); do [ -f route.gpx ] && break; sleep 0.1; done
@@ -51,6 +53,8 @@ for i in $(seq 100); do [ -f route.gpx ] && break; sleep 0.1; done
 RUN=$!
 {body}
 wait $RUN
+sleep 1
+kill -TERM $VS
 wait $VS
 """
     r = subprocess.run(["unshare", "-n", "bash", "-c", script], capture_output=True, text=True, timeout=timeout_s)

@@ -25,3 +25,18 @@ def builtin_scenarios():
     from sim_bridge.terrain.registry import SCENARIO_NAMES, make_scenario
 
     return {name: make_scenario(name, seed=0) for name in SCENARIO_NAMES}
+
+
+@pytest.fixture(scope="session")
+def manned_collection(tmp_path_factory):
+    """One `offroad collect` run on `base` (200 m terrain, LiDAR 64 × 256): the simulated human drives
+    160 m of route (~45 s) in MANNED mode while the controller records. Returns the --out directory."""
+    from vehicle.cli.main import main
+
+    root = tmp_path_factory.mktemp("collection")
+    sim = root / "sim.toml"
+    sim.write_text("[terrain]\nextent_m = 200.0\n[lidar]\nazimuth_steps = 256\n")
+    out = root / "logs"
+    assert main(["collect", "--scenarios", "base", "--minutes", "0.1", "--out", str(out), "--config", str(sim),
+                 "--no-progress"]) == 0
+    return out

@@ -7,14 +7,10 @@ from mcap.reader import make_reader
 from vehicle.cli.main import main
 
 
-def test_collect_records_a_manned_run_with_maps_and_ground_truth(tmp_path, capsys):
-    sim = tmp_path / "sim.toml"
-    sim.write_text("[terrain]\nextent_m = 100.0\n[lidar]\nazimuth_steps = 256\n")
-    out = tmp_path / "logs"
-    assert main(["collect", "--scenarios", "base", "--minutes", "0.1", "--out", str(out), "--config", str(sim),
-                 "--no-progress"]) == 0
+def test_collect_records_a_manned_run_with_maps_and_ground_truth(manned_collection):
+    out = manned_collection  # `offroad collect --scenarios base --minutes 0.1` on 200 m terrain (tests/conftest.py)
     manifest = json.loads((out / "collection.json").read_text())
-    # one run is enough for 6 s: base on 100 m is ~60 m of route, ~20 s
+    # one run is enough for 6 s: base on 200 m is 160 m of route, ~45 s
     assert len(manifest["runs"]) == 1 and manifest["runs"][0]["finished"] and manifest["seconds"] >= 6.0
     run = manifest["runs"][0]
     assert abs(run["decisions"] - run["seconds"] / 0.5) <= 2  # a decision every 0.5 s

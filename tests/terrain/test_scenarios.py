@@ -96,6 +96,33 @@ def test_rough_route_is_rougher_than_its_corridor(builtin_scenarios):
     assert (s.classes == TerrainClass.ROUGH).mean() > 0.2
 
 
+def test_rough_patches_are_rough_but_within_what_the_tracked_vehicle_can_drive(builtin_scenarios):
+    # On the rough class: the texture must register in the roughness cost (mean variance in 0.6 m cells —
+    # 3 × 3 heightmap samples — well above the smooth corridor) yet stay drivable: the height difference
+    # over 2 m (the track's contact scale) below the 0.35 m ground clearance at p95, local slopes below
+    # the 35° a tracked vehicle climbs at the median.
+    from vehicle.config.vehicle_config import VehicleGeometry
+
+    s = builtin_scenarios["rough"]
+    h = s.heightmap.heights_m.astype(np.float64)
+    cell = s.heightmap.cell_m
+    rough = s.classes == TerrainClass.ROUGH
+    gy, gx = np.gradient(h, cell)
+    slope_deg = np.degrees(np.arctan(np.hypot(gx, gy)))[rough]
+    k = int(round(2.0 / cell))
+    step_2m = np.abs(h[:, k:] - h[:, :-k])[rough[:, k:] & rough[:, :-k]]
+    n = (min(h.shape) // 3) * 3
+    blocks = h[:n, :n].reshape(n // 3, 3, n // 3, 3).swapaxes(1, 2).reshape(n // 3, n // 3, 9)
+    var = blocks.var(axis=2)
+    rough_blocks = rough[1:n:3, 1:n:3]
+    clearance = VehicleGeometry().ground_clearance_m
+    assert np.percentile(step_2m, 95) < clearance  # 0.35 m
+    assert np.median(slope_deg) < 25.0  # ~19° (a 0.08 m std texture of 0.4–2 m wavelengths)
+    assert var[rough_blocks].mean() > 0.003  # ≥ 0.3 of the 0.01 m² cost scale: it registers …
+    assert var[rough_blocks].mean() > 10 * var[~rough_blocks].mean()  # … and the rest does not (0.0052 vs 0.00027 m²,
+    # the rest including the edges of the patches)
+
+
 def test_cross_turns_left_and_has_a_rough_centre(builtin_scenarios):
     s = builtin_scenarios["cross"]
     start, goal = s.route_xy_m[0], s.route_xy_m[-1]

@@ -14,5 +14,6 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "vehicle-sim": ("sim_bridge.cli_vehicle_sim", "the simulated vehicle ECU on a CAN bus (HIL counterpart of `run`)"),
     "log": ("vehicle.logging.cli_log", "inspect a runtime MCAP log (info) or export its CAN frames (candump, asc)"),
     "primitives": ("planning.primitives.cli_primitives", "build the behaviour-primitive library (CasADi: IPOPT + CVODES)"),
+    "dataset": ("planning.dataset.cli_dataset", "training samples from MANNED logs: T map stacks, 6 s future, cluster label"),
     "maps": ("perception.cli_maps", "replay a recorded scan into the five perception maps and render them to PNG"),
 }

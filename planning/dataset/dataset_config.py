@@ -1,0 +1,20 @@
+"""What a dataset is built with (written into its manifest, checked again by the trainer and the model)."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from vehicle.config.strict_model import StrictModel
+
+
+class DatasetConfig(StrictModel):
+    history_steps: int = Field(5, ge=1, le=50, description="T: map stacks per sample, the newest last (10 Hz)")
+    horizon_steps: int = Field(60, ge=1, le=100, description="H: future points, every step_s (paper: 60 = 6 s)")
+    step_s: float = Field(0.1, gt=0.0, le=1.0, description="spacing of the future points and of the maps")
+    ego_history_steps: int = Field(20, ge=2, le=100,
+                                   description="past ego positions per sample (the LSTM-only baseline's input), 2 s")
+    block_s: float = Field(30.0, gt=0.0, le=3600.0, description="train / validation blocks of time")
+    validation_fraction: float = Field(0.05, gt=0.0, lt=1.0, description="share of the blocks held out")
+    seed: int = 0
+    max_map_gap_s: float = Field(0.15, gt=0.0, le=1.0,
+                                 description="consecutive map stacks of a sample at most this far apart")

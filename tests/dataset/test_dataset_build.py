@@ -1,0 +1,131 @@
+"""`offroad dataset build`: samples from a MANNED log — map stacks, the future in the ego frame, cluster
+labels, a time-block split whose two sides share no frame, and named errors for bad logs."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+import numpy as np
+import pytest
+
+from planning.dataset.dataset_files import DatasetFiles
+from planning.dataset.errors import DatasetError
+from planning.dataset.run_logs import discover_runs
+from planning.dataset.run_reader import MAP_CHANNELS, read_run
+from planning.dataset.time_split import TRAIN, VALIDATION, block_split
+from vehicle.cli.main import main
+
+
+@pytest.fixture(scope="module")
+def dataset(manned_collection, tmp_path_factory):
+    out = tmp_path_factory.mktemp("ds") / "ds"
+    # 10 s blocks, every 3rd held out: a ~45 s run then has both splits
+    assert main(["dataset", "build", str(manned_collection), "--out", str(out), "--block-s", "10",
+                 "--validation-fraction", "0.3", "--no-progress"]) == 0
+    return DatasetFiles(out)
+
+
+def test_samples_hold_T_stacks_of_the_four_maps_and_a_6_s_future_in_the_ego_frame(dataset, manned_collection):
+    d, s = dataset, dataset.samples
+    m = d.manifest
+    assert m["channels"] == list(MAP_CHANNELS) and m["map_shape"] == [128, 128]
+    assert m["samples"]["train"] + m["samples"]["validation"] == len(d) > 50
+    assert m["samples"]["validation"] > 0
+    stacks = d.stacks(np.arange(3))
+    assert stacks.shape == (3, 5, 4, 128, 128)  # T = 5 stacks of M_h, M_r, M_f, M_u
+    assert s["future_xy"].shape == (len(d), 60, 2) and s["label_xy"].shape == (len(d), 60, 2)
+    # The stacks are the recorded maps: sample k's newest stack is frame `frame[k]` of its run's log.
+    run = discover_runs([manned_collection])[0]
+    rec = read_run(run.files)
+    k = len(d) // 2
+    np.testing.assert_allclose(d.stacks([k])[0, -1], rec.frames[s["frame"][k]], atol=2e-3 * np.abs(rec.frames).max())
+    # The future, taken back to the world frame with the pose of the newest stack, is the estimator's track
+    # 0.1 … 6.0 s later (linear interpolation of the 100 Hz track).
+    x0, y0, yaw = rec.frame_pose[s["frame"][k]]
+    f = s["future_xy"][k].astype(np.float64)
+    world = np.stack([x0 + np.cos(yaw) * f[:, 0] - np.sin(yaw) * f[:, 1],
+                      y0 + np.sin(yaw) * f[:, 0] + np.cos(yaw) * f[:, 1]], axis=1)
+    times = s["t0_ns"][k] + np.arange(1, 61) * 100_000_000
+    expect = np.stack([np.interp(times, rec.track_stamp_ns, rec.track[:, j]) for j in (0, 1)], axis=1)
+    np.testing.assert_allclose(world, expect, atol=1e-4)  # float32 storage of metres
+    # Ego frame: driving forward along the route, the future runs along +x (6 s at 2–5 m/s: 10–30 m ahead)
+    moving = s["speed_mps"] > 1.0
+    assert moving.sum() > 20
+    assert np.all(s["future_xy"][moving, -1, 0] > 5.0)
+    assert np.median(np.abs(s["future_xy"][moving, -1, 1])) < 2.0  # the human stays near the straight route
+
+
+def test_labels_are_the_closest_cluster_trajectory_and_their_fit_error_is_kept(dataset):
+    s = dataset.samples
+    err = np.linalg.norm(s["label_xy"] - s["future_xy"], axis=2).mean(axis=1)
+    np.testing.assert_allclose(s["label_fit_m"], err, atol=1e-4)  # mean L2 over the 60 points (eq. 8's metric)
+    # straight driving on base: the library's keep / accelerate chains fit the person's path to a few dm
+    assert np.median(s["label_fit_m"]) < 0.6
+    assert dataset.manifest["label_fit_m"]["p50"] == pytest.approx(float(np.median(s["label_fit_m"])), rel=1e-5)
+
+
+def test_train_and_validation_spans_never_share_a_frame(dataset):
+    s, cfg = dataset.samples, dataset.config
+    past = max(cfg.history_steps - 1, cfg.ego_history_steps - 1) * 0.1e9
+    span = np.stack([s["t0_ns"] - past, s["t0_ns"] + 6.0e9], axis=1)
+    train, val = s["split"] == TRAIN, s["split"] == VALIDATION
+    for a in span[val]:
+        overlaps = (span[train, 0] <= a[1]) & (span[train, 1] >= a[0])
+        assert not overlaps.any()
+    assert dataset.manifest["dropped"]["spanning_into_the_other_split"] > 0
+
+
+def test_block_split_by_hand():
+    # One run, blocks of 10 s, every 2nd block held out (fraction 0.5; seed 0 draws offset 1: blocks 1, 3 …),
+    # spans of 1 s past + 2 s future.
+    t0 = np.array([1.5, 5.0, 9.5, 12.0, 15.0, 19.5, 25.0]) * 1e9
+    split, block = block_split(t0.astype(np.int64), np.zeros(7, np.int64), np.zeros(1, np.int64), int(1e9), int(2e9),
+                               10.0, 0.5, seed=0)
+    assert block.tolist() == [0, 0, 0, 1, 1, 1, 2]
+    offset = int(np.random.default_rng(0).integers(2))
+    train_block, val_block = (1, 0) if offset == 0 else (0, 1)
+    assert split[0] == (VALIDATION if val_block == 0 else TRAIN)  # 0.5–3.5 s: inside block 0
+    # 9.5 s: its future reaches 11.5 s (block 1, the other split) -> dropped; so is 12 s (past 11 s is in 1
+    # but fine) only if its past reaches block 0: 11 s is not -> kept
+    assert split[2] == -1 and split[3] != -1
+    assert split[5] == -1  # 19.5 s: future to 21.5 s in block 2, the other split
+
+
+def test_bad_logs_are_refused_naming_the_file_and_channel(manned_collection, tmp_path):
+    with pytest.raises(DatasetError, match="no such file or directory"):
+        discover_runs([tmp_path / "nothing"])
+    junk = tmp_path / "junk_000.mcap"
+    junk.write_bytes(b"not an mcap file at all")
+    with pytest.raises(DatasetError, match=r"junk_000\.mcap: not a readable MCAP log"):
+        read_run([junk])
+    # A log cut in half (a disk that filled, a copy that stopped): named, with where it broke off.
+    run = discover_runs([manned_collection])[0]
+    cut = tmp_path / "cut_000.mcap"
+    data = run.files[0].read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    with pytest.raises(DatasetError, match=r"cut_000\.mcap: the log breaks off"):
+        read_run([cut])
+    # A log without the maps: an MCAP of the estimator alone.
+    from vehicle.logging.runtime_log import RuntimeLog
+
+    log = RuntimeLog(tmp_path / "est", fsync=False, prefix="est")
+    log.write_json("/estimator/state", "offroad.EstimatorState", {"type": "object"}, {"stamp_ns": 1}, 1)
+    log.close()
+    [path] = sorted((tmp_path / "est").glob("*.mcap"))
+    with pytest.raises(DatasetError, match=r"no channel /perception/maps, /perception/map_info"):
+        read_run([path])
+    # The CLI turns it into exit status 2 and the message.
+    assert main(["dataset", "build", str(path), "--out", str(tmp_path / "ds"), "--no-progress"]) == 2
+
+
+def test_a_dataset_with_missing_frames_is_refused_by_name(dataset, tmp_path):
+    copy = tmp_path / "ds"
+    shutil.copytree(dataset.root, copy)
+    for f in (copy / "frames").glob("*.npy"):
+        f.unlink()
+    with pytest.raises(DatasetError, match="the frames of run .* are missing"):
+        DatasetFiles(copy)
+    (copy / "manifest.json").write_text(json.dumps({"format": "something else"}))
+    with pytest.raises(DatasetError, match="format 'something else'"):
+        DatasetFiles(copy)

@@ -1,0 +1,73 @@
+"""The CNN-LSTM of paper §3.2 (Fig. 4): a per-step CNN encoder shared over T map stacks, an LSTM over
+their encodings in time order, and a linear head to the 2H outputs (x, y of H future points in the ego
+frame). Loss: the mean L2 distance between predicted and label points (eq. 8), ``trajectory_loss``.
+
+The encoder is AlexNet-shaped (the paper's backbone, §3.2): an 11 × 11 stride-4 convolution, 5 × 5 and
+three 3 × 3 convolutions with ReLU and overlapping 3 / 2 max pooling, then a linear layer to the
+feature vector — narrower than AlexNet (``width``) to train on a 2-core CPU. Because it is applied to
+each stack alone, a stack's encoding does not change as newer stacks arrive: at inference each tick
+encodes only the newest stack (``encode``) and runs the LSTM over the T cached encodings
+(``predict_from_encodings``; planning/prediction/streaming_predictor.py).
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import nn
+
+from planning.prediction.predictor_config import PredictorConfig
+
+
+class MapEncoder(nn.Module):
+    def __init__(self, config: PredictorConfig):
+        super().__init__()
+        w, c = config.width, len(config.channels)
+        self.features = nn.Sequential(
+            nn.Conv2d(c, w, kernel_size=11, stride=4, padding=2), nn.ReLU(inplace=True),
+            nn.MaxPool2d(kernel_size=3, stride=2),
+            nn.Conv2d(w, 2 * w, kernel_size=5, padding=2), nn.ReLU(inplace=True),
+            nn.MaxPool2d(kernel_size=3, stride=2),
+            nn.Conv2d(2 * w, 3 * w, kernel_size=3, padding=1), nn.ReLU(inplace=True),
+            nn.Conv2d(3 * w, 2 * w, kernel_size=3, padding=1), nn.ReLU(inplace=True),
+            nn.Conv2d(2 * w, 2 * w, kernel_size=3, padding=1), nn.ReLU(inplace=True),
+            nn.MaxPool2d(kernel_size=3, stride=2),
+        )
+        with torch.no_grad():
+            n = self.features(torch.zeros(1, c, *config.map_shape)).numel()
+        self.head = nn.Sequential(nn.Flatten(), nn.Linear(n, config.feature_dim), nn.ReLU(inplace=True))
+        mean = torch.tensor(config.channel_mean or [0.0] * c, dtype=torch.float32).view(1, c, 1, 1)
+        std = torch.tensor(config.channel_std or [1.0] * c, dtype=torch.float32).view(1, c, 1, 1)
+        self.register_buffer("mean", mean)
+        self.register_buffer("inv_std", 1.0 / std.clamp_min(1e-6))
+
+    def forward(self, maps: torch.Tensor) -> torch.Tensor:
+        """(B, C, ny, nx) -> (B, feature_dim)."""
+        return self.head(self.features((maps - self.mean) * self.inv_std))
+
+
+class CnnLstm(nn.Module):
+    def __init__(self, config: PredictorConfig):
+        super().__init__()
+        self.config = config
+        self.encoder = MapEncoder(config)
+        self.lstm = nn.LSTM(config.feature_dim, config.lstm_hidden, batch_first=True)
+        self.out = nn.Linear(config.lstm_hidden, 2 * config.horizon_steps)
+
+    def encode(self, maps: torch.Tensor) -> torch.Tensor:
+        return self.encoder(maps)
+
+    def predict_from_encodings(self, encodings: torch.Tensor) -> torch.Tensor:
+        """(B, T, F) encodings, oldest first -> (B, H, 2) points in the ego frame of the newest stack."""
+        _, (h, _) = self.lstm(encodings)
+        return self.out(h[-1]).view(-1, self.config.horizon_steps, 2)
+
+    def forward(self, stacks: torch.Tensor) -> torch.Tensor:
+        """(B, T, C, ny, nx) map stacks, oldest first -> (B, H, 2)."""
+        b, t = stacks.shape[:2]
+        enc = self.encode(stacks.reshape(b * t, *stacks.shape[2:])).view(b, t, -1)
+        return self.predict_from_encodings(enc)
+
+
+def trajectory_loss(predicted: torch.Tensor, label: torch.Tensor) -> torch.Tensor:
+    """Eq. 8: the mean over samples and points of the L2 distance between predicted and label points."""
+    return torch.linalg.vector_norm(predicted - label, dim=-1).mean()

@@ -1,0 +1,26 @@
+"""The shape and size of the CNN-LSTM (written with every model file; a file is refused for another)."""
+
+from __future__ import annotations
+
+from pydantic import Field
+
+from vehicle.config.strict_model import StrictModel
+
+
+class PredictorConfig(StrictModel):
+    channels: list[str] = Field(default_factory=lambda: ["elevation_m", "roughness_m2", "potential", "momentum"],
+                                min_length=1, description="the map layers fed to the encoder, in order")
+    history_steps: int = Field(5, ge=1, le=50, description="T: map stacks per prediction")
+    horizon_steps: int = Field(60, ge=1, le=100, description="H: predicted points (2H outputs)")
+    map_shape: tuple[int, int] = (128, 128)
+    width: int = Field(16, ge=4, le=128, description="channels of the first convolution (AlexNet: 64); the "
+                                                    "later ones are 2×, 3×, 2×, 2× it")
+    feature_dim: int = Field(128, ge=8, le=2048, description="the encoder's output per map stack")
+    lstm_hidden: int = Field(128, ge=8, le=2048)
+    channel_mean: list[float] | None = Field(None, description="per-channel input normalisation (from the training "
+                                                               "set); None: 0")
+    channel_std: list[float] | None = Field(None, description="per-channel input scale; None: 1")
+
+    def describe(self) -> str:
+        return (f"channels {self.channels}, T = {self.history_steps}, H = {self.horizon_steps}, maps "
+                f"{self.map_shape[0]} × {self.map_shape[1]}")

@@ -1,0 +1,69 @@
+"""The CNN-LSTM: shapes, eq. 8's loss, cached per-stack encodings equal to the full forward pass, and
+model files refused for other inputs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from planning.prediction.cnn_lstm import CnnLstm, trajectory_loss
+from planning.prediction.model_file import ModelFileError, load_model, save_model
+from planning.prediction.predictor_config import PredictorConfig
+from planning.prediction.streaming_predictor import StreamingPredictor
+
+SMALL = PredictorConfig(history_steps=3, horizon_steps=60, map_shape=(128, 128), width=8, feature_dim=32,
+                        lstm_hidden=32, channel_mean=[0.0, 0.001, 0.2, 0.5], channel_std=[0.5, 0.002, 0.3, 0.5])
+
+
+def _model(seed=0) -> CnnLstm:
+    torch.manual_seed(seed)
+    return CnnLstm(SMALL).eval()
+
+
+def test_forward_maps_T_stacks_to_H_points():
+    m = _model()
+    x = torch.randn(2, 3, 4, 128, 128, generator=torch.Generator().manual_seed(1))
+    assert m(x).shape == (2, 60, 2)  # 2H outputs as H (x, y) points
+
+
+def test_loss_is_the_mean_point_distance_of_eq_8():
+    label = torch.zeros(1, 2, 2)
+    pred = torch.tensor([[[3.0, 4.0], [0.0, 1.0]]])  # distances 5 and 1 -> mean 3
+    assert trajectory_loss(pred, label).item() == pytest.approx(3.0)
+
+
+def test_streaming_with_cached_encodings_equals_the_full_forward_pass():
+    m = _model()
+    rng = np.random.default_rng(2)
+    frames = rng.normal(size=(6, 4, 128, 128)).astype(np.float32)
+    s = StreamingPredictor(m, threads=2)
+    outs = [s.step(f, k * 100_000_000) for k, f in enumerate(frames)]
+    assert outs[0] is None and outs[1] is None  # T = 3: nothing before the third stack
+    with torch.inference_mode():
+        for k in range(2, 6):  # tick k sees stacks k-2, k-1, k
+            full = m(torch.from_numpy(frames[None, k - 2:k + 1]))[0].numpy()
+            np.testing.assert_allclose(outs[k], full, rtol=1e-5, atol=1e-6)
+    # a bad stack is counted, breaks the sequence (cache cleared), never raises
+    assert s.step(np.full((4, 128, 128), np.nan, np.float32), 0) is None and s.rejected == 1
+    assert s.step(np.zeros((3, 128, 128), np.float32), 0) is None and s.rejected == 2
+    assert s.step(frames[0], 0) is None  # the cache fills again from one
+
+
+def test_a_model_file_for_other_inputs_is_refused_naming_both(tmp_path):
+    path = save_model(tmp_path / "m.pt", _model(), {"ade_m": 1.0})
+    model, metrics = load_model(path, expect=SMALL)
+    assert metrics == {"ade_m": 1.0}
+    x = torch.randn(1, 3, 4, 128, 128, generator=torch.Generator().manual_seed(3))
+    with torch.inference_mode():
+        torch.testing.assert_close(model(x), _model()(x))  # the same weights back
+    for change, words in (({"history_steps": 5}, "T = 5"), ({"horizon_steps": 30}, "H = 30"),
+                          ({"map_shape": (64, 64)}, "64 × 64"), ({"channels": ["elevation_m"]}, "['elevation_m']")):
+        with pytest.raises(ModelFileError, match=r"trained for channels .* T = 3, H = 60, maps 128 × 128; .*" + words.replace("[", r"\[").replace("]", r"\]")):
+            load_model(path, expect=SMALL.model_copy(update=change))
+    junk = tmp_path / "junk.pt"
+    junk.write_bytes(b"nope")
+    with pytest.raises(ModelFileError, match="junk.pt: not a model file"):
+        load_model(junk)
+    with pytest.raises(ModelFileError, match="no such model file"):
+        load_model(tmp_path / "missing.pt")

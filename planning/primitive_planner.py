@@ -47,6 +47,7 @@ START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of t
 PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
 CONTINUITY_COST_PER_MPS = 0.5  # normalised cost units (the four J are O(1)) per m/s of speed step at the start
 STANDING_MPS = 0.05  # a candidate ending slower than this ends standing
+STOP_SPEED_MARGIN_MPS = 0.1  # a stopping plan never runs faster than the start speed + this
 GOAL_TOLERANCE_M = 0.5  # finish line overrun allowed; stopping: within this of the closest stop to the goal
 CORRIDOR_SLACK_M = 1.0  # outside the corridor: candidates ending within this of the closest to the route
 CONTINUE_TOLERANCE_MPS = 1.5  # the previous plan is continued while the measured speed is this close …
@@ -148,8 +149,12 @@ class PrimitivePlanner:
             alive = _prefer(alive, past <= max(GOAL_TOLERANCE_M, np.min(past[alive], initial=np.inf)))
         if stopping:
             # 3. The reference stands at the goal within the horizon: so must the plan, as close to the goal
-            # as any candidate stands (within GOAL_TOLERANCE_M of the closest).
+            # as any candidate stands (within GOAL_TOLERANCE_M of the closest) — and never faster than now on
+            # the way: otherwise the costs (none of which sees speed) picked stops that first sped up and
+            # then braked at the library's limit, which the tracker's along-track feedback pushes past what
+            # the tracks can do (measured on the 320 m `base`: 3.4 -> 4.1 m/s inside the stop, 2.2 m past the goal).
             alive = _prefer(alive, cands.at_point("speed_mps", -1) < STANDING_MPS)
+            alive = _prefer(alive, cands.speed_mps.max(axis=1) <= start.speed_mps + STOP_SPEED_MARGIN_MPS)
             to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
             alive = _prefer(alive, to_goal <= np.min(to_goal[alive], initial=np.inf) + GOAL_TOLERANCE_M)
         else:

@@ -157,3 +157,21 @@ def test_costing_only_the_filters_survivors_chooses_what_costing_all_would(share
         x, y, yaw, v = (float(np.interp(0.1, a.t_s, q)) for q in (a.x_m, a.y_m, a.yaw_rad, a.speed_mps))
     # The rows not costed read NaN in the record, the chosen one is finite.
     assert np.isnan(fast.last.costs).any() and np.isfinite(fast.last.costs[fast.last.chosen]).all()
+
+
+def test_a_stop_from_cruise_never_speeds_up_on_the_way_to_the_goal(shared):
+    # Cruising at 3.4 m/s 60 m before the end of a straight route: from the first stopping plan on, the speed
+    # never rises above what it was when the stop began (+ the 0.1 m/s margin) — a stop that sped up first
+    # had to brake at the library's limit and overran the goal by 2.2 m in the closed loop — and it ends
+    # standing within the 2 m goal radius.
+    goal = np.array([300.0, 160.0])
+    p = _planner(shared, np.array([[20.0, 160.0], goal]))
+    entry, speeds = None, []
+    for k, x, y, yaw, v in _drive(p, 240.0, 160.0, 0.0, 3.4, 400):
+        if p.last.mode.startswith("stop"):
+            entry = v if entry is None else entry
+            speeds.append(v)
+        if v < 1e-3 and k > 10:
+            break
+    assert entry is not None and max(speeds) <= entry + 0.1 + 1e-9
+    assert np.hypot(x - goal[0], y - goal[1]) < 2.0 and v < 1e-3

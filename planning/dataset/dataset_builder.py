@@ -120,6 +120,11 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
               "history_xy": np.asarray(c.history, dtype=np.float32), "speed_mps": np.asarray(c.speed, np.float32),
               "yaw_rate_radps": np.asarray(c.yaw_rate, np.float32), "block": block.astype(np.int32)}
     arrays = {k: v[keep] for k, v in arrays.items()}
+    for name, code in (("training", TRAIN), ("validation", VALIDATION)):
+        if not np.any(arrays["split"] == code):
+            raise DatasetError(f"no {name} sample: {int(np.max(block)) + 1} block(s) of {config.block_s:g} s in "
+                               f"{len(runs)} run(s) — record more, or use a shorter --block-s or another "
+                               f"--validation-fraction")
     np.savez(out / "samples.npz", **arrays)
     scenarios = [runs[r].scenario or "?" for r in arrays["run"]]
     counts = {"train": int(np.count_nonzero(arrays["split"] == TRAIN)),

@@ -3,10 +3,11 @@
 Consecutive 10 Hz samples are nearly the same picture: a random split would put a frame's twin in the
 other set and measure memory, not prediction. Instead each run's time is cut into blocks of
 ``block_s``; every k-th block of all runs in order (k = round(1 / fraction), from an offset drawn with
-the seed) is validation. A sample belongs to the block of its time t0 and spans its past (the T map
-stacks and the ego history) and its 6 s future; a sample whose span reaches into a block of the other
-split is dropped (counted in the manifest), so no two kept samples in different splits share a frame
-or a point of their futures. Spans across two blocks of the same split are kept.
+the seed below min(k, number of blocks), so a short collection still holds one out) is validation. A
+sample belongs to the block of its time t0 and spans its past (the T map stacks and the ego history)
+and its 6 s future; a sample whose span reaches into a block of the other split is dropped (counted in
+the manifest), so no two kept samples in different splits share a frame or a point of their futures.
+Spans across two blocks of the same split are kept.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ def block_split(t0_ns: np.ndarray, run_index: np.ndarray, run_start_ns: np.ndarr
     first = np.concatenate([[0], np.cumsum(blocks_per_run)[:-1]]) if len(blocks_per_run) else np.zeros(0, np.int64)
     block = first[run_index] + local
     every = max(2, int(round(1.0 / fraction)))
-    offset = int(np.random.default_rng(seed).integers(every))
+    offset = int(np.random.default_rng(seed).integers(max(1, min(every, int(blocks_per_run.sum())))))
     def split_of(b):
         return np.where(b % every == offset, VALIDATION, TRAIN)
 

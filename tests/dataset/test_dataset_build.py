@@ -119,6 +119,13 @@ def test_bad_logs_are_refused_naming_the_file_and_channel(manned_collection, tmp
     assert main(["dataset", "build", str(path), "--out", str(tmp_path / "ds"), "--no-progress"]) == 2
 
 
+def test_a_split_that_leaves_one_side_empty_is_refused(manned_collection, tmp_path, capsys):
+    # One ~45 s run in 100 s blocks is a single block: it would all be validation, nothing to train on.
+    assert main(["dataset", "build", str(manned_collection), "--out", str(tmp_path / "ds"), "--block-s", "100",
+                 "--no-progress"]) == 2
+    assert "no training sample: 1 block(s) of 100 s in 1 run(s)" in capsys.readouterr().err
+
+
 def test_a_dataset_with_missing_frames_is_refused_by_name(dataset, tmp_path):
     copy = tmp_path / "ds"
     shutil.copytree(dataset.root, copy)

@@ -88,9 +88,7 @@ def _grouped(files: list[Path], scenario_names) -> list[RunLogs]:
     out = []
     for key, members in groups.items():
         stem = Path(key).name
-        words = _STAMP.sub("", stem).split("_")
-        scenario = next((s for s in scenario_names if _STAMP.sub("", stem).endswith("_" + s) or stem == s), "")
-        if not scenario and words[-1] in scenario_names:
-            scenario = words[-1]
+        bare = _STAMP.sub("", stem)
+        scenario = next((s for s in scenario_names if bare == s or bare.endswith("_" + s)), "")
         out.append(RunLogs(stem, scenario, tuple(f for _, f in sorted(members))))
     return out

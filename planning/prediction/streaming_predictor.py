@@ -14,7 +14,7 @@ from planning.prediction.cnn_lstm import CnnLstm
 class StreamingPredictor:
     def __init__(self, model: CnnLstm, threads: int = 2):
         self.model = model.eval()
-        self.threads = threads
+        torch.set_num_threads(threads)  # process-wide: set once, not on every tick
         c = model.config
         self._shape = (len(c.channels), *c.map_shape)
         self._cache: deque[torch.Tensor] = deque(maxlen=c.history_steps)
@@ -33,7 +33,6 @@ class StreamingPredictor:
             self.rejected += 1
             self.reset()
             return None
-        torch.set_num_threads(self.threads)
         with torch.inference_mode():
             self._cache.append(self.model.encode(torch.from_numpy(a)[None])[0])
             if len(self._cache) < self._cache.maxlen:

@@ -3,8 +3,10 @@
 The simulated human (sim_bridge/human) drives each scenario's route in MANNED mode while the onboard
 controller does what it does on the real vehicle when a person drives: it records — CAN frames,
 estimator state, the perception maps from every LiDAR revolution — and never commands. Scenarios are
-driven in turn, each run with a new seed for the human's choices and noise, until M minutes of
-driving are recorded. Every run is an MCAP log under DIR; the human's hidden weights and decisions are
+driven in turn, each run with a new seed for the human's choices and noise and each pass over the
+scenarios on a new draw of their terrain (texture, bumps and noise; the layout is the scenario's),
+until M minutes of driving are recorded; `--seed S` starts both sequences at S, so a second collection
+with another S is a fresh set (e.g. a validation set on terrain the training set never saw). Every run is an MCAP log under DIR; the human's hidden weights and decisions are
 on /ground_truth/human only. DIR/collection.json lists the runs.
 """
 
@@ -34,7 +36,15 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, help="simulator configuration TOML (terrain size, sensors)")
     p.add_argument("--human", type=Path, help="the simulated human's TOML (hidden weights, temperature, ...)")
     p.add_argument("--max-run-time", type=float, default=300.0, help="give up a run after this many seconds")
+    p.add_argument("--seed", type=int, default=0,
+                   help="first terrain seed (one per pass over the scenarios) and offset of the human's seeds")
     p.add_argument("--no-progress", action="store_true")
+
+
+def run_seeds(k: int, n_scenarios: int, seed: int, sim_seed: int = 0, human_seed: int = 0) -> tuple[int, int]:
+    """(terrain seed, human seed) of run ``k``: a new terrain draw per pass over the scenarios, a new human
+    seed per run, both from ``seed``."""
+    return sim_seed + seed + k // n_scenarios, human_seed + seed + k
 
 
 def run(args: argparse.Namespace) -> int:
@@ -42,6 +52,8 @@ def run(args: argparse.Namespace) -> int:
     unknown = sorted(set(names) - set(SCENARIO_NAMES))
     if unknown:
         raise ValueError(f"unknown scenarios {unknown}; built-in: {', '.join(SCENARIO_NAMES)} (or 'all')")
+    if args.seed < 0:
+        raise ValueError(f"--seed must be >= 0, got {args.seed}")
     if not args.minutes > 0:
         raise ValueError(f"--minutes must be > 0, got {args.minutes}")
     sim = load_config(args.config, SimConfig) if args.config else SimConfig()
@@ -54,13 +66,16 @@ def run(args: argparse.Namespace) -> int:
     for k, name in zip(itertools.count(), itertools.cycle(names)):
         if recorded_s >= args.minutes * 60:
             break
-        scenario = load_scenario(name, sim.terrain, sim.seed, None, None, None, None)
-        human = HumanDriver(scenario, human_cfg.model_copy(update={"seed": human_cfg.seed + k}))
-        summary = run_demo(scenario, sim, args.out, max_s=args.max_run_time, progress=False, human=human,
+        terrain_seed, human_seed = run_seeds(k, len(names), args.seed, sim.seed, human_cfg.seed)
+        run_sim = sim.model_copy(update={"seed": terrain_seed})
+        scenario = load_scenario(name, run_sim.terrain, terrain_seed, None, None, None, None)
+        human = HumanDriver(scenario, human_cfg.model_copy(update={"seed": human_seed}))
+        summary = run_demo(scenario, run_sim, args.out, max_s=args.max_run_time, progress=False, human=human,
                            prefix=f"collect_{k:03d}")
         recorded_s += summary.simulated_s
         bar.update(round(summary.simulated_s))
-        runs.append({"run": k, "scenario": name, "human_seed": human_cfg.seed + k, "files": summary.log_files,
+        runs.append({"run": k, "scenario": name, "terrain_seed": terrain_seed, "human_seed": human_seed,
+                     "files": summary.log_files,
                      "seconds": summary.simulated_s, "finished": summary.goal_reached_s is not None,
                      "decisions": len(human.decisions)})
         print(f"run {k}: {name}, {summary.simulated_s:.0f} s, {len(human.decisions)} decisions, "

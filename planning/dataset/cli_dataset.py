@@ -1,4 +1,5 @@
-"""`offroad dataset build LOGS... --out DS [--history T] [--block-s S] [--validation-fraction F] [--seed N]`:
+"""`offroad dataset build LOGS... --out DS [--history T] [--block-s S] [--validation-fraction F] [--held-out]
+[--seed N]`:
 training samples from MANNED driving logs (planning/dataset/dataset_builder.py); `offroad dataset info DS`
 prints a built dataset's manifest counts."""
 
@@ -19,6 +20,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--history", type=int, default=5, help="T: map stacks per sample (default 5)")
     b.add_argument("--block-s", type=float, default=30.0, help="train/validation blocks of time, s (default 30)")
     b.add_argument("--validation-fraction", type=float, default=0.05, help="share of blocks held out (default 0.05)")
+    b.add_argument("--held-out", action="store_true",
+                   help="every sample is validation (a test set from a fresh collection no model trains on)")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--no-progress", action="store_true")
     i = sub.add_parser("info", help="a built dataset's counts", description="a built dataset's counts")
@@ -41,7 +44,8 @@ def run(args: argparse.Namespace) -> int:
     from sim_bridge.terrain.registry import SCENARIO_NAMES
 
     config = DatasetConfig(history_steps=args.history, block_s=args.block_s,
-                           validation_fraction=args.validation_fraction, seed=args.seed)
+                           validation_fraction=args.validation_fraction, held_out=args.held_out,
+                           seed=args.seed)
     runs = discover_runs(args.logs, SCENARIO_NAMES)
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))

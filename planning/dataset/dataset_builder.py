@@ -112,6 +112,8 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
     past_ns = max(config.history_steps - 1, config.ego_history_steps - 1) * step_ns
     split, block = block_split(t0, run_index, np.asarray(run_start, dtype=np.int64), past_ns,
                                int(future_offsets[-1]), config.block_s, config.validation_fraction, config.seed)
+    if config.held_out:
+        split = np.full(len(split), VALIDATION, dtype=split.dtype)
     keep = split >= 0
     dropped["spanning_into_the_other_split"] = int(np.count_nonzero(~keep))
     arrays = {"run": run_index, "frame": np.asarray(c.frame, dtype=np.int32), "split": split.astype(np.int8),
@@ -121,6 +123,8 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
               "yaw_rate_radps": np.asarray(c.yaw_rate, np.float32), "block": block.astype(np.int32)}
     arrays = {k: v[keep] for k, v in arrays.items()}
     for name, code in (("training", TRAIN), ("validation", VALIDATION)):
+        if config.held_out and code == TRAIN:
+            continue
         if not np.any(arrays["split"] == code):
             raise DatasetError(f"no {name} sample: {int(np.max(block)) + 1} block(s) of {config.block_s:g} s in "
                                f"{len(runs)} run(s) — record more, or use a shorter --block-s or another "

@@ -15,6 +15,8 @@ class DatasetConfig(StrictModel):
                                    description="past ego positions per sample (the LSTM-only baseline's input), 2 s")
     block_s: float = Field(30.0, gt=0.0, le=3600.0, description="train / validation blocks of time")
     validation_fraction: float = Field(0.05, gt=0.0, lt=1.0, description="share of the blocks held out")
+    held_out: bool = Field(False, description="every sample is validation: a test set from a fresh collection "
+                                              "(other terrain draws and human seeds) that no model trains on")
     seed: int = 0
     max_map_gap_s: float = Field(0.15, gt=0.0, le=1.0,
                                  description="consecutive map stacks of a sample at most this far apart")

@@ -126,6 +126,17 @@ def test_a_split_that_leaves_one_side_empty_is_refused(manned_collection, tmp_pa
     assert "no training sample: 1 block(s) of 100 s in 1 run(s)" in capsys.readouterr().err
 
 
+def test_a_held_out_dataset_is_all_validation(manned_collection, dataset, tmp_path):
+    # a test set from a fresh collection: every sample validation, none dropped at split edges
+    out = tmp_path / "held"
+    assert main(["dataset", "build", str(manned_collection), "--out", str(out), "--held-out", "--no-progress"]) == 0
+    held = DatasetFiles(out)
+    assert held.manifest["samples"] == {"train": 0, "validation": len(held)}
+    assert held.manifest["dropped"]["spanning_into_the_other_split"] == 0
+    # the same samples as the split build plus those it dropped at the split's edges
+    assert len(held) == len(dataset) + dataset.manifest["dropped"]["spanning_into_the_other_split"]
+
+
 def test_a_dataset_with_missing_frames_is_refused_by_name(dataset, tmp_path):
     copy = tmp_path / "ds"
     shutil.copytree(dataset.root, copy)

@@ -4,6 +4,7 @@ import json
 
 from mcap.reader import make_reader
 
+from sim_bridge.cli_collect import run_seeds
 from vehicle.cli.main import main
 
 
@@ -13,6 +14,7 @@ def test_collect_records_a_manned_run_with_maps_and_ground_truth(manned_collecti
     # one run is enough for 6 s: base on 200 m is 160 m of route, ~45 s
     assert len(manifest["runs"]) == 1 and manifest["runs"][0]["finished"] and manifest["seconds"] >= 6.0
     run = manifest["runs"][0]
+    assert (run["terrain_seed"], run["human_seed"]) == (0, 0)  # --seed 0, the first run
     assert abs(run["decisions"] - run["seconds"] / 0.5) <= 2  # a decision every 0.5 s
     topics, states = {}, set()
     for f in run["files"]:
@@ -32,3 +34,15 @@ def test_collect_records_a_manned_run_with_maps_and_ground_truth(manned_collecti
 def test_collect_refuses_an_unknown_scenario(tmp_path, capsys):
     assert main(["collect", "--scenarios", "moon", "--minutes", "1", "--out", str(tmp_path)]) == 2
     assert "moon" in capsys.readouterr().err
+
+
+def test_each_pass_over_the_scenarios_draws_new_terrain_and_each_run_a_new_human():
+    # 6 scenarios, --seed 1000: runs 0-5 on terrain 1000, runs 6-11 on 1001; human seed 1000 + k
+    assert [run_seeds(k, 6, 1000) for k in (0, 5, 6, 13)] == [(1000, 1000), (1000, 1005), (1001, 1006), (1002, 1013)]
+    # the simulator's and the human's configured seeds add to both
+    assert run_seeds(7, 6, 0, sim_seed=3, human_seed=10) == (4, 17)
+
+
+def test_collect_refuses_a_negative_seed(tmp_path, capsys):
+    assert main(["collect", "--minutes", "1", "--seed", "-1", "--out", str(tmp_path)]) == 2
+    assert "--seed must be >= 0, got -1" in capsys.readouterr().err

@@ -40,3 +40,16 @@ def manned_collection(tmp_path_factory):
     assert main(["collect", "--scenarios", "base", "--minutes", "0.1", "--out", str(out), "--config", str(sim),
                  "--no-progress"]) == 0
     return out
+
+
+@pytest.fixture(scope="session")
+def manned_dataset(manned_collection, tmp_path_factory):
+    """`offroad dataset build` of ``manned_collection`` in 10 s blocks, every 3rd held out (a ~45 s run
+    then has both splits). Returns its DatasetFiles."""
+    from planning.dataset.dataset_files import DatasetFiles
+    from vehicle.cli.main import main
+
+    out = tmp_path_factory.mktemp("ds") / "ds"
+    assert main(["dataset", "build", str(manned_collection), "--out", str(out), "--block-s", "10",
+                 "--validation-fraction", "0.3", "--no-progress"]) == 0
+    return DatasetFiles(out)

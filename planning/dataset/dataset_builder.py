@@ -55,14 +55,14 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
     (out / "frames").mkdir(parents=True, exist_ok=True)
     c = _Collected()
     dropped = {"maps_missing_or_gap": 0, "future_beyond_track": 0, "history_beyond_track": 0, "no_cluster": 0}
-    sources, run_start, shape, cell = [], [], None, None
+    sources, run_start, shape, cell, origin = [], [], None, None, None
     step_ns = int(round(config.step_s * 1e9))
     future_offsets = np.arange(1, config.horizon_steps + 1, dtype=np.int64) * step_ns
     past_offsets = -np.arange(config.ego_history_steps - 1, -1, -1, dtype=np.int64) * step_ns
     for r, run in enumerate(tqdm(runs, desc="dataset", unit="run", disable=not progress)):
         rec = read_run(run.files)
         if shape is None:
-            shape, cell = rec.frames.shape[2:], rec.cell_m
+            shape, cell, origin = rec.frames.shape[2:], rec.cell_m, rec.origin_m
         elif rec.frames.shape[2:] != shape or rec.cell_m != cell:
             raise DatasetError(f"{run.files[0]}: maps of {rec.frames.shape[2:]} cells of {rec.cell_m} m, the "
                                f"first run's are {shape} of {cell} m — one dataset holds one map size")
@@ -139,7 +139,8 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
         d["train" if sp == TRAIN else "validation"] += 1
     fit = arrays["label_fit_m"]
     manifest = {"format": FORMAT, "config": config.model_dump(mode="json"), "channels": list(MAP_CHANNELS),
-                "map_shape": [int(s) for s in shape], "cell_m": cell, "samples": counts, "per_scenario": per_scenario,
+                "map_shape": [int(s) for s in shape], "cell_m": cell,
+                "map_origin_m": list(origin), "samples": counts, "per_scenario": per_scenario,
                 "dropped": dropped, "label_fit_m": {"p50": float(np.median(fit)), "p95": float(np.percentile(fit, 95)),
                                                     "max": float(fit.max())},
                 "runs": sources}

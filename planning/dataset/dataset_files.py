@@ -31,6 +31,9 @@ class DatasetFiles:
         self.config = DatasetConfig(**self.manifest["config"])
         self.channels: list[str] = list(self.manifest["channels"])
         self.map_shape = tuple(self.manifest["map_shape"])
+        self.cell_m = float(self.manifest.get("cell_m") or 0.0)
+        origin = self.manifest.get("map_origin_m")
+        self.map_origin_m = tuple(origin) if origin else None
         try:
             with np.load(self.root / "samples.npz") as z:
                 missing = [k for k in SAMPLE_ARRAYS if k not in z]
@@ -51,6 +54,13 @@ class DatasetFiles:
                 raise DatasetError(f"{path}: frames of shape {a.shape}, the manifest says (N, {len(self.channels)}, "
                                    f"{self.map_shape[0]}, {self.map_shape[1]})")
             self.frames.append(a)
+
+    @property
+    def mirror_symmetric(self) -> bool:
+        """Whether the grid spans y symmetrically about the ego (so reversing its rows mirrors y)."""
+        if self.map_origin_m is None:
+            return False
+        return abs(self.map_origin_m[1] + self.map_shape[0] * self.cell_m / 2.0) < 1e-6
 
     def __len__(self) -> int:
         return len(self.samples["run"])

@@ -11,6 +11,7 @@ DatasetError naming the file and the channel.
 from __future__ import annotations
 
 import json
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -38,6 +39,7 @@ class RunRecording:
     frames: np.ndarray  # (N, 4, ny, nx) float32, MAP_CHANNELS
     frame_pose: np.ndarray  # (N, 3) x, y, yaw of the ego the maps were built at (world frame)
     cell_m: float
+    origin_m: tuple[float, float]  # the grid's corner (x_min, y_min) in the ego frame of its stack
     track_stamp_ns: np.ndarray  # (M,) int64
     track: np.ndarray  # (M, 5) x, y, yaw (unwrapped), speed, yaw rate
 
@@ -46,7 +48,7 @@ def read_run(files) -> RunRecording:
     grids: dict[int, Grid] = {}
     infos: dict[int, dict] = {}
     track_t, track = [], []
-    cell = None
+    cell, origin = None, None
     for path in map(Path, files):
         def on_message(channel, message, path=path):
             try:
@@ -85,6 +87,10 @@ def read_run(files) -> RunRecording:
             raise DatasetError(f"{files[0]}: channel {MAPS}: the Grid has no field {', '.join(absent)}")
         if cell is None:
             cell = float(grids[log_time].cell_size.x)
+            p, e = grids[log_time].pose.position, info["ego"]
+            dx, dy = p.x - e["position_m"][0], p.y - e["position_m"][1]
+            c, s = math.cos(e["yaw_rad"]), math.sin(e["yaw_rad"])
+            origin = (c * dx + s * dy, -s * dx + c * dy)  # the world-frame corner seen from the ego
         frames.append(np.stack([layers[c] for c in MAP_CHANNELS]))
         e = info["ego"]
         stamps.append(int(info["stamp_ns"]))
@@ -98,4 +104,4 @@ def read_run(files) -> RunRecording:
     if len(a):
         a[:, 2] = np.unwrap(a[:, 2])
     return RunRecording(np.asarray(stamps, dtype=np.int64), np.stack(frames).astype(np.float32),
-                        np.asarray(poses, dtype=np.float64), cell, t, a)
+                        np.asarray(poses, dtype=np.float64), cell, origin, t, a)

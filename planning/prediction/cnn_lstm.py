@@ -46,6 +46,8 @@ class MapEncoder(nn.Module):
 
 
 class CnnLstm(nn.Module):
+    kind = "cnn_lstm"
+
     def __init__(self, config: PredictorConfig):
         super().__init__()
         self.config = config

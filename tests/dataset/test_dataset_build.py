@@ -18,18 +18,18 @@ from vehicle.cli.main import main
 
 
 @pytest.fixture(scope="module")
-def dataset(manned_collection, tmp_path_factory):
-    out = tmp_path_factory.mktemp("ds") / "ds"
-    # 10 s blocks, every 3rd held out: a ~45 s run then has both splits
-    assert main(["dataset", "build", str(manned_collection), "--out", str(out), "--block-s", "10",
-                 "--validation-fraction", "0.3", "--no-progress"]) == 0
-    return DatasetFiles(out)
+def dataset(manned_dataset):
+    return manned_dataset  # 10 s blocks, every 3rd held out (tests/conftest.py)
 
 
 def test_samples_hold_T_stacks_of_the_four_maps_and_a_6_s_future_in_the_ego_frame(dataset, manned_collection):
     d, s = dataset, dataset.samples
     m = d.manifest
     assert m["channels"] == list(MAP_CHANNELS) and m["map_shape"] == [128, 128]
+    # the grid's corner in the ego frame: x from −10 m, y from −32 m (perception's GridConfig), 0.5 m cells;
+    # −32 + 128 · 0.5 / 2 = 0: symmetric about the ego's x axis
+    assert m["map_origin_m"] == pytest.approx([-10.0, -32.0], abs=1e-6) and m["cell_m"] == 0.5
+    assert d.mirror_symmetric
     assert m["samples"]["train"] + m["samples"]["validation"] == len(d) > 50
     assert m["samples"]["validation"] > 0
     stacks = d.stacks(np.arange(3))

@@ -15,5 +15,6 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "log": ("vehicle.logging.cli_log", "inspect a runtime MCAP log (info) or export its CAN frames (candump, asc)"),
     "primitives": ("planning.primitives.cli_primitives", "build the behaviour-primitive library (CasADi: IPOPT + CVODES)"),
     "dataset": ("planning.dataset.cli_dataset", "training samples from MANNED logs: T map stacks, 6 s future, cluster label"),
+    "train": ("planning.prediction.cli_train", "train the CNN-LSTM (or the history-only baseline) on a dataset"),
     "maps": ("perception.cli_maps", "replay a recorded scan into the five perception maps and render them to PNG"),
 }

@@ -11,6 +11,7 @@ from planning.prediction.cnn_lstm import CnnLstm, trajectory_loss
 from planning.prediction.model_file import ModelFileError, load_model, save_model
 from planning.prediction.predictor_config import PredictorConfig
 from planning.prediction.streaming_predictor import StreamingPredictor
+from vehicle.cli.main import main
 
 SMALL = PredictorConfig(history_steps=3, horizon_steps=60, map_shape=(128, 128), width=8, feature_dim=32,
                         lstm_hidden=32, channel_mean=[0.0, 0.001, 0.2, 0.5], channel_std=[0.5, 0.002, 0.3, 0.5])
@@ -67,3 +68,30 @@ def test_a_model_file_for_other_inputs_is_refused_naming_both(tmp_path):
         load_model(junk)
     with pytest.raises(ModelFileError, match="no such model file"):
         load_model(tmp_path / "missing.pt")
+
+
+def test_onnx_export_runs_in_onnxruntime_equal_to_torch_within_1e_5(tmp_path, capsys):
+    m = _model()
+    path = save_model(tmp_path / "m.pt", m, {"val_ade_m": 0.5})
+    assert main(["export-onnx", str(path), "--out", str(tmp_path / "onnx")]) == 0
+    assert "max |difference|" in capsys.readouterr().out
+    onnx = StreamingPredictor.from_onnx(tmp_path / "onnx", threads=2)
+    assert onnx.backend.metrics == {"val_ade_m": 0.5} and onnx.config == m.config
+    ref = StreamingPredictor(m, threads=2)
+    rng = np.random.default_rng(5)
+    frames = rng.normal(size=(7, 4, 128, 128)).astype(np.float32)
+    for k, f in enumerate(frames):
+        a, b = onnx.step(f, k), ref.step(f, k)
+        assert (a is None) == (b is None) == (k < 2)  # T = 3
+        if a is not None:
+            assert np.abs(a - b).max() <= 1e-5  # the bound, over 60 points of metres-scale output
+    # the encoder takes a batch (the dimension is dynamic)
+    batch = onnx.backend._encoder.run(None, {"maps": frames[:3]})[0]
+    with torch.inference_mode():
+        np.testing.assert_allclose(batch, m.encode(torch.from_numpy(frames[:3])).numpy(), atol=1e-5)
+    # a directory without the files, and a broken file: named
+    with pytest.raises(ModelFileError, match="no encoder.onnx"):
+        StreamingPredictor.from_onnx(tmp_path / "nothing")
+    (tmp_path / "onnx" / "encoder.onnx").write_bytes(b"not onnx")
+    with pytest.raises(ModelFileError, match="not a loadable ONNX model"):
+        StreamingPredictor.from_onnx(tmp_path / "onnx")

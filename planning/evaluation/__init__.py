@@ -1,0 +1,1 @@
+"""The paper's experiments and ours, as tables (CSV + Markdown) and figures: `offroad eval ...`."""

@@ -25,7 +25,7 @@ from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
 from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.runtime.build import CYCLE_NS, build_controller
-from vehicle.runtime.realtime_loop import run_loop
+from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 
 
 def record_feedback(seconds: float) -> tuple[list[tuple[int, can.Message]], Run]:
@@ -57,46 +57,52 @@ class IdleController:
         return []
 
 
-def measure(controller, frames, seconds: float, allowed_ids, log=None) -> tuple[np.ndarray, np.ndarray, int]:
+def measure(controller, frames, seconds: float, allowed_ids, log=None) -> tuple[np.ndarray, np.ndarray, int, float]:
+    """(period errors µs, loop-thread CPU µs per cycle, overruns, whole-process CPU µs per cycle — the
+    loop plus the receive, planner, log-writer and feeder threads)."""
     channel = f"bench-{time.monotonic_ns()}"
     vehicle_bus = can.Bus(interface="virtual", channel=channel)
     controller_bus = can.Bus(interface="virtual", channel=channel)
     stop = threading.Event()
     feed = threading.Thread(target=feeder, args=(vehicle_bus, frames, time.monotonic_ns(), stop), daemon=True)
     feed.start()
+    process_cpu_0 = time.process_time_ns()
     with CanReceiveThread(controller_bus) as receiver:
         stats = run_loop(controller, receiver, CanTransmitter(controller_bus, allowed_ids), CYCLE_NS,
                          threading.Event(), log=log, duration_s=seconds)
+    process_cpu_us = (time.process_time_ns() - process_cpu_0) / 1e3 / max(1, stats.cycles)
     stop.set()
     feed.join()
     vehicle_bus.shutdown()
     controller_bus.shutdown()
-    return np.array(stats.period_errors_ns[1:]) / 1e3, np.array(stats.cpu_ns[1:]) / 1e3, stats.overruns
+    return (np.array(stats.period_errors_ns[1:]) / 1e3, np.array(stats.cpu_ns[1:]) / 1e3, stats.overruns,
+            process_cpu_us)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
     args = ap.parse_args()
+    use_realtime_switch_interval()  # as `offroad run` does: 1 ms GIL hand-over, one BLAS thread
     frames, run = record_feedback(args.seconds + 2.0)
     run.close()
     print(f"{len(frames)} feedback frames recorded ({len(frames) / (args.seconds + 2.0):.0f}/s)")
     rows = []
     allowed = allowed_ids_for_sender(run.db)
-    err, cpu, over = measure(IdleController(), frames, args.seconds, allowed)
-    rows.append(("idle loop (peer)", err, cpu, over))
+    rows.append(("idle loop (peer)", *measure(IdleController(), frames, args.seconds, allowed)))
     with tempfile.TemporaryDirectory() as tmp:
         log = RuntimeLog(tmp, fsync=True)
         controller = build_controller(run.config, run.db, run.scenario.route_xy_m, run.controller.estimator.frame,
                                       log=log, threaded=True)
-        err, cpu, over = measure(controller, frames, args.seconds, allowed, log)
+        row = measure(controller, frames, args.seconds, allowed, log)
         controller.planner.close()
         log.close()
-        rows.append(("controller + log", err, cpu, over))
-    print(f"{'loop':18s} {'period err p50':>14s} {'p99 µs':>8s} {'cpu/cycle p50':>14s} {'p99 µs':>8s} {'overruns':>9s}")
-    for name, err, cpu, over in rows:
-        print(f"{name:18s} {np.median(err):14.0f} {np.percentile(err, 99):8.0f} {np.median(cpu):14.0f} "
-              f"{np.percentile(cpu, 99):8.0f} {over:9d}")
+        rows.append(("controller + log", *row))
+    print(f"{'loop':18s} {'period err p50':>14s} {'p99 µs':>8s} {'loop cpu/cycle p50':>18s} {'p99 µs':>8s} "
+          f"{'process cpu/cycle':>17s} {'overruns':>9s}")
+    for name, err, cpu, over, process in rows:
+        print(f"{name:18s} {np.median(err):14.0f} {np.percentile(err, 99):8.0f} {np.median(cpu):18.0f} "
+              f"{np.percentile(cpu, 99):8.0f} {process:17.0f} {over:9d}")
     print(f"work/idle cpu ratio {np.median(rows[1][2]) / max(1e-9, np.median(rows[0][2])):.0f}×; "
           f"{len(rows[1][2])} cycles at 100 Hz")
 

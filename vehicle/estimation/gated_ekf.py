@@ -36,6 +36,7 @@ class GatedEkf:
         self._max_step_s = max_step_s
         self._ekf = _UnicycleEkf(dim_x=DIM, dim_z=1)
         self._ekf.slip_time_constant_s = slip_time_constant_s
+        self._q_step_s, self._q_step = None, None
 
     @property
     def x(self) -> np.ndarray:
@@ -56,7 +57,9 @@ class GatedEkf:
             return
         n = int(np.ceil(dt_s / self._max_step_s))
         h = dt_s / n
-        self._ekf.Q = np.diag(self._q * h)
+        if h != self._q_step_s:  # most steps are one 10 ms IMU period: build Q once for it
+            self._q_step_s, self._q_step = h, np.diag(self._q * h)
+        self._ekf.Q = self._q_step
         for _ in range(n):
             self._ekf.predict(u=h)
 
@@ -71,6 +74,9 @@ class GatedEkf:
     def nis(self, y: np.ndarray, h: np.ndarray, r: np.ndarray) -> float:
         """Normalised innovation squared yᵀ S⁻¹ y, S = H P Hᵀ + R (inf if S is singular)."""
         s = h @ self._ekf.P @ h.T + r
+        if s.shape == (1, 1):  # a scalar measurement (gyro, yaw, …): y² / S without a solve
+            v = float(s[0, 0])
+            return float(y[0, 0]) ** 2 / v if v > 0.0 else float("inf")
         try:
             return float((y.T @ np.linalg.solve(s, y))[0, 0])
         except np.linalg.LinAlgError:

@@ -1,11 +1,14 @@
 """The onboard runtime log (DESIGN §3 "everything ─► MCAP log"): size-rotated, kill-safe MCAP capture.
 
 The real-time threads (100 Hz control loop, CAN receive) only *enqueue*: every ``write_*`` method
-snapshots its input (serialises JSON/protobuf, copies CAN bytes), puts it on a bounded queue and returns
-at once; it never blocks on disk and never raises for bad input. A full queue or bad input is a counted
-drop/rejection (``stats()``), visible in the log itself as a gap in the per-topic ``sequence`` numbers.
+snapshots its input (serialises JSON/protobuf, copies CAN bytes), appends it to a bounded mailbox and
+returns at once; it never blocks on disk, never wakes the writer and never raises for bad input. A full
+mailbox or bad input is a counted drop/rejection (``stats()``), visible in the log itself as a gap in
+the per-topic ``sequence`` numbers. (A ``queue.Queue`` would notify the writer on every put: ~12 records
+per 100 Hz cycle cost the loop a lock handshake and a GIL hand-over each; the writer instead drains the
+mailbox every ``writer_period_s``.)
 
-One writer thread turns the queue into MCAP files named ``<prefix>_<UTC YYYYmmddTHHMMSS>_<index:03d>.mcap``
+One writer thread turns the mailbox into MCAP files named ``<prefix>_<UTC YYYYmmddTHHMMSS>_<index:03d>.mcap``
 (the UTC time the RuntimeLog was created, the same for all files of one run; the index counts files).
 Each file is complete on its own (own schemas, channels, summary). A file is closed at the first chunk
 boundary at or past ``max_file_bytes``. Chunks are written when they reach ``chunk_size`` (uncompressed)
@@ -22,9 +25,9 @@ import itertools
 import json
 import operator
 import os
-import queue
 import threading
 import time
+from collections import deque
 from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -74,9 +77,6 @@ class _Topic:
     sequence: Iterator[int]       # per-topic message number, assigned at enqueue (gaps = drops)
 
 
-_STOP = object()
-
-
 class RuntimeLog:
     """Size-rotated MCAP capture fed from real-time threads; see the module docstring.
 
@@ -88,6 +88,7 @@ class RuntimeLog:
     def __init__(self, directory: str | Path, prefix: str = "offroad", max_file_bytes: int = 256 * MIB,
                  chunk_size: int = 256 * KIB, flush_period_s: float = 1.0, queue_size: int = 20_000,
                  fsync: bool = True, compression: CompressionType = CompressionType.ZSTD,
+                 writer_period_s: float = 0.02,
                  wall_clock_ns: Callable[[], int] = time.time_ns,
                  monotonic_ns: Callable[[], int] = time.monotonic_ns):
         for name, value, low in (("max_file_bytes", max_file_bytes, 1), ("chunk_size", chunk_size, 1),
@@ -96,6 +97,8 @@ class RuntimeLog:
                 raise ValueError(f"RuntimeLog {name} must be a positive integer, got {value!r}")
         if not flush_period_s > 0:
             raise ValueError(f"RuntimeLog flush_period_s must be > 0, got {flush_period_s!r}")
+        if not 0 < writer_period_s <= 1.0:
+            raise ValueError(f"RuntimeLog writer_period_s must be in (0, 1] s, got {writer_period_s!r}")
         if not prefix or os.sep in prefix:
             raise ValueError(f"RuntimeLog prefix must be a non-empty file-name part, got {prefix!r}")
         self.directory = Path(directory)
@@ -104,7 +107,10 @@ class RuntimeLog:
         self._flush_period_s, self._fsync, self._compression = flush_period_s, fsync, compression
         self._wall_clock_ns, self._monotonic_ns = wall_clock_ns, monotonic_ns
         self._session = time.strftime("%Y%m%dT%H%M%S", time.gmtime(wall_clock_ns() // 1_000_000_000))
-        self._queue: queue.Queue = queue.Queue(maxsize=queue_size)
+        self._mailbox: deque = deque()
+        self._queue_size = queue_size
+        self._writer_period_s = writer_period_s
+        self._stop = threading.Event()
         self._topics: dict[str, _Topic] = {}
         self._decoded_topics: dict[str, str] = {}
         self._lock = threading.Lock()           # caller-side counters and topic registration
@@ -184,7 +190,7 @@ class RuntimeLog:
         return RuntimeLogStats(accepted=accepted, written=self._written, dropped_queue_full=dropped,
                                rejected=sum(rejections.values()), rejections=rejections, lost_io=self._lost_io,
                                io_errors=self._io_errors, last_error=self._last_error,
-                               queued=self._queue.qsize(), files=tuple(self._files))
+                               queued=len(self._mailbox), files=tuple(self._files))
 
     @property
     def files(self) -> tuple[Path, ...]:
@@ -199,7 +205,7 @@ class RuntimeLog:
         with self._lock:
             already, self._closed = self._closed, True
         if not already:
-            self._queue.put(_STOP)
+            self._stop.set()
         self._thread.join(timeout_s)
         return not self._thread.is_alive()
 
@@ -235,17 +241,17 @@ class RuntimeLog:
         return info
 
     def _enqueue(self, item: tuple) -> bool:
-        if self._closed:
-            return self._reject("closed", f"topic {item[0]!r}: write after close()")
-        try:
-            self._queue.put_nowait(item)
-        except queue.Full:
-            with self._lock:
+        with self._lock:  # uncontended but for stats(): the check, append and count are one step
+            if self._closed:
+                closed = True
+            elif len(self._mailbox) >= self._queue_size:
                 self._dropped += 1
-            return False
-        with self._lock:
-            self._accepted += 1
-        return True
+                return False
+            else:
+                self._mailbox.append(item)
+                self._accepted += 1
+                return True
+        return closed and self._reject("closed", f"topic {item[0]!r}: write after close()")
 
     def _reject(self, reason: str, text: str) -> bool:
         with self._lock:
@@ -255,25 +261,17 @@ class RuntimeLog:
 
     # ------------------------------------------------------------------ the writer thread
     def _run(self) -> None:
-        poll_s = min(self._flush_period_s, 0.25)
-        while True:
-            try:
-                item = self._queue.get(timeout=poll_s)
-            except queue.Empty:
-                item = None
-            if item is _STOP:
-                break
-            if item is not None:
-                self._write(item)
+        period_s = min(self._flush_period_s, self._writer_period_s)
+        while not self._stop.wait(period_s):
+            self._drain()
             self._flush_if_old()
-        while True:  # writes that raced with close()
-            try:
-                item = self._queue.get_nowait()
-            except queue.Empty:
-                break
-            if item is not _STOP:
-                self._write(item)
+        self._drain()  # everything accepted before close() (no write is accepted after it)
         self._finish_file()
+
+    def _drain(self) -> None:
+        box = self._mailbox
+        while box:
+            self._write(box.popleft())
 
     def _write(self, item: tuple) -> None:
         topic, info, payload, log_ns, sequence = item

@@ -26,6 +26,18 @@ def use_realtime_switch_interval() -> None:
     over every 1 ms instead of CPython's 5 ms, so a busy thread delays a cycle by at most ~1 ms
     (in the two-process HIL test this took the runs lost to stale inputs from 2 in 11 to 0 in 6)."""
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
+    limit_blas_threads()
+
+
+def limit_blas_threads(threads: int = 1):
+    """The estimator's 7 × 7 products in one BLAS thread: OpenBLAS's pool of one thread per core wakes
+    and spins for products this small, and on a 2-core machine whose other core runs the planner and
+    the log writer that cost the loop more than the products themselves (controller CPU per cycle,
+    loaded machine: 1.75 ms with the pool, 1.08 ms without). torch keeps its own intra-op threads.
+    Returns threadpoolctl's limiter (process-wide; ``restore_original_limits()`` undoes it)."""
+    from threadpoolctl import threadpool_limits
+
+    return threadpool_limits(limits=threads, user_api="blas")
 
 
 @dataclass

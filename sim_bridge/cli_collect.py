@@ -5,9 +5,11 @@ controller does what it does on the real vehicle when a person drives: it record
 estimator state, the perception maps from every LiDAR revolution — and never commands. Scenarios are
 driven in turn, each run with a new seed for the human's choices and noise and each pass over the
 scenarios on a new draw of their terrain (texture, bumps and noise; the layout is the scenario's),
-until M minutes of driving are recorded; `--seed S` starts both sequences at S, so a second collection
-with another S is a fresh set (e.g. a validation set on terrain the training set never saw). Every run is an MCAP log under DIR; the human's hidden weights and decisions are
-on /ground_truth/human only. DIR/collection.json lists the runs.
+until M minutes of driving are recorded — each run in a process of its own, `--jobs N` at once.
+`--seed S` starts both sequences at S, so a second collection with another S is a fresh set (e.g. a
+validation set on terrain the training set never saw). Every run is an MCAP log under DIR; the
+human's hidden weights and decisions are on /ground_truth/human only. DIR/collection.json lists the
+runs.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
+import multiprocessing
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from tqdm import tqdm
@@ -38,6 +42,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-run-time", type=float, default=300.0, help="give up a run after this many seconds")
     p.add_argument("--seed", type=int, default=0,
                    help="first terrain seed (one per pass over the scenarios) and offset of the human's seeds")
+    p.add_argument("--jobs", type=int, default=1, help="runs driven at once, each in its own process")
     p.add_argument("--no-progress", action="store_true")
 
 
@@ -45,6 +50,21 @@ def run_seeds(k: int, n_scenarios: int, seed: int, sim_seed: int = 0, human_seed
     """(terrain seed, human seed) of run ``k``: a new terrain draw per pass over the scenarios, a new human
     seed per run, both from ``seed``."""
     return sim_seed + seed + k // n_scenarios, human_seed + seed + k
+
+
+def collect_one(k: int, name: str, sim: SimConfig, human_cfg: HumanConfig, out: Path, max_s: float,
+                n_scenarios: int, seed: int) -> dict:
+    """Drive run ``k`` (scenario ``name``) and return its collection.json entry. Runs in a process of its
+    own: pybullet keeps a triangle-mesh terrain's memory after disconnect (0.45 GB for a 200 m terrain,
+    ~1.3 GB at 320 m, measured), so a long collection in one process ran out of memory after 9 runs."""
+    terrain_seed, human_seed = run_seeds(k, n_scenarios, seed, sim.seed, human_cfg.seed)
+    run_sim = sim.model_copy(update={"seed": terrain_seed})
+    scenario = load_scenario(name, run_sim.terrain, terrain_seed, None, None, None, None)
+    human = HumanDriver(scenario, human_cfg.model_copy(update={"seed": human_seed}))
+    summary = run_demo(scenario, run_sim, out, max_s=max_s, progress=False, human=human, prefix=f"collect_{k:03d}")
+    return {"run": k, "scenario": name, "terrain_seed": terrain_seed, "human_seed": human_seed,
+            "files": summary.log_files, "seconds": summary.simulated_s,
+            "finished": summary.goal_reached_s is not None, "decisions": len(human.decisions)}
 
 
 def run(args: argparse.Namespace) -> int:
@@ -56,31 +76,41 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--seed must be >= 0, got {args.seed}")
     if not args.minutes > 0:
         raise ValueError(f"--minutes must be > 0, got {args.minutes}")
+    if args.jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
     sim = load_config(args.config, SimConfig) if args.config else SimConfig()
     if sim.lidar.azimuth_steps == 1024 and not args.config:
         sim = sim.model_copy(update={"lidar": sim.lidar.model_copy(update={"azimuth_steps": 512})})
     human_cfg = load_config(args.human, HumanConfig) if args.human else HumanConfig()
     args.out.mkdir(parents=True, exist_ok=True)
+    target_s = args.minutes * 60
     runs, recorded_s = [], 0.0
-    bar = tqdm(total=round(args.minutes * 60), unit="s", desc="collect", disable=args.no_progress)
-    for k, name in zip(itertools.count(), itertools.cycle(names)):
-        if recorded_s >= args.minutes * 60:
-            break
-        terrain_seed, human_seed = run_seeds(k, len(names), args.seed, sim.seed, human_cfg.seed)
-        run_sim = sim.model_copy(update={"seed": terrain_seed})
-        scenario = load_scenario(name, run_sim.terrain, terrain_seed, None, None, None, None)
-        human = HumanDriver(scenario, human_cfg.model_copy(update={"seed": human_seed}))
-        summary = run_demo(scenario, run_sim, args.out, max_s=args.max_run_time, progress=False, human=human,
-                           prefix=f"collect_{k:03d}")
-        recorded_s += summary.simulated_s
-        bar.update(round(summary.simulated_s))
-        runs.append({"run": k, "scenario": name, "terrain_seed": terrain_seed, "human_seed": human_seed,
-                     "files": summary.log_files,
-                     "seconds": summary.simulated_s, "finished": summary.goal_reached_s is not None,
-                     "decisions": len(human.decisions)})
-        print(f"run {k}: {name}, {summary.simulated_s:.0f} s, {len(human.decisions)} decisions, "
-              f"{'at the goal' if summary.goal_reached_s is not None else 'NOT at the goal'}", flush=True)
+    bar = tqdm(total=round(target_s), unit="s", desc="collect", disable=args.no_progress)
+    schedule = zip(itertools.count(), itertools.cycle(names))
+    pending = {}
+    # one process per run (max_tasks_per_child=1), ``jobs`` at a time; a new run starts while the
+    # recorded time plus the in-flight runs' expected time (the mean so far) is short of the target
+    with ProcessPoolExecutor(max_workers=args.jobs, max_tasks_per_child=1,
+                             mp_context=multiprocessing.get_context("spawn")) as pool:
+        while True:
+            mean_s = recorded_s / len(runs) if runs else 0.0
+            while len(pending) < args.jobs and recorded_s + mean_s * len(pending) < target_s:
+                k, name = next(schedule)
+                pending[pool.submit(collect_one, k, name, sim, human_cfg, args.out, args.max_run_time, len(names),
+                                    args.seed)] = k
+            if not pending:
+                break
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                del pending[future]
+                entry = future.result()
+                runs.append(entry)
+                recorded_s += entry["seconds"]
+                bar.update(round(entry["seconds"]))
+                print(f"run {entry['run']}: {entry['scenario']}, {entry['seconds']:.0f} s, {entry['decisions']} "
+                      f"decisions, {'at the goal' if entry['finished'] else 'NOT at the goal'}", flush=True)
     bar.close()
+    runs.sort(key=lambda e: e["run"])
     (args.out / "collection.json").write_text(json.dumps({"runs": runs, "seconds": recorded_s}, indent=1))
     print(f"offroad collect: {len(runs)} runs, {recorded_s / 60:.1f} min in {args.out}")
     return 0

@@ -130,9 +130,12 @@ class Trainer:
             state["done"] = state["stopped_by"] is not None
             self._save_checkpoint(model, opt, state)
             (self.out / "history.json").write_text(json.dumps(state["history"], indent=1))
+            line = (f"epoch {epoch}: loss {loss:.3f} m, validation ADE {ade:.3f} m / FDE {fde:.3f} m"
+                    f"{' (best)' if state['best_epoch'] == epoch else ''}, {record['seconds']:.0f} s")
             if self.progress:
-                tqdm.write(f"epoch {epoch}: loss {loss:.3f} m, validation ADE {ade:.3f} m / FDE {fde:.3f} m"
-                           f"{' (best)' if state['best_epoch'] == epoch else ''}")
+                tqdm.write(line)
+            else:
+                print(line, flush=True)
         return self._metrics(state, state["history"][state["best_epoch"] - 1])
 
     def _stop_reason(self, state: dict) -> str | None:

@@ -43,6 +43,8 @@ def test_each_pass_over_the_scenarios_draws_new_terrain_and_each_run_a_new_human
     assert run_seeds(7, 6, 0, sim_seed=3, human_seed=10) == (4, 17)
 
 
-def test_collect_refuses_a_negative_seed(tmp_path, capsys):
+def test_collect_refuses_a_negative_seed_or_no_jobs(tmp_path, capsys):
     assert main(["collect", "--minutes", "1", "--seed", "-1", "--out", str(tmp_path)]) == 2
     assert "--seed must be >= 0, got -1" in capsys.readouterr().err
+    assert main(["collect", "--minutes", "1", "--jobs", "0", "--out", str(tmp_path)]) == 2
+    assert "--jobs must be >= 1, got 0" in capsys.readouterr().err

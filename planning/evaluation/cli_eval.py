@@ -57,7 +57,12 @@ def _prediction(args: argparse.Namespace) -> int:
     rows = table_rows(results, scenarios)
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, args.out / "prediction.csv")
-    md = markdown(results, rows, str(args.dataset))
+    from planning.prediction.metrics import ade_fde
+
+    floor = ade_fde(test.samples["label_xy"][idx], test.samples["future_xy"][idx])
+    md = markdown(results, rows, str(args.dataset)) + (
+        f"\nThe labels themselves (each future fitted to its behaviour cluster, the networks' training target) "
+        f"are ADE {floor[0]:.3f} m / FDE {floor[1]:.3f} m from the recorded futures.\n")
     targets = check_targets(rows)
     (args.out / "prediction.md").write_text(md + "\n" + "\n".join(f"- {t}" for t in targets) + "\n")
     (args.out / "prediction_models.json").write_text(json.dumps({k: str(v) for k, v in files.items()}, indent=1))

@@ -22,14 +22,17 @@ from planning.prediction.model_file import load_model
 class MethodResult:
     method: Method
     predictions: np.ndarray  # (N, H, 2) on the test indices
-    ade: np.ndarray          # (N,)
+    ade: np.ndarray          # (N,) against the recorded future
     fde: np.ndarray          # (N,)
     model_file: Path | None
+    label_ade: np.ndarray | None = None  # (N,) against the fitted label (what the networks are trained on)
+    label_fde: np.ndarray | None = None
 
 
 def evaluate_methods(methods: list[Method], model_files: dict[str, Path], ds: DatasetFiles,
                      idx: np.ndarray) -> list[MethodResult]:
     truth = ds.samples["future_xy"][idx]
+    label = ds.samples["label_xy"][idx]
     out = []
     for m in methods:
         if m.train is None:
@@ -39,7 +42,7 @@ def evaluate_methods(methods: list[Method], model_files: dict[str, Path], ds: Da
             model, _ = load_model(path)
             pred = predict(model, ds, idx)
         ade, fde = displacement_errors(pred, truth)
-        out.append(MethodResult(m, pred, ade, fde, path))
+        out.append(MethodResult(m, pred, ade, fde, path, *displacement_errors(pred, label)))
     return out
 
 
@@ -54,6 +57,8 @@ def table_rows(results: list[MethodResult], scenarios: list[str]) -> list[dict]:
             sel = np.ones(len(scen), bool) if s == "all" else scen == s
             ade, fde = float(r.ade[sel].mean()), float(r.fde[sel].mean())
             row = {"method": r.method.name, "scenario": s, "samples": int(sel.sum()), "ade_m": ade, "fde_m": fde}
+            if r.label_ade is not None:
+                row["label_ade_m"], row["label_fde_m"] = float(r.label_ade[sel].mean()), float(r.label_fde[sel].mean())
             if base is not None:
                 row["ade_vs_lstm_only"] = ade / float(base.ade[sel].mean())
                 row["fde_vs_lstm_only"] = fde / float(base.fde[sel].mean())
@@ -65,7 +70,7 @@ def table_rows(results: list[MethodResult], scenarios: list[str]) -> list[dict]:
 
 def write_csv(rows: list[dict], path: Path) -> None:
     keys = ["method", "scenario", "samples", "ade_m", "fde_m", "ade_vs_lstm_only", "fde_vs_lstm_only",
-            "paper_ade_m", "paper_fde_m"]
+            "label_ade_m", "label_fde_m", "paper_ade_m", "paper_fde_m"]
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
@@ -81,13 +86,15 @@ def _fmt(v, digits=3):
 def markdown(results: list[MethodResult], rows: list[dict], dataset: str) -> str:
     overall = [r for r in rows if r["scenario"] == "all"]
     n = overall[0]["samples"] if overall else 0
-    lines = [f"ADE / FDE (m) against the recorded 6 s futures of {n} test samples ({dataset}).", "",
-             "| method | ADE | FDE | ADE / LSTM-only | FDE / LSTM-only | paper ADE | paper FDE |",
-             "|---|---|---|---|---|---|---|"]
+    lines = [f"ADE / FDE (m) against the recorded 6 s futures of {n} test samples ({dataset}); 'vs label': "
+             f"against the futures fitted to their behaviour clusters, the networks' training target.", "",
+             "| method | ADE | FDE | ADE / LSTM-only | FDE / LSTM-only | ADE, FDE vs label | paper ADE | paper FDE |",
+             "|---|---|---|---|---|---|---|---|"]
     titles = {r.method.name: r.method.title for r in results}
     for r in overall:
         lines.append(f"| {titles[r['method']]} | {_fmt(r['ade_m'])} | {_fmt(r['fde_m'])} | "
                      f"{_fmt(r.get('ade_vs_lstm_only'), 2)} | {_fmt(r.get('fde_vs_lstm_only'), 2)} | "
+                     f"{_fmt(r.get('label_ade_m'))}, {_fmt(r.get('label_fde_m'))} | "
                      f"{_fmt(r['paper_ade_m'])} | {_fmt(r['paper_fde_m'])} |")
     scopes = sorted({r["scenario"] for r in rows} - {"all"})
     if scopes:

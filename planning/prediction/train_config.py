@@ -13,6 +13,9 @@ class TrainConfig(StrictModel):
     model: Literal["cnn_lstm", "history_lstm"] = Field(
         "cnn_lstm", description="cnn_lstm: the paper's network on the map stacks; history_lstm: the baseline that "
                                 "sees only the ego's past 2 s of positions")
+    target: Literal["label", "future"] = Field(
+        "label", description="what eq. 8 is fitted to: the label (the future fitted to its behaviour cluster, as the "
+                             "paper trains, §3.2 d) or the recorded future itself")
     channels: list[str] | None = Field(None, description="map layers fed to the CNN (None: all the dataset's); "
                                                          "an ablation drops one")
     width: int = Field(16, ge=4, le=128)

@@ -6,8 +6,9 @@ epoch ``OUT/checkpoint.pt`` (weights, optimiser, learning rate, best ADE so far,
 replaced atomically; the best model so far is ``OUT/model.pt`` (planning/prediction/model_file.py)
 with its metrics; ``OUT/history.json`` holds each epoch's loss, validation ADE/FDE and time.
 
-The loss is eq. 8 against the label (the future fitted to its behaviour cluster, as the paper trains);
-the validation ADE / FDE are against the recorded future itself, the figure the paper reports.
+The loss is eq. 8 against the label (the future fitted to its behaviour cluster, as the paper trains;
+``target = "future"`` fits the recorded future instead); the validation ADE / FDE are always against
+the recorded future itself, the figure the paper reports.
 """
 
 from __future__ import annotations
@@ -52,7 +53,8 @@ def build_model(ds: DatasetFiles, config: TrainConfig, train_idx: np.ndarray) ->
     epoch refines the average trajectory instead of learning its 30 m scale from zero."""
     model = _fresh_model(ds, config, train_idx)
     with torch.no_grad():
-        model.out.bias.copy_(torch.from_numpy(np.asarray(ds.samples["label_xy"][train_idx], np.float64)
+        target = "label_xy" if config.target == "label" else "future_xy"
+        model.out.bias.copy_(torch.from_numpy(np.asarray(ds.samples[target][train_idx], np.float64)
                                               .mean(axis=0).reshape(-1).astype(np.float32)))
     return model
 
@@ -161,7 +163,7 @@ class Trainer:
                    disable=not self.progress, leave=False)
         for samples, mirror in bar:
             inputs = batch_inputs(self.ds, samples, index) if index is not None else None
-            label = self.ds.samples["label_xy"][samples]
+            label = self.ds.samples["label_xy" if c.target == "label" else "future_xy"][samples]
             label = torch.from_numpy(mirror_points(label) if mirror else np.asarray(label, dtype=np.float32))
             opt.zero_grad(set_to_none=True)
             loss = trajectory_loss(forward_batch(model, self.ds, samples, bool(mirror), inputs), label)

@@ -44,6 +44,10 @@ def test_eval_prediction_trains_the_missing_methods_and_writes_the_table(manned_
     assert float(r["ade_m"]) == pytest.approx(ade, abs=1e-4) and float(r["fde_m"]) == pytest.approx(fde, abs=1e-4)
     assert int(r["samples"]) == len(idx)
     assert overall["full"]["paper_ade_m"] == "0.1360"  # the paper's figure next to ours
+    # against the labels too: constant velocity vs the fitted labels, recomputed
+    label_ade, _ = ade_fde(constant_velocity(manned_dataset, idx), manned_dataset.samples["label_xy"][idx])
+    assert float(r["label_ade_m"]) == pytest.approx(label_ade, abs=1e-4)
+    assert "The labels themselves" in (out / "prediction.md").read_text()
     assert (out / "prediction_base.png").stat().st_size > 10_000
     assert "full model ADE" in (out / "prediction.md").read_text()
     # a second run finds every model (trained runs resume as finished): nothing retrained, same table

@@ -20,7 +20,7 @@ from planning.prediction.metrics import ade_fde, displacement_errors
 from planning.prediction.model_file import load_model
 from planning.prediction.predictor_config import PredictorConfig
 from planning.prediction.train_config import TrainConfig
-from planning.prediction.trainer import Trainer, TrainingError
+from planning.prediction.trainer import Trainer, TrainingError, build_model
 from vehicle.cli.main import main
 
 TINY = dict(width=4, feature_dim=16, lstm_hidden=16, normalisation_frames=32, chunk_len=4, chunks_per_batch=4)
@@ -118,6 +118,15 @@ def test_early_stopping_and_the_time_budget(manned_dataset, tmp_path):
     # a budget of 0.6 ms: the first epoch passes it
     m = _train(manned_dataset, tmp_path / "t", epochs=10, max_minutes=1e-5).run()
     assert m["stopped_by"] == "max_minutes" and len(json.loads((tmp_path / "t" / "history.json").read_text())) == 1
+
+
+def test_the_target_can_be_the_recorded_future(manned_dataset, tmp_path):
+    trainer = _train(manned_dataset, tmp_path, target="future", epochs=1)
+    model = build_model(manned_dataset, trainer.config, trainer.train_idx)
+    # the output bias starts at the mean of the target: here the recorded futures, not the labels
+    mean_future = manned_dataset.samples["future_xy"][trainer.train_idx].astype(np.float64).mean(axis=0).reshape(-1)
+    np.testing.assert_allclose(model.out.bias.detach().numpy(), mean_future, atol=1e-4)
+    trainer.run()
 
 
 def test_the_history_lstm_baseline_trains_on_the_ego_track_alone(manned_dataset, tmp_path):

@@ -147,3 +147,14 @@ def test_a_dataset_with_missing_frames_is_refused_by_name(dataset, tmp_path):
     (copy / "manifest.json").write_text(json.dumps({"format": "something else"}))
     with pytest.raises(DatasetError, match="format 'something else'"):
         DatasetFiles(copy)
+
+
+def test_two_runs_of_one_name_are_refused(manned_collection, tmp_path, capsys):
+    # the same collection copied elsewhere: its run names repeat, so their frames would overwrite
+    copy = tmp_path / "copy"
+    copy.mkdir()
+    for f in manned_collection.glob("*.mcap"):
+        shutil.copy(f, copy / f.name)
+    assert main(["dataset", "build", str(manned_collection), str(copy), "--out", str(tmp_path / "ds"),
+                 "--no-progress"]) == 2
+    assert "runs named alike in different places: collect_000_base" in capsys.readouterr().err

@@ -90,7 +90,7 @@ def test_bad_input_is_rejected_and_counted_never_raised(tmp_path):
     assert log.write_json("/s", "S", {}, {"x": 1}, 2) is True
     assert log.write_json("/s", "Other", {}, {"x": 1}, 3) is False           # topic already carries "S"
     assert log.write_proto("/s", pose_in_frame((0, 0, 0), (0, 0, 0, 1), "world", 4), 4) is False
-    assert log.write_json("/nan", "S", {}, {"x": float("nan")}, 5) is True   # NaN is data, recorded
+    assert log.write_json("/nan", "S", {}, {"x": float("nan")}, 5) is True   # NaN is data, recorded (as null)
     assert log.close()
     assert log.write_json("/s", "S", {}, {"x": 1}, 6) is False               # after close
     stats = log.stats()
@@ -171,3 +171,34 @@ def test_an_unusable_directory_fails_at_start(tmp_path):
     blocker.write_text("")
     with pytest.raises(OSError, match="file"):
         RuntimeLog(blocker / "logs")
+
+
+def test_deferred_records_are_built_on_the_writer_thread_and_their_failures_counted(tmp_path):
+    import threading
+
+    log = RuntimeLog(tmp_path, fsync=False)
+    built_on = []
+
+    def make(i):
+        def build():
+            built_on.append(threading.current_thread().name)
+            return {"i": i}
+        return build
+
+    assert log.write_json_deferred("/d", "D", STATE_SCHEMA, make(0), 10) is True
+    assert log.write_json_deferred("/d", "D", STATE_SCHEMA, lambda: 1 / 0, 11) is True  # fails on the writer
+    assert log.write_json_deferred("/d", "D", STATE_SCHEMA, make(2), 12) is True
+    assert log.write_proto_deferred("/p", PoseInFrame, lambda: pose_in_frame((1, 2, 3), (0, 0, 0, 1), "w", 13), 13)
+    assert log.write_proto_deferred("/p", PoseInFrame, lambda: {"not": "a pose"}, 14) is True  # wrong type built
+    assert log.write_json_deferred("/d", "D", STATE_SCHEMA, "not callable", 15) is False  # refused at once
+    assert log.close()
+    stats = log.stats()
+    # 5 accepted at the call, 2 of them failed on the writer: taken back out of accepted, counted as rejected
+    assert stats.accepted == 3 and stats.written == 3
+    assert stats.rejections == {"deferred_bad_payload": 2, "bad_payload": 1}
+    msgs = [(c.topic, m.sequence, m.data) for _, c, m in _messages(log.files[0])]
+    d = [(seq, json.loads(data)) for topic, seq, data in msgs if topic == "/d"]
+    assert d == [(0, {"i": 0}), (2, {"i": 2})]  # the failed record is the gap at sequence 1
+    assert set(built_on) == {"runtime-log-writer"}
+    poses = [data for topic, _, data in msgs if topic == "/p"]
+    assert len(poses) == 1 and PoseInFrame.FromString(poses[0]).pose.position.y == 2.0

@@ -8,6 +8,7 @@ from collections.abc import Mapping
 from typing import Any
 
 import can
+import orjson
 
 CAN_RX_TOPIC = "/can/rx"
 CAN_TX_TOPIC = "/can/tx"
@@ -86,9 +87,13 @@ def decoded_topic(message_name: str) -> str:
 
 
 def decoded_json(signals: Mapping[str, Any], counter: int | None, now_ns: int) -> bytes:
-    """JSON of a decoded message. cantools' NamedSignalValue (a choice) is stored by its name."""
-    return json.dumps({"stamp_ns": now_ns, "counter": counter, "signals": dict(signals)},
-                      default=_choice_name, allow_nan=True).encode()
+    """JSON of a decoded message (orjson: ~10× json's speed on the 100 Hz path; a non-finite value is
+    null, JSON has no NaN). cantools' NamedSignalValue (a choice) is stored by its name."""
+    try:
+        return orjson.dumps({"stamp_ns": now_ns, "counter": counter, "signals": dict(signals)},
+                            default=_choice_name, option=orjson.OPT_SERIALIZE_NUMPY)
+    except orjson.JSONEncodeError as exc:
+        raise ValueError(str(exc)) from None
 
 
 def _choice_name(value: Any) -> Any:

@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 import can
+import orjson
 from mcap.writer import CompressionType
 
 from vehicle.logging.can_channels import (CAN_FRAME_SCHEMA, CAN_FRAME_SCHEMA_NAME, CAN_TOPICS, DECODED_SCHEMA,
@@ -67,6 +68,12 @@ class RuntimeLogStats:
     last_error: str | None        # the latest rejection or I/O error, in words
     queued: int                   # waiting for the writer thread
     files: tuple[Path, ...]       # every file opened, in order
+
+
+@dataclass(frozen=True)
+class _Deferred:
+    make: Callable[[], Any]       # builds the payload on the writer thread
+    message_type: type | None     # None: a JSON mapping; else the protobuf class it must be
 
 
 @dataclass(frozen=True)
@@ -163,8 +170,8 @@ class RuntimeLog:
         """Queue ``payload`` (serialised now, so the caller may mutate it after) on a JSON channel."""
         try:
             log_ns = self._check_time(log_ns)
-            data = json.dumps(payload, allow_nan=True).encode()
-        except (ValueError, TypeError) as exc:
+            data = orjson.dumps(payload, option=orjson.OPT_SERIALIZE_NUMPY)
+        except (ValueError, TypeError) as exc:  # orjson.JSONEncodeError is a TypeError
             return self._reject("bad_payload", f"topic {topic!r}: {exc}")
         info = self._topic(topic, "json", schema_name, schema)
         if info is None:
@@ -183,6 +190,40 @@ class RuntimeLog:
         if info is None:
             return False
         return self._enqueue((topic, info, data, log_ns, next(info.sequence)))
+
+    def write_json_deferred(self, topic: str, schema_name: str, schema: Mapping[str, Any],
+                            make_payload: Callable[[], Mapping[str, Any]], log_ns: int) -> bool:
+        """Queue a JSON record that the writer thread builds and serialises: ``make_payload`` is called
+        there, so it must read only values that do not change after this call (frozen snapshots, e.g.
+        the cycle's EstimatorOutput). Takes the 100 Hz loop's record building off its thread. A payload
+        that fails to build or serialise there is counted as a rejection (``deferred_bad_payload``) and
+        taken back out of ``accepted``; its sequence number stays a gap."""
+        try:
+            log_ns = self._check_time(log_ns)
+        except (ValueError, TypeError) as exc:
+            return self._reject("bad_payload", f"topic {topic!r}: {exc}")
+        if not callable(make_payload):
+            return self._reject("bad_payload", f"topic {topic!r}: make_payload is not callable")
+        info = self._topic(topic, "json", schema_name, schema)
+        if info is None:
+            return False
+        return self._enqueue((topic, info, _Deferred(make_payload, None), log_ns, next(info.sequence)))
+
+    def write_proto_deferred(self, topic: str, message_type: type, make_message: Callable[[], Any],
+                             log_ns: int) -> bool:
+        """``write_proto`` with the message built and serialised on the writer thread (see
+        ``write_json_deferred``); ``message_type`` registers the channel's schema now."""
+        try:
+            log_ns = self._check_time(log_ns)
+            type_name = message_type.DESCRIPTOR.full_name
+        except Exception as exc:  # noqa: BLE001
+            return self._reject("bad_payload", f"topic {topic!r}: not a protobuf message type ({exc})")
+        if not callable(make_message):
+            return self._reject("bad_payload", f"topic {topic!r}: make_message is not callable")
+        info = self._topic(topic, "protobuf", type_name, message_type)
+        if info is None:
+            return False
+        return self._enqueue((topic, info, _Deferred(make_message, message_type), log_ns, next(info.sequence)))
 
     def stats(self) -> RuntimeLogStats:
         with self._lock:
@@ -286,7 +327,14 @@ class RuntimeLog:
                 self._lost_io += 1
                 return
         f = self._file
-        data = payload if isinstance(payload, bytes) else can_frame_json(payload)
+        if isinstance(payload, bytes):
+            data = payload
+        elif isinstance(payload, _Deferred):
+            data = self._serialise_deferred(topic, payload)
+            if data is None:
+                return
+        else:
+            data = can_frame_json(payload)
         try:
             if f.add(topic, info.encoding, info.schema_name, info.schema, data, log_ns, sequence):
                 self._chunk_committed()
@@ -301,6 +349,21 @@ class RuntimeLog:
             return
         if f.size_bytes >= self._max_file_bytes:
             self._finish_file()
+
+    def _serialise_deferred(self, topic: str, d: "_Deferred") -> bytes | None:
+        try:
+            value = d.make()
+            if d.message_type is None:
+                return orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY)
+            if not isinstance(value, d.message_type):
+                raise TypeError(f"built a {type(value).__name__}, the channel carries {d.message_type.__name__}")
+            return value.SerializeToString()
+        except Exception as exc:  # noqa: BLE001 - the writer must survive any caller's builder
+            with self._lock:
+                self._accepted -= 1
+            self._reject("deferred_bad_payload", f"topic {topic!r}: deferred record failed: "
+                                                 f"{type(exc).__name__}: {exc}")
+            return None
 
     def _flush_if_old(self) -> None:
         if self._file is None or self._chunk_started is None:

@@ -11,6 +11,8 @@ import math
 
 import numpy as np
 
+from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+
 from vehicle.recording import foxglove_messages as fm
 
 _NUM = {"type": "number"}
@@ -37,28 +39,44 @@ def _num(v) -> float | None:
     return float(v) if v is not None and math.isfinite(float(v)) else None
 
 
-def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None:
-    log.write_json("/estimator/state", ESTIMATOR_SCHEMA["title"], ESTIMATOR_SCHEMA, {
+def estimator_record(now_ns: int, est) -> dict:
+    return {
         "stamp_ns": now_ns, "initialised": bool(est.initialised), "healthy": bool(est.healthy),
         "degraded": bool(est.degraded), "x_m": _num(est.x_m), "y_m": _num(est.y_m), "yaw_rad": _num(est.yaw_rad),
         "speed_mps": _num(est.speed_mps), "yaw_rate_radps": _num(est.yaw_rate_radps),
         "position_std_m": _num(est.position_std_m),
         "covariance_diagonal": [_num(v) for v in np.diag(est.covariance)],  # [x, y, yaw, v, ω, gyro bias, slip]
         "gnss_accepted": int(est.gnss_accepted),
-        "gnss_rejected": int(est.gnss_rejected), "inputs_rejected": int(est.inputs_rejected)}, now_ns)
-    if est.initialised:
-        yaw = float(est.yaw_rad)
-        log.write_proto("/estimator/pose", fm.pose_in_frame((est.x_m, est.y_m, 0.0),
-                                                            (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)),
-                                                            "world", now_ns), now_ns)
-    log.write_json("/control/setpoints", SETPOINT_SCHEMA["title"], SETPOINT_SCHEMA, {
+        "gnss_rejected": int(est.gnss_rejected), "inputs_rejected": int(est.inputs_rejected)}
+
+
+def estimator_pose(now_ns: int, est) -> PoseInFrame:
+    yaw = float(est.yaw_rad)
+    return fm.pose_in_frame((est.x_m, est.y_m, 0.0), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)), "world", now_ns)
+
+
+def setpoint_record(now_ns: int, gate_out, wanted, retimed, track) -> dict:
+    return {
         "stamp_ns": now_ns, "tracker_left_mps": _num(wanted[0]), "tracker_right_mps": _num(wanted[1]),
         "retimed_left_mps": _num(retimed.left_mps), "retimed_right_mps": _num(retimed.right_mps),
         "sent_left_mps": _num(gate_out.left_mps), "sent_right_mps": _num(gate_out.right_mps),
-        "enable": bool(gate_out.enable), "cross_track_m": _num(track.cross_track_m) if track is not None else None},
-        now_ns)
-    log.write_json("/safety/state", SAFETY_SCHEMA["title"], SAFETY_SCHEMA,
-                   {"stamp_ns": now_ns, "state": gate_out.state.name, "faults": int(gate_out.faults)}, now_ns)
+        "enable": bool(gate_out.enable), "cross_track_m": _num(track.cross_track_m) if track is not None else None}
+
+
+def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None:
+    """The cycle's records, built and serialised on the log's writer thread from the cycle's frozen
+    outputs (EstimatorOutput, GateOutput, RetimerOutput, TrackerOutput; ``wanted`` a tuple), so the
+    100 Hz loop only queues them. Safety events are rare and written at once."""
+    log.write_json_deferred("/estimator/state", ESTIMATOR_SCHEMA["title"], ESTIMATOR_SCHEMA,
+                            lambda: estimator_record(now_ns, est), now_ns)
+    if est.initialised:
+        log.write_proto_deferred("/estimator/pose", PoseInFrame, lambda: estimator_pose(now_ns, est), now_ns)
+    wanted = tuple(wanted)
+    log.write_json_deferred("/control/setpoints", SETPOINT_SCHEMA["title"], SETPOINT_SCHEMA,
+                            lambda: setpoint_record(now_ns, gate_out, wanted, retimed, track), now_ns)
+    state, faults = gate_out.state.name, int(gate_out.faults)
+    log.write_json_deferred("/safety/state", SAFETY_SCHEMA["title"], SAFETY_SCHEMA,
+                            lambda: {"stamp_ns": now_ns, "state": state, "faults": faults}, now_ns)
     for name, detail in gate_out.events:
         log.write_json("/safety/events", EVENT_SCHEMA["title"], EVENT_SCHEMA,
                        {"stamp_ns": now_ns, "name": str(name), "detail": str(detail)}, now_ns)

@@ -38,7 +38,7 @@ def discover_runs(paths, scenario_names=()) -> list[RunLogs]:
             index = p / "collection.json"
             if index.exists():
                 for run in _from_collection(index):
-                    runs[run.name] = run
+                    _add(runs, run)
                 continue
             found = sorted(p.glob("*.mcap"))
             if not found:
@@ -47,10 +47,22 @@ def discover_runs(paths, scenario_names=()) -> list[RunLogs]:
         else:
             loose.append(p)
     for run in _grouped(loose, scenario_names):
-        runs.setdefault(run.name, run)
+        _add(runs, run)
     if not runs:
         raise DatasetError(f"no logs in {', '.join(map(str, paths))}")
     return [runs[k] for k in sorted(runs)]
+
+
+def _add(runs: dict[str, RunLogs], run: RunLogs) -> None:
+    """Add ``run``; the same files named twice (a directory and a file in it) count once, other files of
+    the same run name are refused — their frames would share one dataset file."""
+    have = runs.get(run.name)
+    if have is None:
+        runs[run.name] = run
+    elif [f.resolve() for f in have.files] != [f.resolve() for f in run.files]:
+        raise DatasetError(f"runs named alike in different places: {run.name} ({have.files[0].parent} and "
+                           f"{run.files[0].parent}) — their frames would share one file; rename one collection's "
+                           f"files or build them into separate datasets")
 
 
 def _from_collection(index: Path) -> list[RunLogs]:

@@ -65,7 +65,9 @@ def _prediction(args: argparse.Namespace) -> int:
         f"are ADE {floor[0]:.3f} m / FDE {floor[1]:.3f} m from the recorded futures.\n")
     targets = check_targets(rows)
     (args.out / "prediction.md").write_text(md + "\n" + "\n".join(f"- {t}" for t in targets) + "\n")
-    (args.out / "prediction_models.json").write_text(json.dumps({k: str(v) for k, v in files.items()}, indent=1))
+    (args.out / "prediction.json").write_text(json.dumps({
+        "dataset": str(args.dataset), "samples": int(len(idx)), "label_floor_m": {"ade": floor[0], "fde": floor[1]},
+        "models": {k: str(v) for k, v in files.items()}, "rows": rows, "targets": targets}, indent=1))
     if not args.no_figures:
         scen = np.asarray(scenarios)
         by_name = {r.method.name: r for r in results}

@@ -4,7 +4,10 @@ frame). Loss: the mean L2 distance between predicted and label points (eq. 8), `
 
 The encoder is AlexNet-shaped (the paper's backbone, §3.2): an 11 × 11 stride-4 convolution, 5 × 5 and
 three 3 × 3 convolutions with ReLU and overlapping 3 / 2 max pooling, then a linear layer to the
-feature vector — narrower than AlexNet (``width``) to train on a 2-core CPU. Because it is applied to
+feature vector — narrower than AlexNet (``width``) to train on a 2-core CPU. Channels spanning orders of
+magnitude (``log_scale``: the roughness, a variance whose rough-patch cells sit 400 standard deviations
+above the median) enter as log(1 + x / scale), then every channel is normalised by the training set's
+mean and std. Because it is applied to
 each stack alone, a stack's encoding does not change as newer stacks arrive: at inference each tick
 encodes only the newest stack (``encode``) and runs the LSTM over the T cached encodings
 (``predict_from_encodings``; planning/prediction/streaming_predictor.py).
@@ -35,14 +38,25 @@ class MapEncoder(nn.Module):
         with torch.no_grad():
             n = self.features(torch.zeros(1, c, *config.map_shape)).numel()
         self.head = nn.Sequential(nn.Flatten(), nn.Linear(n, config.feature_dim), nn.ReLU(inplace=True))
+        scale = [config.log_scale.get(name, 0.0) for name in config.channels]
+        # derived from the config (not saved in the weights, so files from before log_scale still load)
+        self.register_buffer("log_on", torch.tensor([s > 0 for s in scale], dtype=torch.bool).view(1, c, 1, 1),
+                             persistent=False)
+        self.register_buffer("log_inv_scale", torch.tensor([1.0 / s if s > 0 else 1.0 for s in scale],
+                                                           dtype=torch.float32).view(1, c, 1, 1), persistent=False)
         mean = torch.tensor(config.channel_mean or [0.0] * c, dtype=torch.float32).view(1, c, 1, 1)
         std = torch.tensor(config.channel_std or [1.0] * c, dtype=torch.float32).view(1, c, 1, 1)
         self.register_buffer("mean", mean)
         self.register_buffer("inv_std", 1.0 / std.clamp_min(1e-6))
 
+    def transform(self, maps: torch.Tensor) -> torch.Tensor:
+        """The log channels as log(1 + max(x, 0) / scale), the others as they are (before normalisation)."""
+        logged = torch.log(1.0 + torch.relu(maps) * self.log_inv_scale)
+        return torch.where(self.log_on, logged, maps)
+
     def forward(self, maps: torch.Tensor) -> torch.Tensor:
         """(B, C, ny, nx) -> (B, feature_dim)."""
-        return self.head(self.features((maps - self.mean) * self.inv_std))
+        return self.head(self.features((self.transform(maps) - self.mean) * self.inv_std))
 
 
 class CnnLstm(nn.Module):
@@ -53,6 +67,7 @@ class CnnLstm(nn.Module):
         self.config = config
         self.encoder = MapEncoder(config)
         self.lstm = nn.LSTM(config.feature_dim, config.lstm_hidden, batch_first=True)
+        self.drop = nn.Dropout(config.dropout)
         self.out = nn.Linear(config.lstm_hidden, 2 * config.horizon_steps)
 
     def encode(self, maps: torch.Tensor) -> torch.Tensor:
@@ -60,8 +75,8 @@ class CnnLstm(nn.Module):
 
     def predict_from_encodings(self, encodings: torch.Tensor) -> torch.Tensor:
         """(B, T, F) encodings, oldest first -> (B, H, 2) points in the ego frame of the newest stack."""
-        _, (h, _) = self.lstm(encodings)
-        return self.out(h[-1]).view(-1, self.config.horizon_steps, 2)
+        _, (h, _) = self.lstm(self.drop(encodings))
+        return self.out(self.drop(h[-1])).view(-1, self.config.horizon_steps, 2)
 
     def forward(self, stacks: torch.Tensor) -> torch.Tensor:
         """(B, T, C, ny, nx) map stacks, oldest first -> (B, H, 2)."""

@@ -17,6 +17,11 @@ class PredictorConfig(StrictModel):
                                                     "later ones are 2×, 3×, 2×, 2× it")
     feature_dim: int = Field(128, ge=8, le=2048, description="the encoder's output per map stack")
     lstm_hidden: int = Field(128, ge=8, le=2048)
+    dropout: float = Field(0.0, ge=0.0, lt=1.0, description="dropout on the stack encodings and the LSTM output "
+                                                           "while training (none at inference)")
+    log_scale: dict[str, float] = Field(
+        default_factory=dict, description="channels fed as log(1 + max(x, 0) / scale) before normalisation: a "
+                                          "layer spanning orders of magnitude (roughness, a variance in m²)")
     channel_mean: list[float] | None = Field(None, description="per-channel input normalisation (from the training "
                                                                "set); None: 0")
     channel_std: list[float] | None = Field(None, description="per-channel input scale; None: 1")

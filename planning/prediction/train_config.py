@@ -21,6 +21,11 @@ class TrainConfig(StrictModel):
     width: int = Field(16, ge=4, le=128)
     feature_dim: int = Field(128, ge=8, le=2048)
     lstm_hidden: int = Field(128, ge=8, le=2048)
+    log_scale: dict[str, float] = Field(
+        default_factory=lambda: {"roughness_m2": 1e-4},
+        description="map layers fed as log(1 + x / scale): roughness (m², 1e-4 = a 1 cm height std) spans orders of "
+                    "magnitude; linear, its rough cells reached 400 std above the median")
+    dropout: float = Field(0.0, ge=0.0, lt=1.0, description="dropout on the encodings and the LSTM output")
     epochs: int = Field(30, ge=1, le=1000, description="at most this many passes over the training split")
     patience: int = Field(4, ge=1, le=100, description="stop after this many epochs without a better validation ADE")
     min_improvement_m: float = Field(0.001, ge=0.0, description="a validation ADE lower by less is no improvement")

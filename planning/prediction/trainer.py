@@ -39,12 +39,16 @@ class TrainingError(ValueError):
     """A training run that cannot start or resume as asked."""
 
 
-def channel_statistics(ds: DatasetFiles, idx: np.ndarray, channels: list[int], n: int,
-                       rng: np.random.Generator) -> tuple[list[float], list[float]]:
-    """Per-channel mean and std over ``n`` frames drawn from the samples ``idx`` (input normalisation)."""
+def channel_statistics(ds: DatasetFiles, idx: np.ndarray, channels: list[int], n: int, rng: np.random.Generator,
+                       log_scale: list[float] | None = None) -> tuple[list[float], list[float]]:
+    """Per-channel mean and std over ``n`` frames drawn from the samples ``idx`` (input normalisation),
+    of log(1 + max(x, 0) / s) for channels with a log scale s > 0 (as the encoder transforms them)."""
     pick = rng.choice(idx, size=min(n, len(idx)), replace=False)
     frames = np.stack([ds.frames[int(ds.samples["run"][k])][int(ds.samples["frame"][k]), channels] for k in pick])
     frames = frames.astype(np.float64)
+    for c, s in enumerate(log_scale or []):
+        if s > 0:
+            frames[:, c] = np.log1p(np.maximum(frames[:, c], 0.0) / s)
     return frames.mean(axis=(0, 2, 3)).tolist(), frames.std(axis=(0, 2, 3)).tolist()
 
 
@@ -65,12 +69,13 @@ def _fresh_model(ds: DatasetFiles, config: TrainConfig, train_idx: np.ndarray) -
                                              horizon_steps=ds.config.horizon_steps, lstm_hidden=config.lstm_hidden))
     channels = config.channels or list(ds.channels)
     index = channel_index(ds, channels)
+    log_scale = {k: v for k, v in config.log_scale.items() if k in channels}
     mean, std = channel_statistics(ds, train_idx, index, config.normalisation_frames,
-                                   np.random.default_rng([config.seed, 7]))
+                                   np.random.default_rng([config.seed, 7]), [log_scale.get(c, 0.0) for c in channels])
     return CnnLstm(PredictorConfig(channels=channels, history_steps=ds.config.history_steps,
                                    horizon_steps=ds.config.horizon_steps, map_shape=tuple(ds.map_shape),
                                    width=config.width, feature_dim=config.feature_dim, lstm_hidden=config.lstm_hidden,
-                                   channel_mean=mean, channel_std=std))
+                                   dropout=config.dropout, log_scale=log_scale, channel_mean=mean, channel_std=std))
 
 
 class Trainer:

@@ -4,6 +4,7 @@ tiny models (tests/conftest.py), the ratio arithmetic, and the target check."""
 from __future__ import annotations
 
 import csv
+import json
 
 import pytest
 
@@ -48,6 +49,8 @@ def test_eval_prediction_trains_the_missing_methods_and_writes_the_table(manned_
     label_ade, _ = ade_fde(constant_velocity(manned_dataset, idx), manned_dataset.samples["label_xy"][idx])
     assert float(r["label_ade_m"]) == pytest.approx(label_ade, abs=1e-4)
     assert "The labels themselves" in (out / "prediction.md").read_text()
+    js = json.loads((out / "prediction.json").read_text())
+    assert js["samples"] == len(idx) and len(js["rows"]) == len(rows) and js["targets"][0].startswith("full model ADE")
     assert (out / "prediction_base.png").stat().st_size > 10_000
     assert "full model ADE" in (out / "prediction.md").read_text()
     # a second run finds every model (trained runs resume as finished): nothing retrained, same table

@@ -95,3 +95,30 @@ def test_onnx_export_runs_in_onnxruntime_equal_to_torch_within_1e_5(tmp_path, ca
     (tmp_path / "onnx" / "encoder.onnx").write_bytes(b"not onnx")
     with pytest.raises(ModelFileError, match="not a loadable ONNX model"):
         StreamingPredictor.from_onnx(tmp_path / "onnx")
+
+
+def test_dropout_acts_only_while_training():
+    torch.manual_seed(0)
+    m = CnnLstm(SMALL.model_copy(update={"dropout": 0.5}))
+    x = torch.randn(2, 3, 4, 128, 128, generator=torch.Generator().manual_seed(4))
+    m.train()
+    with torch.no_grad():
+        assert not torch.equal(m(x), m(x))  # half the encodings dropped, differently each call
+    m.eval()
+    with torch.inference_mode():
+        torch.testing.assert_close(m(x), m(x), rtol=0, atol=0)  # at inference: none
+
+
+def test_a_log_scaled_channel_enters_as_log_1_plus_x_over_scale():
+    torch.manual_seed(0)
+    m = CnnLstm(SMALL.model_copy(update={"log_scale": {"roughness_m2": 1e-4}})).eval()
+    maps = torch.zeros(1, 4, 128, 128)
+    maps[0, 1, 0, 0], maps[0, 1, 0, 1], maps[0, 0, 0, 0] = 1e-4, -5.0, 2.0
+    t = m.encoder.transform(maps)
+    # roughness (channel 1): log(1 + 1e-4 / 1e-4) = log 2; a negative variance counts as 0 -> log 1 = 0
+    assert t[0, 1, 0, 0].item() == pytest.approx(np.log(2.0)) and t[0, 1, 0, 1].item() == 0.0
+    assert t[0, 0, 0, 0].item() == 2.0  # elevation passes as it is
+    # a model file from before log_scale (no such key) still loads, untransformed
+    path_model = CnnLstm(SMALL)
+    assert not bool(path_model.encoder.log_on.any())
+    assert "log_on" not in path_model.state_dict()

@@ -32,7 +32,10 @@ class TrainConfig(StrictModel):
     max_minutes: float | None = Field(None, gt=0.0, description="stop after the epoch that passes this wall time")
     learning_rate: float = Field(1e-3, gt=0.0, le=1.0)
     weight_decay: float = Field(1e-5, ge=0.0, le=1.0)
-    lr_decay: float = Field(0.5, gt=0.0, le=1.0, description="learning rate × this after an epoch without improvement")
+    lr_decay: float = Field(0.5, gt=0.0, le=1.0, description="learning rate × this after lr_patience epochs in a row "
+                                                           "without improvement")
+    lr_patience: int = Field(1, ge=1, le=100, description="epochs without improvement before the learning rate decays "
+                                                          "(1: after each; more waits out validation noise)")
     chunk_len: int = Field(8, ge=1, le=256, description="consecutive samples per chunk: they share map stacks, so a "
                                                         "chunk of L samples encodes L + T − 1 stacks, not L · T")
     chunks_per_batch: int = Field(8, ge=1, le=256)

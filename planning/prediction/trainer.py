@@ -131,7 +131,8 @@ class Trainer:
                 save_model(self.out / "model.pt", model, self._metrics(state, record))
             else:
                 state["since_best"] += 1
-                state["lr"] *= self.config.lr_decay
+                if state["since_best"] % self.config.lr_patience == 0:
+                    state["lr"] *= self.config.lr_decay
             state["elapsed_s"] = time.monotonic() - started
             state["stopped_by"] = self._stop_reason(state)
             state["done"] = state["stopped_by"] is not None

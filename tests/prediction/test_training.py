@@ -114,7 +114,14 @@ def test_early_stopping_and_the_time_budget(manned_dataset, tmp_path):
     # 1 mm, so patience 2 stops after epoch 3 of 10
     m = _train(manned_dataset, tmp_path / "p", epochs=10, patience=2, learning_rate=1e-12).run()
     assert (m["epoch"], m["stopped_by"]) == (1, "patience")
-    assert len(json.loads((tmp_path / "p" / "history.json").read_text())) == 3
+    history = json.loads((tmp_path / "p" / "history.json").read_text())
+    assert len(history) == 3
+    # lr_patience 1: halved after each epoch without improvement (the lr shown is the one the epoch ran with)
+    assert [h["lr"] for h in history] == [1e-12, 1e-12, 0.5e-12]
+    m = _train(manned_dataset, tmp_path / "q", epochs=10, patience=4, lr_patience=2, learning_rate=1e-12).run()
+    # lr_patience 2: epochs 2 and 3 miss, the lr halves once after epoch 3; epoch 5 ends patience 4
+    history = json.loads((tmp_path / "q" / "history.json").read_text())
+    assert [h["lr"] for h in history] == [1e-12, 1e-12, 1e-12, 0.5e-12, 0.5e-12] and m["stopped_by"] == "patience"
     # a budget of 0.6 ms: the first epoch passes it
     m = _train(manned_dataset, tmp_path / "t", epochs=10, max_minutes=1e-5).run()
     assert m["stopped_by"] == "max_minutes" and len(json.loads((tmp_path / "t" / "history.json").read_text())) == 1

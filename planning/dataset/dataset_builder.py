@@ -51,11 +51,6 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
     """Write the dataset of ``runs`` to ``out`` and return its manifest."""
     if labeler.horizon != config.horizon_steps:
         raise ValueError(f"labeler horizon {labeler.horizon} != horizon_steps {config.horizon_steps}")
-    names = [r.name for r in runs]
-    twice = sorted({n for n in names if names.count(n) > 1})
-    if twice:
-        raise DatasetError(f"runs named alike in different places: {', '.join(twice)} — their frames would share "
-                           f"one file; rename one collection's files or build them into separate datasets")
     out = Path(out)
     (out / "frames").mkdir(parents=True, exist_ok=True)
     c = _Collected()

@@ -202,12 +202,7 @@ class RuntimeLog:
             log_ns = self._check_time(log_ns)
         except (ValueError, TypeError) as exc:
             return self._reject("bad_payload", f"topic {topic!r}: {exc}")
-        if not callable(make_payload):
-            return self._reject("bad_payload", f"topic {topic!r}: make_payload is not callable")
-        info = self._topic(topic, "json", schema_name, schema)
-        if info is None:
-            return False
-        return self._enqueue((topic, info, _Deferred(make_payload, None), log_ns, next(info.sequence)))
+        return self._enqueue_deferred(topic, "json", schema_name, schema, _Deferred(make_payload, None), log_ns)
 
     def write_proto_deferred(self, topic: str, message_type: type, make_message: Callable[[], Any],
                              log_ns: int) -> bool:
@@ -218,12 +213,17 @@ class RuntimeLog:
             type_name = message_type.DESCRIPTOR.full_name
         except Exception as exc:  # noqa: BLE001
             return self._reject("bad_payload", f"topic {topic!r}: not a protobuf message type ({exc})")
-        if not callable(make_message):
-            return self._reject("bad_payload", f"topic {topic!r}: make_message is not callable")
-        info = self._topic(topic, "protobuf", type_name, message_type)
+        return self._enqueue_deferred(topic, "protobuf", type_name, message_type, _Deferred(make_message, message_type),
+                                      log_ns)
+
+    def _enqueue_deferred(self, topic: str, encoding: str, schema_name: str, schema: Any, deferred: "_Deferred",
+                          log_ns: int) -> bool:
+        if not callable(deferred.make):
+            return self._reject("bad_payload", f"topic {topic!r}: the record builder is not callable")
+        info = self._topic(topic, encoding, schema_name, schema)
         if info is None:
             return False
-        return self._enqueue((topic, info, _Deferred(make_message, message_type), log_ns, next(info.sequence)))
+        return self._enqueue((topic, info, deferred, log_ns, next(info.sequence)))
 
     def stats(self) -> RuntimeLogStats:
         with self._lock:
@@ -283,16 +283,14 @@ class RuntimeLog:
 
     def _enqueue(self, item: tuple) -> bool:
         with self._lock:  # uncontended but for stats(): the check, append and count are one step
-            if self._closed:
-                closed = True
-            elif len(self._mailbox) >= self._queue_size:
-                self._dropped += 1
-                return False
-            else:
+            if not self._closed:
+                if len(self._mailbox) >= self._queue_size:
+                    self._dropped += 1
+                    return False
                 self._mailbox.append(item)
                 self._accepted += 1
                 return True
-        return closed and self._reject("closed", f"topic {item[0]!r}: write after close()")
+        return self._reject("closed", f"topic {item[0]!r}: write after close()")
 
     def _reject(self, reason: str, text: str) -> bool:
         with self._lock:

@@ -24,7 +24,8 @@ GIL_SWITCH_INTERVAL_S = 0.001
 def use_realtime_switch_interval() -> None:
     """The 100 Hz loop shares the interpreter with the receive, planner and log threads: hand the GIL
     over every 1 ms instead of CPython's 5 ms, so a busy thread delays a cycle by at most ~1 ms
-    (in the two-process HIL test this took the runs lost to stale inputs from 2 in 11 to 0 in 6)."""
+    (in the two-process HIL test this took the runs lost to stale inputs from 2 in 11 to 0 in 6) — and
+    keep BLAS to one thread (``limit_blas_threads``): the real-time process setup, in one call."""
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     limit_blas_threads()
 

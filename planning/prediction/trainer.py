@@ -203,9 +203,11 @@ class Trainer:
             raise TrainingError(f"{self.checkpoint_path}: unreadable checkpoint ({type(exc).__name__}: {exc})") from exc
         if not isinstance(blob, dict) or blob.get("format") != CHECKPOINT_FORMAT:
             raise TrainingError(f"{self.checkpoint_path}: not an {CHECKPOINT_FORMAT!r} file")
-        theirs = TrainConfig(**blob["train_config"])
+        theirs = TrainConfig(**blob["train_config"]).model_dump()
         mine = self.config.model_dump()
-        differ = {k: (v, mine[k]) for k, v in theirs.model_dump().items() if mine[k] != v
+        for settings in (theirs, mine):  # None means all the dataset's channels: the same run as naming them
+            settings["channels"] = settings["channels"] or list(self.ds.channels)
+        differ = {k: (v, mine[k]) for k, v in theirs.items() if mine[k] != v
                   and k not in ("epochs", "patience", "max_minutes", "threads")}
         if differ:
             raise TrainingError(f"{self.checkpoint_path}: trained with other settings — "

@@ -85,7 +85,9 @@ def test_a_resumed_run_continues_exactly_as_an_uninterrupted_one(manned_dataset,
     straight.run()
     first = _train(manned_dataset, tmp_path / "b", epochs=1, patience=5, min_improvement_m=0.0)
     first.run()
-    resumed = _train(manned_dataset, tmp_path / "b", epochs=2, patience=5, min_improvement_m=0.0)
+    # resumed naming every channel (what `offroad eval` does) where the first run left them None: the same run
+    resumed = _train(manned_dataset, tmp_path / "b", epochs=2, patience=5, min_improvement_m=0.0,
+                     channels=list(manned_dataset.channels))
     resumed.run(resume=True)
     a = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=False)
     b = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=False)

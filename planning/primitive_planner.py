@@ -68,6 +68,10 @@ class PlanRecord:
     bin: tuple[int, int] = (-1, -1)
     reference_distance_m: float = 0.0
     costed: int = 0  # candidates whose four costs were computed (the filters' survivors, or all)
+    prepared: object = None  # the PreparedCandidates the rows index (map frame of the start pose; shared arrays)
+    start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world x, y, yaw of the candidates' start
+    stamp_ns: int = 0  # the plan's time: every candidate's t = 0
+    dt_s: float = 0.1  # the candidates' point spacing in time
 
 
 class PrimitivePlanner:
@@ -186,7 +190,8 @@ class PrimitivePlanner:
         if not np.isfinite(f[k]):
             return None
         mode = ("stop" if stopping else "primitives") + ("" if start.stitched else ", from the measured state")
-        self.last = PlanRecord(len(f), k, costs, f, mode, bin_, ref_distance, len(costed))
+        self.last = PlanRecord(len(f), k, costs, f, mode, bin_, ref_distance, len(costed), cands,
+                               (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt)
         c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
         xm, ym, theta, speed, curvature = cands.row(k)  # from the start point (t = 0) on
         x = start.x_m + c * xm - s * ym

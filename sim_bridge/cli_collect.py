@@ -61,7 +61,10 @@ def collect_one(k: int, name: str, sim: SimConfig, human_cfg: HumanConfig, out: 
     run_sim = sim.model_copy(update={"seed": terrain_seed})
     scenario = load_scenario(name, run_sim.terrain, terrain_seed, None, None, None, None)
     human = HumanDriver(scenario, human_cfg.model_copy(update={"seed": human_seed}))
-    summary = run_demo(scenario, run_sim, out, max_s=max_s, progress=False, human=human, prefix=f"collect_{k:03d}")
+    # The person drives: the controller records (maps, estimator, CAN) with its fixed-weight planner; the
+    # weights are learned from these logs afterwards (offroad replay), so collection stays fast.
+    summary = run_demo(scenario, run_sim, out, max_s=max_s, progress=False, human=human, prefix=f"collect_{k:03d}",
+                       weight_mode="fixed")
     return {"run": k, "scenario": name, "terrain_seed": terrain_seed, "human_seed": human_seed,
             "files": summary.log_files, "seconds": summary.simulated_s,
             "finished": summary.goal_reached_s is not None, "decisions": len(human.decisions)}

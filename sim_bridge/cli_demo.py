@@ -26,6 +26,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-time", type=float, default=300.0, help="give up after this many simulated seconds")
     p.add_argument("--planner", choices=["primitives", "route"], default="primitives",
                    help="the 10 Hz planner: the primitive planner (paper §4.3, default) or the stand-in route planner")
+    p.add_argument("--weights", choices=["adaptive", "fixed"], default="fixed",
+                   help="adaptive: the weights learned from the CNN-LSTM's prediction (paper §4.2); fixed "
+                        "(default): the configured weights (the paper's base row)")
     p.add_argument("--no-progress", action="store_true")
 
 
@@ -41,9 +44,10 @@ def run(args: argparse.Namespace) -> int:
     for name in names:
         scenario = load_scenario(name, config.terrain, config.seed, None, None, None, None)
         if clusters is None and len(names) > 1:  # warm the primitive planner's clusters once for all runs
-            clusters = shared_clusters(demo_config(args.planner), scenario.route_xy_m)
+            clusters = shared_clusters(demo_config(args.planner, args.weights), scenario.route_xy_m)
         summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
-                           planner_name=args.planner, clusters=clusters)
+                           planner_name=args.planner, clusters=clusters,
+                           weight_mode=args.weights if args.planner == "primitives" else "fixed")
         print(summary.line() + f"; log {', '.join(summary.log_files)}")
         ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
     return 0 if ok else 1

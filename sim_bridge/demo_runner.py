@@ -35,7 +35,7 @@ from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.pointcloud.inprocess_source import InProcessPointCloudSource
 from vehicle.pointcloud.source import PointCloudFrame
 from vehicle.recording import foxglove_messages as fm
-from vehicle.runtime.build import build_controller, build_planner
+from vehicle.runtime.build import adaptive_weights, build_controller, build_planner, human_like_planner
 from vehicle.runtime.perception_planner import PerceptionPlanner
 from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig, SafetyConfig
 
@@ -61,6 +61,12 @@ class DemoSummary:
     plan_ms_p50: float = 0.0  # the planner's step (maps excluded), this machine, in the lockstep loop
     plan_ms_p99: float = 0.0
     map_ms_p50: float = 0.0
+    weights: str = "fixed"  # "adaptive": learned from the network's prediction (paper §4.2)
+    weight_solves: int = 0
+    weight_failures: int = 0
+    learned_weights: tuple | None = None  # the last good solution's w/Σw (w_h, w_r, w_Γ, w_s)
+    weight_ms_p50: float = 0.0
+    weight_ms_p99: float = 0.0
 
     @property
     def stopped_by_safety(self) -> bool:
@@ -74,19 +80,28 @@ class DemoSummary:
                 f"{self.max_pitch_deg:.1f}°, RMS vertical accel {self.rms_vertical_accel_mps2:.2f} m/s², "
                 f"{len(stops)} safety stops, {self.rx_rejections} CAN rejections, plan {self.plan_ms_p50:.1f}/"
                 f"{self.plan_ms_p99:.1f} ms p50/p99, maps {self.map_ms_p50:.1f} ms "
-                f"({self.simulated_s:.0f} s simulated in {self.wall_s:.0f} s)")
+                f"({self.simulated_s:.0f} s simulated in {self.wall_s:.0f} s)" + self._weights_text())
+
+    def _weights_text(self) -> str:
+        if self.weights != "adaptive":
+            return ""
+        w = ", ".join(f"{x:.2f}" for x in self.learned_weights) if self.learned_weights else "none yet"
+        return (f"; adaptive weights (w_h, w_r, w_Γ, w_s) = ({w}), {self.weight_solves} solves "
+                f"({self.weight_failures} refused), {self.weight_ms_p50:.1f}/{self.weight_ms_p99:.1f} ms p50/p99")
 
 
-def demo_config(planner_name: str = "primitives") -> RuntimeConfig:
-    """The runtime configuration of the demo: defaults, engaged once ready, the named planner."""
+def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed") -> RuntimeConfig:
+    """The runtime configuration of the demo: defaults, engaged once ready, the named planner; weights
+    learned from the network's prediction (auto / adaptive) or the configured fixed ones."""
     if planner_name not in ("primitives", "route"):
         raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
     return RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True),
-                         planner=PlannerConfig(kind=planner_name))
+                         planner=PlannerConfig(kind=planner_name, weight_mode=weight_mode))
 
 
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
-             planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo") -> DemoSummary:
+             planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
+             weight_mode: str = "fixed") -> DemoSummary:
     """``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
     ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s).
     ``human``: a HumanDriver (sim_bridge/human) — the vehicle is then in MANNED mode and the person
@@ -95,7 +110,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     The run ends on the goal (the person's: standing at the route's end)."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
-    config = demo_config(planner_name)
+    config = demo_config(planner_name, weight_mode)
     if human is not None:
         config = config.model_copy(update={"safety": SafetyConfig(engage_when_ready=False)})
     log = RuntimeLog(out_dir, prefix=f"{prefix}_{scenario.name}", fsync=False)
@@ -105,6 +120,8 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     with SimulatedVehicle(scenario, sim_config, db, mode=mode, lidar_config=sim_config.lidar,
                           lidar_sweep=True) as vehicle:
         inner = build_planner(config, scenario.route_xy_m, clusters=clusters)
+        if adaptive_weights(config, maps=True):
+            inner = human_like_planner(config, inner, log)
         planner = PerceptionPlanner(inner, source, MapBuilder(config.maps, lidar_mount(config.vehicle.geometry)),
                                     scenario.route_xy_m, log)
         controller = build_controller(config, db, scenario.route_xy_m, frame, log=log, planner=planner,
@@ -158,7 +175,15 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         hil.close()
         controller.planner.close()
     log.close()
+    learner = getattr(inner, "learner", None)
+    learned = learner.latest() if learner is not None else None
     return DemoSummary(
+        weights="adaptive" if learner is not None else "fixed",
+        weight_solves=learner.solves if learner is not None else 0,
+        weight_failures=len(learner.events) if learner is not None else 0,
+        learned_weights=learned.weights if learned is not None else None,
+        weight_ms_p50=_percentile(learner.solve_ms, 50) if learner is not None else 0.0,
+        weight_ms_p99=_percentile(learner.solve_ms, 99) if learner is not None else 0.0,
         scenario=scenario.name, planner=planner_name, goal_reached_s=goal_s, simulated_s=simulated,
         wall_s=time.perf_counter() - started, distance_m=distance,
         mean_route_deviation_m=float(np.mean(deviations)) if deviations else 0.0,

@@ -25,7 +25,7 @@ from vehicle.config.load import load_config
 from vehicle.geo.local_utm import LocalUtmFrame
 from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.route.route_file import load_route
-from vehicle.runtime.build import CYCLE_NS, build_controller, build_planner
+from vehicle.runtime.build import CYCLE_NS, adaptive_weights, build_controller, build_planner, human_like_planner
 from vehicle.runtime.bus_spec import open_bus
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
@@ -53,6 +53,8 @@ def run(args: argparse.Namespace) -> int:
     # The planner first: a bad [planner] (library missing, for another vehicle) fails here, before the bus
     # is opened or anything is sent; its behaviour clusters take seconds to build, before READY.
     inner_planner = build_planner(cfg, route.xy_m)
+    if adaptive_weights(cfg, maps=cfg.lidar.source == "udp"):  # the model too: refused here, before the bus opens
+        inner_planner = human_like_planner(cfg, inner_planner)
     bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate)
     lc = cfg.log
     log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
@@ -68,6 +70,8 @@ def run(args: argparse.Namespace) -> int:
             lid = cfg.lidar
             source = UdpPointCloudSource(lid.port, lid.host, calibration=Hdl64Calibration.evenly_spaced(
                 lid.upper_fov_deg, lid.lower_fov_deg, lid.azimuth_steps))
+            if hasattr(inner_planner, "learner"):
+                inner_planner.log = log
             planner = PerceptionPlanner(inner_planner, source,
                                         MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log)
         if args.engage_when_ready:

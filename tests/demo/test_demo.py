@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import pytest
 from mcap.reader import make_reader
 
@@ -13,11 +15,11 @@ from vehicle.cli.main import main
 EXTENT_M = 100.0
 
 
-@pytest.mark.parametrize("name, planner", [("ramp", "primitives"), ("cross", "primitives")])
-def test_scenario_reaches_the_goal_without_a_safety_stop(name, planner, tmp_path):
+@pytest.mark.parametrize("name, weights", [("ramp", "adaptive"), ("cross", "fixed")])
+def test_scenario_reaches_the_goal_without_a_safety_stop(name, weights, tmp_path):
     s = make_scenario(name, extent_m=EXTENT_M)
     cfg = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), lidar=LidarConfig(azimuth_steps=512))
-    summary = run_demo(s, cfg, tmp_path, max_s=90.0, progress=False, planner_name=planner)
+    summary = run_demo(s, cfg, tmp_path, max_s=90.0, progress=False, weight_mode=weights)
     assert summary.goal_reached_s is not None, summary.line()
     assert not summary.stopped_by_safety, summary.safety_events
     assert summary.rx_rejections == 0
@@ -30,6 +32,23 @@ def test_scenario_reaches_the_goal_without_a_safety_stop(name, planner, tmp_path
         topics = {c.topic for c in make_reader(fh).get_summary().channels.values()}
     assert {"/can/rx", "/can/tx", "/estimator/state", "/perception/maps", "/lidar/points",
             "/ground_truth/pose", "/safety/state", "/planning/plan"} <= topics
+    if weights == "fixed":
+        assert summary.weights == "fixed" and "/planning/weights" not in topics
+        return
+    assert {"/planning/prediction", "/planning/weights"} <= topics
+    # the paper's planner: the network predicted, the learner solved (10 Hz over ~25 s: > 100 solves),
+    # and the planner planned with the learned weights — the last plans' weights are a solution's
+    assert summary.weights == "adaptive" and summary.weight_solves > 100, summary.line()
+    assert sum(summary.learned_weights) == pytest.approx(1.0) and summary.weight_failures < summary.weight_solves
+    solved, planned = set(), []
+    with open(summary.log_files[0], "rb") as fh:
+        for _, channel, message in make_reader(fh).iter_messages(topics=["/planning/weights", "/planning/plan"]):
+            record = json.loads(message.data)
+            if channel.topic == "/planning/weights" and record["ok"]:
+                solved.add(tuple(record["weights"]))
+            elif channel.topic == "/planning/plan":
+                planned.append(tuple(record["weights"]))
+    assert planned[-1] in solved
 
 
 def test_an_unknown_scenario_is_refused_before_anything_runs(tmp_path, capsys):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from perception.grid_geometry import GridGeometry
 from planning.route_trajectory_planner import RoutePlannerConfig, RouteTrajectoryPlanner
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.control.trajectory_tracker import TrajectoryTracker
@@ -46,6 +47,46 @@ def build_planner(config: RuntimeConfig, route_xy_m, clusters=None):
                             reference_config=route_planner(config, route_xy_m).config, corridor_m=p.corridor_m,
                             max_roll_deg=p.max_roll_deg, track_gauge_m=config.vehicle.geometry.track_gauge_m,
                             clusters=clusters)
+
+
+def adaptive_weights(config: RuntimeConfig, maps: bool) -> bool:
+    """Whether the planner learns its weights ([planner] weight_mode); adaptive without maps is refused."""
+    p = config.planner
+    if p.kind != "primitives" or p.weight_mode == "fixed":
+        return False
+    if not maps:
+        if p.weight_mode == "adaptive":
+            raise ValueError("[planner] weight_mode = 'adaptive' needs the perception maps the network reads: "
+                             "set [lidar] source = 'udp' (or weight_mode = 'fixed' / 'auto')")
+        return False
+    return True
+
+
+def human_like_planner(config: RuntimeConfig, inner, log=None):
+    """The primitive planner ``inner`` behind the CNN-LSTM and the weight learner (paper §4): the model of
+    ``[planner] model`` (a .pt: torch; a directory: onnxruntime; default: the shipped ONNX export), checked
+    against the maps' grid — a model for another grid or other channels raises here, before anything moves."""
+    from planning.human_like_planner import HumanLikePlanner
+    from planning.prediction.cnn_lstm import CnnLstm
+    from planning.prediction.model_file import load_model
+    from planning.prediction.shipped import shipped_onnx
+    from planning.prediction.streaming_predictor import StreamingPredictor
+    from planning.weights.weight_learner import WeightLearner
+
+    p = config.planner
+    path = p.model if p.model is not None else shipped_onnx()
+    if path.is_dir():
+        predictor = StreamingPredictor.from_onnx(path)
+    else:
+        model = load_model(path)[0]
+        if not isinstance(model, CnnLstm):
+            raise ValueError(f"[planner] model {path}: a {model.kind} model; the planner needs a CNN-LSTM on the maps")
+        predictor = StreamingPredictor(model)
+    grid = GridGeometry.from_config(config.maps.grid)
+    if tuple(predictor.config.map_shape) != tuple(grid.shape):
+        raise ValueError(f"[planner] model {path}: made for maps of {tuple(predictor.config.map_shape)} cells, "
+                         f"[maps] gives {tuple(grid.shape)}")
+    return HumanLikePlanner(inner, predictor, WeightLearner(p.learner), log=log)
 
 
 def shared_clusters(config: RuntimeConfig, route_xy_m):

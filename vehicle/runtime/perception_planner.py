@@ -62,3 +62,8 @@ class PerceptionPlanner:
             age = (now_ns - self.last_stack.stamp_ns) / 1e6 if self.last_stack is not None else None
             write_plan(self.log, self.planner.last, self.planner.weights, self.plan_ms[-1], age, now_ns)
         return plan
+
+    def close(self) -> None:
+        closer = getattr(self.planner, "close", None)
+        if closer is not None:
+            closer()

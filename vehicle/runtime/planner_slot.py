@@ -87,6 +87,10 @@ class PlannerSlot:
             self._stop.wait(delay)
 
     def close(self) -> None:
+        """Stop the slot's thread, then the planner's own (the weight learner's), if it has one."""
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
+        closer = getattr(self.planner, "close", None)
+        if closer is not None:
+            closer()

@@ -21,6 +21,7 @@ from pydantic import Field
 
 from perception.map_config import MapConfig
 from planning.paper_weights import PAPER_WEIGHTS
+from planning.weights.weight_config import WeightConfig
 from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 from vehicle.control.tracker_config import TrackerConfig
@@ -63,6 +64,16 @@ class PlannerConfig(StrictModel):
     accel_mps2: float = Field(0.8, gt=0.0, le=4.0)
     brake_decel_mps2: float = Field(0.8, gt=0.0, le=4.0)
     threaded: bool = Field(True, description="own thread (onboard); false: inline every 10th cycle (replay)")
+    weight_mode: Literal["auto", "adaptive", "fixed"] = Field(
+        "fixed", description="adaptive: the paper's planner — the CNN-LSTM's prediction on the maps, the weights "
+                            "learned from it (eq. 21, own thread) and used by the primitive planner; fixed: "
+                            "`weights` always; auto: adaptive where the planner gets maps ([lidar] source), fixed "
+                            "otherwise (adaptive without maps is refused at start). Default fixed until the adaptive "
+                            "planner drives every scenario to its goal (issue #7: on `cross` it stalled at 28 m)")
+    model: Path | None = Field(
+        None, description="the CNN-LSTM: a model .pt (torch) or an exported ONNX directory (onnxruntime); "
+                          "default: the shipped model's ONNX export")
+    learner: WeightConfig = WeightConfig()
 
 
 class LidarSourceConfig(StrictModel):

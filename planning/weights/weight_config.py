@@ -1,0 +1,45 @@
+"""Configuration of the weight learner (paper §4.2; DESIGN §2 on the scale of w)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+from pydantic import Field
+
+from planning.paper_weights import PAPER_WEIGHTS
+from vehicle.config.strict_model import StrictModel
+
+
+class WeightConfig(StrictModel):
+    window_frames: int = Field(
+        10, ge=1, le=200, description="N of eq. 21: the last N frames (10 Hz) solved together; paper: a "
+                                      "'short, consecutive' window, not given — 10 = 1 s")
+    candidate_set: Literal["selectable", "costed"] = Field(
+        "selectable", description="the candidates of a frame: 'selectable' — those the planner chose among (its "
+                                  "filters read no cost, so w decides only among these); 'costed' — every "
+                                  "candidate with four costs (all valid ones with cost_every_candidate)")
+    alignment: Literal["arc_length", "time"] = Field(
+        "arc_length", description="d(Γ_k, Γ̃_pre) (eq. 16) compares candidate point h with the prediction's point "
+                                  "as far along its path ('arc_length') or at the same time ('time', eq. 16 "
+                                  "literally). The planner's speed comes from the route's reference (no weight "
+                                  "changes it), the human's from the terrain: compared in time, a speed "
+                                  "difference dominates d (measured on ramp: nearest candidate 4–7 m off in "
+                                  "most frames), so w would be fitted to speed it cannot change")
+    max_weight: float = Field(
+        200.0, gt=0.0, le=1e5,
+        description="upper bound of each w_j in L-BFGS-B (lower bound 0). The costs are O(1) in fixed units, so "
+                    "Σw is the softmax's inverse temperature (DESIGN §2); where one candidate matches the "
+                    "prediction best at every scale the loss keeps falling as Σw grows, and the bound stops it")
+    initial_weights: tuple[float, float, float, float] = Field(
+        PAPER_WEIGHTS["base"], description="the first solve's start direction (w_h, w_r, w_Γ, w_s); later "
+                                           "solves start from the last solution (warm start)")
+    initial_scale: float = Field(10.0, gt=0.0, le=1e5, description="Σw of the first start point")
+    max_iterations: int = Field(50, ge=1, le=10_000, description="L-BFGS-B iterations per solve")
+    gradient_tolerance: float = Field(1e-6, gt=0.0, le=1.0, description="L-BFGS-B pgtol (on the mean loss, metres)")
+    max_frame_age_s: float = Field(
+        2.0, gt=0.0, le=60.0, description="frames older than this behind the newest leave the window (after a "
+                                          "gap in planning they describe another place)")
+    threaded: bool = Field(True, description="own thread (onboard, as the paper); false: solved inline (replay)")
+    min_scale: float = Field(
+        1e-3, gt=0.0, le=1.0, description="a solution with Σw below this carries no preference (every "
+                                          "candidate equally likely): refused, the last good weights kept")

@@ -1,0 +1,40 @@
+"""[planner] weight_mode and model: the paper's planner is built only where it can run, and a model that
+cannot drive it is refused at start, naming the key."""
+
+from __future__ import annotations
+
+import pytest
+
+from planning.prediction.shipped import shipped_model
+from vehicle.runtime.build import adaptive_weights, human_like_planner
+from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig
+
+
+def _config(**planner) -> RuntimeConfig:
+    return RuntimeConfig(route=RouteConfig(file="route.gpx"), planner=PlannerConfig(**planner))
+
+
+def test_adaptive_weights_where_maps_exist_and_refused_without():
+    assert not adaptive_weights(_config(), maps=True)  # the default: fixed
+    assert adaptive_weights(_config(weight_mode="auto"), maps=True)
+    assert not adaptive_weights(_config(weight_mode="auto"), maps=False)  # no maps: nothing to predict from
+    assert not adaptive_weights(_config(weight_mode="adaptive", kind="route"), maps=True)  # the route planner has no weights
+    with pytest.raises(ValueError, match=r"weight_mode = 'adaptive' needs the perception maps .*\[lidar\] source"):
+        adaptive_weights(_config(weight_mode="adaptive"), maps=False)
+
+
+def test_a_model_that_cannot_drive_the_planner_is_refused():
+    inner = object()  # never reached: the model is checked first
+    with pytest.raises(ValueError, match="a history_lstm model; the planner needs a CNN-LSTM"):
+        human_like_planner(_config(weight_mode="adaptive", model=shipped_model("history_lstm")), inner)
+    cfg = _config(weight_mode="adaptive", model=shipped_model("full"))
+    cfg = cfg.model_copy(update={"maps": cfg.maps.model_copy(update={"grid": cfg.maps.grid.model_copy(
+        update={"cell_m": cfg.maps.grid.cell_m * 2})})})
+    with pytest.raises(ValueError, match=r"made for maps of \(\d+, \d+\) cells, \[maps\] gives"):
+        human_like_planner(cfg, inner)
+    planner = human_like_planner(_config(weight_mode="adaptive"), inner)  # the shipped ONNX export
+    try:
+        assert planner.channels == ["elevation_m", "roughness_m2", "potential", "momentum"]
+        assert planner.learner.threaded  # its own thread, as the paper's
+    finally:
+        planner.close()

@@ -1,0 +1,91 @@
+"""L-BFGS-B on eq. 21: the weights that put the probability on the candidates nearest the prediction;
+refused solves keep the last good weights; the learner's window, its thread and its counted rejections."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from planning.weights import WeightConfig, WeightFrame, WeightSolver
+from planning.weights.weight_learner import WeightLearner
+
+W_TRUE = np.array([0.1, 0.7, 0.1, 0.1])
+
+
+def _frames(n=10, m=400, seed=0, w=W_TRUE, start_ns=0):
+    """Frames whose prediction is the candidate a chooser with weights ``w`` takes (argmin w·J), each
+    candidate as far from it as its costs are (d = 3 · ‖J_k − J_k*‖)."""
+    rng = np.random.default_rng(seed)
+    out = []
+    for i in range(n):
+        j = rng.random((m, 4))
+        k = np.argmin(j @ w)
+        out.append(WeightFrame.build(start_ns + i * 100_000_000, j, 3.0 * np.linalg.norm(j - j[k], axis=1)))
+    return out
+
+
+def _cosine(a, b):
+    return float(np.dot(a, b) / np.linalg.norm(a) / np.linalg.norm(b))
+
+
+def test_the_solution_recovers_the_weights_that_chose_the_predicted_candidates():
+    frames = _frames()
+    sol = WeightSolver(WeightConfig()).solve(frames)
+    w = np.array(sol.weights)
+    assert sol.ok and sol.loss_m < 0.2 * sol.start_loss_m  # measured: 1.897 m → 0.097 m
+    assert sum(sol.weights) == pytest.approx(1.0) and sol.scale > 10.0  # w/Σw reported, Σw the sharpness
+    assert np.argmax(w) == 1 and _cosine(w, W_TRUE) >= 0.99  # measured 0.997
+    # the candidate the learned weights select is the predicted one in most frames (measured 8 of 10)
+    assert sum(np.argmin(f.costs @ w) == np.argmin(f.costs @ W_TRUE) for f in frames) >= 7
+    assert all(0.0 <= x for x in sol.weights) and sol.candidates == 4000 and sol.frames == 10
+
+
+def test_a_solve_starts_from_the_last_solution():
+    solver = WeightSolver(WeightConfig())
+    first = solver.solve(_frames())
+    again = solver.solve(_frames())  # the same window: already at its minimum, nothing to do
+    assert again.start_loss_m == pytest.approx(first.loss_m) and again.iterations <= 1
+    np.testing.assert_allclose(solver.current.sum(), first.scale)
+
+
+def test_a_solve_without_preference_is_refused_and_the_last_weights_kept():
+    solver = WeightSolver(WeightConfig())
+    good = solver.solve(_frames())
+    # The cheapest candidate is always the farther one: P(cheap) = 1/(1 + e^{−Σw}) ≥ 1/2 for every w ≥ 0,
+    # so L = 2 P + 1 (1 − P) is least at w = 0 — every candidate equally likely, no preference: refused.
+    costs = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]])
+    bad = [WeightFrame.build(10_000_000_000 + i, costs, [2.0, 1.0]) for i in range(3)]
+    sol = solver.solve(bad)
+    assert not sol.ok and "no preference left" in sol.reason and solver.failures == 1
+    assert sol.weights == good.weights  # the planner keeps the last good weights
+    np.testing.assert_allclose(solver.current.sum(), good.scale)  # and the next solve starts from them
+
+
+def test_the_learner_windows_the_last_n_frames_and_rejects_old_ones():
+    learner = WeightLearner(WeightConfig(window_frames=4), threaded=False)
+    frames = _frames(n=6)
+    for f in frames:
+        sol = learner.submit(f)
+    assert sol.frames == 4 and sol.stamp_ns == frames[-1].stamp_ns and learner.solves == 6
+    assert learner.submit(frames[2]) is None and learner.rejected_frames == 1  # older than the newest: refused
+    # a frame 2.5 s after the newest: the window's others are older than max_frame_age_s = 2 s and leave it
+    late = _frames(n=1, start_ns=frames[-1].stamp_ns + 2_500_000_000, seed=5)[0]
+    assert learner.submit(late).frames == 1
+    assert learner.latest() is learner.last()
+
+
+def test_the_threaded_learner_gives_the_inline_learners_weights():
+    frames = _frames(n=5, seed=2)
+    inline = WeightLearner(WeightConfig(), threaded=False)
+    for f in frames:
+        expected = inline.submit(f)
+    threaded = WeightLearner(WeightConfig(), threaded=True)
+    try:
+        for f in frames:
+            threaded.submit(f)
+            assert threaded.wait_idle(5.0)  # one solve per frame, as inline
+        assert threaded.latest().weights == expected.weights and threaded.solves == 5
+        assert threaded._thread.name == "weight-learner" and threaded._thread.is_alive()
+    finally:
+        threaded.close()
+    assert not threaded._thread.is_alive()

@@ -81,11 +81,14 @@ class PrimitivePlanner:
                  cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
                  corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0,
-                 track_gauge_m: float = 2.0, cost_every_candidate: bool = False):
+                 track_gauge_m: float = 2.0, cost_every_candidate: bool = False, stitch: bool = True):
         """``clusters``: warmed-up clusters of this library and configuration to share between planners
         (building all bins takes seconds); None builds them. ``track_gauge_m``: where the roll limit
         samples M_h under the two tracks (the vehicle's geometry). ``cost_every_candidate``: compute the four
-        costs of all m candidates, not only the filters' survivors (same choice; for analysis, ``last.costs``)."""
+        costs of all m candidates, not only the filters' survivors (same choice; for analysis, ``last.costs``).
+        ``stitch``: start from the previous plan where the vehicle follows it (onboard); False: every plan
+        from the measured state, with κ = yaw rate / speed (replay of a run someone else drove: every
+        planner then sees the same candidates in a frame)."""
         if clusters is not None and (clusters.config != cluster_config or not np.array_equal(
                 clusters.library.states, library.states, equal_nan=True)):
             raise ValueError("shared clusters must be of this library and cluster configuration")
@@ -110,6 +113,7 @@ class PrimitivePlanner:
         self._max_cross_slope = float(np.tan(np.deg2rad(max_roll_deg)))
         # min–max normalisation spans the candidates of a call: then the survivors' costs depend on the rest
         self.cost_every_candidate = cost_every_candidate or cost_config.normalisation.mode == "minmax"
+        self.stitch = stitch
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
         self._last_curvature = np.zeros(0)
@@ -213,6 +217,10 @@ class PrimitivePlanner:
         restarts every 0.1 s from a standstill primitive (never gets going) and follows every yaw-rate
         spike of a slipping track into a hard-turning bin (both measured). Farther off, the plan restarts
         at the measured pose and speed with the commanded curvature (straight for the very first plan)."""
+        if not self.stitch:
+            v = max(0.0, float(inputs.speed_mps))
+            kappa = float(inputs.yaw_rate_radps) / v if v > 0.5 else 0.0
+            return StartState(inputs.x_m, inputs.y_m, inputs.yaw_rad, v, kappa, False)
         last = self._last_plan
         t = (now_ns - last.stamp_ns) / 1e9 if last is not None else -1.0
         if last is None or not 0.0 <= t <= float(last.t_s[-1]):

@@ -35,6 +35,7 @@ from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.pointcloud.inprocess_source import InProcessPointCloudSource
 from vehicle.pointcloud.source import PointCloudFrame
 from vehicle.recording import foxglove_messages as fm
+from vehicle.recording.route_channel import write_run_context
 from vehicle.runtime.build import adaptive_weights, build_controller, build_planner, human_like_planner
 from vehicle.runtime.perception_planner import PerceptionPlanner
 from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig, SafetyConfig
@@ -121,12 +122,13 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
                           lidar_sweep=True) as vehicle:
         inner = build_planner(config, scenario.route_xy_m, clusters=clusters)
         if adaptive_weights(config, maps=True):
-            inner = human_like_planner(config, inner, log)
+            inner = human_like_planner(config, inner, log, threaded=False)  # lockstep: the same weights every run
         planner = PerceptionPlanner(inner, source, MapBuilder(config.maps, lidar_mount(config.vehicle.geometry)),
                                     scenario.route_xy_m, log)
         controller = build_controller(config, db, scenario.route_xy_m, frame, log=log, planner=planner,
                                       threaded=False)
         hil = LockstepHil(controller, vehicle)
+        write_run_context(log, scenario.route_xy_m, config.maps, hil.now_ns, scenario.name)  # for offroad replay
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []

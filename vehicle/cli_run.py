@@ -12,6 +12,7 @@ import argparse
 import json
 import signal
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from vehicle.config.load import load_config
 from vehicle.geo.local_utm import LocalUtmFrame
 from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.route.route_file import load_route
+from vehicle.recording.route_channel import write_run_context
 from vehicle.runtime.build import CYCLE_NS, adaptive_weights, build_controller, build_planner, human_like_planner
 from vehicle.runtime.bus_spec import open_bus
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
@@ -59,6 +61,7 @@ def run(args: argparse.Namespace) -> int:
     lc = cfg.log
     log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
                      flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)
+    write_run_context(log, route.xy_m, cfg.maps, time.monotonic_ns(), route.name or str(cfg.route.file))  # replay
     notifier = ServiceNotifier(cfg.service.stall_limit_ns)
     source = planner = controller = None
     try:

@@ -19,13 +19,13 @@ from sim_bridge.terrain.scenario import Scenario
 from sim_bridge.world.tracked_vehicle import VehicleTruth
 from vehicle.recording import foxglove_messages as fm
 from vehicle.recording.mcap_recorder import McapRecorder
+from vehicle.recording.route_channel import ROUTE, ROUTE_SCHEMA
 
 LIDAR = "/lidar/points"
 GNSS_FIX = "/gnss/fix"
 GNSS_STATUS = "/gnss/status"
 IMU = "/imu"
 TRACK_ODOMETRY = "/odometry/tracks"
-ROUTE = "/route"
 TF = "/tf"
 TRUTH_POSE = "/ground_truth/pose"
 TRUTH_TERRAIN = "/ground_truth/terrain"
@@ -41,10 +41,6 @@ ODOMETRY_SCHEMA = {"title": "offroad.TrackOdometry", "type": "object", "properti
 GNSS_STATUS_SCHEMA = {"title": "offroad.GnssStatus", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "fix_quality": {"type": "integer"}, "fix_name": {"type": "string"},
     "satellites": {"type": "integer"}, "hdop": {"type": "number"}, "velocity_enu_mps": _VEC3}}
-ROUTE_SCHEMA = {"title": "offroad.Route", "type": "object", "properties": {
-    "scenario": {"type": "string"}, "origin_lat_deg": {"type": "number"}, "origin_lon_deg": {"type": "number"},
-    "utm_zone": {"type": "integer"}, "latitude_deg": {"type": "array"}, "longitude_deg": {"type": "array"},
-    "x_m": {"type": "array"}, "y_m": {"type": "array"}}}
 
 
 def _finite_or_none(values) -> list:

@@ -17,6 +17,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "dataset": ("planning.dataset.cli_dataset", "training samples from MANNED logs: T map stacks, 6 s future, cluster label"),
     "train": ("planning.prediction.cli_train", "train the CNN-LSTM (or the history-only baseline) on a dataset"),
     "export-onnx": ("planning.prediction.cli_export_onnx", "export a trained CNN-LSTM to ONNX for onnxruntime (checked to 1e-5)"),
+    "replay": ("planning.replay.cli_replay", "the planner on a run's recorded maps and states (adaptive or fixed:SCENARIO weights)"),
     "eval": ("planning.evaluation.cli_eval", "the experiments as tables and figures (prediction: the paper's ADE/FDE table)"),
     "maps": ("perception.cli_maps", "replay a recorded scan into the five perception maps and render them to PNG"),
 }

@@ -62,10 +62,12 @@ def adaptive_weights(config: RuntimeConfig, maps: bool) -> bool:
     return True
 
 
-def human_like_planner(config: RuntimeConfig, inner, log=None):
+def human_like_planner(config: RuntimeConfig, inner, log=None, threaded: bool | None = None):
     """The primitive planner ``inner`` behind the CNN-LSTM and the weight learner (paper §4): the model of
     ``[planner] model`` (a .pt: torch; a directory: onnxruntime; default: the shipped ONNX export), checked
-    against the maps' grid — a model for another grid or other channels raises here, before anything moves."""
+    against the maps' grid — a model for another grid or other channels raises here, before anything moves.
+    ``threaded``: the learner on its own thread (None: ``[planner.learner] threaded``); lockstep runs pass
+    False, so a run replays the same weights."""
     from planning.human_like_planner import HumanLikePlanner
     from planning.prediction.cnn_lstm import CnnLstm
     from planning.prediction.model_file import load_model
@@ -86,7 +88,7 @@ def human_like_planner(config: RuntimeConfig, inner, log=None):
     if tuple(predictor.config.map_shape) != tuple(grid.shape):
         raise ValueError(f"[planner] model {path}: made for maps of {tuple(predictor.config.map_shape)} cells, "
                          f"[maps] gives {tuple(grid.shape)}")
-    return HumanLikePlanner(inner, predictor, WeightLearner(p.learner), log=log)
+    return HumanLikePlanner(inner, predictor, WeightLearner(p.learner, threaded=threaded), log=log)
 
 
 def shared_clusters(config: RuntimeConfig, route_xy_m):

@@ -1,0 +1,123 @@
+"""`offroad replay`: the planning stack on a run's recorded maps and states (paper §5.3: the planners
+compared offline on the recorded rosbags). Every recorded map stack is one frame: the planner plans from
+the ego state the stack was built in (no stitching — the run was driven by someone else, and every
+planner then sees the same candidates in a frame), on that stack, with
+
+- ``adaptive``: the paper's chain — the CNN-LSTM on the stacks, the weights learned from its prediction
+  (eq. 21, inline so a replay is repeatable), the primitive planner with the latest weights;
+- ``fixed:SCENARIO``: the paper's weight row of that scenario (planning/paper_weights.py).
+
+Each frame keeps the choice, the selectable candidates' four normalised costs, the chosen trajectory
+and (adaptive) the prediction's distance to every candidate and the weight solution.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from planning.paper_weights import PAPER_WEIGHTS
+from planning.replay.recorded_run import RecordedRun
+from planning.route_trajectory_planner import PlannerInputs
+
+
+@dataclass(frozen=True)
+class ReplayFrame:
+    stamp_ns: int
+    planned: bool
+    mode: str
+    weights: tuple[float, float, float, float]  # the weights this plan used (w/Σw)
+    costs: np.ndarray  # (k, 4) normalised J of the selectable candidates
+    chosen: int  # index into ``costs`` of the chosen candidate (−1: no plan)
+    t_s: np.ndarray  # the chosen trajectory, world frame
+    x_m: np.ndarray
+    y_m: np.ndarray
+    distances_m: np.ndarray | None = None  # adaptive: d(Γ_k, Γ̃_pre) of the selectable candidates
+    solution: object = None  # adaptive: the WeightSolution after this frame
+
+
+def parse_planner(spec: str) -> tuple[str, tuple[float, float, float, float] | None]:
+    """"adaptive" or "fixed:SCENARIO" → (kind, weights); ValueError naming the choices otherwise."""
+    if spec == "adaptive":
+        return "adaptive", None
+    kind, _, name = spec.partition(":")
+    if kind == "fixed" and name in PAPER_WEIGHTS:
+        return "fixed", PAPER_WEIGHTS[name]
+    raise ValueError(f"planner {spec!r}: use 'adaptive' or 'fixed:SCENARIO' with SCENARIO one of "
+                     f"{', '.join(PAPER_WEIGHTS)}")
+
+
+def inputs_of(stacks, k: int) -> PlannerInputs:
+    """The ego state stack k was built in, with the yaw rate from the stacks either side."""
+    e = stacks[k].ego
+    a, b = stacks[max(k - 1, 0)], stacks[min(k + 1, len(stacks) - 1)]
+    dt = (b.stamp_ns - a.stamp_ns) / 1e9
+    rate = float(np.angle(np.exp(1j * (b.ego.yaw_rad - a.ego.yaw_rad)))) / dt if dt > 0 else 0.0
+    return PlannerInputs(float(e.position_m[0]), float(e.position_m[1]), float(e.yaw_rad),
+                         float(np.hypot(*e.velocity_xy_mps)), float(e.roll_rad), float(e.pitch_rad), rate)
+
+
+def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, learner_config=None,
+           progress=None) -> list[ReplayFrame]:
+    """Replay ``run`` with the planner ``spec``; ``clusters``: warmed-up clusters of ``library`` to share
+    between replays (None: built, seconds); ``model``: the CNN-LSTM (.pt or ONNX directory; None: the
+    shipped ONNX export); ``progress``: a callable per frame (tqdm's update)."""
+    from planning.primitive_planner import PrimitivePlanner
+
+    kind, weights = parse_planner(spec)
+    inner = PrimitivePlanner(library, run.route_xy_m, weights=weights or PAPER_WEIGHTS["base"],
+                             grid=run.map_config.grid, clusters=clusters, stitch=False)
+    planner = inner
+    if kind == "adaptive":
+        planner = _adaptive(inner, model, learner_config)
+    frames = []
+    try:
+        for k, stack in enumerate(run.stacks):
+            inputs = inputs_of(run.stacks, k)
+            plan = planner.plan(inputs, stack.stamp_ns, stack=stack)
+            frames.append(_frame(inner, planner, plan, stack.stamp_ns))
+            if progress is not None:
+                progress(1)
+    finally:
+        if planner is not inner:
+            planner.close()
+    return frames
+
+
+def _adaptive(inner, model, learner_config):
+    from planning.human_like_planner import HumanLikePlanner
+    from planning.prediction.model_file import load_model
+    from planning.prediction.shipped import shipped_onnx
+    from planning.prediction.streaming_predictor import StreamingPredictor
+    from planning.weights.weight_config import WeightConfig
+    from planning.weights.weight_learner import WeightLearner
+
+    path = model if model is not None else shipped_onnx()
+    predictor = StreamingPredictor.from_onnx(path) if path.is_dir() else StreamingPredictor(load_model(path)[0])
+    return HumanLikePlanner(inner, predictor, WeightLearner(learner_config or WeightConfig(), threaded=False))
+
+
+def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:
+    rec = inner.last
+    w = np.asarray(inner.weights, dtype=np.float64)
+    weights = tuple(float(x) for x in w / w.sum())
+    if plan is None or rec.stamp_ns != stamp_ns:
+        empty = np.zeros(0)
+        return ReplayFrame(stamp_ns, False, "", weights, np.zeros((0, 4)), -1, empty, empty, empty)
+    rows = np.flatnonzero(np.isfinite(rec.total))
+    chosen = int(np.flatnonzero(rows == rec.chosen)[0])
+    distances, solution = None, None
+    if planner is not inner and planner.prediction is not None:
+        from planning.weights.plan_frames import plan_frame
+
+        c = planner.learner.config
+        try:
+            distances = plan_frame(rec, planner.prediction, "selectable", c.alignment).distances_m
+        except ValueError:
+            distances = None
+        if distances is not None and len(distances) != len(rows):
+            distances = None  # a candidate with a non-finite distance was dropped: not row-aligned
+        solution = planner.learner.last()
+    return ReplayFrame(stamp_ns, True, rec.mode, weights, rec.costs[rows], chosen, plan.t_s, plan.x_m, plan.y_m,
+                       distances, solution)

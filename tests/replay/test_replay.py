@@ -1,0 +1,92 @@
+"""`offroad replay`: the planner on a recorded MANNED run — fixed weights as configured, adaptive weights
+learned from the network's prediction and used from the next frame on, repeatable, errors named."""
+
+from __future__ import annotations
+
+import json
+from dataclasses import replace
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+
+from planning.paper_weights import PAPER_WEIGHTS
+from planning.prediction.model_file import load_model
+from planning.prediction.shipped import shipped_model
+from planning.primitives.library import PrimitiveLibrary, default_library_path
+from planning.replay.recorded_run import ReplayError, read_recorded_run
+from planning.replay.replay_runner import replay
+from vehicle.cli.main import main
+
+FRAMES = 40  # 4 s of map stacks: the first T fill the predictor's history, the rest have predictions
+
+
+@pytest.fixture(scope="module")
+def recorded(manned_collection):
+    run = read_recorded_run(sorted(manned_collection.glob("*.mcap")))
+    return replace(run, stacks=run.stacks[:FRAMES])
+
+
+@pytest.fixture(scope="module")
+def library():
+    return PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+
+
+def test_the_recorded_run_holds_stacks_route_and_grid(manned_collection):
+    run = read_recorded_run(sorted(manned_collection.glob("*.mcap")))
+    # ~45 s of driving at 10 Hz LiDAR: about 450 stacks, in time order, on the default 128 × 128 grid
+    assert len(run.stacks) > 300 and np.all(np.diff([s.stamp_ns for s in run.stacks]) > 0)
+    assert run.stacks[0].elevation_m.shape == (128, 128) and len(run.route_xy_m) >= 2
+
+
+def test_fixed_weights_replay_plans_every_frame_with_the_scenarios_row(recorded, library):
+    frames = replay(recorded, "fixed:ramp", library)
+    w = np.array(PAPER_WEIGHTS["ramp"])
+    assert all(f.planned for f in frames) and len(frames) == FRAMES
+    np.testing.assert_allclose(frames[-1].weights, w / w.sum())
+    for f in frames:
+        assert 0 <= f.chosen < len(f.costs) and np.all(np.isfinite(f.costs))
+        assert f.t_s[0] == 0.0 and len(f.x_m) == len(f.t_s)
+
+
+def test_adaptive_replay_uses_each_solution_from_the_next_frame_and_repeats_exactly(recorded, library):
+    frames = replay(recorded, "adaptive", library)
+    predicted = [k for k, f in enumerate(frames) if f.distances_m is not None]
+    # the streaming predictor needs T stacks (the shipped model's history): the first prediction at frame T − 1
+    t = load_model(shipped_model("full"))[0].config.history_steps
+    assert predicted[0] == t - 1 and len(predicted) >= FRAMES - t - 2
+    solved = [k for k, f in enumerate(frames) if f.solution is not None and f.solution.ok]
+    assert len(solved) >= 20
+    latest = None  # the planner always plans with the latest good weights (paper §5): those after frame k − 1
+    for f in frames:
+        if latest is not None:
+            assert f.weights == pytest.approx(latest, abs=1e-12)
+        if f.solution is not None and f.solution.ok:
+            latest = f.solution.weights
+    last_good = frames[solved[-1]].solution
+    assert sum(last_good.weights) == pytest.approx(1.0) and last_good.frames == 10
+    again = replay(recorded, "adaptive", library)
+    assert [f.weights for f in again] == [f.weights for f in frames]  # inline learner: the same weights
+
+
+def test_replay_cli_writes_a_plan_per_frame_and_names_bad_input(manned_collection, tmp_path, capsys):
+    logs = [str(p) for p in sorted(manned_collection.glob("*.mcap"))]
+    out = tmp_path / "replay.mcap"
+    assert main(["replay", *logs, "--planner", "fixed:base", "--out", str(out), "--max-frames", "12",
+                 "--no-progress"]) == 0
+    with open(out, "rb") as fh:
+        plans = [json.loads(m.data) for _, _, m in make_reader(fh).iter_messages(topics=["/replay/plan"])]
+    assert len(plans) == 12 and all(p["planned"] and p["planner"] == "fixed:base" for p in plans)
+    assert plans[0]["chosen_costs"] == plans[0]["costs"][plans[0]["chosen"]]
+    assert "12 of 12 frames planned" in capsys.readouterr().out
+    assert main(["replay", *logs, "--planner", "fixed:moon", "--out", str(out)]) == 2
+    assert "--planner 'fixed:moon': use 'adaptive' or 'fixed:SCENARIO' with SCENARIO one of base, ramp" in \
+        capsys.readouterr().err
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"not an mcap file")
+    assert main(["replay", str(junk), "--planner", "adaptive", "--out", str(out)]) == 2
+    assert f"{junk}: not a readable MCAP log" in capsys.readouterr().err
+    # a later file of a rotated run alone: the route was written in the first
+    if len(logs) > 1:
+        with pytest.raises(ReplayError, match="no /route channel .* pass all of its files"):
+            read_recorded_run(logs[1:])

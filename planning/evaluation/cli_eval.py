@@ -29,6 +29,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     e.add_argument("--max-minutes", type=float, help="wall-time budget of each training")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--no-progress", action="store_true")
+    from planning.evaluation.cli_weight_eval import add_weight_parsers
+
+    add_weight_parsers(sub)
 
 
 def _prediction(args: argparse.Namespace) -> int:
@@ -91,4 +94,8 @@ def _prediction(args: argparse.Namespace) -> int:
 def run(args: argparse.Namespace) -> int:
     if args.eval_command == "prediction":
         return _prediction(args)
+    from planning.evaluation.cli_weight_eval import WEIGHT_COMMANDS, run_weight_command
+
+    if args.eval_command in WEIGHT_COMMANDS:
+        return run_weight_command(args)
     raise ValueError(f"unknown eval subcommand {args.eval_command!r}")

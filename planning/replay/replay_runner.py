@@ -35,6 +35,9 @@ class ReplayFrame:
     y_m: np.ndarray
     distances_m: np.ndarray | None = None  # adaptive: d(Γ_k, Γ̃_pre) of the selectable candidates
     solution: object = None  # adaptive: the WeightSolution after this frame
+    offsets: np.ndarray | None = None  # (k,) the part of f no weight scales (the start-speed continuity cost):
+    # any weights' choice among these candidates is argmin(costs @ w/Σw + offsets) — the same filters hold
+    route_offset_m: np.ndarray | None = None  # (k,) each candidate's mean distance from the route (metres)
 
 
 def parse_planner(spec: str) -> tuple[str, tuple[float, float, float, float] | None]:
@@ -119,5 +122,11 @@ def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:
         if distances is not None and len(distances) != len(rows):
             distances = None  # a candidate with a non-finite distance was dropped: not row-aligned
         solution = planner.learner.last()
-    return ReplayFrame(stamp_ns, True, rec.mode, weights, rec.costs[rows], chosen, plan.t_s, plan.x_m, plan.y_m,
-                       distances, solution)
+    costs = rec.costs[rows]
+    offsets = rec.total[rows] - costs @ np.asarray(weights)
+    cands = rec.prepared
+    src = cands.rows[rows]
+    route = inner.route.in_map_frame(*rec.start_pose)
+    off, _ = route.query(cands.coordinates[0][src, 1:], cands.coordinates[1][src, 1:])
+    return ReplayFrame(stamp_ns, True, rec.mode, weights, costs, chosen, plan.t_s, plan.x_m, plan.y_m,
+                       distances, solution, offsets, off.mean(axis=1))

@@ -1,0 +1,68 @@
+"""`offroad eval weights|recovery|selection|candidates|all --logs COLLECTION --out OUT`: the weight
+experiments on a MANNED collection (`offroad collect --out COLLECTION`), each run replayed once with the
+adaptive planner (cached in OUT/replays/). `all` writes every table and figure and OUT/RESULTS.md with
+each figure next to the paper's (and, with --prediction DIR, the prediction table of
+`offroad eval prediction --out DIR`)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+WEIGHT_COMMANDS = {
+    "weights": "the learned weights per scenario (the paper's table of optimal human-like weights)",
+    "recovery": "learned weights against the simulated human's hidden weights (cosine, argmax)",
+    "selection": "per-frame optimal / joint optimal / non-optimal selection against the fixed-weight planners",
+    "candidates": "candidate costs and totals under each scenario's weights, one table per scenario",
+    "all": "every experiment, tables + figures, and RESULTS.md",
+}
+
+
+def add_weight_parsers(sub) -> None:
+    for name, text in WEIGHT_COMMANDS.items():
+        e = sub.add_parser(name, help=text, description=text)
+        e.add_argument("--logs", type=Path, required=True, help="an `offroad collect --out` directory (MANNED runs)")
+        e.add_argument("--out", type=Path, required=True, help="directory for the tables, figures and replays")
+        e.add_argument("--model", type=Path, help="the CNN-LSTM (.pt or ONNX directory; default: the shipped one)")
+        e.add_argument("--max-frames", type=int, help="replay only the first N map stacks of each run (quick runs)")
+        e.add_argument("--no-figures", action="store_true")
+        e.add_argument("--no-progress", action="store_true")
+        if name == "all":
+            e.add_argument("--prediction", type=Path,
+                           help="an `offroad eval prediction --out` directory whose table goes into RESULTS.md")
+
+
+def run_weight_command(args: argparse.Namespace) -> int:
+    from planning.evaluation.replay_cache import replayed_runs
+    from planning.evaluation import weight_report as wr
+
+    if args.max_frames is not None and args.max_frames < 1:
+        raise ValueError(f"--max-frames must be ≥ 1, got {args.max_frames}")
+    args.out.mkdir(parents=True, exist_ok=True)
+    runs = replayed_runs(args.logs, args.out, model=args.model, max_frames=args.max_frames,
+                         progress=not args.no_progress)
+    if not runs:
+        raise ValueError(f"{args.logs}: the collection holds no run")
+    parts, verdicts = {}, []
+    cmd = args.eval_command
+    if cmd in ("weights", "all"):
+        parts["weights"] = wr.weights_report(runs, args.out)
+    if cmd in ("recovery", "all"):
+        parts["recovery"], v = wr.recovery_report(runs, args.out)
+        verdicts += v
+    if cmd in ("selection", "all"):
+        parts["selection"], v = wr.selection_report(runs, args.out, figures=not args.no_figures)
+        verdicts += v
+    if cmd in ("candidates", "all"):
+        parts["candidates"] = wr.candidates_report(runs, args.out)
+    for name, md in parts.items():
+        (args.out / f"{name}.md").write_text(md + "\n")
+    if cmd == "all":
+        from planning.evaluation.results_page import results_page
+
+        (args.out / "RESULTS.md").write_text(results_page(parts, verdicts, runs, args))
+    for md in parts.values():
+        print(md + "\n")
+    for v in verdicts:
+        print(v)
+    return 0

@@ -1,0 +1,139 @@
+"""The weight experiments' common input: every run of a MANNED collection replayed once with the
+adaptive planner (planning/replay), kept per run as arrays in OUT/replays/<run>.npz, with the simulated
+human's hidden weights at each frame beside (its /ground_truth/human decisions — read here, for
+evaluation only; nothing that learns reads them).
+
+One adaptive replay is enough for every planner: in a replay each frame's candidates, filters and the
+unweighted part of f (the start-speed continuity cost) are the same for any weights, so a fixed row's
+choice is argmin(J @ w/Σw + offset) over the frame's selectable candidates (checked against the
+planner's own choice in tests/evaluation/test_weight_experiments.py).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from planning.replay.recorded_run import read_recorded_run
+from planning.replay.replay_runner import replay
+from vehicle.logging.log_scan import scan_log
+
+HUMAN_TOPIC = "/ground_truth/human"
+
+
+@dataclass
+class ReplayedRun:
+    name: str
+    scenario: str
+    stamp_ns: np.ndarray  # (F,)
+    planned: np.ndarray  # (F,) bool
+    chosen: np.ndarray  # (F,) index into the frame's candidates (−1: no plan)
+    weights_used: np.ndarray  # (F, 4) the weights each plan used (w/Σw)
+    solved: np.ndarray  # (F,) bool: a good solution came with this frame
+    solve_ms: np.ndarray  # (F,) NaN where none
+    predicted: np.ndarray  # (F,) bool: the frame had a prediction (distances)
+    hidden: np.ndarray  # (F, 4) the human's hidden weights at the frame (its latest decision), NaN before
+    hidden_class: np.ndarray  # (F,) terrain class of that decision, −1 before
+    counts: np.ndarray  # (F,) candidates per frame
+    costs: np.ndarray  # (Σ, 4) normalised J of every frame's selectable candidates, concatenated
+    offsets: np.ndarray  # (Σ,)
+    route_offset_m: np.ndarray  # (Σ,)
+    distances_m: np.ndarray  # (Σ,) NaN where the frame had no prediction
+
+    def frame(self, k: int) -> slice:
+        start = int(self.counts[:k].sum())
+        return slice(start, start + int(self.counts[k]))
+
+    def save(self, path: Path) -> None:
+        np.savez_compressed(path, **{k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)},
+                            meta=json.dumps({"name": self.name, "scenario": self.scenario}))
+
+    @classmethod
+    def load(cls, path: Path) -> "ReplayedRun":
+        z = np.load(path)
+        meta = json.loads(str(z["meta"]))
+        return cls(meta["name"], meta["scenario"], **{k: z[k] for k in z.files if k != "meta"})
+
+
+def collection_runs(collection: Path) -> list[dict]:
+    """The runs of an `offroad collect` directory (collection.json): name, scenario, files."""
+    index = Path(collection) / "collection.json"
+    if not index.exists():
+        raise FileNotFoundError(f"{collection}: no collection.json (an `offroad collect --out` directory)")
+    runs = json.loads(index.read_text())["runs"]
+    return [{"name": f"run{r['run']:03d}_{r['scenario']}", "scenario": r["scenario"], "files": r["files"]}
+            for r in runs]
+
+
+def hidden_weights(files) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(stamps, weights (n, 4), terrain classes) of the human's decisions in ``files``."""
+    stamps, weights, classes = [], [], []
+
+    def on_message(channel, message):
+        d = json.loads(message.data)
+        stamps.append(int(d["stamp_ns"]))
+        weights.append(d["weights"])
+        classes.append(int(d["terrain_class"]))
+
+    for f in files:
+        scan_log(f, on_message, topics=(HUMAN_TOPIC,))
+    order = np.argsort(stamps, kind="stable")
+    return (np.asarray(stamps, dtype=np.int64)[order], np.asarray(weights, dtype=np.float64).reshape(-1, 4)[order],
+            np.asarray(classes, dtype=np.int64)[order])
+
+
+def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | None = None) -> ReplayedRun:
+    recorded = read_recorded_run(run["files"])
+    if max_frames is not None:
+        from dataclasses import replace
+
+        recorded = replace(recorded, stacks=recorded.stacks[:max_frames])
+    frames = replay(recorded, "adaptive", library, clusters=clusters, model=model)
+    h_t, h_w, h_c = hidden_weights(run["files"])
+    stamp = np.array([f.stamp_ns for f in frames], dtype=np.int64)
+    idx = np.searchsorted(h_t, stamp, side="right") - 1  # the human's latest decision at each frame
+    hidden, hidden_class = np.full((len(stamp), 4), np.nan), np.full(len(stamp), -1)
+    seen = idx >= 0
+    hidden[seen], hidden_class[seen] = h_w[idx[seen]], h_c[idx[seen]]
+    solved = np.array([f.solution is not None and f.solution.ok and f.solution.stamp_ns == f.stamp_ns
+                       for f in frames])
+    cat = lambda get, width=None: np.concatenate(  # noqa: E731
+        [get(f) for f in frames]) if frames else np.zeros((0,) if width is None else (0, width))
+    return ReplayedRun(
+        run["name"], run["scenario"], stamp, np.array([f.planned for f in frames]),
+        np.array([f.chosen for f in frames]), np.array([f.weights for f in frames]), solved,
+        np.array([f.solution.solve_ms if s else np.nan for f, s in zip(frames, solved)]),
+        np.array([f.distances_m is not None for f in frames]), hidden, hidden_class,
+        np.array([len(f.costs) for f in frames]), cat(lambda f: f.costs, 4),
+        cat(lambda f: f.offsets if f.offsets is not None else np.zeros(len(f.costs))),
+        cat(lambda f: f.route_offset_m if f.route_offset_m is not None else np.zeros(len(f.costs))),
+        cat(lambda f: f.distances_m if f.distances_m is not None else np.full(len(f.costs), np.nan)))
+
+
+def replayed_runs(collection: Path, out: Path, model=None, max_frames: int | None = None,
+                  progress: bool = True) -> list[ReplayedRun]:
+    """Every run of ``collection`` replayed (or loaded from OUT/replays/ where already done)."""
+    from tqdm import tqdm
+
+    from planning.clusters import BehaviourClusters, ClusterConfig
+    from planning.primitives.library import PrimitiveLibrary, default_library_path
+
+    cache = Path(out) / "replays"
+    cache.mkdir(parents=True, exist_ok=True)
+    library, clusters, done = None, None, []
+    for run in tqdm(collection_runs(collection), disable=not progress, desc="replay runs", unit="run"):
+        path = cache / f"{run['name']}{'' if max_frames is None else f'_first{max_frames}'}.npz"
+        if path.exists():
+            done.append(ReplayedRun.load(path))
+            continue
+        if library is None:
+            library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+            clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
+            clusters.warm_up()
+        replayed = replay_run(run, library, clusters, model, max_frames)
+        replayed.save(path)
+        done.append(replayed)
+    return done

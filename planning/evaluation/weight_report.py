@@ -1,0 +1,124 @@
+"""Write the weight experiments (weight_experiments.py) as CSV + Markdown tables and figures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from planning.evaluation.tables import markdown_table, write_table_csv
+from planning.evaluation.weight_experiments import COST_NAMES, SCENARIOS, candidates, learned_weights, recovery, selection
+
+SELECTION_TARGET_PCT = 95.0
+COSINE_TARGET = 0.9
+PAPER_SELECTION_PCT = {"base": 98.050, "ramp": 99.714, "cross": 97.023, "long_curve": 98.498, "undulate": 95.822,
+                       "rough": 98.162}
+
+
+def weights_report(runs, out: Path) -> str:
+    rows = learned_weights(runs)
+    keys = ["scenario", "frames", *COST_NAMES, "largest", *[f"paper_{n}" for n in COST_NAMES], "paper_largest"]
+    write_table_csv(rows, keys, out / "weights.csv")
+    _weights_figure(rows, recovery(runs), out / "weights.png")
+    return ("Learned weights w/Σw per scenario (mean over the frames planned with learned weights) and the paper's "
+            "table of optimal human-like weights:\n\n" + markdown_table(rows, keys, [
+                "scenario", "frames", *COST_NAMES, "largest", *[f"paper {n}" for n in COST_NAMES], "paper largest"]))
+
+
+def recovery_report(runs, out: Path) -> tuple[str, list[str]]:
+    rows = recovery(runs)
+    keys = ["scenario", "frames", "cosine", "median_frame_cosine", "largest_learned", "largest_hidden", "argmax_agrees",
+            *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES]]
+    write_table_csv(rows, keys, out / "recovery.csv")
+    verdicts = []
+    for r in rows:
+        if r["frames"] == 0:
+            verdicts.append(f"recovery {r['scenario']}: no frames — NOT measured")
+            continue
+        ok = r["argmax_agrees"] and r["cosine"] >= COSINE_TARGET
+        verdicts.append(f"recovery {r['scenario']}: cosine {r['cosine']:.3f} (target ≥ {COSINE_TARGET}), largest "
+                        f"learned {r['largest_learned']} vs hidden {r['largest_hidden']} — {'met' if ok else 'NOT met'}")
+    md = ("Learned weights against the simulated human's hidden weights over the same frames (beyond the paper):\n\n"
+          + markdown_table(rows, keys[:7], ["scenario", "frames", "cosine (means)", "median cosine per frame",
+                                            "largest learned", "largest hidden", "argmax agrees"]))
+    return md, verdicts
+
+
+def selection_report(runs, out: Path, figures: bool = True) -> tuple[str, list[str]]:
+    rows, series = selection(runs)
+    for r in rows:
+        r["paper_pct"] = PAPER_SELECTION_PCT[r["scenario"]]
+    keys = ["scenario", "key_metric", "frames", "optimal", "joint_optimal", "non_optimal", "optimal_pct", "joint_pct",
+            "ours_is_optimal_pct", "paper_pct"]
+    write_table_csv(rows, keys, out / "selection.csv")
+    if figures:
+        for scenario, s in series.items():
+            if len(s["adaptive"]):
+                _selection_figure(scenario, s, rows, out / f"selection_{scenario}.png")
+    verdicts = [f"selection {r['scenario']}: optimal + joint optimal "
+                + (f"{r['ours_is_optimal_pct']:.1f} % of {r['frames']} frames (target ≥ {SELECTION_TARGET_PCT} %, paper "
+                   f"{r['paper_pct']:.1f} %) — {'met' if r['ours_is_optimal_pct'] >= SELECTION_TARGET_PCT else 'NOT met'}"
+                   if r["frames"] else "no frames — NOT measured") for r in rows]
+    md = ("Per frame, the scenario's key metric of the adaptive planner's choice against the fixed-weight planners "
+          "of the other five scenarios on the same candidates (paper §5.3.4):\n\n"
+          + markdown_table(rows, keys, ["scenario", "key metric", "frames", "optimal", "joint", "non-optimal",
+                                        "optimal %", "joint %", "ours optimal %", "paper %"], digits=1))
+    return md, verdicts
+
+
+def candidates_report(runs, out: Path) -> str:
+    tables = candidates(runs)
+    parts = []
+    for scenario, rows in tables.items():
+        keys = ["candidate", "chosen_by", "J_h", "J_r", "J_Γ", "J_s", *[f"f_{n}" for n in SCENARIOS], "f_adaptive"]
+        write_table_csv(rows, keys, out / f"candidates_{scenario}.csv")
+        parts.append(f"**{scenario}** — the candidates chosen by each planner in one frame, their normalised costs "
+                     f"and their totals f under each weight row:\n\n" + markdown_table(rows, keys))
+    return "\n\n".join(parts)
+
+
+def _weights_figure(rows, rec_rows, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, len(rows), figsize=(3 * len(rows), 3), sharey=True)
+    hidden = {r["scenario"]: r for r in rec_rows}
+    x = np.arange(4)
+    for ax, r in zip(np.atleast_1d(axes), rows):
+        learned = [r[n] if r[n] is not None else 0.0 for n in COST_NAMES]
+        ax.bar(x - 0.27, learned, 0.27, label="learned", color="tab:red")
+        h = hidden[r["scenario"]]
+        ax.bar(x, [h.get(f"hidden_{n}", 0.0) for n in COST_NAMES], 0.27, label="human (hidden)", color="tab:gray")
+        ax.bar(x + 0.27, [r[f"paper_{n}"] for n in COST_NAMES], 0.27, label="paper", color="tab:blue")
+        ax.set_xticks(x, COST_NAMES)
+        ax.set_title(f"{r['scenario']} ({r['frames']} frames)", fontsize=9)
+    np.atleast_1d(axes)[0].set_ylabel("w / Σw")
+    np.atleast_1d(axes)[0].legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def _selection_figure(scenario, s, rows, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    row = next(r for r in rows if r["scenario"] == scenario)
+    fig, ax = plt.subplots(figsize=(8, 3))
+    for name, v in s.items():
+        if name == "adaptive":
+            continue
+        ax.plot(v, lw=0.8, alpha=0.7, label=name)
+    ax.plot(s["adaptive"], color="red", lw=1.4, label="adaptive (ours)")
+    unit = {"height": "mean |slope|", "roughness": "mean roughness (m²)", "deviation": "mean deviation (m)"}
+    ax.set_xlabel("frame")
+    ax.set_ylabel(unit[row["key_metric"]])
+    ax.set_title(f"{scenario}: ours optimal {row['ours_is_optimal_pct']:.1f} % of {row['frames']} frames", fontsize=9)
+    ax.legend(fontsize=6, ncol=3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

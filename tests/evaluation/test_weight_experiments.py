@@ -1,0 +1,96 @@
+"""The weight experiments: one adaptive replay stands for every planner (a fixed row's choice is
+argmin(J·ŵ + offset) on the frame's candidates), the selection counts with their arithmetic, and
+`offroad eval all` end to end on the test collection (reduced: its first frames)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from planning.evaluation.replay_cache import ReplayedRun
+from planning.evaluation.weight_experiments import learned_weights, recovery, selection
+from planning.paper_weights import PAPER_WEIGHTS
+from planning.primitives.library import PrimitiveLibrary, default_library_path
+from planning.replay.recorded_run import read_recorded_run
+from planning.replay.replay_runner import replay
+from vehicle.cli.main import main
+
+
+def _run(scenario, costs_per_frame, chosen, route_offsets, hidden=(0.2, 0.5, 0.2, 0.1), used=(0.1, 0.6, 0.2, 0.1)):
+    """A replayed run of hand-made frames: frame 0 is the first solve, frames 1… are evaluated."""
+    n = len(costs_per_frame)
+    counts = np.array([len(c) for c in costs_per_frame])
+    return ReplayedRun(
+        "run000_" + scenario, scenario, np.arange(n, dtype=np.int64) * 100_000_000, np.ones(n, bool),
+        np.asarray(chosen), np.tile(used, (n, 1)), np.r_[True, np.zeros(n - 1, bool)], np.full(n, 1.0),
+        np.ones(n, bool), np.tile(hidden, (n, 1)), np.zeros(n, int), counts,
+        np.concatenate(costs_per_frame), np.zeros(counts.sum()), np.concatenate(route_offsets),
+        np.zeros(counts.sum()))
+
+
+def test_selection_counts_optimal_joint_and_non_optimal_frames():
+    # base: key metric = mean deviation. Two candidates per frame: A cheap in J_Γ (every fixed row but
+    # ramp's — deviation weight 0.007 — picks the one cheaper in the other costs), B cheap in J_h.
+    a = [0.0, 0.0, 0.1, 0.0]  # on the route …
+    b = [0.0, 0.0, 0.9, 0.0]  # … off it: every row prefers A (costs equal elsewhere)
+    frames = [np.array([a, b])] * 4
+    offsets = [np.array([0.5, 2.0])] * 4  # metres from the route
+    # frame 0: the first solve (not counted); frames 1, 2: adaptive chose A as all others → joint optimal;
+    # frame 3: adaptive chose B (2.0 m) while the others chose A (0.5 m) → non-optimal
+    rows, _ = selection([_run("base", frames, [0, 0, 0, 1], offsets)])
+    base = next(r for r in rows if r["scenario"] == "base")
+    assert (base["frames"], base["optimal"], base["joint_optimal"], base["non_optimal"]) == (3, 0, 2, 1)
+    assert base["ours_is_optimal_pct"] == pytest.approx(200 / 3)  # 2 of 3 frames
+    # strictly better than every other row: C costs more than A in J_Γ and J_s, so every row picks A
+    # (0.5 m off the route); adaptive picks C, 0.2 m off → optimal
+    c = [0.0, 0.0, 0.2, 0.5]
+    rows, _ = selection([_run("base", [np.array([a, c])] * 2, [0, 1], [np.array([0.5, 0.2])] * 2)])
+    base = next(r for r in rows if r["scenario"] == "base")
+    assert (base["frames"], base["optimal"]) == (1, 1)
+
+
+def test_learned_and_recovered_weights_are_means_over_the_evaluated_frames():
+    run = _run("rough", [np.array([[0, 0, 0, 0], [1, 1, 1, 1.0]])] * 3, [0, 0, 0], [np.zeros(2)] * 3)
+    w = next(r for r in learned_weights([run]) if r["scenario"] == "rough")
+    assert w["frames"] == 2 and w["w_r"] == pytest.approx(0.6) and w["largest"] == "w_r"
+    assert w["paper_largest"] == "w_r"  # the paper's rough row: 0.797
+    rec = next(r for r in recovery([run]) if r["scenario"] == "rough")
+    # cos((0.1, 0.6, 0.2, 0.1), (0.2, 0.5, 0.2, 0.1)) = 0.37 / (√0.42 · √0.34) = 0.979
+    assert rec["cosine"] == pytest.approx(0.37 / (np.sqrt(0.42) * np.sqrt(0.34)))
+    assert rec["argmax_agrees"] and rec["largest_hidden"] == "w_r"
+
+
+def test_a_fixed_rows_choice_is_the_argmin_over_one_replays_candidates(manned_collection):
+    lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    run = read_recorded_run(sorted(manned_collection.glob("*.mcap")))
+    run = replace(run, stacks=run.stacks[:25])
+    for row in ("ramp", "long_curve"):
+        w = np.asarray(PAPER_WEIGHTS[row])
+        for f in replay(run, f"fixed:{row}", lib):
+            assert int(np.argmin(f.costs @ (w / w.sum()) + f.offsets)) == f.chosen
+
+
+def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path, capsys):
+    out = tmp_path / "results"
+    assert main(["eval", "all", "--logs", str(manned_collection), "--out", str(out), "--max-frames", "40",
+                 "--no-progress"]) == 0
+    for name in ("weights.csv", "recovery.csv", "selection.csv", "candidates_base.csv", "RESULTS.md", "weights.png",
+                 "selection_base.png"):
+        assert (out / name).exists(), name
+    text = (out / "RESULTS.md").read_text()
+    assert "## Selection statistics (paper §5.3.4)" in text and "![weights.png](weights.png)" in text
+    rows = {r.split(",")[0]: r for r in (out / "selection.csv").read_text().splitlines()[1:]}
+    frames = int(rows["base"].split(",")[2])
+    assert 0 < frames < 40  # after the predictor's T stacks and the first solve
+    printed = capsys.readouterr().out
+    assert "selection base: optimal + joint optimal" in printed
+    # the replays are cached: a second command reuses them
+    cached = sorted(p.name for p in (out / "replays").glob("*.npz"))
+    assert cached and all(name.endswith("_first40.npz") for name in cached)
+    assert main(["eval", "selection", "--logs", str(manned_collection), "--out", str(out), "--max-frames", "40",
+                 "--no-progress", "--no-figures"]) == 0
+    assert (out / "selection.csv").read_text().splitlines()[1:] == [rows[k] for k in rows]
+    assert main(["eval", "weights", "--logs", str(tmp_path), "--out", str(out)]) == 2
+    assert f"{tmp_path}: no collection.json" in capsys.readouterr().err

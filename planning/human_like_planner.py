@@ -37,7 +37,8 @@ class HumanLikePlanner:
         self.max_stack_gap_ns = int(max_stack_gap_s * 1e9)
         self.max_prediction_age_ns = int(max_prediction_age_s * 1e9)
         self.prediction: PredictedTrajectory | None = None
-        self.predict_ms: deque[float] = deque(maxlen=100_000)
+        self.predict_ms: deque[float] = deque(maxlen=100_000)  # the network's tick
+        self.plan_ms: deque[float] = deque(maxlen=100_000)  # the primitive planner's step alone
         self.frames_made = 0
         self.frames_refused = 0  # a plan without two candidates to weigh (ValueError of the frame)
         self.last_frame_error = ""
@@ -58,7 +59,9 @@ class HumanLikePlanner:
         sol = self.learner.latest()
         if sol is not None:
             self.planner.weights = np.asarray(sol.weights, dtype=np.float64)
+        t0 = time.perf_counter()
         plan = self.planner.plan(inputs, now_ns, stack=stack)
+        self.plan_ms.append((time.perf_counter() - t0) * 1e3)
         p = self.prediction
         if plan is not None and p is not None and now_ns - p.stamp_ns <= self.max_prediction_age_ns:
             try:

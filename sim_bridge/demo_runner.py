@@ -68,6 +68,7 @@ class DemoSummary:
     learned_weights: tuple | None = None  # the last good solution's w/Σw (w_h, w_r, w_Γ, w_s)
     weight_ms_p50: float = 0.0
     weight_ms_p99: float = 0.0
+    stage_ms: dict = field(default_factory=dict)  # per-stage times on this machine (ms), for `offroad eval timing`
 
     @property
     def stopped_by_safety(self) -> bool:
@@ -174,13 +175,18 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         simulated = hil.now_ns / 1e9
         rejections = sum(controller.rx.rejections.values())
         events = list(controller.stats.events)
+        stages = {"maps": list(planner.map_ms), "control cycle (no plan)": list(hil.control_cycle_ms),
+                  "planning cycle (maps → command)": list(hil.planning_cycle_ms)}
+        if hasattr(inner, "predict_ms"):
+            stages.update({"network": list(inner.predict_ms), "weights": list(inner.learner.solve_ms),
+                           "planner": list(inner.plan_ms)})
         hil.close()
         controller.planner.close()
     log.close()
     learner = getattr(inner, "learner", None)
     learned = learner.latest() if learner is not None else None
     return DemoSummary(
-        weights="adaptive" if learner is not None else "fixed",
+        weights="adaptive" if learner is not None else "fixed", stage_ms=stages,
         weight_solves=learner.solves if learner is not None else 0,
         weight_failures=len(learner.events) if learner is not None else 0,
         learned_weights=learned.weights if learned is not None else None,

@@ -11,6 +11,8 @@ drop it, or a changed message to corrupt it); ``controller_frozen`` stops the co
 from __future__ import annotations
 
 import itertools
+import time
+from collections import deque
 from collections.abc import Callable
 
 import can
@@ -38,6 +40,10 @@ class LockstepHil:
         self.feedback_filter: Callable[[can.Message, int], can.Message | None] | None = None
         self.controller_frozen = False
         self.now_ns = 0
+        # the controller's step, timed on this machine: cycles that planned (maps, network, weights inline,
+        # planner, control) and those that did not (control alone)
+        self.planning_cycle_ms: deque[float] = deque(maxlen=1_000_000)
+        self.control_cycle_ms: deque[float] = deque(maxlen=1_000_000)
         self.sent_by_controller: list[can.Message] = []
         self.keep_sent = False
 
@@ -50,7 +56,13 @@ class LockstepHil:
                 self.vehicle_bus.send(msg)
         frames = drain(self.controller_bus)
         if not self.controller_frozen:
-            for msg in self.controller.step(frames, now):
+            plans = getattr(self.controller.planner, "plans", 0) + getattr(self.controller.planner, "failures", 0)
+            t0 = time.perf_counter()
+            out = self.controller.step(frames, now)
+            ms = (time.perf_counter() - t0) * 1e3
+            planned = getattr(self.controller.planner, "plans", 0) + getattr(self.controller.planner, "failures", 0)
+            (self.planning_cycle_ms if planned != plans else self.control_cycle_ms).append(ms)
+            for msg in out:
                 if self.transmitter.send(msg) and self.keep_sent:
                     self.sent_by_controller.append(msg)
         for msg in drain(self.vehicle_bus):

@@ -18,7 +18,20 @@ WEIGHT_COMMANDS = {
 }
 
 
+def _timing_arguments(e, prefix: str = "") -> None:
+    e.add_argument(f"--{prefix}scenario", default="base", help="the scenario driven for the timing (default base)")
+    e.add_argument(f"--{prefix}seconds", type=float, default=60.0,
+                   help="simulated seconds of the timing run (0: no timing)" if prefix else "simulated seconds")
+    e.add_argument("--sim-config", type=Path, help="simulator configuration TOML of the timing run")
+
+
+TIMING_HELP = "per-stage latency (maps, network, weights, planner, control, perception → command) p50/p99"
+
+
 def add_weight_parsers(sub) -> None:
+    t = sub.add_parser("timing", help=TIMING_HELP, description=TIMING_HELP)
+    t.add_argument("--out", type=Path, required=True, help="directory for timing.csv / .md and the run's logs")
+    _timing_arguments(t)
     for name, text in WEIGHT_COMMANDS.items():
         e = sub.add_parser(name, help=text, description=text)
         e.add_argument("--logs", type=Path, required=True, help="an `offroad collect --out` directory (MANNED runs)")
@@ -30,11 +43,28 @@ def add_weight_parsers(sub) -> None:
         if name == "all":
             e.add_argument("--prediction", type=Path,
                            help="an `offroad eval prediction --out` directory whose table goes into RESULTS.md")
+            _timing_arguments(e, "timing-")
+
+
+def run_timing_command(args: argparse.Namespace) -> int:
+    from planning.evaluation.timing_eval import run_timing, timing_report
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    md, verdicts = timing_report(run_timing(args.scenario, args.seconds, args.sim_config, args.out), args.out,
+                                 args.scenario, args.seconds)
+    (args.out / "timing.md").write_text(md + "\n")
+    print(md)
+    for v in verdicts:
+        print(v)
+    return 0
 
 
 def run_weight_command(args: argparse.Namespace) -> int:
     from planning.evaluation.replay_cache import replayed_runs
     from planning.evaluation import weight_report as wr
+
+    if args.eval_command == "timing":
+        return run_timing_command(args)
 
     if args.max_frames is not None and args.max_frames < 1:
         raise ValueError(f"--max-frames must be ≥ 1, got {args.max_frames}")
@@ -55,6 +85,12 @@ def run_weight_command(args: argparse.Namespace) -> int:
         verdicts += v
     if cmd in ("candidates", "all"):
         parts["candidates"] = wr.candidates_report(runs, args.out)
+    if cmd == "all" and args.timing_seconds > 0:
+        from planning.evaluation.timing_eval import run_timing, timing_report
+
+        stages = run_timing(args.timing_scenario, args.timing_seconds, args.sim_config, args.out)
+        parts["timing"], v = timing_report(stages, args.out, args.timing_scenario, args.timing_seconds)
+        verdicts += v
     for name, md in parts.items():
         (args.out / f"{name}.md").write_text(md + "\n")
     if cmd == "all":

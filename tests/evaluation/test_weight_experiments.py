@@ -74,11 +74,17 @@ def test_a_fixed_rows_choice_is_the_argmin_over_one_replays_candidates(manned_co
 
 def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path, capsys):
     out = tmp_path / "results"
+    sim = tmp_path / "sim.toml"
+    sim.write_text("[terrain]\nextent_m = 100.0\n[lidar]\nazimuth_steps = 256\n")
     assert main(["eval", "all", "--logs", str(manned_collection), "--out", str(out), "--max-frames", "40",
-                 "--no-progress"]) == 0
+                 "--timing-seconds", "4", "--sim-config", str(sim), "--no-progress"]) == 0
     for name in ("weights.csv", "recovery.csv", "selection.csv", "candidates_base.csv", "RESULTS.md", "weights.png",
-                 "selection_base.png"):
+                 "selection_base.png", "timing.csv"):
         assert (out / name).exists(), name
+    timing = {r.split(",")[0]: r.split(",") for r in (out / "timing.csv").read_text().splitlines()[1:]}
+    # 4 s of control at 100 Hz: 400 cycles, 40 of them planning; the network ticks once per map stack
+    assert int(timing["control cycle (no plan)"][1]) + int(timing["planning cycle (maps → command)"][1]) == 400
+    assert int(timing["planning cycle (maps → command)"][1]) == 40 and int(timing["network"][1]) >= 30
     text = (out / "RESULTS.md").read_text()
     assert "## Selection statistics (paper §5.3.4)" in text and "![weights.png](weights.png)" in text
     rows = {r.split(",")[0]: r for r in (out / "selection.csv").read_text().splitlines()[1:]}

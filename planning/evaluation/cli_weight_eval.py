@@ -38,6 +38,8 @@ def add_weight_parsers(sub) -> None:
         e.add_argument("--out", type=Path, required=True, help="directory for the tables, figures and replays")
         e.add_argument("--model", type=Path, help="the CNN-LSTM (.pt or ONNX directory; default: the shipped one)")
         e.add_argument("--max-frames", type=int, help="replay only the first N map stacks of each run (quick runs)")
+        e.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner evaluated (default: "
+                                                    "the onboard one); the cached replays are reused")
         e.add_argument("--no-figures", action="store_true")
         e.add_argument("--no-progress", action="store_true")
         if name == "all":
@@ -73,6 +75,12 @@ def run_weight_command(args: argparse.Namespace) -> int:
                          progress=not args.no_progress)
     if not runs:
         raise ValueError(f"{args.logs}: the collection holds no run")
+    from planning.evaluation.replay_cache import relearn
+    from planning.weights.weight_config import WeightConfig
+    from vehicle.config.load import load_config
+
+    learner = load_config(args.learner, WeightConfig) if args.learner else WeightConfig()
+    runs = [relearn(r, learner) for r in runs]  # the learner as configured, on the replays' frames
     parts, verdicts = {}, []
     cmd = args.eval_command
     if cmd in ("weights", "all"):

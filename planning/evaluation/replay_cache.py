@@ -137,3 +137,36 @@ def replayed_runs(collection: Path, out: Path, model=None, max_frames: int | Non
         replayed.save(path)
         done.append(replayed)
     return done
+
+
+def relearn(run: ReplayedRun, config=None) -> ReplayedRun:
+    """The run's adaptive planner again with the learner of ``config`` (default WeightConfig), from the
+    replay's own frames: the weights each plan uses are the learner's latest good ones after the frames
+    before it, the choice argmin(J·ŵ + offset) — so a learner setting is evaluated without replaying
+    the maps. With the replay's own configuration it gives the replay's weights and choices."""
+    from dataclasses import replace
+
+    from planning.weights.weight_config import WeightConfig
+    from planning.weights.weight_frame import WeightFrame
+    from planning.weights.weight_learner import WeightLearner
+
+    learner = WeightLearner((config or WeightConfig()).model_copy(update={"threaded": False}), threaded=False)
+    first = np.asarray(learner.config.initial_weights, dtype=np.float64)
+    used = np.empty_like(run.weights_used)
+    chosen = run.chosen.copy()
+    solved = np.zeros(len(run.stamp_ns), dtype=bool)
+    solve_ms = np.full(len(run.stamp_ns), np.nan)
+    for k in range(len(run.stamp_ns)):
+        latest = learner.latest()
+        w = np.asarray(latest.weights) if latest is not None else first / first.sum()
+        used[k] = w
+        s = run.frame(k)
+        if not run.planned[k] or run.counts[k] == 0:
+            continue
+        chosen[k] = int(np.argmin(run.costs[s] @ w + run.offsets[s]))
+        d = run.distances_m[s]
+        if run.predicted[k] and len(d) >= 2 and np.all(np.isfinite(d)):
+            sol = learner.submit(WeightFrame.build(int(run.stamp_ns[k]), run.costs[s], d))
+            if sol is not None and sol.ok:
+                solved[k], solve_ms[k] = True, sol.solve_ms
+    return replace(run, weights_used=used, chosen=chosen, solved=solved, solve_ms=solve_ms)

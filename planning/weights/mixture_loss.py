@@ -16,6 +16,11 @@ from planning.weights.weight_frame import PackedFrames
 def mixture_loss(w: np.ndarray, frames: PackedFrames) -> tuple[float, np.ndarray]:
     """(objective in metres, gradient (4,)) at weights ``w`` (4,)."""
     d = frames.distances_m
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow gives a NaN loss: the solver refuses it
+        return _loss(w, frames, d)
+
+
+def _loss(w, frames: PackedFrames, d: np.ndarray) -> tuple[float, np.ndarray]:
     z = frames.padding - (frames.rows @ np.asarray(w, dtype=np.float64)).reshape(d.shape)  # −f_ik, (N, M)
     z -= z.max(axis=1, keepdims=True)  # stable softmax: the best candidate of each frame at exp(0)
     e = np.exp(z)

@@ -25,21 +25,20 @@ class WeightConfig(StrictModel):
                                   "changes it), the human's from the terrain: compared in time, a speed "
                                   "difference dominates d (measured on ramp: nearest candidate 4–7 m off in "
                                   "most frames), so w would be fitted to speed it cannot change")
-    max_weight: float = Field(
-        200.0, gt=0.0, le=1e5,
-        description="upper bound of each w_j in L-BFGS-B (lower bound 0). The costs are O(1) in fixed units, so "
-                    "Σw is the softmax's inverse temperature (DESIGN §2); where one candidate matches the "
-                    "prediction best at every scale the loss keeps falling as Σw grows, and the bound stops it")
+    inverse_temperature: float = Field(
+        100.0, gt=0.0, le=1e4,
+        description="β: the solve is over the direction ŵ of w with Σw = β, P = softmax(−β ŵ·J) (DESIGN §2: the "
+                    "magnitude of w is the softmax's inverse temperature). Left free, the loss falls as the softmax "
+                    "sharpens until P is one-hot, and the bound on each w_j then decided the direction (measured: "
+                    "two weights at the bound of 200 in every scenario). 100 (costs O(1): a candidate 0.01 dearer "
+                    "is 1/e as likely): on frames whose prediction is the argmin of known weights, β = 20 / 50 / "
+                    "100 / 200 recover them with cosine 0.80 / 0.94 / 0.99 / 0.997 (tests/weights)")
     initial_weights: tuple[float, float, float, float] = Field(
         PAPER_WEIGHTS["base"], description="the first solve's start direction (w_h, w_r, w_Γ, w_s); later "
-                                           "solves start from the last solution (warm start)")
-    initial_scale: float = Field(10.0, gt=0.0, le=1e5, description="Σw of the first start point")
+                                           "solves also start from the last solution (warm start)")
     max_iterations: int = Field(50, ge=1, le=10_000, description="L-BFGS-B iterations per solve")
     gradient_tolerance: float = Field(1e-6, gt=0.0, le=1.0, description="L-BFGS-B pgtol (on the mean loss, metres)")
     max_frame_age_s: float = Field(
         2.0, gt=0.0, le=60.0, description="frames older than this behind the newest leave the window (after a "
                                           "gap in planning they describe another place)")
     threaded: bool = Field(True, description="own thread (onboard, as the paper); false: solved inline (replay)")
-    min_scale: float = Field(
-        1e-3, gt=0.0, le=1.0, description="a solution with Σw below this carries no preference (every "
-                                          "candidate equally likely): refused, the last good weights kept")

@@ -72,6 +72,18 @@ def test_a_fixed_rows_choice_is_the_argmin_over_one_replays_candidates(manned_co
             assert int(np.argmin(f.costs @ (w / w.sum()) + f.offsets)) == f.chosen
 
 
+def test_relearning_from_the_replays_frames_gives_the_replays_weights_and_choices(manned_collection):
+    from planning.evaluation.replay_cache import collection_runs, relearn, replay_run
+
+    lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    run = replay_run(collection_runs(manned_collection)[0], lib, max_frames=40)
+    again = relearn(run)
+    np.testing.assert_allclose(again.weights_used, run.weights_used, atol=1e-12)
+    np.testing.assert_array_equal(again.chosen, run.chosen)
+    np.testing.assert_array_equal(again.solved, run.solved)
+    assert run.solved.sum() >= 20  # 40 frames, the first T without a prediction
+
+
 def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path, capsys):
     out = tmp_path / "results"
     sim = tmp_path / "sim.toml"

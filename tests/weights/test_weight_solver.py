@@ -30,35 +30,41 @@ def _cosine(a, b):
 
 def test_the_solution_recovers_the_weights_that_chose_the_predicted_candidates():
     frames = _frames()
-    sol = WeightSolver(WeightConfig()).solve(frames)
+    sol = WeightSolver(WeightConfig(max_iterations=200)).solve(frames)
     w = np.array(sol.weights)
-    assert sol.ok and sol.loss_m < 0.2 * sol.start_loss_m  # measured: 1.897 m → 0.097 m
-    assert sum(sol.weights) == pytest.approx(1.0) and sol.scale > 10.0  # w/Σw reported, Σw the sharpness
-    assert np.argmax(w) == 1 and _cosine(w, W_TRUE) >= 0.99  # measured 0.997
-    # the candidate the learned weights select is the predicted one in most frames (measured 8 of 10)
-    assert sum(np.argmin(f.costs @ w) == np.argmin(f.costs @ W_TRUE) for f in frames) >= 7
+    assert sol.ok and sol.loss_m < 0.5 * sol.start_loss_m
+    assert sum(sol.weights) == pytest.approx(1.0) and sol.scale == 100.0  # ŵ reported, β the sharpness
+    assert np.argmax(w) == 1 and _cosine(w, W_TRUE) >= 0.98  # measured 0.993 at β = 100
+    # the candidate the learned weights select is the predicted one in most frames (measured 7 of 10)
+    assert sum(np.argmin(f.costs @ w) == np.argmin(f.costs @ W_TRUE) for f in frames) >= 6
     assert all(0.0 <= x for x in sol.weights) and sol.candidates == 4000 and sol.frames == 10
+
+
+def test_a_sharper_softmax_recovers_the_direction_better():
+    # the temperature is fixed, not solved for (weight_config.py): measured cosine 0.80 at β = 20, 0.99 at 100
+    cos = [_cosine(WeightSolver(WeightConfig(inverse_temperature=b, max_iterations=200)).solve(_frames()).weights,
+                   W_TRUE) for b in (20.0, 100.0)]
+    assert cos[0] < cos[1] and cos[1] >= 0.98
 
 
 def test_a_solve_starts_from_the_last_solution():
     solver = WeightSolver(WeightConfig())
     first = solver.solve(_frames())
-    again = solver.solve(_frames())  # the same window: already at its minimum, nothing to do
-    assert again.start_loss_m == pytest.approx(first.loss_m) and again.iterations <= 1
-    np.testing.assert_allclose(solver.current.sum(), first.scale)
+    np.testing.assert_allclose(solver.current, first.weights)  # the next start: where this one ended
+    again = solver.solve(_frames())  # the same window again: it goes on from there, never back
+    assert again.start_loss_m == pytest.approx(first.loss_m) and again.loss_m <= first.loss_m
 
 
-def test_a_solve_without_preference_is_refused_and_the_last_weights_kept():
+def test_a_non_finite_solve_is_refused_and_the_last_weights_kept():
     solver = WeightSolver(WeightConfig())
     good = solver.solve(_frames())
-    # The cheapest candidate is always the farther one: P(cheap) = 1/(1 + e^{−Σw}) ≥ 1/2 for every w ≥ 0,
-    # so L = 2 P + 1 (1 − P) is least at w = 0 — every candidate equally likely, no preference: refused.
-    costs = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 1.0, 1.0, 1.0]])
-    bad = [WeightFrame.build(10_000_000_000 + i, costs, [2.0, 1.0]) for i in range(3)]
+    # costs of 1e308 are finite, but β · ŵ · J overflows to inf for every candidate: softmax(−inf, −inf) is NaN
+    huge = np.full((2, 4), 1e308)
+    bad = [WeightFrame.build(10_000_000_000 + i, huge, [2.0, 1.0]) for i in range(3)]
     sol = solver.solve(bad)
-    assert not sol.ok and "no preference left" in sol.reason and solver.failures == 1
+    assert not sol.ok and "non-finite" in sol.reason and solver.failures == 1
     assert sol.weights == good.weights  # the planner keeps the last good weights
-    np.testing.assert_allclose(solver.current.sum(), good.scale)  # and the next solve starts from them
+    np.testing.assert_allclose(solver.current, good.weights)  # and the next solve starts from them
 
 
 def test_the_learner_windows_the_last_n_frames_and_rejects_old_ones():

@@ -81,3 +81,20 @@ def ego_from_info(info: dict) -> tuple[EgoState, SensorMount]:
     return (EgoState(np.array(e["position_m"]), e["roll_rad"], e["pitch_rad"], e["yaw_rad"],
                      np.array(e["velocity_xy_mps"])),
             SensorMount(np.array(m["translation_m"]), np.array(m["rotation"])))
+
+
+def paired_map_records(grids: dict, infos: dict, required: tuple[str, ...], error: type[Exception], file) -> list:
+    """(info, layers, grid) of every recorded map stack in log-time order: each /perception/maps Grid with the
+    /perception/map_info logged at the same time (the two are written together) and its fields as arrays.
+    ``error`` (naming ``file`` and the channel) where a Grid has no info record or lacks a ``required`` field."""
+    out = []
+    for log_time in sorted(grids):
+        info = infos.get(log_time)
+        if info is None:
+            raise error(f"{file}: channel {MAP_INFO}: no record for the Grid logged at {log_time} ns")
+        layers = fm.grid_layers(grids[log_time])
+        absent = [c for c in required if c not in layers]
+        if absent:
+            raise error(f"{file}: channel {MAPS}: the Grid has no field {', '.join(absent)}")
+        out.append((info, layers, grids[log_time]))
+    return out

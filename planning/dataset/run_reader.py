@@ -18,10 +18,9 @@ from pathlib import Path
 import numpy as np
 from foxglove_schemas_protobuf.Grid_pb2 import Grid
 
-from perception.map_channels import MAP_INFO, MAPS
+from perception.map_channels import MAP_INFO, MAPS, paired_map_records
 from planning.dataset.errors import DatasetError
 from vehicle.logging.log_scan import scan_log
-from vehicle.recording.foxglove_messages import grid_layers
 
 ESTIMATOR = "/estimator/state"
 REQUIRED_CHANNELS = (MAPS, MAP_INFO, ESTIMATOR)
@@ -77,17 +76,10 @@ def read_run(files) -> RunRecording:
         if missing:
             raise DatasetError(f"{path}: no channel {', '.join(missing)} (a dataset needs {', '.join(REQUIRED_CHANNELS)})")
     stamps, frames, poses = [], [], []
-    for log_time in sorted(grids):
-        info = infos.get(log_time)
-        if info is None:
-            raise DatasetError(f"{files[0]}: channel {MAP_INFO}: no record for the Grid logged at {log_time} ns")
-        layers = grid_layers(grids[log_time])
-        absent = [c for c in MAP_CHANNELS if c not in layers]
-        if absent:
-            raise DatasetError(f"{files[0]}: channel {MAPS}: the Grid has no field {', '.join(absent)}")
+    for info, layers, grid in paired_map_records(grids, infos, MAP_CHANNELS, DatasetError, files[0]):
         if cell is None:
-            cell = float(grids[log_time].cell_size.x)
-            p, e = grids[log_time].pose.position, info["ego"]
+            cell = float(grid.cell_size.x)
+            p, e = grid.pose.position, info["ego"]
             dx, dy = p.x - e["position_m"][0], p.y - e["position_m"][1]
             c, s = math.cos(e["yaw_rad"]), math.sin(e["yaw_rad"])
             origin = (c * dx + s * dy, -s * dx + c * dy)  # the world-frame corner seen from the ego

@@ -14,11 +14,10 @@ import numpy as np
 from foxglove_schemas_protobuf.Grid_pb2 import Grid
 
 from perception.grid_geometry import GridGeometry
-from perception.map_channels import CONFIG_METADATA, MAP_INFO, MAPS, ego_from_info
+from perception.map_channels import CONFIG_METADATA, MAP_INFO, MAPS, ego_from_info, paired_map_records
 from perception.map_config import MapConfig
 from perception.ego_state import EgoState
 from vehicle.logging.log_scan import scan_log
-from vehicle.recording.foxglove_messages import grid_layers
 
 from vehicle.recording.route_channel import MAP_CONFIG, ROUTE
 LAYERS = ("elevation_m", "roughness_m2", "potential", "momentum")
@@ -99,14 +98,7 @@ def read_recorded_run(files) -> RecordedRun:
     config = config or MapConfig()
     geometry = GridGeometry.from_config(config.grid)
     stacks = []
-    for log_time in sorted(grids):
-        info = infos.get(log_time)
-        if info is None:
-            raise ReplayError(f"{files[0]}: channel {MAP_INFO}: no record for the Grid logged at {log_time} ns")
-        layers = grid_layers(grids[log_time])
-        missing = [c for c in LAYERS if c not in layers]
-        if missing:
-            raise ReplayError(f"{files[0]}: channel {MAPS}: the Grid has no field {', '.join(missing)}")
+    for info, layers, _ in paired_map_records(grids, infos, LAYERS, ReplayError, files[0]):
         if layers["elevation_m"].shape != geometry.shape:
             raise ReplayError(f"{files[0]}: channel {MAPS}: grids of {layers['elevation_m'].shape} cells, the run's "
                               f"map configuration gives {geometry.shape}")

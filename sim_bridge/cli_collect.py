@@ -114,6 +114,9 @@ def run(args: argparse.Namespace) -> int:
                       f"decisions, {'at the goal' if entry['finished'] else 'NOT at the goal'}", flush=True)
     bar.close()
     runs.sort(key=lambda e: e["run"])
-    (args.out / "collection.json").write_text(json.dumps({"runs": runs, "seconds": recorded_s}, indent=1))
+    command = " ".join(["offroad collect --scenarios", *args.scenarios, f"--minutes {args.minutes:g}", f"--seed {args.seed}"]
+                       + ([f"--config {args.config}"] if args.config else []) + ([f"--human {args.human}"] if args.human else []))
+    (args.out / "collection.json").write_text(json.dumps({"runs": runs, "seconds": recorded_s, "command": command},
+                                                         indent=1))
     print(f"offroad collect: {len(runs)} runs, {recorded_s / 60:.1f} min in {args.out}")
     return 0

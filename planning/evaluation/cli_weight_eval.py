@@ -42,7 +42,10 @@ def add_weight_parsers(sub) -> None:
                                                     "the onboard one); the cached replays are reused")
         e.add_argument("--no-figures", action="store_true")
         e.add_argument("--no-progress", action="store_true")
+        e.add_argument("--cache", type=Path, help="where the replays are kept (default OUT/replays)")
         if name == "all":
+            e.add_argument("--results", type=Path, help="the results page (default OUT/RESULTS.md; the repository's "
+                                                        "is docs/RESULTS.md with --out docs/results)")
             e.add_argument("--prediction", type=Path,
                            help="an `offroad eval prediction --out` directory whose table goes into RESULTS.md")
             _timing_arguments(e, "timing-")
@@ -71,7 +74,7 @@ def run_weight_command(args: argparse.Namespace) -> int:
     if args.max_frames is not None and args.max_frames < 1:
         raise ValueError(f"--max-frames must be ≥ 1, got {args.max_frames}")
     args.out.mkdir(parents=True, exist_ok=True)
-    runs = replayed_runs(args.logs, args.out, model=args.model, max_frames=args.max_frames,
+    runs = replayed_runs(args.logs, args.cache or args.out / "replays", model=args.model, max_frames=args.max_frames,
                          progress=not args.no_progress)
     if not runs:
         raise ValueError(f"{args.logs}: the collection holds no run")
@@ -104,7 +107,9 @@ def run_weight_command(args: argparse.Namespace) -> int:
     if cmd == "all":
         from planning.evaluation.results_page import results_page
 
-        (args.out / "RESULTS.md").write_text(results_page(parts, verdicts, runs, args))
+        page = args.results or args.out / "RESULTS.md"
+        page.parent.mkdir(parents=True, exist_ok=True)
+        page.write_text(results_page(parts, verdicts, runs, args, page))
     for md in parts.values():
         print(md + "\n")
     for v in verdicts:

@@ -113,15 +113,15 @@ def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | 
         cat(lambda f: f.distances_m if f.distances_m is not None else np.full(len(f.costs), np.nan)))
 
 
-def replayed_runs(collection: Path, out: Path, model=None, max_frames: int | None = None,
+def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | None = None,
                   progress: bool = True) -> list[ReplayedRun]:
-    """Every run of ``collection`` replayed (or loaded from OUT/replays/ where already done)."""
+    """Every run of ``collection`` replayed (or loaded from ``cache`` where already done)."""
     from tqdm import tqdm
 
     from planning.clusters import BehaviourClusters, ClusterConfig
     from planning.primitives.library import PrimitiveLibrary, default_library_path
 
-    cache = Path(out) / "replays"
+    cache = Path(cache)
     cache.mkdir(parents=True, exist_ok=True)
     library, clusters, done = None, None, []
     for run in tqdm(collection_runs(collection), disable=not progress, desc="replay runs", unit="run"):

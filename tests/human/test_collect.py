@@ -14,6 +14,7 @@ def test_collect_records_a_manned_run_with_maps_and_ground_truth(manned_collecti
     # one run is enough for 6 s: base on 200 m is 160 m of route, ~45 s
     assert len(manifest["runs"]) == 1 and manifest["runs"][0]["finished"] and manifest["seconds"] >= 6.0
     run = manifest["runs"][0]
+    assert manifest["command"].startswith("offroad collect --scenarios base --minutes 0.1 --seed 0 --config ")
     assert (run["terrain_seed"], run["human_seed"]) == (0, 0)  # --seed 0, the first run
     assert abs(run["decisions"] - run["seconds"] / 0.5) <= 2  # a decision every 0.5 s
     topics, states = {}, set()

@@ -20,9 +20,8 @@ import numpy as np
 from scipy.optimize import minimize
 
 from planning.weights import WeightConfig, WeightFrame, WeightSolver
-from planning.weights.mixture_loss import mixture_loss
 from planning.weights.weight_frame import PackedFrames
-from planning.weights.weight_solver import _blas
+from planning.weights.weight_solver import _blas, _direction_loss
 
 
 def synthetic_frames(n: int, m: int, seed: int = 0) -> list[WeightFrame]:
@@ -37,11 +36,13 @@ def synthetic_frames(n: int, m: int, seed: int = 0) -> list[WeightFrame]:
 
 
 def finite_difference_solve(frames, start, config: WeightConfig) -> float:
+    """The same L-BFGS-B over the direction (weight_solver.py), its gradient by finite differences."""
     packed = PackedFrames.of(frames)
+    beta = config.inverse_temperature
     t0 = time.perf_counter()
     with _blas().limit(limits=1, user_api="blas"):
-        minimize(lambda w: mixture_loss(w, packed)[0], start, method="L-BFGS-B", bounds=[(0.0, config.max_weight)] * 4,
-                 options={"maxiter": config.max_iterations, "gtol": config.gradient_tolerance})
+        minimize(lambda v: _direction_loss(v, packed, beta)[0], start / start.max(), method="L-BFGS-B",
+                 bounds=[(0.0, 1.0)] * 4, options={"maxiter": config.max_iterations, "gtol": config.gradient_tolerance})
     return (time.perf_counter() - t0) * 1e3
 
 

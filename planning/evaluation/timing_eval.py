@@ -53,6 +53,9 @@ def run_timing(scenario: str, seconds: float, sim_config_path: Path | None, out:
     from vehicle.config.load import load_config
 
     config = load_config(sim_config_path, SimConfig) if sim_config_path else SimConfig()
+    import tempfile
+
     s = load_scenario(scenario, config.terrain, config.seed, None, None, None, None)
-    summary = run_demo(s, config, out / "timing_logs", max_s=seconds, progress=False, weight_mode="adaptive")
+    with tempfile.TemporaryDirectory(prefix="offroad-timing-") as logs:  # the run's logs are not results
+        summary = run_demo(s, config, logs, max_s=seconds, progress=False, weight_mode="adaptive")
     return summary.stage_ms

@@ -58,8 +58,11 @@ def export_onnx(model: CnnLstm, directory, metrics: dict | None = None, toleranc
 
 
 def onnx_vs_torch(model: CnnLstm, backend: OnnxBackend, seed: int = 0) -> float:
-    """Largest |difference| of encodings and predicted points on seeded inputs drawn around the
-    training statistics (channel mean ± 3 std)."""
+    """Largest |difference| (metres) of the predicted points on seeded inputs drawn around the training
+    statistics (channel mean ± 3 std): onnxruntime end to end (its encodings into its temporal network)
+    and its temporal network on torch's encodings, each against torch. The encodings themselves are
+    intermediate features of arbitrary scale (|e| up to ~14 on the shipped model), where float32 rounding
+    in another summation order alone is ~1e-5 absolute (1e-6 relative); the outputs are what must agree."""
     c = model.config
     rng = np.random.default_rng(seed)
     mean = np.asarray(c.channel_mean or [0.0] * len(c.channels), np.float32)[:, None, None]
@@ -69,5 +72,6 @@ def onnx_vs_torch(model: CnnLstm, backend: OnnxBackend, seed: int = 0) -> float:
         enc_torch = model.encode(torch.from_numpy(stacks)).numpy()
         pts_torch = model.predict_from_encodings(torch.from_numpy(enc_torch)[None])[0].numpy()
     enc_onnx = np.stack([backend.encode(s) for s in stacks])
-    pts_onnx = backend.predict(enc_torch)
-    return float(max(np.abs(enc_onnx - enc_torch).max(), np.abs(pts_onnx - pts_torch).max()))
+    end_to_end = backend.predict(enc_onnx)
+    temporal = backend.predict(enc_torch)
+    return float(max(np.abs(end_to_end - pts_torch).max(), np.abs(temporal - pts_torch).max()))

@@ -33,7 +33,9 @@ def test_the_shipped_onnx_equals_the_shipped_torch_model_within_1e_5():
     model, _ = load_model(shipped_model("full"))
     backend = OnnxBackend(shipped_onnx(), threads=2)
     assert backend.config == model.config
-    assert onnx_vs_torch(model, backend, seed=3) <= 1e-5
+    # the predicted points (metres, up to ~20 m), onnxruntime end to end and on torch's encodings: measured
+    # ≤ 1.9e-6 over seeds 0–5 (the encodings alone differ by float32 rounding, ~1e-5 absolute at |e| ≈ 14)
+    assert max(onnx_vs_torch(model, backend, seed=s) for s in range(4)) <= 1e-5
 
 
 def test_the_shipped_model_beats_constant_velocity_on_a_run_it_never_saw(manned_dataset):

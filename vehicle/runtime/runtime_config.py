@@ -69,7 +69,7 @@ class PlannerConfig(StrictModel):
                             "learned from it (eq. 21, own thread) and used by the primitive planner; fixed: "
                             "`weights` always; auto: adaptive where the planner gets maps ([lidar] source), fixed "
                             "otherwise (adaptive without maps is refused at start). Default fixed until the adaptive "
-                            "planner drives every scenario to its goal (issue #7: on `cross` it stalled at 28 m)")
+                            "planner drives every scenario to its goal (issue #7: on `long_curve` it missed the goal at 33° of roll)")
     model: Path | None = Field(
         None, description="the CNN-LSTM: a model .pt (torch) or an exported ONNX directory (onnxruntime); "
                           "default: the shipped model's ONNX export")

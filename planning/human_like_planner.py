@@ -42,6 +42,7 @@ class HumanLikePlanner:
         self.frames_made = 0
         self.frames_refused = 0  # a plan without two candidates to weigh (ValueError of the frame)
         self.last_frame_error = ""
+        self.last_frame = None  # the WeightFrame this step made (None: no prediction, or refused)
         self._stack_ns: int | None = None
         self._logged_solves = 0
 
@@ -63,6 +64,7 @@ class HumanLikePlanner:
         plan = self.planner.plan(inputs, now_ns, stack=stack)
         self.plan_ms.append((time.perf_counter() - t0) * 1e3)
         p = self.prediction
+        self.last_frame = None
         if plan is not None and p is not None and now_ns - p.stamp_ns <= self.max_prediction_age_ns:
             try:
                 c = self.learner.config
@@ -72,6 +74,7 @@ class HumanLikePlanner:
                 self.last_frame_error = str(exc)
             else:
                 self.frames_made += 1
+                self.last_frame = frame
                 self.learner.submit(frame, now_ns)
         self._log_solution(now_ns)
         return plan

@@ -56,12 +56,12 @@ class LockstepHil:
                 self.vehicle_bus.send(msg)
         frames = drain(self.controller_bus)
         if not self.controller_frozen:
-            plans = getattr(self.controller.planner, "plans", 0) + getattr(self.controller.planner, "failures", 0)
+            slot = self.controller.planner
+            attempts = slot.plans + slot.failures
             t0 = time.perf_counter()
             out = self.controller.step(frames, now)
             ms = (time.perf_counter() - t0) * 1e3
-            planned = getattr(self.controller.planner, "plans", 0) + getattr(self.controller.planner, "failures", 0)
-            (self.planning_cycle_ms if planned != plans else self.control_cycle_ms).append(ms)
+            (self.planning_cycle_ms if slot.plans + slot.failures != attempts else self.control_cycle_ms).append(ms)
             for msg in out:
                 if self.transmitter.send(msg) and self.keep_sent:
                     self.sent_by_controller.append(msg)

@@ -50,6 +50,10 @@ class OnnxBackend:
         options = ort.SessionOptions()
         options.intra_op_num_threads = threads
         options.inter_op_num_threads = 1
+        # No spin-wait after a run: onnxruntime's pool otherwise spins for work on every thread after each
+        # inference — measured on this 2-core machine, one encoder tick every 20 ms: 22.5 ms of CPU per tick
+        # spinning vs 1.4 ms without (latency 0.99 → 1.32 ms p50), CPU the 100 Hz control loop needs.
+        options.add_session_config_entry("session.intra_op.allow_spinning", "0")
         try:
             self._encoder = ort.InferenceSession(str(directory / ENCODER_FILE), options,
                                                  providers=["CPUExecutionProvider"])

@@ -25,6 +25,24 @@ class StreamingPredictor:
     def from_onnx(cls, directory, threads: int = 2) -> "StreamingPredictor":
         return cls(OnnxBackend(directory, threads))
 
+    @classmethod
+    def from_path(cls, path=None, threads: int = 2) -> "StreamingPredictor":
+        """The predictor of a model file (.pt: torch) or an exported directory (onnxruntime); None: the
+        shipped ONNX export. A model that is not a CNN-LSTM on the maps (the history-only baseline)
+        raises ValueError naming the file."""
+        from pathlib import Path
+
+        from planning.prediction.model_file import load_model
+        from planning.prediction.shipped import shipped_onnx
+
+        path = Path(path) if path is not None else shipped_onnx()
+        if path.is_dir():
+            return cls.from_onnx(path, threads)
+        model = load_model(path)[0]
+        if not isinstance(model, CnnLstm):
+            raise ValueError(f"{path}: a {model.kind} model; the planner needs a CNN-LSTM on the maps")
+        return cls(model, threads)
+
     def reset(self) -> None:
         """Forget the cached stacks (after a gap in the maps: the next T ticks fill it again)."""
         self._cache.clear()

@@ -90,15 +90,12 @@ def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, lear
 
 def _adaptive(inner, model, learner_config):
     from planning.human_like_planner import HumanLikePlanner
-    from planning.prediction.model_file import load_model
-    from planning.prediction.shipped import shipped_onnx
     from planning.prediction.streaming_predictor import StreamingPredictor
     from planning.weights.weight_config import WeightConfig
     from planning.weights.weight_learner import WeightLearner
 
-    path = model if model is not None else shipped_onnx()
-    predictor = StreamingPredictor.from_onnx(path) if path.is_dir() else StreamingPredictor(load_model(path)[0])
-    return HumanLikePlanner(inner, predictor, WeightLearner(learner_config or WeightConfig(), threaded=False))
+    return HumanLikePlanner(inner, StreamingPredictor.from_path(model),
+                            WeightLearner(learner_config or WeightConfig(), threaded=False))
 
 
 def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:
@@ -111,16 +108,10 @@ def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:
     rows = np.flatnonzero(np.isfinite(rec.total))
     chosen = int(np.flatnonzero(rows == rec.chosen)[0])
     distances, solution = None, None
-    if planner is not inner and planner.prediction is not None:
-        from planning.weights.plan_frames import plan_frame
-
-        c = planner.learner.config
-        try:
-            distances = plan_frame(rec, planner.prediction, "selectable", c.alignment).distances_m
-        except ValueError:
-            distances = None
-        if distances is not None and len(distances) != len(rows):
-            distances = None  # a candidate with a non-finite distance was dropped: not row-aligned
+    if planner is not inner:
+        frame = planner.last_frame  # the frame the learner got from this plan (its selectable candidates)
+        if frame is not None and frame.dropped == 0 and planner.learner.config.candidate_set == "selectable":
+            distances = frame.distances_m  # row-aligned with ``costs``: no candidate was dropped
         solution = planner.learner.last()
     costs = rec.costs[rows]
     offsets = rec.total[rows] - costs @ np.asarray(weights)

@@ -38,5 +38,4 @@ def plan_frame(record, prediction: PredictedTrajectory, candidate_set: str = "se
     s_pred, path = prediction.path_from(record.stamp_ns, record.start_pose)
     s_cand = np.cumsum(np.hypot(*np.moveaxis(np.diff(xy, axis=1), 2, 0)), axis=1)  # (m, H)
     at = np.stack([np.interp(s_cand, s_pred, path[:, 0]), np.interp(s_cand, s_pred, path[:, 1])], axis=2)
-    d = np.sqrt(np.sum((xy[:, 1:] - at) ** 2, axis=2)).mean(axis=1)
-    return WeightFrame.build(record.stamp_ns, record.costs[rows], d)
+    return WeightFrame.build(record.stamp_ns, record.costs[rows], trajectory_distances(xy[:, 1:], at))

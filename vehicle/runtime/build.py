@@ -69,25 +69,18 @@ def human_like_planner(config: RuntimeConfig, inner, log=None, threaded: bool | 
     ``threaded``: the learner on its own thread (None: ``[planner.learner] threaded``); lockstep runs pass
     False, so a run replays the same weights."""
     from planning.human_like_planner import HumanLikePlanner
-    from planning.prediction.cnn_lstm import CnnLstm
-    from planning.prediction.model_file import load_model
-    from planning.prediction.shipped import shipped_onnx
     from planning.prediction.streaming_predictor import StreamingPredictor
     from planning.weights.weight_learner import WeightLearner
 
     p = config.planner
-    path = p.model if p.model is not None else shipped_onnx()
-    if path.is_dir():
-        predictor = StreamingPredictor.from_onnx(path)
-    else:
-        model = load_model(path)[0]
-        if not isinstance(model, CnnLstm):
-            raise ValueError(f"[planner] model {path}: a {model.kind} model; the planner needs a CNN-LSTM on the maps")
-        predictor = StreamingPredictor(model)
+    try:
+        predictor = StreamingPredictor.from_path(p.model)
+    except ValueError as exc:
+        raise ValueError(f"[planner] model {exc}") from exc
     grid = GridGeometry.from_config(config.maps.grid)
     if tuple(predictor.config.map_shape) != tuple(grid.shape):
-        raise ValueError(f"[planner] model {path}: made for maps of {tuple(predictor.config.map_shape)} cells, "
-                         f"[maps] gives {tuple(grid.shape)}")
+        raise ValueError(f"[planner] model {p.model or 'shipped'}: made for maps of {tuple(predictor.config.map_shape)} "
+                         f"cells, [maps] gives {tuple(grid.shape)}")
     return HumanLikePlanner(inner, predictor, WeightLearner(p.learner, threaded=threaded), log=log)
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from functools import cached_property
 
 from cantools.database.can import Message, Signal
 
@@ -56,7 +57,7 @@ class MessageSpec:
     message: Message
     payload: tuple[SignalSpec, ...]
 
-    @property
+    @cached_property
     def payload_names(self) -> frozenset[str]:
         return frozenset(s.name for s in self.payload)
 

@@ -9,6 +9,7 @@ EKF update is the Joseph form, which keeps P symmetric positive semi-definite un
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -94,8 +95,12 @@ class GatedEkf:
         x0, p0 = self._ekf.x.copy(), self._ekf.P.copy()
         self._ekf.update(z, HJacobian=lambda _s: h, Hx=lambda _s: hx, R=r, residual=residual)
         p = self._ekf.P
-        if not (np.all(np.isfinite(self._ekf.x)) and np.all(np.isfinite(p)) and np.all(np.diag(p) > 0.0)):
+        # One sum per array: a NaN or ±inf anywhere makes it non-finite (an overflow to inf counts too,
+        # which a usable state never reaches); ~10 µs cheaper per update than element-wise isfinite.
+        if not (math.isfinite(float(self._ekf.x.sum())) and math.isfinite(float(p.sum()))
+                and float(p.diagonal().min()) > 0.0):
             self._ekf.x, self._ekf.P = x0, p0
             return False, nis
-        self._ekf.P = 0.5 * (p + p.T)
+        p += p.T
+        p *= 0.5
         return True, nis

@@ -29,6 +29,11 @@ def stamp_problem(stamp_ns) -> str | None:
 
 
 def _vector3(value, name: str, limit: float) -> tuple[np.ndarray | None, str | None]:
+    if type(value) is np.ndarray and value.shape == (3,) and value.dtype == np.float64:
+        a, b, c = value.tolist()  # the decoder's own arrays: three floats, checked without numpy reductions
+        if math.isfinite(a) and math.isfinite(b) and math.isfinite(c) \
+                and abs(a) <= limit and abs(b) <= limit and abs(c) <= limit:
+            return value, None
     try:
         v = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError):

@@ -96,6 +96,6 @@ def run(args: argparse.Namespace) -> int:
         return _prediction(args)
     from planning.evaluation.cli_weight_eval import WEIGHT_COMMANDS, run_weight_command
 
-    if args.eval_command in WEIGHT_COMMANDS or args.eval_command == "timing":
+    if args.eval_command in WEIGHT_COMMANDS or args.eval_command in ("timing", "closedloop"):
         return run_weight_command(args)
     raise ValueError(f"unknown eval subcommand {args.eval_command!r}")

@@ -29,6 +29,9 @@ TIMING_HELP = "per-stage latency (maps, network, weights, planner, control, perc
 
 
 def add_weight_parsers(sub) -> None:
+    from planning.evaluation.cli_closed_loop import add_closed_loop_arguments, add_closed_loop_parser
+
+    add_closed_loop_parser(sub)
     t = sub.add_parser("timing", help=TIMING_HELP, description=TIMING_HELP)
     t.add_argument("--out", type=Path, required=True, help="directory for timing.csv / .md and the run's logs")
     _timing_arguments(t)
@@ -49,6 +52,7 @@ def add_weight_parsers(sub) -> None:
             e.add_argument("--prediction", type=Path,
                            help="an `offroad eval prediction --out` directory whose table goes into RESULTS.md")
             _timing_arguments(e, "timing-")
+            add_closed_loop_arguments(e, "closedloop-")
 
 
 def run_timing_command(args: argparse.Namespace) -> int:
@@ -70,6 +74,10 @@ def run_weight_command(args: argparse.Namespace) -> int:
 
     if args.eval_command == "timing":
         return run_timing_command(args)
+    if args.eval_command == "closedloop":
+        from planning.evaluation.cli_closed_loop import run_closed_loop_command
+
+        return run_closed_loop_command(args)
 
     if args.max_frames is not None and args.max_frames < 1:
         raise ValueError(f"--max-frames must be ≥ 1, got {args.max_frames}")
@@ -101,6 +109,11 @@ def run_weight_command(args: argparse.Namespace) -> int:
 
         stages = run_timing(args.timing_scenario, args.timing_seconds, args.sim_config, args.out)
         parts["timing"], v = timing_report(stages, args.out, args.timing_scenario, args.timing_seconds)
+        verdicts += v
+    if cmd == "all" and args.closedloop_seconds > 0:
+        from planning.evaluation.cli_closed_loop import closed_loop_part
+
+        parts["closedloop"], v = closed_loop_part(args, args.out, "closedloop-")
         verdicts += v
     for name, md in parts.items():
         (args.out / f"{name}.md").write_text(md + "\n")

@@ -15,6 +15,7 @@ def results_page(parts: dict[str, str], verdicts: list[str], runs, args, page: P
                  + (f" --max-frames {args.max_frames}" if args.max_frames else "")
                  + (f" --timing-seconds {args.timing_seconds:g}" if getattr(args, "timing_seconds", 60) != 60 else "")
                  + (f" --sim-config {args.sim_config}" if getattr(args, "sim_config", None) else "")
+                 + _closed_loop_options(args)
                  + (f" --results {args.results}" if getattr(args, "results", None) else "")
                  + (f" --prediction {args.prediction}" if getattr(args, "prediction", None) else ""))
     lines = ["# Results — the paper's experiments, measured", "",
@@ -28,8 +29,9 @@ def results_page(parts: dict[str, str], verdicts: list[str], runs, args, page: P
               "recovery": "## Weight recovery (beyond the paper: the human's hidden weights)",
               "selection": "## Selection statistics (paper §5.3.4)",
               "candidates": "## Candidate costs (paper's candidate-cost tables)",
-              "timing": "## Timing (paper §5: network 108 ms, weights 37 ms, planning 24 ms)"}
-    figures = {"weights": ["weights.png"], "selection": sorted(p.name for p in Path(args.out).glob("selection_*.png"))}
+              "timing": "## Timing (paper §5: network 108 ms, weights 37 ms, planning 24 ms)",
+              "closedloop": "## Closed loop (beyond the paper: adaptive vs fixed weights, driven in the simulator)"}
+    figures = {"weights": ["weights.png"], "closedloop": ["closedloop.png"], "selection": sorted(p.name for p in Path(args.out).glob("selection_*.png"))}
     for name, title in titles.items():
         if name in parts:
             lines += [title, "", parts[name], ""]
@@ -39,3 +41,15 @@ def results_page(parts: dict[str, str], verdicts: list[str], runs, args, page: P
     if verdicts:
         lines += ["## Targets", ""] + [f"- {v}" for v in verdicts] + [""]
     return "\n".join(lines)
+
+
+def _closed_loop_options(args) -> str:
+    if getattr(args, "closedloop_seconds", None) is None:
+        return ""
+    if args.closedloop_seconds <= 0:
+        return " --closedloop-seconds 0"
+    text = "".join(f" --closedloop-{name} {getattr(args, 'closedloop_' + name)}" for name in ("scenarios", "planners")
+                   if getattr(args, "closedloop_" + name) != "all")
+    text += f" --closedloop-seconds {args.closedloop_seconds:g}" if args.closedloop_seconds != 120 else ""
+    text += f" --closedloop-sim-config {args.closedloop_sim_config}" if args.closedloop_sim_config else ""
+    return text + (f" --jobs {args.jobs}" if args.jobs != 1 else "")

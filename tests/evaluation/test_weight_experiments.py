@@ -4,6 +4,7 @@ argmin(J·ŵ + offset) on the frame's candidates), the selection counts with the
 
 from __future__ import annotations
 
+import csv
 from dataclasses import replace
 
 import numpy as np
@@ -89,21 +90,30 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     sim = tmp_path / "sim.toml"
     sim.write_text("[terrain]\nextent_m = 100.0\n[lidar]\nazimuth_steps = 256\n")
     assert main(["eval", "all", "--logs", str(manned_collection), "--out", str(out), "--max-frames", "40",
-                 "--timing-seconds", "4", "--sim-config", str(sim), "--no-progress"]) == 0
+                 "--timing-seconds", "4", "--sim-config", str(sim), "--closedloop-scenarios", "base",
+                 "--closedloop-planners", "adaptive,fixed:rough", "--closedloop-seconds", "5",
+                 "--closedloop-sim-config", str(sim), "--jobs", "2", "--no-progress"]) == 0
     for name in ("weights.csv", "recovery.csv", "selection.csv", "candidates_base.csv", "RESULTS.md", "weights.png",
-                 "selection_base.png", "timing.csv"):
+                 "selection_base.png", "timing.csv", "closedloop.csv", "closedloop.md", "closedloop.png"):
         assert (out / name).exists(), name
+    closed = list(csv.reader((out / "closedloop.csv").read_text().splitlines()[1:]))
+    # two drives of base, 5 s each: too short for the ~60 m route, so neither reaches the goal
+    assert [(r[0], r[1], r[2]) for r in closed] == [("base", "adaptive", "False"), ("base", "fixed:rough", "False")]
+    assert all(float(r[12]) == pytest.approx(5.0, abs=0.011) for r in closed)  # simulated s: 500 cycles of 10 ms
     timing = {r.split(",")[0]: r.split(",") for r in (out / "timing.csv").read_text().splitlines()[1:]}
     # 4 s of control at 100 Hz: 400 cycles, 40 of them planning; the network ticks once per map stack
     assert int(timing["control cycle (no plan)"][1]) + int(timing["planning cycle (maps → command)"][1]) == 400
     assert int(timing["planning cycle (maps → command)"][1]) == 40 and int(timing["network"][1]) >= 30
     text = (out / "RESULTS.md").read_text()
     assert "## Selection statistics (paper §5.3.4)" in text and "![weights.png](weights.png)" in text
+    assert "## Closed loop (beyond the paper" in text and "![closedloop.png](closedloop.png)" in text
+    assert "--closedloop-scenarios base --closedloop-planners adaptive,fixed:rough --closedloop-seconds 5" in text
     rows = {r.split(",")[0]: r for r in (out / "selection.csv").read_text().splitlines()[1:]}
     frames = int(rows["base"].split(",")[2])
     assert 0 < frames < 40  # after the predictor's T stacks and the first solve
     printed = capsys.readouterr().out
     assert "selection base: optimal + joint optimal" in printed
+    assert "closed loop base: adaptive did NOT reach the goal (0 of 1 fixed rows did)" in printed
     # the replays are cached: a second command reuses them
     cached = sorted(p.name for p in (out / "replays").glob("*.npz"))
     assert cached and all(name.endswith("_first40.npz") for name in cached)

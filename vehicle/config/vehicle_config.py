@@ -16,6 +16,8 @@ ABSOLUTE_MAX_SPEED_MPS = 12.0
 ABSOLUTE_MAX_ACCEL_MPS2 = 4.0
 ABSOLUTE_MAX_JERK_MPS3 = 20.0
 ABSOLUTE_MAX_TRACK_SPEED_DIFFERENCE_MPS = 8.0
+ABSOLUTE_MAX_ROLL_DEG = 35.0  # a tracked vehicle's static tip-over starts beyond ~40°; the guard must act before
+ABSOLUTE_MAX_PITCH_DEG = 40.0
 
 
 class VehicleGeometry(StrictModel):
@@ -50,6 +52,12 @@ class VehicleLimits(StrictModel):
         4.0, gt=0.0, le=ABSOLUTE_MAX_TRACK_SPEED_DIFFERENCE_MPS,
         description="|v_right − v_left| cap: 4 m/s over a 2 m gauge is a 2 rad/s turn",
     )
+    max_roll_deg: float = Field(
+        25.0, gt=0.0, le=ABSOLUTE_MAX_ROLL_DEG,
+        description="the INS roll beyond which the gate stops (SOFT_STOP) and refuses to engage: the planner's "
+                    "roll limit reads the map, this one the vehicle")
+    max_pitch_deg: float = Field(30.0, gt=0.0, le=ABSOLUTE_MAX_PITCH_DEG,
+                                 description="the INS pitch beyond which the gate stops and refuses to engage")
 
 
 class VehicleConfig(StrictModel):

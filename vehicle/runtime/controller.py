@@ -109,7 +109,8 @@ class Controller:
             drive_mode=report.drive_mode if report.drive_mode is not None else 0, inputs_valid=inputs_valid,
             estimator_healthy=bool(est.healthy), estimator_degraded=bool(est.degraded), plan_fresh=plan_fresh,
             estop_active=report.estop_active, bus_alive=bus_alive or self.last_valid_rx_ns is None,
-            engage_request=engage, requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps),
+            engage_request=engage, requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
+            roll_rad=report.roll_rad, pitch_rad=report.pitch_rad),
             now_ns)
         self.gate_output = out
         if out.state != GateState.ENGAGED:  # resume from what the gate actually sends

@@ -20,7 +20,9 @@ Transitions, evaluated in this order each cycle:
    the edge is refused with an ``engage_refused`` event naming every reason. The edge memory starts
    as "pressed", so a request already held at start-up is no edge.
 4. ENGAGED -> SOFT_STOP on a stale plan, invalid inputs, an unhealthy or degraded estimator, leaving
-   UNMANNED, or a non-finite request.
+   UNMANNED, a non-finite request, or the INS roll / pitch beyond ``max_roll_deg`` / ``max_pitch_deg``
+   (or not known) — a tip-over guard on what the vehicle measures, behind the planner's roll limit on
+   what the map shows (on long_curve the map-based limit alone let the vehicle reach 33° of roll).
 5. SOFT_STOP -> DISENGAGED when both tracks are at zero. A soft stop is never cancelled: after any stop
    only a new rising edge in DISENGAGED engages again (no automatic re-engage).
 
@@ -67,6 +69,10 @@ def _finite(value: object) -> float | None:
     return number if math.isfinite(number) else None
 
 
+def _degrees(angle_rad: float | None) -> str:
+    return "unknown" if angle_rad is None else f"{math.degrees(angle_rad):.1f}°"
+
+
 class SafetyGate:
     """Counters: ``non_finite_requests``, ``limited_requests``, ``refused_engages`` and the limiter's
     ``jerk_yields`` / the ramp's ``errors`` (via ``stop_ramp_errors``)."""
@@ -78,6 +84,8 @@ class SafetyGate:
             raise ValueError(f"cycle_s must be a number in (0, 0.1] s, got {cycle_s!r}")
         self.limits = limits
         self.cycle_s = float(cycle_s)
+        self._max_roll_rad = math.radians(limits.max_roll_deg)
+        self._max_pitch_rad = math.radians(limits.max_pitch_deg)
         self.state = GateState.DISENGAGED
         self._limiter = SetpointLimiter(limits, self.cycle_s)
         self._ramp = StopRamp(limits, self.cycle_s)
@@ -131,6 +139,11 @@ class SafetyGate:
             stop_reasons.append("plan stale")
         if mode is not None and mode != DriveMode.UNMANNED:
             stop_reasons.append(f"drive mode {mode.name}")
+        roll, pitch = _finite(inputs.roll_rad), _finite(inputs.pitch_rad)
+        if roll is None or pitch is None or abs(roll) > self._max_roll_rad or abs(pitch) > self._max_pitch_rad:
+            faults |= GateFault.ATTITUDE_LIMIT
+            stop_reasons.append(f"attitude roll {_degrees(roll)}, pitch {_degrees(pitch)} beyond the limits "
+                                f"({self.limits.max_roll_deg:g}°, {self.limits.max_pitch_deg:g}°)")
 
         left, right = _finite(inputs.requested_left_mps), _finite(inputs.requested_right_mps)
         if left is None or right is None:

@@ -26,6 +26,7 @@ class GateFault(IntFlag):
     REQUEST_NON_FINITE = 1 << 8  # a requested setpoint was NaN / inf / not a number
     REQUEST_LIMITED = 1 << 9  # a requested setpoint was changed by a cap (speed, difference, accel, jerk)
     STOP_RAMP_ERROR = 1 << 10  # ruckig failed in the soft-stop ramp; linear fallback used
+    ATTITUDE_LIMIT = 1 << 11  # the INS roll or pitch beyond the limits, or not known
 
 
 @dataclass(frozen=True)
@@ -49,6 +50,8 @@ class GateInputs:
     engage_request: bool
     requested_left_mps: float
     requested_right_mps: float
+    roll_rad: float | None = 0.0  # the INS attitude (ATTITUDE feedback); None or non-finite: not known,
+    pitch_rad: float | None = 0.0  # which counts as beyond the limits
 
 
 @dataclass(frozen=True)

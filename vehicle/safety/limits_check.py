@@ -14,6 +14,8 @@ import math
 from vehicle.config.vehicle_config import (
     ABSOLUTE_MAX_ACCEL_MPS2,
     ABSOLUTE_MAX_JERK_MPS3,
+    ABSOLUTE_MAX_PITCH_DEG,
+    ABSOLUTE_MAX_ROLL_DEG,
     ABSOLUTE_MAX_SPEED_MPS,
     ABSOLUTE_MAX_TRACK_SPEED_DIFFERENCE_MPS,
     VehicleLimits,
@@ -38,6 +40,8 @@ def check_limits(limits: VehicleLimits) -> None:
         "max_accel_mps2": ABSOLUTE_MAX_ACCEL_MPS2,
         "max_jerk_mps3": ABSOLUTE_MAX_JERK_MPS3,
         "max_track_speed_difference_mps": ABSOLUTE_MAX_TRACK_SPEED_DIFFERENCE_MPS,
+        "max_roll_deg": ABSOLUTE_MAX_ROLL_DEG,
+        "max_pitch_deg": ABSOLUTE_MAX_PITCH_DEG,
     }
     for name, cap in caps.items():
         value = getattr(limits, name, None)

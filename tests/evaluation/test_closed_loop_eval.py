@@ -1,0 +1,54 @@
+"""`offroad eval closedloop`: the rank of the adaptive drive on each scenario's key metric, the report,
+and what is refused before anything drives (the drives themselves run in `eval all`'s end-to-end test)."""
+
+from __future__ import annotations
+
+import pytest
+
+from planning.evaluation.closed_loop_eval import adaptive_rank, all_planners, closed_loop_report, run_closed_loop
+from sim_bridge.sim_config import SimConfig
+
+
+def _row(scenario, planner, goal, deviation=1.0, accel=1.0):
+    return {"scenario": scenario, "planner": planner, "goal_reached": goal, "time_to_goal_s": 30.0 if goal else None,
+            "distance_m": 60.0, "mean_deviation_m": deviation, "rms_vertical_accel_mps2": accel, "max_roll_deg": 5.0,
+            "max_pitch_deg": 3.0, "safety_stops": 0, "engaged_fraction": 0.95, "learned_weights": None,
+            "simulated_s": 30.0 if goal else 90.0, "wall_s": 40.0}
+
+
+def test_adaptive_rank_counts_the_drives_that_reached_the_goal_with_a_better_key_metric():
+    rows = [_row("base", "adaptive", True, deviation=0.5), _row("base", "fixed:base", True, deviation=0.4),
+            _row("base", "fixed:ramp", True, deviation=0.9), _row("base", "fixed:rough", False, deviation=0.1),
+            _row("ramp", "adaptive", True, accel=2.0), _row("ramp", "fixed:ramp", True, accel=2.5),
+            _row("cross", "adaptive", False), _row("cross", "fixed:cross", True)]
+    # base: key metric deviation; of the three that reached the goal only fixed:base (0.4 < 0.5) is better —
+    # fixed:rough's 0.1 m does not count, it missed the goal → rank 2 of 3
+    assert adaptive_rank(rows, "base") == (2, 3, "mean_deviation_m")
+    assert adaptive_rank(rows, "ramp") == (1, 2, "rms_vertical_accel_mps2")  # 2.0 < 2.5 m/s²
+    assert adaptive_rank(rows, "cross") == (None, 1, "rms_vertical_accel_mps2")
+
+
+def test_report_writes_a_table_per_scenario_and_a_verdict_each(tmp_path):
+    rows = [_row("base", "adaptive", True, deviation=0.5), _row("base", "fixed:base", True, deviation=0.4),
+            _row("cross", "adaptive", False), _row("cross", "fixed:cross", True)]
+    md, verdicts = closed_loop_report(rows, tmp_path, figures=True)
+    assert verdicts == ["closed loop base: adaptive reached the goal, mean_deviation_m rank 2 of 2 planners that did",
+                        "closed loop cross: adaptive did NOT reach the goal (1 of 1 fixed rows did)"]
+    assert "**base** (key metric: mean_deviation_m)" in md and "**cross**" in md
+    assert len((tmp_path / "closedloop.csv").read_text().splitlines()) == 1 + 4
+    assert (tmp_path / "closedloop.png").stat().st_size > 10_000
+
+
+def test_every_planner_is_adaptive_and_the_six_paper_rows():
+    assert all_planners() == ["adaptive", "fixed:base", "fixed:ramp", "fixed:cross", "fixed:long_curve",
+                              "fixed:undulate", "fixed:rough"]
+
+
+@pytest.mark.parametrize("scenarios, planners, jobs, message", [
+    (["moon"], ["adaptive"], 1, "unknown scenario"),
+    (["base"], ["fixed:moon"], 1, "planner 'fixed:moon'"),
+    (["base"], ["adaptive"], 0, "--jobs must be >= 1"),
+])
+def test_bad_requests_are_refused_before_driving(scenarios, planners, jobs, message):
+    with pytest.raises(ValueError, match=message):
+        run_closed_loop(scenarios, planners, SimConfig(), 10.0, jobs)

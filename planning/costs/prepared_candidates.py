@@ -10,7 +10,8 @@ change. Everything of eqs. 9–14 that reads geometry alone is therefore compute
 - J_s entirely (eq. 14 reads κ and Δs only);
 - the N_p + 1 equidistant points of eq. 12 (equidistant.py), which the route is queried at;
 - each candidate's length (the planner's progress filter reads it);
-- the sampling points under the left and right tracks every 0.5 s, for the cross slope (the roll).
+- the sampling points under the left track, the centre and the right track every 0.5 s, for the cross
+  slope (the roll).
 
 A planning step then samples two layers and queries the route: `evaluate_prepared` in cost_matrix.py.
 A candidate with a non-finite value is kept as a row (so rows keep their indices) computed on zeros and
@@ -54,8 +55,8 @@ class PreparedCandidates:
     smoothness_raw: np.ndarray  # (m,) J_s in 1/m
     equidistant_xy_theta: tuple[np.ndarray, np.ndarray, np.ndarray]  # each (m, N_p + 1)
     length_m: np.ndarray  # (m,) arc length of each candidate
-    side_samplers: tuple[BilinearSampler, BilinearSampler]  # left / right track at every SIDE_STEP-th point
-    track_gauge_m: float  # distance between those two
+    side_samplers: tuple[BilinearSampler, BilinearSampler, BilinearSampler]  # left track / centre / right track
+    track_gauge_m: float  # distance between the two tracks (every SIDE_STEP-th point)
 
     def __len__(self) -> int:
         return len(self.rows)
@@ -81,7 +82,8 @@ class PreparedCandidates:
         xs, ys, ts = x[:, ::SIDE_STEP], y[:, ::SIDE_STEP], theta[:, ::SIDE_STEP]
         half = 0.5 * track_gauge_m
         nx, ny = -np.sin(ts) * half, np.cos(ts) * half  # left normal × half the gauge
-        sides = (BilinearSampler(geometry, xs + nx, ys + ny), BilinearSampler(geometry, xs - nx, ys - ny))
+        sides = (BilinearSampler(geometry, xs + nx, ys + ny), BilinearSampler(geometry, xs, ys),
+                 BilinearSampler(geometry, xs - nx, ys - ny))
         return cls(geometry, n_p, coordinates, np.arange(len(valid)), valid, BilinearSampler(geometry, x, y),
                    chord_lengths(x, y), smoothness_cost(kappa, x, y, steps),
                    equidistant_points(x, y, theta, n_p, steps), steps.sum(axis=1), sides, float(track_gauge_m))
@@ -103,11 +105,16 @@ class PreparedCandidates:
         return sum(a.nbytes for a in arrays) + sum(s.nbytes for s in (self.sampler, *self.side_samplers))
 
     def max_cross_slope(self, elevation_m: np.ndarray) -> np.ndarray:
-        """(m,) the largest |M_h(left track) − M_h(right track)| / gauge along each candidate: the tangent of
-        the roll it would drive at (every SIDE_STEP-th point). J_h (eq. 9) differentiates along the path
-        only, so a path along a side slope costs nothing there — this is what keeps it off embankments."""
-        left, right = (side.sample(elevation_m) for side in self.side_samplers)
-        return np.abs(left - right).max(axis=1) / self.track_gauge_m
+        """(m,) the tangent of the largest roll along each candidate (every SIDE_STEP-th point): the steeper
+        of the two half-gauge slopes |M_h(left track) − M_h(centre)| and |M_h(centre) − M_h(right track)|
+        over gauge / 2. J_h (eq. 9) differentiates along the path only, so a path along a side slope costs
+        nothing there — this is what keeps it off embankments. Half gauges, not the whole: with one track
+        on an embankment's crest and the other down its flank the vehicle tips about the crest, at the
+        flank's slope, while the two tracks' heights differ by less (long_curve: the track-to-track slope
+        read 12–14° where the INS measured 20–25° of roll)."""
+        left, centre, right = (side.sample(elevation_m) for side in self.side_samplers)
+        steeper = np.maximum(np.abs(left - centre), np.abs(centre - right))
+        return steeper.max(axis=1) / (0.5 * self.track_gauge_m)
 
     def at_point(self, field: str, point: int) -> np.ndarray:
         """One field (``x_m`` … ``curvature_per_m``) of every candidate at one point index, (m,)."""

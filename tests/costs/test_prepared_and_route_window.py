@@ -5,7 +5,7 @@ import pytest
 
 from perception.cloud_transform import route_to_map
 from perception.ego_state import EgoState
-from planning.costs import CostConfig, CostInputError, NormalisationConfig, evaluate_costs
+from planning.costs import CostConfig, CostInputError, CostLayers, NormalisationConfig, evaluate_costs
 from planning.costs.prepared_candidates import PreparedCandidates
 from planning.costs.route_lookup import RouteLookup
 from planning.costs.route_window import RouteWindowLookup
@@ -94,3 +94,13 @@ def test_cross_slope_under_the_tracks_is_the_planes_slope_for_any_gauge():
         assert pc.take([0]).max_cross_slope(layers.elevation_m)[0] == pytest.approx(0.3, rel=1e-9)
     with pytest.raises(CostInputError, match="track_gauge_m"):
         PreparedCandidates.build(straight(0.0), G, RAW, track_gauge_m=0.0)
+
+
+def test_cross_slope_on_an_embankment_crest_is_the_flanks_slope():
+    # Flat for y ≥ 0.25 m, falling 0.5 m per metre below (a crest along x). A candidate along y = 0.25 with a
+    # 2 m gauge: left track (y = 1.25) and centre at 0, right track (y = −0.75) at −0.5. The tracks differ by
+    # 0.5 over 2 m (0.25, 14°), but the vehicle tips about the crest at the flank's slope: 0.5 / 1 m = 0.5 (26.6°).
+    x, y = G.centres_xy
+    layers = CostLayers(G, 0.5 * np.minimum(y - 0.25, 0.0), np.zeros(G.shape))
+    pc = PreparedCandidates.build(straight(0.0, start=(0.0, 0.25)), G, RAW, track_gauge_m=2.0)
+    assert pc.max_cross_slope(layers.elevation_m)[0] == pytest.approx(0.5, rel=1e-9)

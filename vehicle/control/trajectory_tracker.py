@@ -20,6 +20,7 @@ outputs.
 from __future__ import annotations
 
 import math
+from bisect import bisect_right
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,29 +80,47 @@ def wrap_angle(a: float) -> float:
     return a - 2.0 * math.pi * math.ceil((a - math.pi) / (2.0 * math.pi))
 
 
-def sample(trajectory: TimedTrajectory, t_s: float, unwrapped_yaw: np.ndarray | None = None) -> Reference:
-    """Linear interpolation at ``t_s`` (relative to the stamp, within ``[t_s[0], t_s[-1]]``); the yaw
-    rate is the slope of the unwrapped yaw on the segment holding ``t_s``. Needs a valid trajectory."""
-    t = trajectory.t_s
-    yaw = np.unwrap(trajectory.yaw_rad) if unwrapped_yaw is None else unwrapped_yaw
-    k = int(np.clip(np.searchsorted(t, t_s, side="right") - 1, 0, len(t) - 2))
-    w = (t_s - t[k]) / (t[k + 1] - t[k])
-    lerp = lambda a: float(a[k] + w * (a[k + 1] - a[k]))  # noqa: E731
-    return Reference(lerp(trajectory.x_m), lerp(trajectory.y_m), lerp(yaw), lerp(trajectory.speed_mps),
-                     float((yaw[k + 1] - yaw[k]) / (t[k + 1] - t[k])))
+class PlanGeometry:
+    """What the tracker reads of one plan every cycle, prepared once per plan (a plan is tracked for ~10
+    cycles): the samples as Python lists for the interpolation, the unwrapped yaw, and the polyline's
+    segments for the nearest-point search. Needs a valid trajectory (``TimedTrajectory.problem`` None)."""
+
+    def __init__(self, trajectory: TimedTrajectory):
+        yaw = np.unwrap(trajectory.yaw_rad)
+        self.t = trajectory.t_s.tolist()
+        self.x, self.y, self.yaw = trajectory.x_m.tolist(), trajectory.y_m.tolist(), yaw.tolist()
+        self.speed = trajectory.speed_mps.tolist()
+        px, py = trajectory.x_m, trajectory.y_m
+        self._x0, self._y0 = px[:-1], py[:-1]
+        self._sx, self._sy = np.diff(px), np.diff(py)
+        length2 = self._sx * self._sx + self._sy * self._sy
+        # 1 / |segment|² where the segment has a length; 0 for a standing segment (its start is the point)
+        self._inv_length2 = np.divide(1.0, length2, out=np.zeros_like(length2), where=length2 > 0.0)
+        self._t = trajectory.t_s
+
+    def sample(self, t_s: float) -> Reference:
+        """Linear interpolation at ``t_s`` (relative to the stamp, within ``[t_s[0], t_s[-1]]``); the yaw
+        rate is the slope of the unwrapped yaw on the segment holding ``t_s``."""
+        t = self.t
+        k = min(max(bisect_right(t, t_s) - 1, 0), len(t) - 2)
+        dt = t[k + 1] - t[k]
+        w = (t_s - t[k]) / dt
+        x, y, yaw, v = self.x, self.y, self.yaw, self.speed
+        return Reference(x[k] + w * (x[k + 1] - x[k]), y[k] + w * (y[k + 1] - y[k]), yaw[k] + w * (yaw[k + 1] - yaw[k]),
+                         v[k] + w * (v[k + 1] - v[k]), (yaw[k + 1] - yaw[k]) / dt)
+
+    def time_of_nearest_point(self, x_m: float, y_m: float) -> float:
+        """Trajectory time (relative to the stamp) of the point nearest to (x, y) on the polyline."""
+        dx, dy = x_m - self._x0, y_m - self._y0
+        u = np.clip((dx * self._sx + dy * self._sy) * self._inv_length2, 0.0, 1.0)
+        ex, ey = u * self._sx - dx, u * self._sy - dy
+        k = int(np.argmin(ex * ex + ey * ey))
+        return float(self._t[k] + u[k] * (self._t[k + 1] - self._t[k]))
 
 
-def time_on_trajectory(trajectory: TimedTrajectory, x_m: float, y_m: float) -> float:
-    """Trajectory time (relative to the stamp) of the point nearest to (x, y) on the polyline."""
-    px, py = trajectory.x_m, trajectory.y_m
-    sx, sy = np.diff(px), np.diff(py)
-    length2 = sx * sx + sy * sy
-    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
-        u = np.where(length2 > 0.0, ((x_m - px[:-1]) * sx + (y_m - py[:-1]) * sy) / length2, 0.0)
-        u = np.clip(u, 0.0, 1.0)
-        d2 = (px[:-1] + u * sx - x_m) ** 2 + (py[:-1] + u * sy - y_m) ** 2
-    k = int(np.argmin(d2))
-    return float(trajectory.t_s[k] + u[k] * (trajectory.t_s[k + 1] - trajectory.t_s[k]))
+def sample(trajectory: TimedTrajectory, t_s: float) -> Reference:
+    """``PlanGeometry(trajectory).sample(t_s)`` (one-off use; the tracker keeps the geometry per plan)."""
+    return PlanGeometry(trajectory).sample(t_s)
 
 
 class TrajectoryTracker:
@@ -111,13 +130,13 @@ class TrajectoryTracker:
         self.config = config
         self.track_gauge_m = track_gauge_m
         self.limits = limits
-        # A plan is immutable and is tracked for ~10 cycles: check it and unwrap its yaw once.
-        self._checked: tuple[TimedTrajectory, str | None, np.ndarray | None] | None = None
+        # A plan is immutable and is tracked for ~10 cycles: check it and prepare its geometry once.
+        self._checked: tuple[TimedTrajectory, str | None, PlanGeometry | None] | None = None
 
-    def _check(self, trajectory: TimedTrajectory) -> tuple[str | None, np.ndarray | None]:
+    def _check(self, trajectory: TimedTrajectory) -> tuple[str | None, PlanGeometry | None]:
         if self._checked is None or self._checked[0] is not trajectory:
             problem = trajectory.problem(self.limits)
-            self._checked = (trajectory, problem, np.unwrap(trajectory.yaw_rad) if problem is None else None)
+            self._checked = (trajectory, problem, PlanGeometry(trajectory) if problem is None else None)
         return self._checked[1], self._checked[2]
 
     def _refuse(self, reason: str) -> TrackerOutput:
@@ -137,7 +156,7 @@ class TrajectoryTracker:
         if not all(math.isfinite(p) for p in (x, y, yaw, speed)):
             return self._refuse(f"pose not finite: x={inputs.x_m!r} y={inputs.y_m!r} yaw={inputs.yaw_rad!r} "
                                 f"speed={inputs.speed_mps!r}")
-        problem, unwrapped_yaw = self._check(trajectory)
+        problem, geometry = self._check(trajectory)
         if problem is not None:
             return self._refuse(f"malformed trajectory: {problem}")
         age_s = (now_ns - trajectory.stamp_ns) / NS_PER_S
@@ -150,7 +169,7 @@ class TrajectoryTracker:
             return self._refuse(f"trajectory starts at t = {trajectory.t_s[0]:.3f} s, now t = {t_s:.3f} s")
         if t_s > trajectory.t_s[-1]:
             return self._refuse(f"trajectory exhausted: ends at t = {trajectory.t_s[-1]:.3f} s, now t = {t_s:.3f} s")
-        ref = sample(trajectory, t_s, unwrapped_yaw)
+        ref = geometry.sample(t_s)
         c, s = math.cos(yaw), math.sin(yaw)
         dx, dy = ref.x_m - x, ref.y_m - y
         e_x, e_y = c * dx + s * dy, -s * dx + c * dy
@@ -164,5 +183,5 @@ class TrajectoryTracker:
         left, right = tracks_from_twist(v, omega, self.track_gauge_m)
         tracks = saturate_tracks(left, right, self.limits.max_track_speed_mps, self.limits.max_track_speed_difference_mps)
         v, omega = twist_from_tracks(tracks.left_mps, tracks.right_mps, self.track_gauge_m)
-        along = time_on_trajectory(trajectory, x, y) - t_s
+        along = geometry.time_of_nearest_point(x, y) - t_s
         return TrackerOutput(v, omega, tracks.left_mps, tracks.right_mps, e_y, e_psi, along, True)

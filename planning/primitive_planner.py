@@ -47,9 +47,11 @@ START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of t
 PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
 CONTINUITY_COST_PER_MPS = 0.5  # normalised cost units (the four J are O(1)) per m/s of speed step at the start
 STANDING_MPS = 0.05  # a candidate ending slower than this ends standing
-STOP_SPEED_MARGIN_MPS = 0.1  # a stopping plan never runs faster than the start speed + this
+STOP_SPEED_MARGIN_MPS = 0.1  # a stopping plan never runs faster than the start speed + this …
+STOP_CREEP_MPS = 1.0  # … or than this + the margin where the start is slower (standing short of the goal)
 GOAL_TOLERANCE_M = 0.5  # finish line overrun allowed; stopping: within this of the closest stop to the goal
 CORRIDOR_SLACK_M = 1.0  # outside the corridor: candidates ending within this of the closest to the route
+GOAL_CORRIDOR_M = 1.0  # the corridor once the goal is within reach: a stop cannot move sideways onto the goal
 CONTINUE_TOLERANCE_MPS = 1.5  # the previous plan is continued while the measured speed is this close …
 STITCH_POSITION_M = 1.0  # … the position this close …
 STITCH_HEADING_RAD = float(np.deg2rad(15.0))  # … and the heading this close
@@ -146,7 +148,9 @@ class PrimitivePlanner:
         # long_curve the plan ran along the road bed's embankment at 33° of roll (measured).
         alive = _prefer(alive, cands.max_cross_slope(elevation) <= self._max_cross_slope)
         goal, finish = self._goal_in(start)
-        if self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(cands.length_m.max()):
+        goal_in_reach = self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(
+            cands.length_m.max())
+        if goal_in_reach:
             # 2. The goal is within reach of the horizon: the plan must not run past it — no point beyond the
             # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
             # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
@@ -161,8 +165,12 @@ class PrimitivePlanner:
             # the way: otherwise the costs (none of which sees speed) picked stops that first sped up and
             # then braked at the library's limit, which the tracker's along-track feedback pushes past what
             # the tracks can do (measured on the 320 m `base`: 3.4 -> 4.1 m/s inside the stop, 2.2 m past the goal).
+            # From a crawl or a standstill short of the goal it may creep up to STOP_CREEP_MPS: without that
+            # a vehicle that stood 2.2 m short of the goal could only choose to stand (measured on `cross`
+            # with adaptive weights: 88 s standing there until the time limit).
             alive = _prefer(alive, cands.at_point("speed_mps", -1) < STANDING_MPS)
-            alive = _prefer(alive, cands.speed_mps.max(axis=1) <= start.speed_mps + STOP_SPEED_MARGIN_MPS)
+            alive = _prefer(alive, cands.speed_mps.max(axis=1)
+                            <= max(start.speed_mps, STOP_CREEP_MPS) + STOP_SPEED_MARGIN_MPS)
             to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
             alive = _prefer(alive, to_goal <= np.min(to_goal[alive], initial=np.inf) + GOAL_TOLERANCE_M)
         else:
@@ -175,7 +183,8 @@ class PrimitivePlanner:
         # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.
         end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
         closest = np.min(end_off[alive], initial=np.inf)
-        alive = _prefer(alive, end_off <= max(self.corridor_m, closest + CORRIDOR_SLACK_M))
+        corridor = min(self.corridor_m, GOAL_CORRIDOR_M) if goal_in_reach else self.corridor_m
+        alive = _prefer(alive, end_off <= max(corridor, closest + CORRIDOR_SLACK_M))
         # The four costs (eqs. 9–14) and f = w·J (eq. 15) of the survivors (of all: cost_every_candidate);
         # a speed step at the start costs CONTINUITY_COST_PER_MPS more: without it a candidate restarting an
         # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never

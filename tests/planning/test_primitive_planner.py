@@ -159,6 +159,33 @@ def test_costing_only_the_filters_survivors_chooses_what_costing_all_would(share
     assert np.isnan(fast.last.costs).any() and np.isfinite(fast.last.costs[fast.last.chosen]).all()
 
 
+def test_standing_short_of_the_goal_it_creeps_on_to_it(shared):
+    # Standing 4 m short of the goal (beyond the demo's 2 m goal radius): the reference stands at the goal,
+    # so the plan must stop — at the goal, creeping there at ≤ STOP_CREEP_MPS + margin = 1.1 m/s, not
+    # standing where it is (which a cap at the start speed + 0.1 m/s left as the only choice).
+    goal = np.array([80.0, 0.0])
+    p = _planner(shared, np.array([[0.0, 0.0], goal]))
+    track = [(x, v) for _, x, _, _, v in _drive(p, 76.0, 0.0, 0.0, 0.0, 150)]
+    assert p.last.mode.startswith("stop")
+    assert max(v for _, v in track) <= 1.1 + 1e-9
+    assert abs(track[-1][0] - goal[0]) < 1.0 and track[-1][1] < 1e-3  # within 1 m of the goal, standing
+
+
+def test_the_corridor_narrows_to_1_m_once_the_goal_is_within_reach(shared):
+    # Smoothness only (w_Γ = 0, as the weight learner can end up), cruising at 2 m/s 2 m beside the route:
+    # far from the goal the smoothest plan (straight on, J_s = 0) ends 2 m off the route, inside the 3 m
+    # corridor; within reach of the goal the end point must lie within 1 m of the route (a stop cannot move
+    # sideways onto the goal: measured on `cross`, a stop 2.1 m beside it, outside the 2 m goal radius).
+    lib, clusters = shared
+    far = PrimitivePlanner(lib, np.array([[0.0, 0.0], [300.0, 0.0]]), weights=(0.0, 0.0, 0.0, 1.0), clusters=clusters)
+    plan = far.plan(PlannerInputs(10.0, 2.0, 0.0, 2.0), 0)
+    assert abs(plan.y_m[-1] - 2.0) < 0.3  # straight on, ~2 m off the route
+    near = PrimitivePlanner(lib, np.array([[0.0, 0.0], [80.0, 0.0]]), weights=(0.0, 0.0, 0.0, 1.0), clusters=clusters)
+    assert abs(near.plan(PlannerInputs(50.0, 2.0, 0.0, 2.0), 0).y_m[-1] - 2.0) < 0.3  # 30 m out: not yet
+    plan = near.plan(PlannerInputs(66.0, 2.0, 0.0, 2.0), 0)  # 14 m before the goal: within the horizon's reach
+    assert abs(plan.y_m[-1]) <= 1.0
+
+
 def test_a_stop_from_cruise_never_speeds_up_on_the_way_to_the_goal(shared):
     # Cruising at 3.4 m/s 60 m before the end of a straight route: from the first stopping plan on, the speed
     # never rises above what it was when the stop began (+ the 0.1 m/s margin) — a stop that sped up first

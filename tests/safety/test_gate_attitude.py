@@ -1,5 +1,5 @@
 """The tip-over guard: the INS roll / pitch beyond the limits (or not known) stops the vehicle and
-refuses an engage (VehicleLimits: 25° roll, 30° pitch by default)."""
+refuses an engage (VehicleLimits: 25° roll, 38° pitch by default)."""
 
 import math
 
@@ -16,8 +16,8 @@ from vehicle.safety.limits_check import GateLimitsError
     (24.9, 0.0, False),   # inside 25°
     (25.1, 0.0, True),
     (-25.1, 0.0, True),   # either side
-    (0.0, 29.9, False),   # inside 30°
-    (0.0, -30.1, True),
+    (0.0, 37.9, False),   # inside 38°
+    (0.0, -38.1, True),
 ])
 def test_engaged_gate_soft_stops_beyond_the_attitude_limits(roll_deg, pitch_deg, stops):
     gate = engaged_gate()
@@ -45,7 +45,7 @@ def test_engage_refused_on_a_side_slope_names_the_angles():
     gate.step(inputs(roll_rad=math.radians(27.0)), 0)
     out = gate.step(inputs(engage_request=True, roll_rad=math.radians(27.0)), 0)
     refused = [d for n, d in out.events if n == "engage_refused"]
-    assert refused == ["attitude roll 27.0°, pitch 0.0° beyond the limits (25°, 30°)"]
+    assert refused == ["attitude roll 27.0°, pitch 0.0° beyond the limits (25°, 38°)"]
 
 
 def test_the_soft_stop_is_not_cancelled_when_the_vehicle_levels_again():

@@ -56,8 +56,11 @@ class VehicleLimits(StrictModel):
         25.0, gt=0.0, le=ABSOLUTE_MAX_ROLL_DEG,
         description="the INS roll beyond which the gate stops (SOFT_STOP) and refuses to engage: the planner's "
                     "roll limit reads the map, this one the vehicle")
-    max_pitch_deg: float = Field(30.0, gt=0.0, le=ABSOLUTE_MAX_PITCH_DEG,
-                                 description="the INS pitch beyond which the gate stops and refuses to engage")
+    max_pitch_deg: float = Field(
+        38.0, gt=0.0, le=ABSOLUTE_MAX_PITCH_DEG,
+        description="the INS pitch beyond which the gate stops and refuses to engage: a long tracked vehicle tips "
+                    "over lengthwise far later than sideways; the simulator's undulate hills reach 35° (set it to "
+                    "the vehicle's rated gradient)")
 
 
 class VehicleConfig(StrictModel):

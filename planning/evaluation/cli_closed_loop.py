@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+DEFAULT_SIM_CONFIG = Path(__file__).parent / "configs" / "closedloop_sim.toml"  # 100 m worlds, 512-step LiDAR
 CLOSED_LOOP_HELP = ("drive every scenario in the simulator with adaptive weights and with each fixed-weight row: "
                     "time to goal, RMS vertical accel, max roll/pitch, mean deviation, safety stops")
 
@@ -18,8 +19,9 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
                    help="comma-separated planners (adaptive, fixed:SCENARIO), or all (default: adaptive and every row)")
     e.add_argument(f"--{prefix}seconds", type=float, default=120.0,
                    help="simulated seconds a drive may take to reach its goal" + (" (0: no closed loop)" if prefix else ""))
-    e.add_argument(f"--{prefix}sim-config", type=Path, help="simulator configuration TOML of the drives (world size, "
-                                                            "LiDAR, seed)")
+    e.add_argument(f"--{prefix}sim-config", type=Path, default=DEFAULT_SIM_CONFIG,
+                   help="simulator configuration TOML of the drives (world size, LiDAR, seed; default "
+                        "planning/evaluation/configs/closedloop_sim.toml: 100 m worlds)")
     e.add_argument(f"--{prefix}logs", type=Path, help="keep every drive's MCAP here (default: not kept)")
     e.add_argument("--jobs", type=int, default=1, help="drives at once, each in its own process")
 
@@ -51,8 +53,7 @@ def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> t
     opt = lambda name: getattr(args, (prefix + name).replace("-", "_"))  # noqa: E731
     scenarios = _choices(opt("scenarios"), list(PAPER_WEIGHTS), prefix + "scenarios")
     planners = _choices(opt("planners"), all_planners(), prefix + "planners")
-    path = opt("sim-config")
-    sim_config = load_config(path, SimConfig) if path else SimConfig()
+    sim_config = load_config(opt("sim-config"), SimConfig)
     rows = run_closed_loop(scenarios, planners, sim_config, opt("seconds"), args.jobs, opt("logs"),
                            progress=not args.no_progress)
     out.mkdir(parents=True, exist_ok=True)

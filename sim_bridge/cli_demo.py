@@ -26,9 +26,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-time", type=float, default=300.0, help="give up after this many simulated seconds")
     p.add_argument("--planner", choices=["primitives", "route"], default="primitives",
                    help="the 10 Hz planner: the primitive planner (paper §4.3, default) or the stand-in route planner")
-    p.add_argument("--weights", choices=["adaptive", "fixed"], default="fixed",
-                   help="adaptive: the weights learned from the CNN-LSTM's prediction (paper §4.2); fixed "
-                        "(default): the configured weights (the paper's base row)")
+    p.add_argument("--weights", choices=["adaptive", "fixed"], default="adaptive",
+                   help="adaptive (default): the weights learned from the CNN-LSTM's prediction (paper §4.2); "
+                        "fixed: the configured weights (the paper's base row)")
     p.add_argument("--no-progress", action="store_true")
 
 

@@ -15,9 +15,9 @@ def _config(**planner) -> RuntimeConfig:
 
 
 def test_adaptive_weights_where_maps_exist_and_refused_without():
-    assert not adaptive_weights(_config(), maps=True)  # the default: fixed
-    assert adaptive_weights(_config(weight_mode="auto"), maps=True)
-    assert not adaptive_weights(_config(weight_mode="auto"), maps=False)  # no maps: nothing to predict from
+    assert adaptive_weights(_config(), maps=True)  # the default, auto: adaptive where there are maps …
+    assert not adaptive_weights(_config(), maps=False)  # … and fixed without: nothing to predict from
+    assert not adaptive_weights(_config(weight_mode="fixed"), maps=True)
     assert not adaptive_weights(_config(weight_mode="adaptive", kind="route"), maps=True)  # the route planner has no weights
     with pytest.raises(ValueError, match=r"weight_mode = 'adaptive' needs the perception maps .*\[lidar\] source"):
         adaptive_weights(_config(weight_mode="adaptive"), maps=False)

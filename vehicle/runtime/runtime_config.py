@@ -65,11 +65,11 @@ class PlannerConfig(StrictModel):
     brake_decel_mps2: float = Field(0.8, gt=0.0, le=4.0)
     threaded: bool = Field(True, description="own thread (onboard); false: inline every 10th cycle (replay)")
     weight_mode: Literal["auto", "adaptive", "fixed"] = Field(
-        "fixed", description="adaptive: the paper's planner — the CNN-LSTM's prediction on the maps, the weights "
-                            "learned from it (eq. 21, own thread) and used by the primitive planner; fixed: "
-                            "`weights` always; auto: adaptive where the planner gets maps ([lidar] source), fixed "
-                            "otherwise (adaptive without maps is refused at start). Default fixed until the adaptive "
-                            "planner drives every scenario to its goal (issue #7: on `long_curve` it missed the goal at 33° of roll)")
+        "auto", description="adaptive: the paper's planner — the CNN-LSTM's prediction on the maps, the weights "
+                           "learned from it (eq. 21, own thread) and used by the primitive planner; fixed: "
+                           "`weights` always; auto (default): adaptive where the planner gets maps ([lidar] source), "
+                           "fixed otherwise (adaptive without maps is refused at start). Auto since the adaptive planner "
+                           "drives every scenario to its goal (`offroad eval closedloop`, docs/RESULTS.md)")
     model: Path | None = Field(
         None, description="the CNN-LSTM: a model .pt (torch) or an exported ONNX directory (onnxruntime); "
                           "default: the shipped model's ONNX export")

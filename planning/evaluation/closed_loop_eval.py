@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import math
 import tempfile
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -96,17 +96,11 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
     rows: list[dict | None] = [None] * len(drives)
     with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1) as pool:
         futures = {pool.submit(drive, d): i for i, d in enumerate(drives)}
-        for f in _as_completed(futures):
+        for f in as_completed(futures):
             rows[futures[f]] = f.result()
             bar.update(1)
     bar.close()
     return rows
-
-
-def _as_completed(futures):
-    from concurrent.futures import as_completed
-
-    return as_completed(futures)
 
 
 def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str]:

@@ -36,8 +36,7 @@ def main() -> None:
         if clusters is None:
             clusters = shared_clusters(demo_config(), scenario.route_xy_m)
         s = run_demo(scenario, cfg, out, max_s=args.max_time, progress=False, clusters=clusters)
-        stops = sum(1 for _, n, d in s.safety_events if n == "transition" and ("SOFT_STOP" in d or "ESTOP" in d))
-        rows.append((name, s, stops))
+        rows.append((name, s, len(s.safety_stops)))
         print(s.line(), flush=True)
     print(f"\nterrain {args.extent:.0f} m, LiDAR 64 × 512, primitive planner, base-scenario weights; logs in {out}")
     print(f"{'scenario':>10s} | {'goal s':>6s} | {'driven m':>8s} | {'mean dev m':>10s} | {'roll°':>5s} | {'pitch°':>6s} | "

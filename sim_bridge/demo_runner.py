@@ -71,16 +71,20 @@ class DemoSummary:
     stage_ms: dict = field(default_factory=dict)  # per-stage times on this machine (ms), for `offroad eval timing`
 
     @property
+    def safety_stops(self) -> list[str]:
+        """The gate's transitions into SOFT_STOP or ESTOP (one per stop: leaving SOFT_STOP is no new stop)."""
+        return [d for _, n, d in self.safety_events if n == "transition" and ("-> SOFT_STOP" in d or "-> ESTOP" in d)]
+
+    @property
     def stopped_by_safety(self) -> bool:
-        return any(("SOFT_STOP" in d or "ESTOP" in d) for _, n, d in self.safety_events if n == "transition")
+        return bool(self.safety_stops)
 
     def line(self) -> str:
         goal = f"goal at {self.goal_reached_s:.1f} s" if self.goal_reached_s is not None else "goal NOT reached"
-        stops = [d for _, n, d in self.safety_events if n == "transition" and ("SOFT_STOP" in d or "ESTOP" in d)]
         return (f"{self.scenario} ({self.planner}): {goal}, {self.distance_m:.0f} m, mean deviation "
                 f"{self.mean_route_deviation_m:.2f} m, max roll {self.max_roll_deg:.1f}°, max pitch "
                 f"{self.max_pitch_deg:.1f}°, RMS vertical accel {self.rms_vertical_accel_mps2:.2f} m/s², "
-                f"{len(stops)} safety stops, {self.rx_rejections} CAN rejections, plan {self.plan_ms_p50:.1f}/"
+                f"{len(self.safety_stops)} safety stops, {self.rx_rejections} CAN rejections, plan {self.plan_ms_p50:.1f}/"
                 f"{self.plan_ms_p99:.1f} ms p50/p99, maps {self.map_ms_p50:.1f} ms "
                 f"({self.simulated_s:.0f} s simulated in {self.wall_s:.0f} s)" + self._weights_text())
 
@@ -99,11 +103,9 @@ def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
     configuration's: the paper's base row)."""
     if planner_name not in ("primitives", "route"):
         raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
-    planner = PlannerConfig(kind=planner_name, weight_mode=weight_mode)
-    if fixed_weights is not None:
-        planner = PlannerConfig(kind=planner_name, weight_mode=weight_mode, weights=tuple(fixed_weights))
+    weights = {} if fixed_weights is None else {"weights": tuple(fixed_weights)}
     return RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True),
-                         planner=planner)
+                         planner=PlannerConfig(kind=planner_name, weight_mode=weight_mode, **weights))
 
 
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,

@@ -7,6 +7,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+DEFAULT_SECONDS = 120.0  # simulated seconds a drive may take (the 100 m worlds' drives take 22–35 s)
 DEFAULT_SIM_CONFIG = Path(__file__).parent / "configs" / "closedloop_sim.toml"  # 100 m worlds, 512-step LiDAR
 CLOSED_LOOP_HELP = ("drive every scenario in the simulator with adaptive weights and with each fixed-weight row: "
                     "time to goal, RMS vertical accel, max roll/pitch, mean deviation, safety stops")
@@ -17,7 +18,7 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
     e.add_argument(f"--{prefix}scenarios", default="all", help="comma-separated scenarios, or all (default)")
     e.add_argument(f"--{prefix}planners", default="all",
                    help="comma-separated planners (adaptive, fixed:SCENARIO), or all (default: adaptive and every row)")
-    e.add_argument(f"--{prefix}seconds", type=float, default=120.0,
+    e.add_argument(f"--{prefix}seconds", type=float, default=DEFAULT_SECONDS,
                    help="simulated seconds a drive may take to reach its goal" + (" (0: no closed loop)" if prefix else ""))
     e.add_argument(f"--{prefix}sim-config", type=Path, default=DEFAULT_SIM_CONFIG,
                    help="simulator configuration TOML of the drives (world size, LiDAR, seed; default "

@@ -33,7 +33,7 @@ def add_weight_parsers(sub) -> None:
 
     add_closed_loop_parser(sub)
     t = sub.add_parser("timing", help=TIMING_HELP, description=TIMING_HELP)
-    t.add_argument("--out", type=Path, required=True, help="directory for timing.csv / .md and the run's logs")
+    t.add_argument("--out", type=Path, required=True, help="directory for timing.csv / .md (the run's logs are not kept)")
     _timing_arguments(t)
     for name, text in WEIGHT_COMMANDS.items():
         e = sub.add_parser(name, help=text, description=text)
@@ -59,7 +59,7 @@ def run_timing_command(args: argparse.Namespace) -> int:
     from planning.evaluation.timing_eval import run_timing, timing_report
 
     args.out.mkdir(parents=True, exist_ok=True)
-    md, verdicts = timing_report(run_timing(args.scenario, args.seconds, args.sim_config, args.out), args.out,
+    md, verdicts = timing_report(run_timing(args.scenario, args.seconds, args.sim_config), args.out,
                                  args.scenario, args.seconds)
     (args.out / "timing.md").write_text(md + "\n")
     print(md)
@@ -107,7 +107,7 @@ def run_weight_command(args: argparse.Namespace) -> int:
     if cmd == "all" and args.timing_seconds > 0:
         from planning.evaluation.timing_eval import run_timing, timing_report
 
-        stages = run_timing(args.timing_scenario, args.timing_seconds, args.sim_config, args.out)
+        stages = run_timing(args.timing_scenario, args.timing_seconds, args.sim_config)
         parts["timing"], v = timing_report(stages, args.out, args.timing_scenario, args.timing_seconds)
         verdicts += v
     if cmd == "all" and args.closedloop_seconds > 0:

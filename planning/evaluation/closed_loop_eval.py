@@ -64,11 +64,10 @@ def drive(d: Drive) -> dict:
     with tempfile.TemporaryDirectory(prefix="offroad-closedloop-") as tmp:
         s = run_demo(scenario, config, d.logs or tmp, max_s=d.max_s, progress=False, prefix=prefix,
                      weight_mode="adaptive" if kind == "adaptive" else "fixed", fixed_weights=weights)
-    stops = [x for _, n, x in s.safety_events if n == "transition" and ("SOFT_STOP" in x or "ESTOP" in x)]
     return {"scenario": d.scenario, "planner": d.planner, "goal_reached": s.goal_reached_s is not None,
             "time_to_goal_s": s.goal_reached_s, "distance_m": s.distance_m,
             "mean_deviation_m": s.mean_route_deviation_m, "rms_vertical_accel_mps2": s.rms_vertical_accel_mps2,
-            "max_roll_deg": s.max_roll_deg, "max_pitch_deg": s.max_pitch_deg, "safety_stops": len(stops),
+            "max_roll_deg": s.max_roll_deg, "max_pitch_deg": s.max_pitch_deg, "safety_stops": len(s.safety_stops),
             "engaged_fraction": s.engaged_fraction,
             "learned_weights": ("(" + ", ".join(f"{w:.2f}" for w in s.learned_weights) + ")")
             if s.learned_weights is not None else None,
@@ -87,7 +86,7 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
     if jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {jobs}")
     if not (math.isfinite(max_s) and max_s > 0):
-        raise ValueError(f"--max-seconds must be a positive number, got {max_s}")
+        raise ValueError(f"--seconds must be a positive number, got {max_s}")
     if logs is not None:
         logs.mkdir(parents=True, exist_ok=True)
     drives = [Drive(s, p, sim_config.model_dump(), max_s, str(logs) if logs is not None else None)

@@ -50,9 +50,9 @@ def _closed_loop_options(args) -> str:
         return " --closedloop-seconds 0"
     text = "".join(f" --closedloop-{name} {getattr(args, 'closedloop_' + name)}" for name in ("scenarios", "planners")
                    if getattr(args, "closedloop_" + name) != "all")
-    text += f" --closedloop-seconds {args.closedloop_seconds:g}" if args.closedloop_seconds != 120 else ""
-    from planning.evaluation.cli_closed_loop import DEFAULT_SIM_CONFIG
+    from planning.evaluation.cli_closed_loop import DEFAULT_SECONDS, DEFAULT_SIM_CONFIG
 
+    text += f" --closedloop-seconds {args.closedloop_seconds:g}" if args.closedloop_seconds != DEFAULT_SECONDS else ""
     text += (f" --closedloop-sim-config {args.closedloop_sim_config}"
              if Path(args.closedloop_sim_config) != DEFAULT_SIM_CONFIG else "")
     return text + (f" --jobs {args.jobs}" if args.jobs != 1 else "")

@@ -7,6 +7,7 @@ LiDAR stack → maps → network → weights → plan → tracking → CAN frame
 
 from __future__ import annotations
 
+import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -46,15 +47,13 @@ def timing_report(stage_ms: dict[str, list[float]], out: Path, scenario: str, se
     return md, verdicts
 
 
-def run_timing(scenario: str, seconds: float, sim_config_path: Path | None, out: Path) -> dict[str, list[float]]:
+def run_timing(scenario: str, seconds: float, sim_config_path: Path | None) -> dict[str, list[float]]:
     from sim_bridge.demo_runner import run_demo
     from sim_bridge.scenario_source import load_scenario
     from sim_bridge.sim_config import SimConfig
     from vehicle.config.load import load_config
 
     config = load_config(sim_config_path, SimConfig) if sim_config_path else SimConfig()
-    import tempfile
-
     s = load_scenario(scenario, config.terrain, config.seed, None, None, None, None)
     with tempfile.TemporaryDirectory(prefix="offroad-timing-") as logs:  # the run's logs are not results
         summary = run_demo(s, config, logs, max_s=seconds, progress=False, weight_mode="adaptive")

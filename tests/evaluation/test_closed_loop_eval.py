@@ -52,3 +52,16 @@ def test_every_planner_is_adaptive_and_the_six_paper_rows():
 def test_bad_requests_are_refused_before_driving(scenarios, planners, jobs, message):
     with pytest.raises(ValueError, match=message):
         run_closed_loop(scenarios, planners, SimConfig(), 10.0, jobs)
+
+
+def test_a_stop_counts_once_not_on_entering_and_on_leaving_soft_stop():
+    from sim_bridge.demo_runner import DemoSummary
+
+    s = DemoSummary("long_curve", "primitives", None, 90.0, 100.0, 70.0, 3.1, 31.9, 2.7, 1.2, safety_events=[
+        (1_000_000_000, "transition", "DISENGAGED -> ENGAGED: engage request"),
+        (30_780_000_000, "transition", "ENGAGED -> SOFT_STOP: attitude roll 25.0°, pitch 1.4° beyond the limits"),
+        (33_410_000_000, "transition", "SOFT_STOP -> DISENGAGED: stopped"),
+        (40_000_000_000, "transition", "DISENGAGED -> ESTOP: e-stop active")])
+    # two stops: into SOFT_STOP, into ESTOP — leaving SOFT_STOP (→ DISENGAGED) is not a third
+    assert len(s.safety_stops) == 2 and s.stopped_by_safety
+    assert "2 safety stops" in s.line()

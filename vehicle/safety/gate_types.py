@@ -50,8 +50,8 @@ class GateInputs:
     engage_request: bool
     requested_left_mps: float
     requested_right_mps: float
-    roll_rad: float | None = 0.0  # the INS attitude (ATTITUDE feedback); None or non-finite: not known,
-    pitch_rad: float | None = 0.0  # which counts as beyond the limits
+    roll_rad: float | None  # the INS attitude (ATTITUDE feedback); None or non-finite: not known,
+    pitch_rad: float | None  # which counts as beyond the limits (no default: a caller cannot forget it)
 
 
 @dataclass(frozen=True)

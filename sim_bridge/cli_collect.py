@@ -116,7 +116,9 @@ def run(args: argparse.Namespace) -> int:
     runs.sort(key=lambda e: e["run"])
     command = " ".join(["offroad collect --scenarios", *args.scenarios, f"--minutes {args.minutes:g}", f"--seed {args.seed}"]
                        + ([f"--config {args.config}"] if args.config else []) + ([f"--human {args.human}"] if args.human else []))
-    (args.out / "collection.json").write_text(json.dumps({"runs": runs, "seconds": recorded_s, "command": command},
-                                                         indent=1))
+    configs = {"sim_config": str(Path(args.config).resolve()) if args.config else None,  # the terrain regenerates
+               "human_config": str(Path(args.human).resolve()) if args.human else None}  # from these (evaluation)
+    (args.out / "collection.json").write_text(json.dumps({"runs": runs, "seconds": recorded_s, "command": command,
+                                                          **configs}, indent=1))
     print(f"offroad collect: {len(runs)} runs, {recorded_s / 60:.1f} min in {args.out}")
     return 0

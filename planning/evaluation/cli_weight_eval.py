@@ -97,7 +97,9 @@ def run_weight_command(args: argparse.Namespace) -> int:
     if cmd in ("weights", "all"):
         parts["weights"] = wr.weights_report(runs, args.out)
     if cmd in ("recovery", "all"):
-        parts["recovery"], v = wr.recovery_report(runs, args.out)
+        from planning.evaluation.human_identifiability import identifiability
+
+        parts["recovery"], v = wr.recovery_report(runs, args.out, identifiability(args.logs))
         verdicts += v
     if cmd in ("selection", "all"):
         parts["selection"], v = wr.selection_report(runs, args.out, figures=not args.no_figures)

@@ -7,10 +7,17 @@ adaptive replays of a MANNED collection (planning/evaluation/replay_cache.py).
   cosine similarity of the mean weights, whether the largest is the same, and the median per-frame
   cosine.
 - ``selection`` (paper §5.3.4): per frame, the scenario's key metric of the candidate the adaptive
-  weights chose against those the fixed rows of the *other* scenarios chose on the same candidates:
-  optimal (strictly best), joint optimal (tied best: the same candidate), non-optimal. Key metric
-  (DESIGN §7): ramp / undulate — height variation (J_h, mean |slope|); rough / cross — roughness (J_r,
-  m²); base / long_curve — mean deviation from the route (metres).
+  weights chose against those the compared fixed rows chose on the same candidates: optimal (strictly
+  best), joint optimal (tied best: the same candidate), non-optimal. Key metric (DESIGN §7): ramp /
+  undulate — height variation (J_h, mean |slope|); rough / cross — roughness (J_r, m²); base /
+  long_curve — mean deviation from the route (metres). The compared rows are the paper's
+  (``PAPER_COMPARED``, the fixed rows of its candidate-cost tables C_1–C_6: base against ramp's row; ramp
+  and cross against base's; long_curve against base's and cross's; undulate and rough against base's and
+  each other's); the same counts against
+  every other scenario's row (the ``*_all`` columns) are stricter than the paper: they include the
+  row of the sibling scenario that weights the key cost even more (rough's w_r 0.797 on cross, whose
+  key metric is roughness; undulate's w_h on ramp), which the human's own weights do not beat either
+  (measured: 50–97 % with the hidden weights themselves).
 - ``candidates``: one frame per scenario (the middle of its predicted frames): the candidates each
   planner chose, their four costs and their totals under every scenario's weights (the paper's
   candidate-cost tables).
@@ -28,6 +35,11 @@ COST_NAMES = ("w_h", "w_r", "w_Γ", "w_s")
 KEY_METRIC = {"ramp": "height", "undulate": "height", "rough": "roughness", "cross": "roughness",
               "base": "deviation", "long_curve": "deviation"}
 TIE_TOLERANCE = 1e-9
+# Paper §5.3: the fixed-weight planners each scenario's candidate-cost table compares (tables C_1–C_6:
+# Straight — Base, Ramp; Ramp — line, ramp; Cross — Base, Cross; Long_curve — Base, Cross, Long_curve;
+# Undulate and Rough — Base, Undulate, Rough), less the scenario's own row (the adaptive planner's role).
+PAPER_COMPARED = {"base": ("ramp",), "ramp": ("base",), "cross": ("base",), "long_curve": ("base", "cross"),
+                  "undulate": ("base", "rough"), "rough": ("base", "undulate")}
 
 
 def _rows(w) -> np.ndarray:
@@ -107,13 +119,18 @@ def recovery(runs) -> list[dict]:
     return out
 
 
-def selection(runs) -> tuple[list[dict], dict[str, dict[str, np.ndarray]]]:
-    """(one row per scenario, per-frame key metrics per scenario and planner for the figure)."""
+def selection(runs, compared: dict[str, tuple[str, ...]] = PAPER_COMPARED
+              ) -> tuple[list[dict], dict[str, dict[str, np.ndarray]]]:
+    """(one row per scenario, per-frame key metrics per scenario and planner for the figure). Counts
+    against ``compared[scenario]``'s rows; the ``*_all`` counts against every other scenario's row."""
     out, series = [], {}
     for scenario in SCENARIOS:
         metric = KEY_METRIC[scenario]
         others = [s for s in SCENARIOS if s != scenario]
-        optimal = joint = non = 0
+        unknown = set(compared[scenario]) - set(others)
+        if unknown:
+            raise ValueError(f"selection of {scenario}: compared rows {sorted(unknown)} are not other scenarios")
+        counts = {"paper": [0, 0, 0], "all": [0, 0, 0]}
         ours_series, theirs_series = [], {s: [] for s in others}
         for r in runs:
             if r.scenario != scenario:
@@ -121,23 +138,30 @@ def selection(runs) -> tuple[list[dict], dict[str, dict[str, np.ndarray]]]:
             for k in _evaluated_frames(r):
                 ours = key_metric(r, k, int(r.chosen[k]), metric)
                 theirs = {s: key_metric(r, k, fixed_choice(r, k, PAPER_WEIGHTS[s]), metric) for s in others}
-                best = min(theirs.values())
-                if ours < best - TIE_TOLERANCE:
-                    optimal += 1
-                elif ours <= best + TIE_TOLERANCE:
-                    joint += 1
-                else:
-                    non += 1
+                for name, rows in (("paper", compared[scenario]), ("all", others)):
+                    counts[name][_grade(ours, min(theirs[s] for s in rows))] += 1
                 ours_series.append(ours)
                 for s in others:
                     theirs_series[s].append(theirs[s])
-        n = optimal + joint + non
-        out.append({"scenario": scenario, "key_metric": metric, "frames": n, "optimal": optimal, "joint_optimal": joint,
-                    "non_optimal": non, "optimal_pct": 100.0 * optimal / n if n else None,
-                    "joint_pct": 100.0 * joint / n if n else None,
-                    "ours_is_optimal_pct": 100.0 * (optimal + joint) / n if n else None})
+        row = {"scenario": scenario, "key_metric": metric, "compared": ", ".join(compared[scenario])}
+        for name, suffix in (("paper", ""), ("all", "_all")):
+            optimal, joint, non = counts[name]
+            n = optimal + joint + non
+            row.update({f"frames{suffix}": n, f"optimal{suffix}": optimal, f"joint_optimal{suffix}": joint,
+                        f"non_optimal{suffix}": non, f"optimal_pct{suffix}": 100.0 * optimal / n if n else None,
+                        f"joint_pct{suffix}": 100.0 * joint / n if n else None,
+                        f"ours_is_optimal_pct{suffix}": 100.0 * (optimal + joint) / n if n else None})
+        del row["frames_all"]  # the same frames
+        out.append(row)
         series[scenario] = {"adaptive": np.array(ours_series), **{f"fixed:{s}": np.array(v) for s, v in theirs_series.items()}}
     return out, series
+
+
+def _grade(ours: float, best_of_theirs: float) -> int:
+    """0 optimal (strictly better than the best compared choice), 1 joint optimal (tied), 2 non-optimal."""
+    if ours < best_of_theirs - TIE_TOLERANCE:
+        return 0
+    return 1 if ours <= best_of_theirs + TIE_TOLERANCE else 2
 
 
 def candidates(runs) -> dict[str, list[dict]]:

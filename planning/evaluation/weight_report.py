@@ -25,10 +25,21 @@ def weights_report(runs, out: Path) -> str:
                 "scenario", "frames", *COST_NAMES, "largest", *[f"paper {n}" for n in COST_NAMES], "paper largest"]))
 
 
-def recovery_report(runs, out: Path) -> tuple[str, list[str]]:
+def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) -> tuple[str, list[str]]:
+    """``revealed``: human_identifiability.identifiability of the same collection — how much of its weights
+    the human's driving reveals at all (the best any learner could recover), beside what ours did."""
     rows = recovery(runs)
+    for r in rows:
+        ml = (revealed or {}).get(r["scenario"], {})
+        if ml.get("decisions"):
+            r.update({"human_decisions": ml["decisions"], "ml_cosine": ml["ml_cosine"],
+                      "ml_argmax_agrees": ml["ml_argmax_agrees"],
+                      **{f"ml_{n}": float(ml["ml_weights"][j]) for j, n in enumerate(COST_NAMES)},
+                      **{f"influence_{n}": float(ml["influence"][j]) for j, n in enumerate(COST_NAMES)},
+                      "influence": ", ".join(f"{x:.2f}" for x in ml["influence"])})
     keys = ["scenario", "frames", "cosine", "median_frame_cosine", "largest_learned", "largest_hidden", "argmax_agrees",
-            *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES]]
+            *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES], "human_decisions",
+            "ml_cosine", "ml_argmax_agrees", *[f"ml_{n}" for n in COST_NAMES], *[f"influence_{n}" for n in COST_NAMES]]
     write_table_csv(rows, keys, out / "recovery.csv")
     verdicts = []
     for r in rows:
@@ -36,11 +47,20 @@ def recovery_report(runs, out: Path) -> tuple[str, list[str]]:
             verdicts.append(f"recovery {r['scenario']}: no frames — NOT measured")
             continue
         ok = r["argmax_agrees"] and r["cosine"] >= COSINE_TARGET
+        reveals = (f"; the human's own choices reveal cosine {r['ml_cosine']:.3f}"
+                   f"{'' if r['ml_argmax_agrees'] else ' and not its largest weight'}" if "ml_cosine" in r else "")
         verdicts.append(f"recovery {r['scenario']}: cosine {r['cosine']:.3f} (target ≥ {COSINE_TARGET}), largest "
-                        f"learned {r['largest_learned']} vs hidden {r['largest_hidden']} — {'met' if ok else 'NOT met'}")
-    md = ("Learned weights against the simulated human's hidden weights over the same frames (beyond the paper):\n\n"
-          + markdown_table(rows, keys[:7], ["scenario", "frames", "cosine (means)", "median cosine per frame",
-                                            "largest learned", "largest hidden", "argmax agrees"]))
+                        f"learned {r['largest_learned']} vs hidden {r['largest_hidden']} — {'met' if ok else 'NOT met'}"
+                        + reveals)
+    md = ("Learned weights against the simulated human's hidden weights over the same frames (beyond the paper), and "
+          "how much of them the human's driving reveals at all: the maximum-likelihood weights of its own logged "
+          "choices, re-made with its own lanes and its own feel of the true terrain (the best any learner could "
+          "recover; planning/evaluation/human_identifiability.py), and each weight's influence on its choices "
+          "(w_j · std J_j / T in nats, for w_h, w_r, w_Γ, w_s; near 0: no driving shows that weight):\n\n"
+          + markdown_table(rows, keys[:7] + ["human_decisions", "ml_cosine", "ml_argmax_agrees", "influence"],
+                           ["scenario", "frames", "cosine (means)", "median cosine per frame", "largest learned",
+                            "largest hidden", "argmax agrees", "human decisions", "human's ML cosine",
+                            "ML argmax agrees", "influence (h, r, Γ, s)"]))
     return md, verdicts
 
 
@@ -48,21 +68,27 @@ def selection_report(runs, out: Path, figures: bool = True) -> tuple[str, list[s
     rows, series = selection(runs)
     for r in rows:
         r["paper_pct"] = PAPER_SELECTION_PCT[r["scenario"]]
-    keys = ["scenario", "key_metric", "frames", "optimal", "joint_optimal", "non_optimal", "optimal_pct", "joint_pct",
-            "ours_is_optimal_pct", "paper_pct"]
+    keys = ["scenario", "key_metric", "compared", "frames", "optimal", "joint_optimal", "non_optimal", "optimal_pct",
+            "joint_pct", "ours_is_optimal_pct", "optimal_all", "joint_optimal_all", "non_optimal_all",
+            "ours_is_optimal_pct_all", "paper_pct"]
     write_table_csv(rows, keys, out / "selection.csv")
     if figures:
         for scenario, s in series.items():
             if len(s["adaptive"]):
                 _selection_figure(scenario, s, rows, out / f"selection_{scenario}.png")
     verdicts = [f"selection {r['scenario']}: optimal + joint optimal "
-                + (f"{r['ours_is_optimal_pct']:.1f} % of {r['frames']} frames (target ≥ {SELECTION_TARGET_PCT} %, paper "
-                   f"{r['paper_pct']:.1f} %) — {'met' if r['ours_is_optimal_pct'] >= SELECTION_TARGET_PCT else 'NOT met'}"
+                + (f"{r['ours_is_optimal_pct']:.1f} % of {r['frames']} frames against {r['compared']} (target ≥ "
+                   f"{SELECTION_TARGET_PCT} %, paper {r['paper_pct']:.1f} %) — "
+                   f"{'met' if r['ours_is_optimal_pct'] >= SELECTION_TARGET_PCT else 'NOT met'}; against every "
+                   f"other row {r['ours_is_optimal_pct_all']:.1f} %"
                    if r["frames"] else "no frames — NOT measured") for r in rows]
-    md = ("Per frame, the scenario's key metric of the adaptive planner's choice against the fixed-weight planners "
-          "of the other five scenarios on the same candidates (paper §5.3.4):\n\n"
-          + markdown_table(rows, keys, ["scenario", "key metric", "frames", "optimal", "joint", "non-optimal",
-                                        "optimal %", "joint %", "ours optimal %", "paper %"], digits=1))
+    md = ("Per frame, the scenario's key metric of the adaptive planner's choice against the choices of the fixed-weight "
+          "planners on the same candidates (paper §5.3.4) — the rows the paper compares in each scenario's "
+          "candidate-cost table ('compared'), and, stricter than the paper, every other scenario's row:\n\n"
+          + markdown_table(rows, keys[:10] + ["ours_is_optimal_pct_all", "paper_pct"],
+                           ["scenario", "key metric", "compared", "frames", "optimal", "joint", "non-optimal",
+                            "optimal %", "joint %", "ours optimal %", "ours optimal %, every other row", "paper %"],
+                           digits=1))
     return md, verdicts
 
 
@@ -109,15 +135,20 @@ def _selection_figure(scenario, s, rows, path: Path) -> None:
 
     row = next(r for r in rows if r["scenario"] == scenario)
     fig, ax = plt.subplots(figsize=(8, 3))
+    compared = {f"fixed:{n}" for n in row["compared"].split(", ")}
     for name, v in s.items():
         if name == "adaptive":
             continue
-        ax.plot(v, lw=0.8, alpha=0.7, label=name)
+        if name in compared:  # the rows the paper compares: solid; the others dotted
+            ax.plot(v, lw=0.9, alpha=0.8, label=name)
+        else:
+            ax.plot(v, lw=0.6, alpha=0.4, ls=":", label=name)
     ax.plot(s["adaptive"], color="red", lw=1.4, label="adaptive (ours)")
     unit = {"height": "mean |slope|", "roughness": "mean roughness (m²)", "deviation": "mean deviation (m)"}
     ax.set_xlabel("frame")
     ax.set_ylabel(unit[row["key_metric"]])
-    ax.set_title(f"{scenario}: ours optimal {row['ours_is_optimal_pct']:.1f} % of {row['frames']} frames", fontsize=9)
+    ax.set_title(f"{scenario}: ours optimal {row['ours_is_optimal_pct']:.1f} % of {row['frames']} frames against "
+                 f"{row['compared']} ({row['ours_is_optimal_pct_all']:.1f} % against every other row)", fontsize=9)
     ax.legend(fontsize=6, ncol=3)
     fig.tight_layout()
     fig.savefig(path, dpi=110)

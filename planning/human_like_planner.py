@@ -33,6 +33,9 @@ class HumanLikePlanner:
     def __init__(self, planner, predictor, learner: WeightLearner, log=None, max_stack_gap_s: float = 0.25,
                  max_prediction_age_s: float = 0.5):
         self.planner, self.predictor, self.learner, self.log = planner, predictor, learner, log
+        c = learner.config
+        if hasattr(planner, "learner_sample"):  # the primitive planner: the drivable candidates the frame weighs
+            planner.learner_sample = c.drivable_sample if c.candidate_set == "drivable" else 0
         self.channels = list(predictor.config.channels)
         self.max_stack_gap_ns = int(max_stack_gap_s * 1e9)
         self.max_prediction_age_ns = int(max_prediction_age_s * 1e9)

@@ -74,6 +74,8 @@ class PlanRecord:
     start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world x, y, yaw of the candidates' start
     stamp_ns: int = 0  # the plan's time: every candidate's t = 0
     dt_s: float = 0.1  # the candidates' point spacing in time
+    drivable: np.ndarray | None = None  # (m,) bool: drivable from the start state (start speed, roll limit); the
+    # selectable ones are among them, and the weight learner may weigh the costed rest (learner_sample)
 
 
 class PrimitivePlanner:
@@ -116,6 +118,9 @@ class PrimitivePlanner:
         # min–max normalisation spans the candidates of a call: then the survivors' costs depend on the rest
         self.cost_every_candidate = cost_every_candidate or cost_config.normalisation.mode == "minmax"
         self.stitch = stitch
+        # drivable candidates beyond the selectable ones whose costs are computed too, for the weight
+        # learner's frame (WeightConfig.candidate_set 'drivable'; set by the HumanLikePlanner); never chosen
+        self.learner_sample = 0
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
         self._last_curvature = np.zeros(0)
@@ -147,6 +152,7 @@ class PrimitivePlanner:
         # under the two tracks). Beyond the paper: J_h only sees the slope along the path, and on
         # long_curve the plan ran along the road bed's embankment at 33° of roll (measured).
         alive = _prefer(alive, cands.max_cross_slope(elevation) <= self._max_cross_slope)
+        drivable = alive.copy()
         goal, finish = self._goal_in(start)
         goal_in_reach = self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(
             cands.length_m.max())
@@ -189,7 +195,8 @@ class PrimitivePlanner:
         # a speed step at the start costs CONTINUITY_COST_PER_MPS more: without it a candidate restarting an
         # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never
         # gets going (measured).
-        costed = np.arange(len(cands)) if self.cost_every_candidate else np.flatnonzero(alive)
+        costed = np.arange(len(cands)) if self.cost_every_candidate else np.union1d(
+            np.flatnonzero(alive), spread_sample(np.flatnonzero(drivable & ~alive), self.learner_sample))
         try:
             report = evaluate_costs(cands.take(costed), layers, route, self.cost_config)
         except CostInputError:
@@ -204,7 +211,7 @@ class PrimitivePlanner:
             return None
         mode = ("stop" if stopping else "primitives") + ("" if start.stitched else ", from the measured state")
         self.last = PlanRecord(len(f), k, costs, f, mode, bin_, ref_distance, len(costed), cands,
-                               (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt)
+                               (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt, drivable)
         c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
         xm, ym, theta, speed, curvature = cands.row(k)  # from the start point (t = 0) on
         x = start.x_m + c * xm - s * ym
@@ -283,6 +290,15 @@ class StartState:
     speed_mps: float
     curvature_per_m: float
     stitched: bool  # True: the previous plan's state now; False: the measured state
+
+
+def spread_sample(rows: np.ndarray, n: int) -> np.ndarray:
+    """Up to ``n`` of ``rows``, evenly spread over them (the first and the last included; all if fewer)."""
+    if len(rows) <= n:
+        return rows
+    if n <= 0:
+        return rows[:0]
+    return rows[np.unique(np.linspace(0, len(rows) - 1, n).round().astype(int))]
 
 
 def _prefer(alive: np.ndarray, keep: np.ndarray) -> np.ndarray:

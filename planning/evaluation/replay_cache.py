@@ -19,6 +19,7 @@ import numpy as np
 
 from planning.replay.recorded_run import read_recorded_run
 from planning.replay.replay_runner import replay
+from planning.weights.weight_config import WeightConfig
 from vehicle.logging.log_scan import scan_log
 
 HUMAN_TOPIC = "/ground_truth/human"
@@ -42,20 +43,33 @@ class ReplayedRun:
     offsets: np.ndarray  # (Σ,)
     route_offset_m: np.ndarray  # (Σ,)
     distances_m: np.ndarray  # (Σ,) NaN where the frame had no prediction
+    learner_counts: np.ndarray  # (F,) candidates of the weight frame each plan gave the learner (0: none)
+    learner_costs: np.ndarray  # (Σ', 4) their normalised J (WeightConfig.candidate_set: a superset of the above)
+    learner_distances_m: np.ndarray  # (Σ',) their d(Γ_k, Γ̃_pre)
+    learner_set: str = "selectable"  # the candidate set they were made with: "selectable", or "drivable:N"
 
     def frame(self, k: int) -> slice:
         start = int(self.counts[:k].sum())
         return slice(start, start + int(self.counts[k]))
 
+    def learner_frame(self, k: int) -> slice:
+        start = int(self.learner_counts[:k].sum())
+        return slice(start, start + int(self.learner_counts[k]))
+
     def save(self, path: Path) -> None:
         np.savez_compressed(path, **{k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)},
-                            meta=json.dumps({"name": self.name, "scenario": self.scenario}))
+                            meta=json.dumps({"name": self.name, "scenario": self.scenario, "learner_set": self.learner_set}))
 
     @classmethod
     def load(cls, path: Path) -> "ReplayedRun":
         z = np.load(path)
         meta = json.loads(str(z["meta"]))
-        return cls(meta["name"], meta["scenario"], **{k: z[k] for k in z.files if k != "meta"})
+        fields = {k: z[k] for k in z.files if k != "meta"}
+        if "learner_counts" not in fields:  # a cache from before the learner's frames were kept: selectable ones
+            fields["learner_counts"] = np.where(fields["predicted"], fields["counts"], 0)
+            keep = np.repeat(fields["predicted"], fields["counts"])
+            fields["learner_costs"], fields["learner_distances_m"] = fields["costs"][keep], fields["distances_m"][keep]
+        return cls(meta["name"], meta["scenario"], **fields, learner_set=meta.get("learner_set", "selectable"))
 
 
 def collection_runs(collection: Path) -> list[dict]:
@@ -85,6 +99,11 @@ def hidden_weights(files) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             np.asarray(classes, dtype=np.int64)[order])
 
 
+def learner_set_of(config) -> str:
+    """The name of a WeightConfig's candidate set as a replay records it ("drivable:128", "selectable", …)."""
+    return f"drivable:{config.drivable_sample}" if config.candidate_set == "drivable" else config.candidate_set
+
+
 def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | None = None) -> ReplayedRun:
     recorded = read_recorded_run(run["files"])
     if max_frames is not None:
@@ -110,7 +129,11 @@ def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | 
         np.array([len(f.costs) for f in frames]), cat(lambda f: f.costs, 4),
         cat(lambda f: f.offsets if f.offsets is not None else np.zeros(len(f.costs))),
         cat(lambda f: f.route_offset_m if f.route_offset_m is not None else np.zeros(len(f.costs))),
-        cat(lambda f: f.distances_m if f.distances_m is not None else np.full(len(f.costs), np.nan)))
+        cat(lambda f: f.distances_m if f.distances_m is not None else np.full(len(f.costs), np.nan)),
+        np.array([len(f.learner_costs) if f.learner_costs is not None else 0 for f in frames], dtype=int),
+        cat(lambda f: f.learner_costs if f.learner_costs is not None else np.zeros((0, 4)), 4),
+        cat(lambda f: f.learner_distances_m if f.learner_distances_m is not None else np.zeros(0)),
+        learner_set_of(WeightConfig()))  # replay()'s learner: the onboard default
 
 
 def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | None = None,
@@ -143,14 +166,18 @@ def relearn(run: ReplayedRun, config=None) -> ReplayedRun:
     """The run's adaptive planner again with the learner of ``config`` (default WeightConfig), from the
     replay's own frames: the weights each plan uses are the learner's latest good ones after the frames
     before it, the choice argmin(J·ŵ + offset) — so a learner setting is evaluated without replaying
-    the maps. With the replay's own configuration it gives the replay's weights and choices."""
+    the maps. With the replay's own configuration it gives the replay's weights and choices. The frames'
+    candidates are the replay's: a ``config`` with another candidate set is a ValueError (replay again)."""
     from dataclasses import replace
 
-    from planning.weights.weight_config import WeightConfig
     from planning.weights.weight_frame import WeightFrame
     from planning.weights.weight_learner import WeightLearner
 
-    learner = WeightLearner((config or WeightConfig()).model_copy(update={"threaded": False}), threaded=False)
+    config = config or WeightConfig()
+    if learner_set_of(config) != run.learner_set:
+        raise ValueError(f"{run.name}: replayed with the learner's candidate set {run.learner_set!r}, the learner to "
+                         f"evaluate weighs {learner_set_of(config)!r} — replay again (a new --cache) to evaluate it")
+    learner = WeightLearner(config.model_copy(update={"threaded": False}), threaded=False)
     first = np.asarray(learner.config.initial_weights, dtype=np.float64)
     used = np.empty_like(run.weights_used)
     chosen = run.chosen.copy()
@@ -164,9 +191,9 @@ def relearn(run: ReplayedRun, config=None) -> ReplayedRun:
         if not run.planned[k] or run.counts[k] == 0:
             continue
         chosen[k] = int(np.argmin(run.costs[s] @ w + run.offsets[s]))
-        d = run.distances_m[s]
-        if run.predicted[k] and len(d) >= 2 and np.all(np.isfinite(d)):
-            sol = learner.submit(WeightFrame.build(int(run.stamp_ns[k]), run.costs[s], d))
+        f = run.learner_frame(k)
+        if run.learner_counts[k] >= 2:
+            sol = learner.submit(WeightFrame.build(int(run.stamp_ns[k]), run.learner_costs[f], run.learner_distances_m[f]))
             if sol is not None and sol.ok:
                 solved[k], solve_ms[k] = True, sol.solve_ms
     return replace(run, weights_used=used, chosen=chosen, solved=solved, solve_ms=solve_ms)

@@ -38,6 +38,8 @@ class ReplayFrame:
     offsets: np.ndarray | None = None  # (k,) the part of f no weight scales (the start-speed continuity cost):
     # any weights' choice among these candidates is argmin(costs @ w/Σw + offsets) — the same filters hold
     route_offset_m: np.ndarray | None = None  # (k,) each candidate's mean distance from the route (metres)
+    learner_costs: np.ndarray | None = None  # adaptive: the weight frame the learner got from this plan (its
+    learner_distances_m: np.ndarray | None = None  # candidate set, WeightConfig.candidate_set): J and d
 
 
 def parse_planner(spec: str) -> tuple[str, tuple[float, float, float, float] | None]:
@@ -107,11 +109,21 @@ def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:
         return ReplayFrame(stamp_ns, False, "", weights, np.zeros((0, 4)), -1, empty, empty, empty)
     rows = np.flatnonzero(np.isfinite(rec.total))
     chosen = int(np.flatnonzero(rows == rec.chosen)[0])
-    distances, solution = None, None
+    distances, solution, learner_costs, learner_distances = None, None, None, None
     if planner is not inner:
-        frame = planner.last_frame  # the frame the learner got from this plan (its selectable candidates)
-        if frame is not None and frame.dropped == 0 and planner.learner.config.candidate_set == "selectable":
-            distances = frame.distances_m  # row-aligned with ``costs``: no candidate was dropped
+        frame = planner.last_frame  # the frame the learner got from this plan (its candidate set)
+        if frame is not None:
+            learner_costs, learner_distances = frame.costs, frame.distances_m
+            config = planner.learner.config
+            if config.candidate_set != "selectable":  # the selectable candidates' distances, for the experiments
+                from planning.weights.plan_frames import plan_frame
+
+                try:
+                    frame = plan_frame(rec, planner.prediction, "selectable", config.alignment)
+                except ValueError:
+                    frame = None
+            if frame is not None and frame.dropped == 0:
+                distances = frame.distances_m  # row-aligned with ``costs``: no candidate was dropped
         solution = planner.learner.last()
     costs = rec.costs[rows]
     offsets = rec.total[rows] - costs @ np.asarray(weights)
@@ -120,4 +132,4 @@ def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:
     route = inner.route.in_map_frame(*rec.start_pose)
     off, _ = route.query(cands.coordinates[0][src, 1:], cands.coordinates[1][src, 1:])
     return ReplayFrame(stamp_ns, True, rec.mode, weights, costs, chosen, plan.t_s, plan.x_m, plan.y_m,
-                       distances, solution, offsets, off.mean(axis=1))
+                       distances, solution, offsets, off.mean(axis=1), learner_costs, learner_distances)

@@ -13,19 +13,24 @@ from planning.weights.weight_frame import WeightFrame
 def plan_frame(record, prediction: PredictedTrajectory, candidate_set: str = "selectable",
                alignment: str = "arc_length") -> WeightFrame:
     """The frame of one plan. ``candidate_set``: "selectable" — the candidates the plan chose among (finite
-    f); "costed" — every candidate with four finite costs. ``alignment`` — which point of the prediction
+    f); "drivable" — those and the other drivable candidates the planner costed (PrimitivePlanner.learner_sample);
+    "costed" — every candidate with four finite costs. ``alignment`` — which point of the prediction
     candidate point h (h = 1 … H) is compared with: "time" — the one at the same time (eq. 16 read
     literally); "arc_length" — the one as far along the predicted path as point h is along the
     candidate (the candidate's start point at the prediction's point at plan time). ValueError where the
     plan has no candidates or fewer than two are left (WeightFrame.build)."""
     if record.prepared is None or record.costs is None or record.total is None:
         raise ValueError("the plan record holds no candidates (no plan was made)")
+    costed = np.all(np.isfinite(record.costs), axis=1)
     if candidate_set == "selectable":
         rows = np.flatnonzero(np.isfinite(record.total))
+    elif candidate_set == "drivable":
+        drivable = record.drivable if record.drivable is not None else np.isfinite(record.total)
+        rows = np.flatnonzero(costed & (drivable | np.isfinite(record.total)))
     elif candidate_set == "costed":
-        rows = np.flatnonzero(np.all(np.isfinite(record.costs), axis=1))
+        rows = np.flatnonzero(costed)
     else:
-        raise ValueError(f"candidate_set must be 'selectable' or 'costed', got {candidate_set!r}")
+        raise ValueError(f"candidate_set must be 'selectable', 'drivable' or 'costed', got {candidate_set!r}")
     cands = record.prepared
     source = cands.rows[rows]
     xy = np.stack([cands.coordinates[0][source], cands.coordinates[1][source]], axis=2)  # (m, H + 1, 2), t = 0 first

@@ -14,10 +14,21 @@ class WeightConfig(StrictModel):
     window_frames: int = Field(
         10, ge=1, le=200, description="N of eq. 21: the last N frames (10 Hz) solved together; paper: a "
                                       "'short, consecutive' window, not given — 10 = 1 s")
-    candidate_set: Literal["selectable", "costed"] = Field(
+    candidate_set: Literal["selectable", "drivable", "costed"] = Field(
         "selectable", description="the candidates of a frame: 'selectable' — those the planner chose among (its "
-                                  "filters read no cost, so w decides only among these); 'costed' — every "
-                                  "candidate with four costs (all valid ones with cost_every_candidate)")
+                                  "filters read no cost, so w decides only among these); 'drivable' — those and up to "
+                                  "drivable_sample more of the candidates drivable from the start state (start speed, "
+                                  "roll limit), wherever they end: the corridor, progress and goal filters keep the "
+                                  "planner near the route, not the human, who drives lanes up to 12 m off it. Measured "
+                                  "on a 6-run collection (docs/weights.md): 'drivable' recovers cosine 0.70 / 0.57 on "
+                                  "undulate / rough (selectable: 0.45 / 0.52) and selects better, but in the closed "
+                                  "loop its weights left w_Γ ≈ 0 on undulate and the vehicle stood 5.1 m beside the "
+                                  "goal (forward-only primitives cannot move sideways onto it) — so not the default; "
+                                  "'costed' — every candidate with four costs (all valid ones with cost_every_candidate)")
+    drivable_sample: int = Field(
+        128, ge=0, le=4096, description="'drivable': the drivable candidates beyond the selectable ones the planner "
+                                        "costs for the learner, evenly spread over the bin's candidates (0: none; "
+                                        "128 recovers as all ~950 did, at an eighth of the costing)")
     alignment: Literal["arc_length", "time"] = Field(
         "arc_length", description="d(Γ_k, Γ̃_pre) (eq. 16) compares candidate point h with the prediction's point "
                                   "as far along its path ('arc_length') or at the same time ('time', eq. 16 "

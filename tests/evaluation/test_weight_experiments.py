@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from planning.evaluation.replay_cache import ReplayedRun
-from planning.evaluation.weight_experiments import learned_weights, recovery, selection
+from planning.evaluation.weight_experiments import PAPER_COMPARED, learned_weights, recovery, selection
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.primitives.library import PrimitiveLibrary, default_library_path
 from planning.replay.recorded_run import read_recorded_run
@@ -28,7 +28,7 @@ def _run(scenario, costs_per_frame, chosen, route_offsets, hidden=(0.2, 0.5, 0.2
         np.asarray(chosen), np.tile(used, (n, 1)), np.r_[True, np.zeros(n - 1, bool)], np.full(n, 1.0),
         np.ones(n, bool), np.tile(hidden, (n, 1)), np.zeros(n, int), counts,
         np.concatenate(costs_per_frame), np.zeros(counts.sum()), np.concatenate(route_offsets),
-        np.zeros(counts.sum()))
+        np.zeros(counts.sum()), np.zeros(n, int), np.zeros((0, 4)), np.zeros(0))
 
 
 def test_selection_counts_optimal_joint_and_non_optimal_frames():
@@ -42,14 +42,36 @@ def test_selection_counts_optimal_joint_and_non_optimal_frames():
     # frame 3: adaptive chose B (2.0 m) while the others chose A (0.5 m) → non-optimal
     rows, _ = selection([_run("base", frames, [0, 0, 0, 1], offsets)])
     base = next(r for r in rows if r["scenario"] == "base")
+    assert base["compared"] == "ramp"  # the paper's Straight table: Base against Ramp
     assert (base["frames"], base["optimal"], base["joint_optimal"], base["non_optimal"]) == (3, 0, 2, 1)
     assert base["ours_is_optimal_pct"] == pytest.approx(200 / 3)  # 2 of 3 frames
+    assert (base["optimal_all"], base["joint_optimal_all"], base["non_optimal_all"]) == (0, 2, 1)
     # strictly better than every other row: C costs more than A in J_Γ and J_s, so every row picks A
     # (0.5 m off the route); adaptive picks C, 0.2 m off → optimal
     c = [0.0, 0.0, 0.2, 0.5]
     rows, _ = selection([_run("base", [np.array([a, c])] * 2, [0, 1], [np.array([0.5, 0.2])] * 2)])
     base = next(r for r in rows if r["scenario"] == "base")
-    assert (base["frames"], base["optimal"]) == (1, 1)
+    assert (base["frames"], base["optimal"], base["optimal_all"]) == (1, 1, 1)
+
+
+def test_selection_against_the_papers_rows_and_against_every_other_row_differ_where_a_sibling_row_wins():
+    # cross: key metric = roughness (J_r × 0.01 m²). Candidate R is the least rough but dear in J_Γ;
+    # candidate S is on the route. Base's row (w_r 0.377 vs w_Γ 0.167): f_R = (0.377·0.2 + 0.167·1.0)/0.9998
+    # = 0.242, f_S = (0.377·0.5 + 0.167·0.1)/0.9998 = 0.205 → S. Rough's row (w_r 0.797, w_Γ 0.012):
+    # f_R = 0.797·0.2 + 0.012·1.0 = 0.171, f_S = 0.797·0.5 + 0.012·0.1 = 0.400 → R.
+    r_cand = [0.0, 0.2, 1.0, 0.0]
+    s_cand = [0.0, 0.5, 0.1, 0.0]
+    frames = [np.array([r_cand, s_cand])] * 3
+    # adaptive picks S: as good as the paper's compared row (base: S) → joint optimal; but rough's row
+    # picks R (J_r 0.2 < 0.5) → against every other row non-optimal
+    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3)])
+    cross = next(r for r in rows if r["scenario"] == "cross")
+    assert cross["compared"] == "base"  # the paper's Cross table: Base against Cross
+    assert (cross["frames"], cross["joint_optimal"], cross["non_optimal"]) == (2, 2, 0)
+    assert (cross["joint_optimal_all"], cross["non_optimal_all"]) == (0, 2)
+    assert cross["ours_is_optimal_pct"] == pytest.approx(100.0) and cross["ours_is_optimal_pct_all"] == pytest.approx(0.0)
+    with pytest.raises(ValueError, match=r"selection of base: compared rows \['base'\] are not other scenarios"):
+        selection([], compared={**PAPER_COMPARED, "base": ("base",)})
 
 
 def test_learned_and_recovered_weights_are_means_over_the_evaluated_frames():
@@ -83,6 +105,29 @@ def test_relearning_from_the_replays_frames_gives_the_replays_weights_and_choice
     np.testing.assert_array_equal(again.chosen, run.chosen)
     np.testing.assert_array_equal(again.solved, run.solved)
     assert run.solved.sum() >= 20  # 40 frames, the first T without a prediction
+    # the learner weighed the selectable candidates (WeightConfig's default): its frames are the plans'
+    assert run.learner_set == "selectable"
+    framed = run.learner_counts > 0
+    np.testing.assert_array_equal(run.learner_counts[framed], run.counts[framed])
+    from planning.weights.weight_config import WeightConfig
+
+    with pytest.raises(ValueError, match="replayed with the learner's candidate set 'selectable'.*'drivable:128'"):
+        relearn(run, WeightConfig(candidate_set="drivable"))
+
+
+def test_a_replay_with_the_drivable_learner_weighs_more_than_the_selectable_candidates(manned_collection):
+    from planning.weights.weight_config import WeightConfig
+
+    lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    run = read_recorded_run(sorted(manned_collection.glob("*.mcap")))
+    run = replace(run, stacks=run.stacks[:30])
+    frames = replay(run, "adaptive", lib, learner_config=WeightConfig(candidate_set="drivable", drivable_sample=64))
+    framed = [f for f in frames if f.learner_costs is not None]
+    assert len(framed) >= 15  # 30 stacks, the first T without a prediction
+    # every frame: the selectable candidates (their distances kept for the experiments) + up to 64 more
+    assert all(len(f.costs) <= len(f.learner_costs) <= len(f.costs) + 64 for f in framed)
+    assert sum(len(f.learner_costs) - len(f.costs) for f in framed) > 0
+    assert all(f.distances_m is not None and len(f.distances_m) == len(f.costs) for f in framed)
 
 
 def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path, capsys):
@@ -109,7 +154,8 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     assert "## Closed loop (beyond the paper" in text and "![closedloop.png](closedloop.png)" in text
     assert "--closedloop-scenarios base --closedloop-planners adaptive,fixed:rough --closedloop-seconds 5" in text
     rows = {r.split(",")[0]: r for r in (out / "selection.csv").read_text().splitlines()[1:]}
-    frames = int(rows["base"].split(",")[2])
+    frames = int(next(r for r in csv.DictReader((out / "selection.csv").read_text().splitlines())
+                      if r["scenario"] == "base")["frames"])
     assert 0 < frames < 40  # after the predictor's T stacks and the first solve
     printed = capsys.readouterr().out
     assert "selection base: optimal + joint optimal" in printed

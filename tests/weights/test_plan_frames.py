@@ -76,3 +76,41 @@ def test_a_bad_request_is_named(record):
         plan_frame(record, _straight(3.0), alignment="space")
     costed = plan_frame(record, _straight(3.0), candidate_set="costed")
     assert len(costed) >= len(plan_frame(record, _straight(3.0)))
+
+
+def test_the_drivable_frame_holds_the_selectable_candidates_and_a_spread_of_the_other_drivable_ones():
+    lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    plain = PrimitivePlanner(lib, ROUTE, weights=PAPER_WEIGHTS["base"])
+    sampled = PrimitivePlanner(lib, ROUTE, weights=PAPER_WEIGHTS["base"], clusters=plain.clusters)
+    sampled.learner_sample = 40
+    inputs = PlannerInputs(10.0, 0.0, 0.0, 3.0)
+    a, b = plain.plan(inputs, NOW_NS), sampled.plan(inputs, NOW_NS)
+    # the extra costs never change the choice: the plan is the same candidate, the same points
+    assert plain.last.chosen == sampled.last.chosen
+    np.testing.assert_array_equal(a.x_m, b.x_m)
+    rec = sampled.last
+    selectable = np.flatnonzero(np.isfinite(rec.total))
+    extra_drivable = np.count_nonzero(rec.drivable) - len(selectable)
+    assert extra_drivable > 40  # on a straight at 3 m/s most of the bin is drivable, few end on the corridor
+    assert rec.costed == len(selectable) + 40  # the selectable ones + 40 of the rest, costed
+    frame = plan_frame(rec, _straight(3.0), candidate_set="drivable")
+    assert len(frame) == len(selectable) + 40
+    only = plan_frame(rec, _straight(3.0), candidate_set="selectable")
+    # the selectable candidates are among them, with the same costs and distances
+    rows = np.flatnonzero(np.all(np.isfinite(rec.costs), axis=1) & (rec.drivable | np.isfinite(rec.total)))
+    inside = np.isin(rows, selectable)
+    np.testing.assert_allclose(frame.costs[inside], only.costs)
+    np.testing.assert_allclose(frame.distances_m[inside], only.distances_m)
+    # a record without the drivable mask (another planner) falls back to the selectable candidates
+    from dataclasses import replace
+
+    assert len(plan_frame(replace(rec, drivable=None), _straight(3.0), candidate_set="drivable")) == len(selectable)
+
+
+def test_spread_sample_keeps_the_ends_and_spaces_the_rest_evenly():
+    from planning.primitive_planner import spread_sample
+
+    rows = np.arange(100, 111)  # 11 rows
+    np.testing.assert_array_equal(spread_sample(rows, 3), [100, 105, 110])  # linspace(0, 10, 3) = 0, 5, 10
+    np.testing.assert_array_equal(spread_sample(rows, 20), rows)  # fewer than asked: all
+    assert len(spread_sample(rows, 0)) == 0

@@ -156,8 +156,15 @@ class PrimitivePlanner:
         goal, finish = self._goal_in(start)
         goal_in_reach = self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(
             cands.length_m.max())
+        end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
         if goal_in_reach:
-            # 2. The goal is within reach of the horizon: the plan must not run past it — no point beyond the
+            # 2a. The goal is within reach: the end point within GOAL_CORRIDOR_M of the route first (the corridor
+            # step 4, narrowed). Before the finish line, because a candidate that turns away from the goal never
+            # crosses its line: with the line first, at speed, where every candidate on the route would cross it
+            # within the horizon, only those leaving the route were kept (measured on `undulate`: 16 m off at
+            # 22 m to go, the vehicle then stood 5 m beside the goal, short of the line, until the time limit).
+            alive = _corridor(alive, end_off, GOAL_CORRIDOR_M)
+            # 2b. The plan must not run past it — no point beyond the
             # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
             # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
             # step never ended (measured).
@@ -187,10 +194,7 @@ class PrimitivePlanner:
         # 4. The corridor around the route for the end point.
         # Where none ends inside (the vehicle is already farther off), those that end closest to it (within
         # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.
-        end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
-        closest = np.min(end_off[alive], initial=np.inf)
-        corridor = min(self.corridor_m, GOAL_CORRIDOR_M) if goal_in_reach else self.corridor_m
-        alive = _prefer(alive, end_off <= max(corridor, closest + CORRIDOR_SLACK_M))
+        alive = _corridor(alive, end_off, min(self.corridor_m, GOAL_CORRIDOR_M) if goal_in_reach else self.corridor_m)
         # The four costs (eqs. 9–14) and f = w·J (eq. 15) of the survivors (of all: cost_every_candidate);
         # a speed step at the start costs CONTINUITY_COST_PER_MPS more: without it a candidate restarting an
         # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never
@@ -299,6 +303,13 @@ def spread_sample(rows: np.ndarray, n: int) -> np.ndarray:
     if n <= 0:
         return rows[:0]
     return rows[np.unique(np.linspace(0, len(rows) - 1, n).round().astype(int))]
+
+
+def _corridor(alive: np.ndarray, end_offset_m: np.ndarray, corridor_m: float) -> np.ndarray:
+    """The candidates ending within ``corridor_m`` of the route — or, where none does, within
+    CORRIDOR_SLACK_M of the closest (the plan always heads back)."""
+    closest = np.min(end_offset_m[alive], initial=np.inf)
+    return _prefer(alive, end_offset_m <= max(corridor_m, closest + CORRIDOR_SLACK_M))
 
 
 def _prefer(alive: np.ndarray, keep: np.ndarray) -> np.ndarray:

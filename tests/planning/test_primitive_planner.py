@@ -186,6 +186,22 @@ def test_the_corridor_narrows_to_1_m_once_the_goal_is_within_reach(shared):
     assert abs(plan.y_m[-1]) <= 1.0
 
 
+def test_near_the_goal_at_speed_the_plan_stays_on_the_route_rather_than_turning_away_from_the_line(shared):
+    # 22 m before the goal at 5 m/s on a flat, straight route: the reference is not yet standing within the
+    # horizon, and every candidate of the bin that stays on the route runs past the finish line within its
+    # 6 s (≥ 22.5 m). With the finish line filtered first, only candidates turning away from the goal were
+    # left (they never cross its line) — the plan ended 9.3 m beside the route, for every weight row
+    # (measured on `undulate`: the vehicle then stood 5 m beside the goal until the time limit). The end
+    # point's corridor comes first now: the plan stays on the route (the next plans brake onto the goal).
+    lib, clusters = shared
+    route = np.array([[0.0, 0.0], [100.0, 0.0]])
+    for row in ("base", "long_curve", "undulate"):
+        planner = PrimitivePlanner(lib, route, weights=PAPER_WEIGHTS[row], clusters=clusters, stitch=False)
+        plan = planner.plan(PlannerInputs(78.0, 0.0, 0.0, 5.0), 0)
+        assert planner.last.mode.startswith("primitives")  # not yet the stop
+        assert np.abs(plan.y_m).max() < 0.5, row  # on the route line (was 9.33 m off)
+
+
 def test_a_stop_from_cruise_never_speeds_up_on_the_way_to_the_goal(shared):
     # Cruising at 3.4 m/s 60 m before the end of a straight route: from the first stopping plan on, the speed
     # never rises above what it was when the stop began (+ the 0.1 m/s margin) — a stop that sped up first

@@ -163,7 +163,7 @@ class PrimitivePlanner:
             # crosses its line: with the line first, at speed, where every candidate on the route would cross it
             # within the horizon, only those leaving the route were kept (measured on `undulate`: 16 m off at
             # 22 m to go, the vehicle then stood 5 m beside the goal, short of the line, until the time limit).
-            alive = _corridor(alive, end_off, GOAL_CORRIDOR_M)
+            alive = _corridor(alive, end_off, min(self.corridor_m, GOAL_CORRIDOR_M))
             # 2b. The plan must not run past it — no point beyond the
             # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
             # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
@@ -191,10 +191,12 @@ class PrimitivePlanner:
             gap = np.abs(cands.length_m - ref_distance)
             alive = _prefer(alive, gap <= np.min(gap[alive], initial=np.inf)
                             + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
-        # 4. The corridor around the route for the end point.
+        # 4. The corridor around the route for the end point (within reach of the goal: 2a, narrowed — again
+        # here it would keep every survivor, the filters between only narrow).
         # Where none ends inside (the vehicle is already farther off), those that end closest to it (within
         # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.
-        alive = _corridor(alive, end_off, min(self.corridor_m, GOAL_CORRIDOR_M) if goal_in_reach else self.corridor_m)
+        if not goal_in_reach:
+            alive = _corridor(alive, end_off, self.corridor_m)
         # The four costs (eqs. 9–14) and f = w·J (eq. 15) of the survivors (of all: cost_every_candidate);
         # a speed step at the start costs CONTINUITY_COST_PER_MPS more: without it a candidate restarting an
         # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never

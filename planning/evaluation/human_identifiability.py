@@ -28,7 +28,8 @@ from pathlib import Path
 import numpy as np
 from scipy.optimize import minimize
 
-HUMAN_TOPIC = "/ground_truth/human"
+from sim_bridge.human.ground_truth import HUMAN_TOPIC
+
 
 
 @dataclass(frozen=True)
@@ -118,7 +119,8 @@ def collection_configs(collection: Path) -> tuple[object, object]:
 def run_choices(run: dict, sim, human) -> HumanChoices:
     """The decisions of one collection run (collection.json entry) re-made on its regenerated terrain."""
     from planning.replay.recorded_run import read_recorded_run
-    from sim_bridge.human.lane_paths import RouteFrame, lane_paths
+    from sim_bridge.human.human_driver import felt_lanes
+    from sim_bridge.human.lane_paths import RouteFrame
     from sim_bridge.human.terrain_feel import TerrainFeel
     from sim_bridge.scenario_source import load_scenario
     from vehicle.logging.log_scan import scan_log
@@ -136,18 +138,9 @@ def run_choices(run: dict, sim, human) -> HumanChoices:
     for d in decisions:
         at = d["stamp_ns"] - int(human.reaction_delay_s * 1e9)
         e = stacks[int(np.clip(np.searchsorted(stamps, at), 0, len(stacks) - 1))].ego
-        x, y, yaw = float(e.position_m[0]), float(e.position_m[1]), float(e.yaw_rad)
-        v = float(np.hypot(*e.velocity_xy_mps))
-        s0, d0, route_heading = frame.project(x, y)
-        speed = max(v, human.min_speed_mps, min(human.cruise_speed_mps, target or human.cruise_speed_mps))
+        paths, j = felt_lanes(frame, feel, human, float(e.position_m[0]), float(e.position_m[1]), float(e.yaw_rad),
+                              float(np.hypot(*e.velocity_xy_mps)), target)
         target = d["speed_mps"]
-        blends = np.minimum(np.asarray(human.blend_lengths_m), max(frame.length_m - s0 - 1.0, 3.0))
-        paths = lane_paths(frame, s0, d0, float(np.angle(np.exp(1j * (yaw - route_heading)))), speed,
-                           human.lateral_offsets_m, np.unique(blends), human.horizon_s)
-        s_along = np.clip(s0 + speed * np.arange(1, paths.xy.shape[1] + 1) * 0.1, 0.0, frame.length_m)
-        heading = np.arctan2(np.interp(s_along, frame.s_m, frame.tangent[:, 1]),
-                             np.interp(s_along, frame.s_m, frame.tangent[:, 0]))
-        j = feel.costs(paths.xy, paths.offset_m, np.broadcast_to(heading, paths.offset_m.shape), np.array([x, y]))
         # the lane taken; its blend length is the nearest (near the goal the blends are cut to the distance
         # left, which the recorded state gives a little differently from the simulator's)
         lane = np.flatnonzero(np.isclose(paths.end_offset_m, d["lane_m"]))
@@ -177,15 +170,10 @@ def merge(parts: list[HumanChoices]) -> HumanChoices:
 def identifiability(collection: Path) -> dict[str, dict]:
     """Per scenario of ``collection``: decisions, ML weights, their cosine to the mean hidden weights,
     argmax agreement, and each weight's influence."""
-    from planning.evaluation.replay_cache import collection_runs
-
     sim, human = collection_configs(collection)
-    index = json.loads((Path(collection) / "collection.json").read_text())["runs"]
-    by_name = {r["name"]: r for r in collection_runs(collection)}
     per_scenario: dict[str, list[HumanChoices]] = {}
-    for entry in index:
-        run = by_name[f"run{entry['run']:03d}_{entry['scenario']}"] | entry
-        per_scenario.setdefault(entry["scenario"], []).append(run_choices(run, sim, human))
+    for entry in json.loads((Path(collection) / "collection.json").read_text())["runs"]:
+        per_scenario.setdefault(entry["scenario"], []).append(run_choices(entry, sim, human))
     out = {}
     for scenario, parts in per_scenario.items():
         choices = merge([p for p in parts if len(p)]) if any(len(p) for p in parts) else parts[0]

@@ -21,14 +21,13 @@ def plan_frame(record, prediction: PredictedTrajectory, candidate_set: str = "se
     plan has no candidates or fewer than two are left (WeightFrame.build)."""
     if record.prepared is None or record.costs is None or record.total is None:
         raise ValueError("the plan record holds no candidates (no plan was made)")
-    costed = np.all(np.isfinite(record.costs), axis=1)
     if candidate_set == "selectable":
         rows = np.flatnonzero(np.isfinite(record.total))
-    elif candidate_set == "drivable":
+    elif candidate_set == "drivable":  # the selectable ones are drivable: the later filters only narrow
         drivable = record.drivable if record.drivable is not None else np.isfinite(record.total)
-        rows = np.flatnonzero(costed & (drivable | np.isfinite(record.total)))
+        rows = np.flatnonzero(drivable & np.all(np.isfinite(record.costs), axis=1))
     elif candidate_set == "costed":
-        rows = np.flatnonzero(costed)
+        rows = np.flatnonzero(np.all(np.isfinite(record.costs), axis=1))
     else:
         raise ValueError(f"candidate_set must be 'selectable', 'drivable' or 'costed', got {candidate_set!r}")
     cands = record.prepared

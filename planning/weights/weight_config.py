@@ -21,9 +21,9 @@ class WeightConfig(StrictModel):
                                   "roll limit), wherever they end: the corridor, progress and goal filters keep the "
                                   "planner near the route, not the human, who drives lanes up to 12 m off it. Measured "
                                   "on a 6-run collection (docs/weights.md): 'drivable' recovers cosine 0.70 / 0.57 on "
-                                  "undulate / rough (selectable: 0.45 / 0.52) and selects better, but in the closed "
-                                  "loop its weights left w_Γ ≈ 0 on undulate and the vehicle stood 5.1 m beside the "
-                                  "goal (forward-only primitives cannot move sideways onto it) — so not the default; "
+                                  "undulate / rough (selectable: 0.45 / 0.52) and selects better; its one closed-loop "
+                                  "drive of undulate stood 5.1 m beside the goal — the planner's filter order near the "
+                                  "goal, fixed since, but not re-driven with it, so not yet the default; "
                                   "'costed' — every candidate with four costs (all valid ones with cost_every_candidate)")
     drivable_sample: int = Field(
         128, ge=0, le=4096, description="'drivable': the drivable candidates beyond the selectable ones the planner "

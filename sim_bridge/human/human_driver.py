@@ -19,7 +19,7 @@ import numpy as np
 
 from sim_bridge.human.boltzmann import boltzmann_choice
 from sim_bridge.human.human_config import HumanConfig
-from sim_bridge.human.lane_paths import RouteFrame, lane_paths
+from sim_bridge.human.lane_paths import LanePaths, RouteFrame, lane_paths
 from sim_bridge.human.terrain_feel import TerrainFeel
 
 CYCLE_S = 0.01
@@ -34,6 +34,24 @@ class HumanDecision:
     blend_m: float
     probability: float  # of the chosen path
     speed_mps: float
+
+
+def felt_lanes(frame: RouteFrame, feel: TerrainFeel, c: HumanConfig, x: float, y: float, yaw: float, v: float,
+               target_speed_mps: float) -> tuple[LanePaths, np.ndarray]:
+    """The lanes a decision weighs from the state (x, y, yaw, v) and their four felt costs (n, 4): laid out
+    at the speed the driver will hold (``target_speed_mps``: the last decision's, 0 before the first)."""
+    s0, d0, route_heading = frame.project(x, y)
+    heading_error = float(np.angle(np.exp(1j * (yaw - route_heading))))
+    plan_speed = max(v, c.min_speed_mps, min(c.cruise_speed_mps, target_speed_mps or c.cruise_speed_mps))
+    # Near the goal a path must be on its lane by the goal: blends no longer than the distance left.
+    blends = np.minimum(np.asarray(c.blend_lengths_m), max(frame.length_m - s0 - 1.0, 3.0))
+    paths = lane_paths(frame, s0, d0, heading_error, plan_speed, c.lateral_offsets_m, np.unique(blends), c.horizon_s)
+    s_along = np.clip(s0 + plan_speed * np.arange(1, paths.xy.shape[1] + 1) * 0.1, 0.0, frame.length_m)  # end: straight
+    tangent_heading = np.arctan2(np.interp(s_along, frame.s_m, frame.tangent[:, 1]),
+                                 np.interp(s_along, frame.s_m, frame.tangent[:, 0]))
+    costs = feel.costs(paths.xy, paths.offset_m, np.broadcast_to(tangent_heading, paths.offset_m.shape),
+                       np.array([x, y]))
+    return paths, costs
 
 
 class HumanDriver:
@@ -81,20 +99,9 @@ class HumanDriver:
 
     def _decide(self, x: float, y: float, yaw: float, v: float, now_ns: int) -> None:
         c = self.config
-        s0, d0, route_heading = self.frame.project(x, y)
-        heading_error = float(np.angle(np.exp(1j * (yaw - route_heading))))
         klass = int(self.scenario.class_at(x, y))
         w = np.asarray(c.weights_for(klass))
-        plan_speed = max(v, c.min_speed_mps, min(c.cruise_speed_mps, self._target_speed or c.cruise_speed_mps))
-        # Near the goal a path must be on its lane by the goal: blends no longer than the distance left.
-        blends = np.minimum(np.asarray(c.blend_lengths_m), max(self.frame.length_m - s0 - 1.0, 3.0))
-        paths = lane_paths(self.frame, s0, d0, heading_error, plan_speed, c.lateral_offsets_m, np.unique(blends),
-                           c.horizon_s)
-        s_along = np.clip(s0 + plan_speed * np.arange(1, paths.xy.shape[1] + 1) * 0.1, 0.0, self.frame.length_m)  # end: straight
-        tangent_heading = np.arctan2(np.interp(s_along, self.frame.s_m, self.frame.tangent[:, 1]),
-                                     np.interp(s_along, self.frame.s_m, self.frame.tangent[:, 0]))
-        costs = self.feel.costs(paths.xy, paths.offset_m, np.broadcast_to(tangent_heading, paths.offset_m.shape),
-                                np.array([x, y]))
+        paths, costs = felt_lanes(self.frame, self.feel, c, x, y, yaw, v, self._target_speed)
         f = costs @ w
         k, probability = boltzmann_choice(f, c.temperature, self._rng)
         self.path = paths.xy[k]

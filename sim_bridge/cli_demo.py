@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from planning.weights.weight_config import WeightConfig
 from sim_bridge.demo_runner import demo_config, run_demo
 from vehicle.runtime.build import shared_clusters
 from sim_bridge.scenario_source import load_scenario
@@ -29,11 +30,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--weights", choices=["adaptive", "fixed"], default="adaptive",
                    help="adaptive (default): the weights learned from the CNN-LSTM's prediction (paper §4.2); "
                         "fixed: the configured weights (the paper's base row)")
+    p.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of --weights adaptive "
+                                                "(default: the onboard one; e.g. candidate_set = \"drivable\")")
     p.add_argument("--no-progress", action="store_true")
 
 
 def run(args: argparse.Namespace) -> int:
     config = load_config(args.config, SimConfig) if args.config else SimConfig()
+    learner = load_config(args.learner, WeightConfig) if args.learner else None
     if config.lidar.azimuth_steps == 1024 and not args.config:
         # 64 × 512: the demo's default, about twice as fast as the 64 × 1024 of `offroad sim` (bench_lidar)
         config = config.model_copy(update={"lidar": config.lidar.model_copy(update={"azimuth_steps": 512})})
@@ -47,7 +51,7 @@ def run(args: argparse.Namespace) -> int:
             clusters = shared_clusters(demo_config(args.planner, args.weights), scenario.route_xy_m)
         summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
                            planner_name=args.planner, clusters=clusters,
-                           weight_mode=args.weights if args.planner == "primitives" else "fixed")
+                           weight_mode=args.weights if args.planner == "primitives" else "fixed", learner=learner)
         print(summary.line() + f"; log {', '.join(summary.log_files)}")
         ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
     return 0 if ok else 1

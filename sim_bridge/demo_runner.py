@@ -24,6 +24,7 @@ from can_dbc.values import DriveMode
 from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
 from planning.primitive_planner import distance_to_polyline
+from planning.weights.weight_config import WeightConfig
 from sim_bridge.human.ground_truth import write_decision
 from sim_bridge.lockstep_hil import LockstepHil
 from sim_bridge.recording import channels
@@ -97,30 +98,35 @@ class DemoSummary:
 
 
 def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
-                fixed_weights: tuple[float, float, float, float] | None = None) -> RuntimeConfig:
+                fixed_weights: tuple[float, float, float, float] | None = None,
+                learner: WeightConfig | None = None) -> RuntimeConfig:
     """The runtime configuration of the demo: defaults, engaged once ready, the named planner; weights
-    learned from the network's prediction (auto / adaptive) or fixed ones (``fixed_weights``, default the
-    configuration's: the paper's base row)."""
+    learned from the network's prediction (auto / adaptive) by ``learner`` (None: the onboard default
+    WeightConfig) or fixed ones (``fixed_weights``, default the configuration's: the paper's base row)."""
     if planner_name not in ("primitives", "route"):
         raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
     weights = {} if fixed_weights is None else {"weights": tuple(fixed_weights)}
+    if learner is not None:
+        weights["learner"] = learner
     return RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True),
                          planner=PlannerConfig(kind=planner_name, weight_mode=weight_mode, **weights))
 
 
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
              planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
-             weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None) -> DemoSummary:
+             weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
+             learner: WeightConfig | None = None) -> DemoSummary:
     """``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
     ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s).
     ``human``: a HumanDriver (sim_bridge/human) — the vehicle is then in MANNED mode and the person
     drives; the controller runs as onboard (estimator, maps, planner: everything recorded) but never
     engages, and each of the person's decisions goes to /ground_truth/human (never read by learning).
     The run ends on the goal (the person's: standing at the route's end). ``fixed_weights``: the
-    (w_h, w_r, w_Γ, w_s) of a fixed-weight run (None: the configuration's)."""
+    (w_h, w_r, w_Γ, w_s) of a fixed-weight run (None: the configuration's); ``learner``: the weight
+    learner of an adaptive run (None: the onboard default)."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
-    config = demo_config(planner_name, weight_mode, fixed_weights)
+    config = demo_config(planner_name, weight_mode, fixed_weights, learner)
     if human is not None:
         config = config.model_copy(update={"safety": SafetyConfig(engage_when_ready=False)})
     log = RuntimeLog(out_dir, prefix=f"{prefix}_{scenario.name}", fsync=False)

@@ -31,6 +31,8 @@ def add_closed_loop_parser(sub) -> None:
     e = sub.add_parser("closedloop", help=CLOSED_LOOP_HELP, description=CLOSED_LOOP_HELP)
     e.add_argument("--out", type=Path, required=True, help="directory for closedloop.csv / .md / .png")
     add_closed_loop_arguments(e)
+    e.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of the adaptive drives "
+                                                "(default: the onboard one)")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--no-progress", action="store_true")
 
@@ -48,6 +50,7 @@ def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> t
     """Drive as the options say and write the report into ``out``: (Markdown, verdicts)."""
     from planning.evaluation.closed_loop_eval import all_planners, closed_loop_report, run_closed_loop
     from planning.paper_weights import PAPER_WEIGHTS
+    from planning.weights.weight_config import WeightConfig
     from sim_bridge.sim_config import SimConfig
     from vehicle.config.load import load_config
 
@@ -55,8 +58,9 @@ def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> t
     scenarios = _choices(opt("scenarios"), list(PAPER_WEIGHTS), prefix + "scenarios")
     planners = _choices(opt("planners"), all_planners(), prefix + "planners")
     sim_config = load_config(opt("sim-config"), SimConfig)
+    learner = load_config(args.learner, WeightConfig) if getattr(args, "learner", None) else None  # eval all's too
     rows = run_closed_loop(scenarios, planners, sim_config, opt("seconds"), args.jobs, opt("logs"),
-                           progress=not args.no_progress)
+                           progress=not args.no_progress, learner=learner)
     out.mkdir(parents=True, exist_ok=True)
     md, verdicts = closed_loop_report(rows, out, figures=not args.no_figures)
     (out / "closedloop.md").write_text(md + "\n")

@@ -35,6 +35,8 @@ def add_weight_parsers(sub) -> None:
     t = sub.add_parser("timing", help=TIMING_HELP, description=TIMING_HELP)
     t.add_argument("--out", type=Path, required=True, help="directory for timing.csv / .md (the run's logs are not kept)")
     _timing_arguments(t)
+    t.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of the timed drive "
+                                                "(default: the onboard one)")
     for name, text in WEIGHT_COMMANDS.items():
         e = sub.add_parser(name, help=text, description=text)
         e.add_argument("--logs", type=Path, required=True, help="an `offroad collect --out` directory (MANNED runs)")
@@ -42,7 +44,8 @@ def add_weight_parsers(sub) -> None:
         e.add_argument("--model", type=Path, help="the CNN-LSTM (.pt or ONNX directory; default: the shipped one)")
         e.add_argument("--max-frames", type=int, help="replay only the first N map stacks of each run (quick runs)")
         e.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner evaluated (default: "
-                                                    "the onboard one); the cached replays are reused")
+                                                    "the onboard one); the cached replays are reused; in `all` "
+                                                    "also the timing run's and the adaptive drives' learner")
         e.add_argument("--no-figures", action="store_true")
         e.add_argument("--no-progress", action="store_true")
         e.add_argument("--cache", type=Path, help="where the replays are kept (default OUT/replays)")
@@ -57,9 +60,12 @@ def add_weight_parsers(sub) -> None:
 
 def run_timing_command(args: argparse.Namespace) -> int:
     from planning.evaluation.timing_eval import run_timing, timing_report
+    from planning.weights.weight_config import WeightConfig
+    from vehicle.config.load import load_config
 
+    learner = load_config(args.learner, WeightConfig) if args.learner else None
     args.out.mkdir(parents=True, exist_ok=True)
-    md, verdicts = timing_report(run_timing(args.scenario, args.seconds, args.sim_config), args.out,
+    md, verdicts = timing_report(run_timing(args.scenario, args.seconds, args.sim_config, learner), args.out,
                                  args.scenario, args.seconds)
     (args.out / "timing.md").write_text(md + "\n")
     print(md)
@@ -109,7 +115,7 @@ def run_weight_command(args: argparse.Namespace) -> int:
     if cmd == "all" and args.timing_seconds > 0:
         from planning.evaluation.timing_eval import run_timing, timing_report
 
-        stages = run_timing(args.timing_scenario, args.timing_seconds, args.sim_config)
+        stages = run_timing(args.timing_scenario, args.timing_seconds, args.sim_config, learner)
         parts["timing"], v = timing_report(stages, args.out, args.timing_scenario, args.timing_seconds)
         verdicts += v
     if cmd == "all" and args.closedloop_seconds > 0:

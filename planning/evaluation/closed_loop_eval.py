@@ -45,6 +45,7 @@ class Drive:
     sim_config: dict  # SimConfig.model_dump(): picklable for the worker process
     max_s: float
     logs: str | None  # where the drive's MCAP goes (None: a temporary directory, deleted)
+    learner: dict | None = None  # WeightConfig.model_dump() of the adaptive drives (None: the onboard default)
 
 
 def all_planners() -> list[str]:
@@ -55,6 +56,7 @@ def drive(d: Drive) -> dict:
     """Drive ``d`` in this process; its row of the table."""
     from sim_bridge.demo_runner import run_demo
     from sim_bridge.scenario_source import load_scenario
+    from planning.weights.weight_config import WeightConfig
     from sim_bridge.sim_config import SimConfig
 
     kind, weights = parse_planner(d.planner)
@@ -63,7 +65,8 @@ def drive(d: Drive) -> dict:
     prefix = "closedloop_" + d.planner.replace(":", "_")
     with tempfile.TemporaryDirectory(prefix="offroad-closedloop-") as tmp:
         s = run_demo(scenario, config, d.logs or tmp, max_s=d.max_s, progress=False, prefix=prefix,
-                     weight_mode="adaptive" if kind == "adaptive" else "fixed", fixed_weights=weights)
+                     weight_mode="adaptive" if kind == "adaptive" else "fixed", fixed_weights=weights,
+                     learner=WeightConfig(**d.learner) if d.learner is not None else None)
     return {"scenario": d.scenario, "planner": d.planner, "goal_reached": s.goal_reached_s is not None,
             "time_to_goal_s": s.goal_reached_s, "distance_m": s.distance_m,
             "mean_deviation_m": s.mean_route_deviation_m, "rms_vertical_accel_mps2": s.rms_vertical_accel_mps2,
@@ -75,9 +78,10 @@ def drive(d: Drive) -> dict:
 
 
 def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s: float, jobs: int = 1,
-                    logs: Path | None = None, progress: bool = True) -> list[dict]:
-    """Every (scenario, planner) driven; rows in the order asked. ``ValueError`` on an unknown scenario
-    or planner (before anything is driven) or ``jobs`` < 1."""
+                    logs: Path | None = None, progress: bool = True, learner=None) -> list[dict]:
+    """Every (scenario, planner) driven; rows in the order asked; ``learner``: the WeightConfig of the
+    adaptive drives (None: the onboard default). ``ValueError`` on an unknown scenario or planner (before
+    anything is driven) or ``jobs`` < 1."""
     unknown = [s for s in scenarios if s not in PAPER_WEIGHTS]
     if unknown:
         raise ValueError(f"unknown scenario(s) {', '.join(unknown)}; scenarios: {', '.join(PAPER_WEIGHTS)}")
@@ -89,7 +93,8 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
         raise ValueError(f"--seconds must be a positive number, got {max_s}")
     if logs is not None:
         logs.mkdir(parents=True, exist_ok=True)
-    drives = [Drive(s, p, sim_config.model_dump(), max_s, str(logs) if logs is not None else None)
+    learner_dump = learner.model_dump() if learner is not None else None
+    drives = [Drive(s, p, sim_config.model_dump(), max_s, str(logs) if logs is not None else None, learner_dump)
               for s in scenarios for p in planners]
     bar = tqdm(total=len(drives), disable=not progress, desc="closed loop", unit="drive")
     rows: list[dict | None] = [None] * len(drives)

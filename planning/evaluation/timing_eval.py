@@ -47,7 +47,8 @@ def timing_report(stage_ms: dict[str, list[float]], out: Path, scenario: str, se
     return md, verdicts
 
 
-def run_timing(scenario: str, seconds: float, sim_config_path: Path | None) -> dict[str, list[float]]:
+def run_timing(scenario: str, seconds: float, sim_config_path: Path | None, learner=None) -> dict[str, list[float]]:
+    """The adaptive closed loop's per-stage times; ``learner``: its WeightConfig (None: the onboard one)."""
     from sim_bridge.demo_runner import run_demo
     from sim_bridge.scenario_source import load_scenario
     from sim_bridge.sim_config import SimConfig
@@ -56,5 +57,5 @@ def run_timing(scenario: str, seconds: float, sim_config_path: Path | None) -> d
     config = load_config(sim_config_path, SimConfig) if sim_config_path else SimConfig()
     s = load_scenario(scenario, config.terrain, config.seed, None, None, None, None)
     with tempfile.TemporaryDirectory(prefix="offroad-timing-") as logs:  # the run's logs are not results
-        summary = run_demo(s, config, logs, max_s=seconds, progress=False, weight_mode="adaptive")
+        summary = run_demo(s, config, logs, max_s=seconds, progress=False, weight_mode="adaptive", learner=learner)
     return summary.stage_ms

@@ -21,9 +21,9 @@ class WeightConfig(StrictModel):
                                   "roll limit), wherever they end: the corridor, progress and goal filters keep the "
                                   "planner near the route, not the human, who drives lanes up to 12 m off it. Measured "
                                   "on a 6-run collection (docs/weights.md): 'drivable' recovers cosine 0.70 / 0.57 on "
-                                  "undulate / rough (selectable: 0.45 / 0.52) and selects better; its one closed-loop "
-                                  "drive of undulate stood 5.1 m beside the goal — the planner's filter order near the "
-                                  "goal, fixed since, but not re-driven with it, so not yet the default; "
+                                  "undulate / rough (selectable: 0.45 / 0.52) and selects better, but in the closed loop "
+                                  "(every goal reached) it rides rougher on ramp, cross and undulate (its weights drop "
+                                  "w_Γ to 0 and the plan follows the off-route candidates), so it is not the default; "
                                   "'costed' — every candidate with four costs (all valid ones with cost_every_candidate)")
     drivable_sample: int = Field(
         128, ge=0, le=4096, description="'drivable': the drivable candidates beyond the selectable ones the planner "

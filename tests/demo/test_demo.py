@@ -54,3 +54,18 @@ def test_scenario_reaches_the_goal_without_a_safety_stop(name, weights, tmp_path
 def test_an_unknown_scenario_is_refused_before_anything_runs(tmp_path, capsys):
     assert main(["demo", "--scenario", "moon", "--out", str(tmp_path)]) == 2
     assert "moon" in capsys.readouterr().err
+
+
+def test_the_demo_learner_configuration_reaches_the_planner_and_a_bad_one_is_refused(tmp_path, capsys):
+    from planning.weights.weight_config import WeightConfig
+    from sim_bridge.demo_runner import demo_config
+
+    learner = WeightConfig(candidate_set="drivable", drivable_sample=64)
+    config = demo_config("primitives", "adaptive", learner=learner)
+    assert config.planner.learner == learner and config.planner.weight_mode == "adaptive"
+    assert demo_config("primitives", "adaptive").planner.learner == WeightConfig()  # None: the onboard default
+    bad = tmp_path / "learner.toml"
+    bad.write_text('candidate_set = "everything"\n')
+    assert main(["demo", "--learner", str(bad), "--out", str(tmp_path)]) == 2  # refused before anything runs
+    err = capsys.readouterr().err
+    assert "learner.toml" in err and "candidate_set" in err

@@ -40,6 +40,7 @@ from planning.costs import CostConfig, CostInputError, CostLayers, checked_layer
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
 from planning.costs.route_window import RouteWindowLookup
 from planning.paper_weights import PAPER_WEIGHTS
+from planning.pivot_turn import PivotLimits, PivotPlan, pivot_trajectory
 from planning.route_trajectory_planner import PlannerInputs, RoutePlannerConfig, RouteTrajectoryPlanner
 from planning.timed_trajectory import TimedTrajectory
 
@@ -56,6 +57,11 @@ CONTINUE_TOLERANCE_MPS = 1.5  # the previous plan is continued while the measure
 STITCH_POSITION_M = 1.0  # … the position this close …
 STITCH_HEADING_RAD = float(np.deg2rad(15.0))  # … and the heading this close
 SAME_POSE_M, SAME_POSE_RAD = 0.02, 0.002  # a map stack built closer than this to the plan's start: same frame
+PIVOT_MAX_SPEED_MPS = 0.2  # a turn on the spot (planning/pivot_turn.py) only from a standstill …
+PIVOT_START_RAD = float(np.deg2rad(45.0))  # … facing farther than this from the route PIVOT_LOOKAHEAD_M ahead;
+PIVOT_DONE_RAD = float(np.deg2rad(5.0))  # … once turning, it turns on to within this
+PIVOT_LOOKAHEAD_M = 6.0  # the point the turn faces: the route this far past the vehicle's place on it (or the goal)
+PIVOT_MIN_TO_GO_M = 1.0  # at the goal (less of the route left than this) it never turns
 
 
 @dataclass
@@ -85,14 +91,16 @@ class PrimitivePlanner:
                  cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
                  corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0,
-                 track_gauge_m: float = 2.0, cost_every_candidate: bool = False, stitch: bool = True):
+                 track_gauge_m: float = 2.0, cost_every_candidate: bool = False, stitch: bool = True,
+                 pivot_turns: bool = True):
         """``clusters``: warmed-up clusters of this library and configuration to share between planners
         (building all bins takes seconds); None builds them. ``track_gauge_m``: where the roll limit
         samples M_h under the two tracks (the vehicle's geometry). ``cost_every_candidate``: compute the four
         costs of all m candidates, not only the filters' survivors (same choice; for analysis, ``last.costs``).
         ``stitch``: start from the previous plan where the vehicle follows it (onboard); False: every plan
         from the measured state, with κ = yaw rate / speed (replay of a run someone else drove: every
-        planner then sees the same candidates in a frame)."""
+        planner then sees the same candidates in a frame). ``pivot_turns``: standing and facing far from the
+        route, turn on the spot first (planning/pivot_turn.py; mode "pivot", no candidates)."""
         if clusters is not None and (clusters.config != cluster_config or not np.array_equal(
                 clusters.library.states, library.states, equal_nan=True)):
             raise ValueError("shared clusters must be of this library and cluster configuration")
@@ -121,6 +129,9 @@ class PrimitivePlanner:
         # drivable candidates beyond the selectable ones whose costs are computed too, for the weight
         # learner's frame (WeightConfig.candidate_set 'drivable'; set by the HumanLikePlanner); never chosen
         self.learner_sample = 0
+        self.pivot_turns = pivot_turns
+        self._pivot_limits = PivotLimits.for_gauge(track_gauge_m)
+        self._pivot: PivotPlan | None = None  # the turn on the spot being driven (None: none)
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
         self._last_curvature = np.zeros(0)
@@ -137,6 +148,9 @@ class PrimitivePlanner:
         ref = self._reference.plan(replace(inputs, x_m=start.x_m, y_m=start.y_m, yaw_rad=start.yaw_rad,
                                            speed_mps=start.speed_mps), now_ns)
         ref_distance = float(np.sum(np.hypot(np.diff(ref.x_m), np.diff(ref.y_m))))
+        pivot = self._turn_on_the_spot(start, inputs, ref_distance, now_ns)
+        if pivot is not None:
+            return pivot
         stopping = ref.speed_mps[-1] < STANDING_MPS
         # Filters, hardest first; each keeps the candidates it prefers unless none of those is left. None of
         # them reads a cost, and the costs of a candidate do not depend on the others (fixed-scale
@@ -157,14 +171,23 @@ class PrimitivePlanner:
         goal_in_reach = self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(
             cands.length_m.max())
         end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
+        if not stopping:
+            # 2. Progress: cover the reference's distance (within 15 % of the closest any candidate left gets).
+            # Before the corridor: a candidate standing where it is ends where it starts, and from a standstill
+            # beside the route, heading away from it, that is the end point closest to the route — with the
+            # corridor first it was the only survivor, chosen every cycle (measured on `ramp` with cross's
+            # row: 12 m before the goal, 0.8 m off the route heading 56° away, standing until the time limit).
+            gap = np.abs(cands.length_m - ref_distance)
+            alive = _prefer(alive, gap <= np.min(gap[alive], initial=np.inf)
+                            + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
         if goal_in_reach:
-            # 2a. The goal is within reach: the end point within GOAL_CORRIDOR_M of the route first (the corridor
+            # 3a. The goal is within reach: the end point within GOAL_CORRIDOR_M of the route first (the corridor
             # step 4, narrowed). Before the finish line, because a candidate that turns away from the goal never
             # crosses its line: with the line first, at speed, where every candidate on the route would cross it
             # within the horizon, only those leaving the route were kept (measured on `undulate`: 16 m off at
             # 22 m to go, the vehicle then stood 5 m beside the goal, short of the line, until the time limit).
             alive = _corridor(alive, end_off, min(self.corridor_m, GOAL_CORRIDOR_M))
-            # 2b. The plan must not run past it — no point beyond the
+            # 3b. The plan must not run past it — no point beyond the
             # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
             # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
             # step never ended (measured).
@@ -173,7 +196,7 @@ class PrimitivePlanner:
             past = ((cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]).max(axis=1)
             alive = _prefer(alive, past <= max(GOAL_TOLERANCE_M, np.min(past[alive], initial=np.inf)))
         if stopping:
-            # 3. The reference stands at the goal within the horizon: so must the plan, as close to the goal
+            # 4. The reference stands at the goal within the horizon: so must the plan, as close to the goal
             # as any candidate stands (within GOAL_TOLERANCE_M of the closest) — and never faster than now on
             # the way: otherwise the costs (none of which sees speed) picked stops that first sped up and
             # then braked at the library's limit, which the tracker's along-track feedback pushes past what
@@ -186,12 +209,7 @@ class PrimitivePlanner:
                             <= max(start.speed_mps, STOP_CREEP_MPS) + STOP_SPEED_MARGIN_MPS)
             to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
             alive = _prefer(alive, to_goal <= np.min(to_goal[alive], initial=np.inf) + GOAL_TOLERANCE_M)
-        else:
-            # 3. Progress: cover the reference's distance (within 15 % of the closest any candidate left gets).
-            gap = np.abs(cands.length_m - ref_distance)
-            alive = _prefer(alive, gap <= np.min(gap[alive], initial=np.inf)
-                            + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
-        # 4. The corridor around the route for the end point (within reach of the goal: 2a, narrowed — again
+        # 5. The corridor around the route for the end point (within reach of the goal: 3a, narrowed — again
         # here it would keep every survivor, the filters between only narrow).
         # Where none ends inside (the vehicle is already farther off), those that end closest to it (within
         # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.
@@ -226,6 +244,34 @@ class PrimitivePlanner:
         self._last_plan = TimedTrajectory(now_ns, t, x, y, start.yaw_rad + theta, speed.copy())
         self._last_curvature = curvature.copy()
         return self._last_plan
+
+    def _turn_on_the_spot(self, start: "StartState", inputs: PlannerInputs, ref_distance: float,
+                          now_ns: int) -> TimedTrajectory | None:
+        """The pivot plan (planning/pivot_turn.py) where the vehicle stands facing more than PIVOT_START_RAD
+        away from the route PIVOT_LOOKAHEAD_M ahead — or is turning there and faces more than PIVOT_DONE_RAD
+        away: the turn then continues from its own yaw, rate and acceleration. None: plan with primitives."""
+        ref = self._reference
+        to_go = ref.length_m - ref.progress_m(start.x_m, start.y_m)
+        if not self.pivot_turns or start.speed_mps > PIVOT_MAX_SPEED_MPS or to_go < PIVOT_MIN_TO_GO_M:
+            self._pivot = None
+            return None
+        s = min(ref.length_m - to_go + PIVOT_LOOKAHEAD_M, ref.length_m)
+        tx, ty = np.interp(s, ref.s_m, ref.xy[:, 0]), np.interp(s, ref.s_m, ref.xy[:, 1])
+        target = float(np.arctan2(ty - start.y_m, tx - start.x_m))
+        turning = self._pivot is not None and start.stitched and self.last.mode == "pivot"
+        yaw, rate, accel = self._pivot.state_at(now_ns) if turning else (
+            start.yaw_rad, float(inputs.yaw_rate_radps) if np.isfinite(inputs.yaw_rate_radps) else 0.0, 0.0)
+        if abs(np.angle(np.exp(1j * (target - yaw)))) <= (PIVOT_DONE_RAD if turning else PIVOT_START_RAD):
+            self._pivot = None
+            return None
+        self._pivot = pivot_trajectory(start.x_m, start.y_m, yaw, target, now_ns, self._dt,
+                                       ref.config.horizon_s, self._pivot_limits, rate, accel)
+        plan = self._pivot.trajectory
+        self.last = PlanRecord(0, -1, None, None, "pivot", (-1, -1), ref_distance, 0, None,
+                               (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt, None)
+        self._last_plan = plan
+        self._last_curvature = np.zeros(len(plan))  # standing: the next plan's primitives start straight
+        return plan
 
     def _start_state(self, inputs: PlannerInputs, now_ns: int) -> "StartState":
         """Where the plan starts: the previous plan at this time (stitching), or the measured state.

@@ -25,7 +25,7 @@ from planning.route_trajectory_planner import PlannerInputs
 @dataclass(frozen=True)
 class ReplayFrame:
     stamp_ns: int
-    planned: bool
+    planned: bool  # a plan chosen among candidates (False: no plan, or a turn on the spot: mode "pivot")
     mode: str
     weights: tuple[float, float, float, float]  # the weights this plan used (w/Σw)
     costs: np.ndarray  # (k, 4) normalised J of the selectable candidates
@@ -104,9 +104,11 @@ def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:
     rec = inner.last
     w = np.asarray(inner.weights, dtype=np.float64)
     weights = tuple(float(x) for x in w / w.sum())
-    if plan is None or rec.stamp_ns != stamp_ns:
+    if plan is None or rec.stamp_ns != stamp_ns or rec.total is None:
+        # no plan, or one without candidates (a turn on the spot: mode "pivot"), so no choice among any
         empty = np.zeros(0)
-        return ReplayFrame(stamp_ns, False, "", weights, np.zeros((0, 4)), -1, empty, empty, empty)
+        return ReplayFrame(stamp_ns, False, rec.mode if plan is not None else "", weights, np.zeros((0, 4)), -1,
+                           empty, empty, empty)
     rows = np.flatnonzero(np.isfinite(rec.total))
     chosen = int(np.flatnonzero(rows == rec.chosen)[0])
     distances, solution, learner_costs, learner_distances = None, None, None, None

@@ -69,3 +69,35 @@ def test_the_demo_learner_configuration_reaches_the_planner_and_a_bad_one_is_ref
     assert main(["demo", "--learner", str(bad), "--out", str(tmp_path)]) == 2  # refused before anything runs
     err = capsys.readouterr().err
     assert "learner.toml" in err and "candidate_set" in err
+
+
+def test_facing_away_from_the_route_the_vehicle_turns_on_the_spot_then_drives_to_the_goal(tmp_path):
+    # `base` started with the nose 1.6 rad (92°) left of the route: the plan is a turn on the spot
+    # (planning/pivot_turn.py: tracks at ∓0.5 m/s) until it faces the route 6 m ahead, then the primitives.
+    # Forward arcs alone (|κ| ≤ 0.1 /m) would swing 10 m wide of the route first.
+    import dataclasses
+
+    import numpy as np
+    from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+
+    s = make_scenario("base", extent_m=EXTENT_M)
+    s = dataclasses.replace(s, start=dataclasses.replace(s.start, yaw_rad=s.start.yaw_rad + 1.6))
+    cfg = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), lidar=LidarConfig(azimuth_steps=512))
+    summary = run_demo(s, cfg, tmp_path, max_s=60.0, progress=False)
+    assert summary.goal_reached_s is not None and not summary.stopped_by_safety, summary.line()
+    pivots, poses = [], []
+    with open(summary.log_files[0], "rb") as fh:
+        for _, channel, message in make_reader(fh).iter_messages(topics=["/planning/plan", "/ground_truth/pose"]):
+            if channel.topic == "/planning/plan" and json.loads(message.data)["mode"] == "pivot":
+                pivots.append(message.log_time)
+            elif channel.topic == "/ground_truth/pose":
+                q = PoseInFrame.FromString(message.data).pose
+                poses.append((message.log_time, q.position.x, q.position.y,
+                              2.0 * np.arctan2(q.orientation.z, q.orientation.w)))  # yaw of a level vehicle
+    # 1.6 rad less the 5° it stops short of, at ≤ 0.5 rad/s: ≥ 3.0 s of turn plans, every 0.1 s
+    assert len(pivots) >= 30 and pivots[0] <= 2_000_000_000  # from the start (engaged at 1 s)
+    during = np.array([p for p in poses if p[0] <= pivots[-1]])
+    moved = np.hypot(during[:, 1] - s.start.x_m, during[:, 2] - s.start.y_m).max()
+    turned = np.angle(np.exp(1j * (during[-1, 3] - during[0, 3])))
+    assert moved < 0.5  # on the spot: the centre stays within half a metre
+    assert -1.6 <= turned < -1.2  # turned right, towards the route (most of the 1.6 rad by the last turn plan)

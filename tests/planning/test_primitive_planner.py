@@ -218,3 +218,56 @@ def test_a_stop_from_cruise_never_speeds_up_on_the_way_to_the_goal(shared):
             break
     assert entry is not None and max(speeds) <= entry + 0.1 + 1e-9
     assert np.hypot(x - goal[0], y - goal[1]) < 2.0 and v < 1e-3
+
+
+STALL = (67.6, 0.8, 0.97)  # 12.4 m before the goal of an 80 m route, 0.8 m left of it, nose 56° left of it
+
+
+def test_standing_facing_away_near_the_goal_it_turns_on_the_spot_then_drives_onto_the_goal(shared):
+    # Measured on `ramp` with cross's row: standing here, every forward candidate either stood or left the
+    # route (the goal lies inside both 10 m turning circles of the library's |κ| ≤ 0.1 /m), and the vehicle
+    # stood until the time limit. Now: a turn on the spot to face the route 6 m ahead — (73.6, 0), at
+    # atan2(−0.8, 6.0) = −0.133 rad, 1.10 rad to the right, 3.45 s at 0.5 rad/s (test_pivot_turn) — then
+    # the primitives, onto the goal.
+    goal = np.array([80.0, 0.0])
+    p = PrimitivePlanner(shared[0], np.array([[50.0, 0.0], goal]), weights=PAPER_WEIGHTS["cross"], clusters=shared[1])
+    modes, track = [], []
+    for k, x, y, yaw, v in _drive(p, *STALL, 0.0, 300):
+        modes.append(p.last.mode)
+        track.append((x, y, yaw, v))
+        if k > 40 and v < 1e-3 and np.hypot(x - goal[0], y - goal[1]) < 2.0:
+            break
+    turning = [t for t, m in zip(track, modes) if m == "pivot"]
+    # the whole 1.10 rad would take 3.45 s; the turn ends within 5° (0.087 rad) of it, ~0.6 s earlier on the
+    # ramp-down (from 0.5 rad/s at 0.5 rad/s², ~0.09 rad take ~0.6 s): ~28 plans of 0.1 s, each re-planned
+    assert modes[0] == "pivot" and 25 <= len(turning) <= 32
+    assert all(abs(x - STALL[0]) < 1e-9 and abs(y - STALL[1]) < 1e-9 for x, y, _, _ in turning)  # on the spot
+    assert turning[-1][2] == pytest.approx(-0.133, abs=np.deg2rad(6.0))  # facing the route 6 m ahead (within 5°
+    # of it when the last turn was planned, 0.1 s before)
+    x, y, yaw, v = track[-1]
+    assert np.hypot(x - goal[0], y - goal[1]) < 2.0 and v < 1e-3  # standing on the goal (the demo's radius)
+
+
+def test_without_the_turn_it_still_moves_rather_than_stand_where_the_corridor_keeps_only_standing(shared):
+    # The same start without turns on the spot: within reach of the goal the 1 m end-point corridor came
+    # before the progress filter, and the one candidate ending closest to the route was the one standing
+    # where it is (0.8 m off; every moving one ends ≥ 1.8 m off) — chosen every cycle. Progress comes first
+    # now (the reference moves: so must the plan), then the corridor among the candidates that cover it.
+    p = PrimitivePlanner(shared[0], np.array([[0.0, 0.0], [80.0, 0.0]]), weights=PAPER_WEIGHTS["cross"],
+                         clusters=shared[1], pivot_turns=False, stitch=False)
+    for k in range(5):  # the reference finds the vehicle's place on the route 20 m per plan (its search window)
+        plan = p.plan(PlannerInputs(*STALL, 0.0), k * 100_000_000)
+    assert p.last.mode.startswith("primitives") and plan.speed_mps.max() > 1.0  # was: 0 m/s, standing
+    assert np.sum(np.hypot(np.diff(plan.x_m), np.diff(plan.y_m))) > 5.0
+
+
+@pytest.mark.parametrize("start, why", [
+    ((40.0, 0.0, np.deg2rad(30.0), 0.0), "30° off: within the 45° the forward arcs handle"),
+    ((40.0, 0.0, np.deg2rad(90.0), 1.0), "1 m/s: not standing"),
+    ((79.5, 0.0, np.deg2rad(90.0), 0.0), "0.5 m before the goal: less than the 1 m it turns for"),
+])
+def test_no_turn_on_the_spot_unless_standing_far_off_heading_with_route_left(shared, start, why):
+    p = _planner(shared, np.array([[30.0, 0.0], [80.0, 0.0]]), stitch=False)
+    for k in range(5):  # the reference finds the vehicle's place on the route (20 m per plan)
+        p.plan(PlannerInputs(*start), k * 100_000_000)
+    assert p.last.mode != "pivot", why

@@ -38,6 +38,7 @@ from planning.candidate_cache import PreparedClusterCache
 from planning.clusters import BehaviourClusters, ClusterConfig
 from planning.costs import CostConfig, CostInputError, CostLayers, checked_layers, evaluate_costs, total_cost
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
+from planning.costs.map_sampling import BilinearSampler
 from planning.costs.route_window import RouteWindowLookup
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.pivot_turn import PivotLimits, PivotPlan, pivot_trajectory
@@ -62,6 +63,7 @@ PIVOT_START_RAD = float(np.deg2rad(45.0))  # … facing farther than this from t
 PIVOT_DONE_RAD = float(np.deg2rad(5.0))  # … once turning, it turns on to within this
 PIVOT_LOOKAHEAD_M = 6.0  # the point the turn faces: the route this far past the vehicle's place on it (or the goal)
 PIVOT_MIN_TO_GO_M = 1.0  # at the goal (less of the route left than this) it never turns
+PIVOT_ROLL_STEP_RAD = float(np.deg2rad(10.0))  # the turn's headings checked against the roll limit
 
 
 @dataclass
@@ -131,6 +133,8 @@ class PrimitivePlanner:
         self.learner_sample = 0
         self.pivot_turns = pivot_turns
         self._pivot_limits = PivotLimits.for_gauge(track_gauge_m)
+        self._track_gauge_m = float(track_gauge_m)
+        self._geometry = geometry
         self._pivot: PivotPlan | None = None  # the turn on the spot being driven (None: none)
         self.last = PlanRecord()
         self._last_plan: TimedTrajectory | None = None
@@ -148,7 +152,7 @@ class PrimitivePlanner:
         ref = self._reference.plan(replace(inputs, x_m=start.x_m, y_m=start.y_m, yaw_rad=start.yaw_rad,
                                            speed_mps=start.speed_mps), now_ns)
         ref_distance = float(np.sum(np.hypot(np.diff(ref.x_m), np.diff(ref.y_m))))
-        pivot = self._turn_on_the_spot(start, inputs, ref_distance, now_ns)
+        pivot = self._turn_on_the_spot(start, inputs, ref_distance, now_ns, elevation)
         if pivot is not None:
             return pivot
         stopping = ref.speed_mps[-1] < STANDING_MPS
@@ -246,10 +250,12 @@ class PrimitivePlanner:
         return self._last_plan
 
     def _turn_on_the_spot(self, start: "StartState", inputs: PlannerInputs, ref_distance: float,
-                          now_ns: int) -> TimedTrajectory | None:
+                          now_ns: int, elevation: np.ndarray) -> TimedTrajectory | None:
         """The pivot plan (planning/pivot_turn.py) where the vehicle stands facing more than PIVOT_START_RAD
         away from the route PIVOT_LOOKAHEAD_M ahead — or is turning there and faces more than PIVOT_DONE_RAD
-        away: the turn then continues from its own yaw, rate and acceleration. None: plan with primitives."""
+        away: the turn then continues from its own yaw, rate and acceleration — and where no heading on the
+        way there rolls the vehicle beyond the roll limit on M_h (``elevation``, start frame). None: plan
+        with primitives."""
         ref = self._reference
         to_go = ref.length_m - ref.progress_m(start.x_m, start.y_m)
         if not self.pivot_turns or start.speed_mps > PIVOT_MAX_SPEED_MPS or to_go < PIVOT_MIN_TO_GO_M:
@@ -261,7 +267,9 @@ class PrimitivePlanner:
         turning = self._pivot is not None and start.stitched and self.last.mode == "pivot"
         yaw, rate, accel = self._pivot.state_at(now_ns) if turning else (
             start.yaw_rad, float(inputs.yaw_rate_radps) if np.isfinite(inputs.yaw_rate_radps) else 0.0, 0.0)
-        if abs(np.angle(np.exp(1j * (target - yaw)))) <= (PIVOT_DONE_RAD if turning else PIVOT_START_RAD):
+        turn = float(np.angle(np.exp(1j * (target - yaw))))
+        if abs(turn) <= (PIVOT_DONE_RAD if turning else PIVOT_START_RAD) or \
+                self._turn_rolls_beyond_the_limit(yaw - start.yaw_rad, turn, elevation):
             self._pivot = None
             return None
         self._pivot = pivot_trajectory(start.x_m, start.y_m, yaw, target, now_ns, self._dt,
@@ -272,6 +280,21 @@ class PrimitivePlanner:
         self._last_plan = plan
         self._last_curvature = np.zeros(len(plan))  # standing: the next plan's primitives start straight
         return plan
+
+    def _turn_rolls_beyond_the_limit(self, from_rad: float, turn_rad: float, elevation: np.ndarray) -> bool:
+        """Whether facing any heading of the turn (every PIVOT_ROLL_STEP_RAD from ``from_rad`` on by ``turn_rad``,
+        relative to the start frame's x axis) at the start point puts a half gauge across M_h steeper than the
+        roll limit and than it stands at now — the primitives' roll filter, for a turn: on a side slope the
+        roll changes with the heading."""
+        steps = max(int(np.ceil(abs(turn_rad) / PIVOT_ROLL_STEP_RAD)), 1)
+        heading = from_rad + np.linspace(0.0, turn_rad, steps + 1)
+        half = 0.5 * self._track_gauge_m
+        nx, ny = -np.sin(heading) * half, np.cos(heading) * half  # left normal × half the gauge
+        z_left, z_centre, z_right = (BilinearSampler(self._geometry, sx, sy).sample(elevation)
+                                     for sx, sy in ((nx, ny), (0.0 * nx, 0.0 * ny), (-nx, -ny)))
+        steeper = np.maximum(np.abs(z_left - z_centre), np.abs(z_centre - z_right)) / half
+        # beyond the limit and beyond the roll it stands at now: a turn out of a roll is allowed
+        return bool(steeper[1:].max() > max(self._max_cross_slope, steeper[0]))
 
     def _start_state(self, inputs: PlannerInputs, now_ns: int) -> "StartState":
         """Where the plan starts: the previous plan at this time (stitching), or the measured state.

@@ -271,3 +271,23 @@ def test_no_turn_on_the_spot_unless_standing_far_off_heading_with_route_left(sha
     for k in range(5):  # the reference finds the vehicle's place on the route (20 m per plan)
         p.plan(PlannerInputs(*start), k * 100_000_000)
     assert p.last.mode != "pivot", why
+
+
+def test_no_turn_on_the_spot_into_a_roll_beyond_the_limit(shared):
+    # Standing at (40, 0) facing +y (90° left of a route along +x). On flat ground it turns right onto the
+    # route. On a 20° side slope of the route (z = tan 20° · y_world = 0.364 y; the layers are in the
+    # vehicle's frame, facing up it: z = 0.364 x) it now stands level, but facing the route the half gauge
+    # lies across the slope: 0.364 > tan 15° = 0.268 — the turn would roll it to 20°, so no turn (the
+    # primitives drive on instead). Turning *out of* a roll is allowed: standing across the slope (facing
+    # the route's direction +90° on a slope along world x, rolled 20° now), the turn to face the route lowers it.
+    g = GridGeometry.from_config(GridConfig())
+    xc, yc = g.centres_xy
+    route = np.array([[20.0, 0.0], [80.0, 0.0]])
+    standing = PlannerInputs(40.0, 0.0, np.pi / 2, 0.0)
+    for layer, turns in ((np.zeros(g.shape), True), (np.tan(np.deg2rad(20.0)) * xc, False),
+                         (np.tan(np.deg2rad(20.0)) * yc, True)):
+        p = _planner(shared, route, stitch=False)
+        stack = SimpleNamespace(geometry=g, elevation_m=layer, roughness_m2=np.zeros(g.shape))
+        for k in range(3):  # the reference finds the vehicle's place on the route (20 m per plan)
+            p.plan(standing, k * 100_000_000, stack=stack)
+        assert (p.last.mode == "pivot") == turns, (turns, p.last.mode)

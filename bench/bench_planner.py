@@ -15,6 +15,9 @@
    bench_costs): prepared candidates + the world-frame route lookup (this planner) against the
    per-call path (costs from the raw candidates and the route polyline: the peer), same inputs, with
    their ratio.
+3. The turn on the spot (planning/pivot_turn.py): the plan step standing 90° off the route — the
+   reference, the roll check over the turn's headings, ruckig's profile sampled over 6 s — against the
+   primitive plan step from the same standstill (the peer: the same planner with ``pivot_turns=False``).
 
     python bench/bench_planner.py [--repeats 200]
 """
@@ -119,6 +122,27 @@ def main() -> None:
         o50, p50 = np.percentile(ours, 50), np.percentile(peer, 50)
         print(f"{m:6d} | {o50:12.2f} {np.percentile(ours, 99):6.2f} | {p50:12.2f} {np.percentile(peer, 99):6.2f} | "
               f"{p50 / o50:.1f}×")
+    pivot_main(library, warm.clusters, stack, args.repeats)
+
+
+def pivot_step(library, clusters, stack, repeats: int, pivot_turns: bool) -> tuple[np.ndarray, str]:
+    """Plans from a standstill at (40, 0) facing +y, 90° left of the +x route, each from the measured state."""
+    planner = PrimitivePlanner(library, ROUTE, weights=WEIGHTS, clusters=clusters, stitch=False,
+                               pivot_turns=pivot_turns)
+    standing = PlannerInputs(40.0, 0.0, np.pi / 2, 0.0)
+    layers = _stack_at(stack, 40.0, 0.0, np.pi / 2)
+    for k in range(3):  # the reference finds the vehicle's place on the route (20 m per plan)
+        planner.plan(standing, k * 100_000_000, stack=layers)
+    return timed(lambda: planner.plan(standing, 0, stack=layers), repeats), planner.last.mode
+
+
+def pivot_main(library, clusters, stack, repeats: int) -> None:
+    print("3. standing 90° off the route: turn on the spot against the primitives from the same standstill, ms")
+    turn, mode = pivot_step(library, clusters, stack, repeats, True)
+    peer, peer_mode = pivot_step(library, clusters, stack, repeats, False)
+    print(f"{mode:>26s} p50 {np.percentile(turn, 50):6.2f} p99 {np.percentile(turn, 99):6.2f} | "
+          f"{peer_mode:>26s} p50 {np.percentile(peer, 50):6.2f} p99 {np.percentile(peer, 99):6.2f} | "
+          f"primitives / turn {np.median(peer) / np.median(turn):.1f}×")
 
 
 if __name__ == "__main__":

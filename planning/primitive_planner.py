@@ -47,6 +47,7 @@ from planning.timed_trajectory import TimedTrajectory
 
 START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of the start speed (the clusters' filter)
 PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
+MOVING_SHARE = 0.5  # within reach of the goal, before the corridor: at least half the reference distance
 CONTINUITY_COST_PER_MPS = 0.5  # normalised cost units (the four J are O(1)) per m/s of speed step at the start
 STANDING_MPS = 0.05  # a candidate ending slower than this ends standing
 STOP_SPEED_MARGIN_MPS = 0.1  # a stopping plan never runs faster than the start speed + this …
@@ -175,23 +176,23 @@ class PrimitivePlanner:
         goal_in_reach = self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(
             cands.length_m.max())
         end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
-        if not stopping:
-            # 2. Progress: cover the reference's distance (within 15 % of the closest any candidate left gets).
-            # Before the corridor: a candidate standing where it is ends where it starts, and from a standstill
-            # beside the route, heading away from it, that is the end point closest to the route — with the
-            # corridor first it was the only survivor, chosen every cycle (measured on `ramp` with cross's
-            # row: 12 m before the goal, 0.8 m off the route heading 56° away, standing until the time limit).
-            gap = np.abs(cands.length_m - ref_distance)
-            alive = _prefer(alive, gap <= np.min(gap[alive], initial=np.inf)
-                            + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
+        if goal_in_reach and not stopping:
+            # 2. Moving, where the reference moves: a candidate covering less than half its distance is dropped
+            # before the corridor below. One standing where it is ends where it starts, and from a standstill
+            # beside the route, facing away from it, that is the end point nearest the route: the 1 m corridor
+            # kept it alone, every cycle (measured on `ramp` with cross's row: 12 m before the goal, 0.8 m off
+            # the route, 56° away from it — standing until the time limit). The progress filter proper (3)
+            # stays after the corridor: first, it let the plan leave the route where no candidate of the
+            # reference's length ends on it (measured: mean deviation 0.2–0.5 m → 0.6–1.5 m on `ramp`).
+            alive = _prefer(alive, cands.length_m >= MOVING_SHARE * ref_distance)
         if goal_in_reach:
-            # 3a. The goal is within reach: the end point within GOAL_CORRIDOR_M of the route first (the corridor
+            # 2a. The goal is within reach: the end point within GOAL_CORRIDOR_M of the route first (the corridor
             # step 4, narrowed). Before the finish line, because a candidate that turns away from the goal never
             # crosses its line: with the line first, at speed, where every candidate on the route would cross it
             # within the horizon, only those leaving the route were kept (measured on `undulate`: 16 m off at
             # 22 m to go, the vehicle then stood 5 m beside the goal, short of the line, until the time limit).
             alive = _corridor(alive, end_off, min(self.corridor_m, GOAL_CORRIDOR_M))
-            # 3b. The plan must not run past it — no point beyond the
+            # 2b. The plan must not run past it — no point beyond the
             # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
             # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
             # step never ended (measured).
@@ -200,7 +201,7 @@ class PrimitivePlanner:
             past = ((cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]).max(axis=1)
             alive = _prefer(alive, past <= max(GOAL_TOLERANCE_M, np.min(past[alive], initial=np.inf)))
         if stopping:
-            # 4. The reference stands at the goal within the horizon: so must the plan, as close to the goal
+            # 3. The reference stands at the goal within the horizon: so must the plan, as close to the goal
             # as any candidate stands (within GOAL_TOLERANCE_M of the closest) — and never faster than now on
             # the way: otherwise the costs (none of which sees speed) picked stops that first sped up and
             # then braked at the library's limit, which the tracker's along-track feedback pushes past what
@@ -213,7 +214,12 @@ class PrimitivePlanner:
                             <= max(start.speed_mps, STOP_CREEP_MPS) + STOP_SPEED_MARGIN_MPS)
             to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
             alive = _prefer(alive, to_goal <= np.min(to_goal[alive], initial=np.inf) + GOAL_TOLERANCE_M)
-        # 5. The corridor around the route for the end point (within reach of the goal: 3a, narrowed — again
+        else:
+            # 3. Progress: cover the reference's distance (within 15 % of the closest any candidate left gets).
+            gap = np.abs(cands.length_m - ref_distance)
+            alive = _prefer(alive, gap <= np.min(gap[alive], initial=np.inf)
+                            + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
+        # 4. The corridor around the route for the end point (within reach of the goal: 2a, narrowed — again
         # here it would keep every survivor, the filters between only narrow).
         # Where none ends inside (the vehicle is already farther off), those that end closest to it (within
         # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.

@@ -250,15 +250,15 @@ def test_standing_facing_away_near_the_goal_it_turns_on_the_spot_then_drives_ont
 
 def test_without_the_turn_it_still_moves_rather_than_stand_where_the_corridor_keeps_only_standing(shared):
     # The same start without turns on the spot: within reach of the goal the 1 m end-point corridor came
-    # before the progress filter, and the one candidate ending closest to the route was the one standing
-    # where it is (0.8 m off; every moving one ends ≥ 1.8 m off) — chosen every cycle. Progress comes first
-    # now (the reference moves: so must the plan), then the corridor among the candidates that cover it.
+    # first, and the one candidate ending closest to the route was the one standing where it is (0.8 m off;
+    # every moving one ends ≥ 1.8 m off) — chosen every cycle. Where the reference moves, candidates covering
+    # less than half its distance are dropped before the corridor now: the plan moves.
     p = PrimitivePlanner(shared[0], np.array([[0.0, 0.0], [80.0, 0.0]]), weights=PAPER_WEIGHTS["cross"],
                          clusters=shared[1], pivot_turns=False, stitch=False)
     for k in range(5):  # the reference finds the vehicle's place on the route 20 m per plan (its search window)
         plan = p.plan(PlannerInputs(*STALL, 0.0), k * 100_000_000)
     assert p.last.mode.startswith("primitives") and plan.speed_mps.max() > 1.0  # was: 0 m/s, standing
-    assert np.sum(np.hypot(np.diff(plan.x_m), np.diff(plan.y_m))) > 5.0
+    assert np.sum(np.hypot(np.diff(plan.x_m), np.diff(plan.y_m))) >= 0.5 * p.last.reference_distance_m
 
 
 @pytest.mark.parametrize("start, why", [

@@ -17,8 +17,9 @@ among (none of J_h, J_r, J_Γ, J_s rewards progress, so otherwise standing still
 (3) a corridor around the route bounds the candidates' end points, a finish line through the goal
 bounds how far they run, and a roll limit keeps them off side slopes (beyond the paper: J_h sees only
 the slope along a path). The stop itself is a chain of the library's decelerate and stop primitives,
-like every other manoeuvre: it starts wherever the vehicle is, not on the route. docs/primitive_planner.md
-explains each choice and what was measured without it.
+like every other manoeuvre: it starts wherever the vehicle is, not on the route; (4) standing with the
+nose far off the route, the plan is a turn on the spot instead (planning/pivot_turn.py, beyond the paper).
+docs/primitive_planner.md explains each choice and what was measured without it.
 
 Speed: a bin's candidates are the same arrays in the map frame at every step, so their geometry-only
 cost terms are prepared once (planning/candidate_cache.py), and the route's nearest-segment lookup is

@@ -49,15 +49,13 @@ class PivotLimits:
 @dataclass(frozen=True)
 class PivotPlan:
     trajectory: TimedTrajectory  # world frame, speed 0 throughout
-    profile: Trajectory  # ruckig's yaw profile, relative to ``yaw0_rad``; continue it with ``state_at``
-    yaw0_rad: float
-    stamp_ns: int
+    profile: Trajectory  # ruckig's yaw profile, relative to the first yaw; continue it with ``state_at``
 
     def state_at(self, now_ns: int) -> tuple[float, float, float]:
         """(yaw, yaw rate, yaw acceleration) of the turn at ``now_ns`` (held after its end)."""
-        t = min(max((now_ns - self.stamp_ns) / 1e9, 0.0), self.profile.duration)
+        t = min(max((now_ns - self.trajectory.stamp_ns) / 1e9, 0.0), self.profile.duration)
         p, v, a = self.profile.at_time(t)
-        return self.yaw0_rad + p[0], v[0], a[0]
+        return float(self.trajectory.yaw_rad[0]) + p[0], v[0], a[0]
 
 
 def pivot_trajectory(x_m: float, y_m: float, yaw_rad: float, target_yaw_rad: float, now_ns: int,
@@ -88,4 +86,4 @@ def pivot_trajectory(x_m: float, y_m: float, yaw_rad: float, target_yaw_rad: flo
     yaw = np.array([profile.at_time(min(ti, profile.duration))[0][0] for ti in t]) + yaw_rad
     n = len(t)
     trajectory = TimedTrajectory(now_ns, t, np.full(n, float(x_m)), np.full(n, float(y_m)), yaw, np.zeros(n))
-    return PivotPlan(trajectory, profile, float(yaw_rad), int(now_ns))
+    return PivotPlan(trajectory, profile)

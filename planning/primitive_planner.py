@@ -39,7 +39,7 @@ from planning.candidate_cache import PreparedClusterCache
 from planning.clusters import BehaviourClusters, ClusterConfig
 from planning.costs import CostConfig, CostInputError, CostLayers, checked_layers, evaluate_costs, total_cost
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
-from planning.costs.map_sampling import BilinearSampler
+from planning.costs.prepared_candidates import half_gauge_cross_slope, track_samplers
 from planning.costs.route_window import RouteWindowLookup
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.pivot_turn import PivotLimits, PivotPlan, pivot_trajectory
@@ -154,7 +154,8 @@ class PrimitivePlanner:
         ref = self._reference.plan(replace(inputs, x_m=start.x_m, y_m=start.y_m, yaw_rad=start.yaw_rad,
                                            speed_mps=start.speed_mps), now_ns)
         ref_distance = float(np.sum(np.hypot(np.diff(ref.x_m), np.diff(ref.y_m))))
-        pivot = self._turn_on_the_spot(start, inputs, ref_distance, now_ns, elevation)
+        to_go = self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m)
+        pivot = self._turn_on_the_spot(start, inputs, ref_distance, to_go, now_ns, elevation)
         if pivot is not None:
             return pivot
         stopping = ref.speed_mps[-1] < STANDING_MPS
@@ -174,8 +175,7 @@ class PrimitivePlanner:
         alive = _prefer(alive, cands.max_cross_slope(elevation) <= self._max_cross_slope)
         drivable = alive.copy()
         goal, finish = self._goal_in(start)
-        goal_in_reach = self._reference.length_m - self._reference.progress_m(start.x_m, start.y_m) <= float(
-            cands.length_m.max())
+        goal_in_reach = to_go <= float(cands.length_m.max())
         end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
         if goal_in_reach and not stopping:
             # 2. Moving, where the reference moves: a candidate covering less than half its distance is dropped
@@ -184,7 +184,8 @@ class PrimitivePlanner:
             # kept it alone, every cycle (measured on `ramp` with cross's row: 12 m before the goal, 0.8 m off
             # the route, 56° away from it — standing until the time limit). The progress filter proper (3)
             # stays after the corridor: first, it let the plan leave the route where no candidate of the
-            # reference's length ends on it (measured: mean deviation 0.2–0.5 m → 0.6–1.5 m on `ramp`).
+            # reference's length ends on it (measured on `ramp`: mean deviation 0.19–1.14 m → 0.57–1.47 m
+            # over the seven planners).
             alive = _prefer(alive, cands.length_m >= MOVING_SHARE * ref_distance)
         if goal_in_reach:
             # 2a. The goal is within reach: the end point within GOAL_CORRIDOR_M of the route first (the corridor
@@ -256,22 +257,21 @@ class PrimitivePlanner:
         self._last_curvature = curvature.copy()
         return self._last_plan
 
-    def _turn_on_the_spot(self, start: "StartState", inputs: PlannerInputs, ref_distance: float,
+    def _turn_on_the_spot(self, start: "StartState", inputs: PlannerInputs, ref_distance: float, to_go: float,
                           now_ns: int, elevation: np.ndarray) -> TimedTrajectory | None:
         """The pivot plan (planning/pivot_turn.py) where the vehicle stands facing more than PIVOT_START_RAD
         away from the route PIVOT_LOOKAHEAD_M ahead — or is turning there and faces more than PIVOT_DONE_RAD
         away: the turn then continues from its own yaw, rate and acceleration — and where no heading on the
-        way there rolls the vehicle beyond the roll limit on M_h (``elevation``, start frame). None: plan
-        with primitives."""
+        way there rolls the vehicle beyond the roll limit on M_h (``elevation``, start frame). ``to_go``: the
+        route left beyond the start's place on it. None: plan with primitives."""
         ref = self._reference
-        to_go = ref.length_m - ref.progress_m(start.x_m, start.y_m)
         if not self.pivot_turns or start.speed_mps > PIVOT_MAX_SPEED_MPS or to_go < PIVOT_MIN_TO_GO_M:
             self._pivot = None
             return None
         s = min(ref.length_m - to_go + PIVOT_LOOKAHEAD_M, ref.length_m)
         tx, ty = np.interp(s, ref.s_m, ref.xy[:, 0]), np.interp(s, ref.s_m, ref.xy[:, 1])
         target = float(np.arctan2(ty - start.y_m, tx - start.x_m))
-        turning = self._pivot is not None and start.stitched and self.last.mode == "pivot"
+        turning = self._pivot is not None and start.stitched  # _pivot: the last plan was this turn
         yaw, rate, accel = self._pivot.state_at(now_ns) if turning else (
             start.yaw_rad, float(inputs.yaw_rate_radps) if np.isfinite(inputs.yaw_rate_radps) else 0.0, 0.0)
         turn = float(np.angle(np.exp(1j * (target - yaw))))
@@ -295,13 +295,11 @@ class PrimitivePlanner:
         roll changes with the heading."""
         steps = max(int(np.ceil(abs(turn_rad) / PIVOT_ROLL_STEP_RAD)), 1)
         heading = from_rad + np.linspace(0.0, turn_rad, steps + 1)
-        half = 0.5 * self._track_gauge_m
-        nx, ny = -np.sin(heading) * half, np.cos(heading) * half  # left normal × half the gauge
-        z_left, z_centre, z_right = (BilinearSampler(self._geometry, sx, sy).sample(elevation)
-                                     for sx, sy in ((nx, ny), (0.0 * nx, 0.0 * ny), (-nx, -ny)))
-        steeper = np.maximum(np.abs(z_left - z_centre), np.abs(z_centre - z_right)) / half
+        at_start = np.zeros_like(heading)
+        roll = half_gauge_cross_slope(elevation, track_samplers(self._geometry, at_start, at_start, heading,
+                                                                 self._track_gauge_m), self._track_gauge_m)
         # beyond the limit and beyond the roll it stands at now: a turn out of a roll is allowed
-        return bool(steeper[1:].max() > max(self._max_cross_slope, steeper[0]))
+        return bool(roll[1:].max() > max(self._max_cross_slope, roll[0]))
 
     def _start_state(self, inputs: PlannerInputs, now_ns: int) -> "StartState":
         """Where the plan starts: the previous plan at this time (stitching), or the measured state.

@@ -79,11 +79,7 @@ class PreparedCandidates:
         x, y, theta, _, kappa = coordinates
         steps = step_lengths(x, y)
         n_p = config.deviation.points
-        xs, ys, ts = x[:, ::SIDE_STEP], y[:, ::SIDE_STEP], theta[:, ::SIDE_STEP]
-        half = 0.5 * track_gauge_m
-        nx, ny = -np.sin(ts) * half, np.cos(ts) * half  # left normal × half the gauge
-        sides = (BilinearSampler(geometry, xs + nx, ys + ny), BilinearSampler(geometry, xs, ys),
-                 BilinearSampler(geometry, xs - nx, ys - ny))
+        sides = track_samplers(geometry, x[:, ::SIDE_STEP], y[:, ::SIDE_STEP], theta[:, ::SIDE_STEP], track_gauge_m)
         return cls(geometry, n_p, coordinates, np.arange(len(valid)), valid, BilinearSampler(geometry, x, y),
                    chord_lengths(x, y), smoothness_cost(kappa, x, y, steps),
                    equidistant_points(x, y, theta, n_p, steps), steps.sum(axis=1), sides, float(track_gauge_m))
@@ -112,9 +108,7 @@ class PreparedCandidates:
         on an embankment's crest and the other down its flank the vehicle tips about the crest, at the
         flank's slope, while the two tracks' heights differ by less (long_curve: the track-to-track slope
         read 12–14° where the INS measured 20–25° of roll)."""
-        left, centre, right = (side.sample(elevation_m) for side in self.side_samplers)
-        steeper = np.maximum(np.abs(left - centre), np.abs(centre - right))
-        return steeper.max(axis=1) / (0.5 * self.track_gauge_m)
+        return half_gauge_cross_slope(elevation_m, self.side_samplers, self.track_gauge_m).max(axis=1)
 
     def at_point(self, field: str, point: int) -> np.ndarray:
         """One field (``x_m`` … ``curvature_per_m``) of every candidate at one point index, (m,)."""
@@ -132,6 +126,23 @@ class PreparedCandidates:
     theta_rad = property(lambda self: self._field("theta_rad"))
     speed_mps = property(lambda self: self._field("speed_mps"))
     curvature_per_m = property(lambda self: self._field("curvature_per_m"))
+
+
+def track_samplers(geometry: GridGeometry, x_m: np.ndarray, y_m: np.ndarray, theta_rad: np.ndarray,
+                   track_gauge_m: float) -> tuple[BilinearSampler, BilinearSampler, BilinearSampler]:
+    """Samplers under the left track, the centre and the right track of a vehicle at (x, y) facing θ (arrays
+    of one shape, map frame): half the gauge along the left normal, none, half along the right one."""
+    half = 0.5 * track_gauge_m
+    nx, ny = -np.sin(theta_rad) * half, np.cos(theta_rad) * half  # left normal × half the gauge
+    return (BilinearSampler(geometry, x_m + nx, y_m + ny), BilinearSampler(geometry, x_m, y_m),
+            BilinearSampler(geometry, x_m - nx, y_m - ny))
+
+
+def half_gauge_cross_slope(elevation_m: np.ndarray, samplers, track_gauge_m: float) -> np.ndarray:
+    """The tangent of the roll at each sampled pose (``track_samplers``' shape): the steeper of the two
+    half-gauge slopes |M_h(left) − M_h(centre)| and |M_h(centre) − M_h(right)| over gauge / 2."""
+    left, centre, right = (side.sample(elevation_m) for side in samplers)
+    return np.maximum(np.abs(left - centre), np.abs(centre - right)) / (0.5 * track_gauge_m)
 
 
 def candidate_arrays(candidates) -> tuple[np.ndarray, ...]:

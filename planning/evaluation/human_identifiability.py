@@ -31,7 +31,6 @@ from scipy.optimize import minimize
 from sim_bridge.human.ground_truth import HUMAN_TOPIC
 
 
-
 @dataclass(frozen=True)
 class HumanChoices:
     """The decisions of one scenario: lane costs padded to the most lanes (+inf), the chosen lane, the

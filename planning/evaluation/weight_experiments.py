@@ -113,6 +113,7 @@ def recovery(runs) -> list[dict]:
                         "largest_hidden": COST_NAMES[int(np.argmax(hw))],
                         "argmax_agrees": bool(np.argmax(lw) == np.argmax(hw)),
                         "median_frame_cosine": float(np.median(per_frame)),
+                        "uniform_cosine": _cosine(np.ones(4), hw),
                         **{f"hidden_{n}": float(hw[j]) for j, n in enumerate(COST_NAMES)},
                         **{f"learned_{n}": float(lw[j]) for j, n in enumerate(COST_NAMES)}})
         out.append(row)

@@ -38,7 +38,7 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) ->
                       **{f"influence_{n}": float(ml["influence"][j]) for j, n in enumerate(COST_NAMES)},
                       "influence": ", ".join(f"{x:.2f}" for x in ml["influence"])})
     keys = ["scenario", "frames", "cosine", "median_frame_cosine", "largest_learned", "largest_hidden", "argmax_agrees",
-            *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES], "human_decisions",
+            "uniform_cosine", *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES], "human_decisions",
             "ml_cosine", "ml_argmax_agrees", *[f"ml_{n}" for n in COST_NAMES], *[f"influence_{n}" for n in COST_NAMES]]
     write_table_csv(rows, keys, out / "recovery.csv")
     verdicts = []
@@ -51,16 +51,19 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) ->
                    f"{'' if r['ml_argmax_agrees'] else ' and not its largest weight'}" if "ml_cosine" in r else "")
         verdicts.append(f"recovery {r['scenario']}: cosine {r['cosine']:.3f} (target ≥ {COSINE_TARGET}), largest "
                         f"learned {r['largest_learned']} vs hidden {r['largest_hidden']} — {'met' if ok else 'NOT met'}"
-                        + reveals)
+                        + reveals + f"; equal weights score {r['uniform_cosine']:.3f}")
     md = ("Learned weights against the simulated human's hidden weights over the same frames (beyond the paper), and "
           "how much of them the human's driving reveals at all: the maximum-likelihood weights of its own logged "
           "choices, re-made with its own lanes and its own feel of the true terrain (the best any learner could "
           "recover; planning/evaluation/human_identifiability.py), and each weight's influence on its choices "
-          "(w_j · std J_j / T in nats, for w_h, w_r, w_Γ, w_s; near 0: no driving shows that weight):\n\n"
-          + markdown_table(rows, keys[:7] + ["human_decisions", "ml_cosine", "ml_argmax_agrees", "influence"],
+          "(w_j · std J_j / T in nats, for w_h, w_r, w_Γ, w_s; near 0: no driving shows that weight). 'uniform "
+          "cosine' is what equal weights (¼, ¼, ¼, ¼), learned from nothing, score against the same hidden means: "
+          "any two positive weight vectors have cosine ≥ 0.5, so where it is near the target only the argmax "
+          "tells a learner from none:\n\n"
+          + markdown_table(rows, keys[:8] + ["human_decisions", "ml_cosine", "ml_argmax_agrees", "influence"],
                            ["scenario", "frames", "cosine (means)", "median cosine per frame", "largest learned",
-                            "largest hidden", "argmax agrees", "human decisions", "human's ML cosine",
-                            "ML argmax agrees", "influence (h, r, Γ, s)"]))
+                            "largest hidden", "argmax agrees", "uniform cosine", "human decisions",
+                            "human's ML cosine", "ML argmax agrees", "influence (h, r, Γ, s)"]))
     return md, verdicts
 
 

@@ -83,6 +83,8 @@ def test_learned_and_recovered_weights_are_means_over_the_evaluated_frames():
     # cos((0.1, 0.6, 0.2, 0.1), (0.2, 0.5, 0.2, 0.1)) = 0.37 / (√0.42 · √0.34) = 0.979
     assert rec["cosine"] == pytest.approx(0.37 / (np.sqrt(0.42) * np.sqrt(0.34)))
     assert rec["argmax_agrees"] and rec["largest_hidden"] == "w_r"
+    # equal weights against the same hidden means: cos((1, 1, 1, 1), (0.2, 0.5, 0.2, 0.1)) = 1.0 / (2 · √0.34) = 0.857
+    assert rec["uniform_cosine"] == pytest.approx(1.0 / (2 * np.sqrt(0.34)))
 
 
 def test_a_fixed_rows_choice_is_the_argmin_over_one_replays_candidates(manned_collection):

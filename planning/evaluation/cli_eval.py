@@ -57,7 +57,7 @@ def _prediction(args: argparse.Namespace) -> int:
         raise ValueError(f"{args.dataset}: no validation sample to evaluate on")
     results = evaluate_methods(methods, files, test, idx)
     scenarios = test.scenario_of(idx)
-    rows = table_rows(results, scenarios)
+    rows = table_rows(results, scenarios, test.samples["run"][idx])
     args.out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, args.out / "prediction.csv")
     from planning.prediction.metrics import ade_fde

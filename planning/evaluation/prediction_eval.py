@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from planning.dataset.dataset_files import DatasetFiles
+from planning.evaluation.paired_difference import paired_difference
 from planning.evaluation.prediction_methods import PAPER, Method
 from planning.prediction.inference import constant_velocity, predict
 from planning.prediction.metrics import displacement_errors
@@ -46,11 +47,14 @@ def evaluate_methods(methods: list[Method], model_files: dict[str, Path], ds: Da
     return out
 
 
-def table_rows(results: list[MethodResult], scenarios: list[str]) -> list[dict]:
-    """One row per method and scope ('all' and each scenario): samples, ADE, FDE, ratios to LSTM-only."""
+def table_rows(results: list[MethodResult], scenarios: list[str], runs: np.ndarray | None = None) -> list[dict]:
+    """One row per method and scope ('all' and each scenario): samples, ADE, FDE, ratios to LSTM-only; with
+    ``runs`` (each sample's run), an ablation's overall row also holds its ADE and FDE minus the full
+    model's on the same samples, with a 95 % block-bootstrap interval (paired_difference.py)."""
     scen = np.asarray(scenarios)
     scopes = ["all", *sorted(set(scenarios))]
-    base = {r.method.name: r for r in results}.get("history_lstm")
+    by_name = {r.method.name: r for r in results}
+    base, full = by_name.get("history_lstm"), by_name.get("full")
     rows = []
     for r in results:
         for s in scopes:
@@ -64,13 +68,31 @@ def table_rows(results: list[MethodResult], scenarios: list[str]) -> list[dict]:
                 row["fde_vs_lstm_only"] = fde / float(base.fde[sel].mean())
             paper = PAPER.get(r.method.name)
             row["paper_ade_m"], row["paper_fde_m"] = paper if (paper and s == "all") else (None, None)
+            if s == "all" and runs is not None and full is not None and r.method.name.startswith("without_"):
+                for k, mine, theirs in (("ade", r.ade, full.ade), ("fde", r.fde, full.fde)):
+                    d = paired_difference(mine, theirs, runs)
+                    row[f"{k}_minus_full_m"], row[f"{k}_minus_full_low_m"], row[f"{k}_minus_full_high_m"] = (
+                        d.mean, d.low, d.high)
             rows.append(row)
     return rows
 
 
+DIFFERENCE_KEYS = tuple(f"{k}_minus_full{b}_m" for k in ("ade", "fde") for b in ("", "_low", "_high"))
+
+
+def _difference(row: dict, k: str) -> str:
+    """'+0.052 (+0.031 … +0.074)': an ablation's error minus the full model's, with its 95 % interval."""
+    if row.get(f"{k}_minus_full_m") is None:
+        return "—"
+    if not np.isfinite(row[f"{k}_minus_full_low_m"]):
+        return f"{row[f'{k}_minus_full_m']:+.3f} (one block: no interval)"
+    return (f"{row[f'{k}_minus_full_m']:+.3f} ({row[f'{k}_minus_full_low_m']:+.3f} … "
+            f"{row[f'{k}_minus_full_high_m']:+.3f})")
+
+
 def write_csv(rows: list[dict], path: Path) -> None:
     keys = ["method", "scenario", "samples", "ade_m", "fde_m", "ade_vs_lstm_only", "fde_vs_lstm_only",
-            "label_ade_m", "label_fde_m", "paper_ade_m", "paper_fde_m"]
+            "label_ade_m", "label_fde_m", "paper_ade_m", "paper_fde_m", *DIFFERENCE_KEYS]
     with open(path, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
@@ -88,13 +110,15 @@ def markdown(results: list[MethodResult], rows: list[dict], dataset: str) -> str
     n = overall[0]["samples"] if overall else 0
     lines = [f"ADE / FDE (m) against the recorded 6 s futures of {n} test samples ({dataset}); 'vs label': "
              f"against the futures fitted to their behaviour clusters, the networks' training target.", "",
-             "| method | ADE | FDE | ADE / LSTM-only | FDE / LSTM-only | ADE, FDE vs label | paper ADE | paper FDE |",
-             "|---|---|---|---|---|---|---|---|"]
+             "| method | ADE | FDE | ADE / LSTM-only | FDE / LSTM-only | ADE, FDE vs label | ADE − full (95 %) | "
+             "FDE − full (95 %) | paper ADE | paper FDE |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
     titles = {r.method.name: r.method.title for r in results}
     for r in overall:
         lines.append(f"| {titles[r['method']]} | {_fmt(r['ade_m'])} | {_fmt(r['fde_m'])} | "
                      f"{_fmt(r.get('ade_vs_lstm_only'), 2)} | {_fmt(r.get('fde_vs_lstm_only'), 2)} | "
                      f"{_fmt(r.get('label_ade_m'))}, {_fmt(r.get('label_fde_m'))} | "
+                     f"{_difference(r, 'ade')} | {_difference(r, 'fde')} | "
                      f"{_fmt(r['paper_ade_m'])} | {_fmt(r['paper_fde_m'])} |")
     scopes = sorted({r["scenario"] for r in rows} - {"all"})
     if scopes:
@@ -120,6 +144,14 @@ def check_targets(rows: list[dict]) -> list[str]:
     for name, r in overall.items():
         if name.startswith("without_"):
             worse = r["ade_m"] > full["ade_m"] and r["fde_m"] > full["fde_m"]
-            out.append(f"{name}: ADE {r['ade_m']:.3f} vs {full['ade_m']:.3f}, FDE {r['fde_m']:.3f} vs "
-                       f"{full['fde_m']:.3f} — {'worse than the full model' if worse else 'NOT worse in both'}")
+            line = (f"{name}: ADE {r['ade_m']:.3f} vs {full['ade_m']:.3f}, FDE {r['fde_m']:.3f} vs "
+                    f"{full['fde_m']:.3f} — {'worse than the full model' if worse else 'NOT worse in both'}")
+            if r.get("ade_minus_full_m") is not None:
+                sure = all(r[f"{k}_minus_full_low_m"] > 0 for k in ("ade", "fde"))
+                known = np.isfinite(r["ade_minus_full_low_m"])
+                line += (f"; ADE − full {_difference(r, 'ade')}, FDE − full {_difference(r, 'fde')} m (95 % block "
+                         f"bootstrap over the test samples): "
+                         + ("too few samples to tell it from the test set's noise" if not known else
+                            "worse beyond the test set's noise" if sure else "not worse beyond the test set's noise"))
+            out.append(line)
     return out

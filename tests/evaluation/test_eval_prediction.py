@@ -44,6 +44,13 @@ def test_eval_prediction_trains_the_missing_methods_and_writes_the_table(manned_
     ade, fde = ade_fde(constant_velocity(manned_dataset, idx), manned_dataset.samples["future_xy"][idx])
     assert float(r["ade_m"]) == pytest.approx(ade, abs=1e-4) and float(r["fde_m"]) == pytest.approx(fde, abs=1e-4)
     assert int(r["samples"]) == len(idx)
+    # an ablation's row holds its ADE minus the full model's (paired, the same samples) and a 95 % interval
+    ab, full = overall["without_potential"], overall["full"]
+    assert float(ab["ade_minus_full_m"]) == pytest.approx(float(ab["ade_m"]) - float(full["ade_m"]), abs=2e-4)
+    # its 21 validation samples are one block of ≤ 60: nothing to resample, so no interval, and the verdict says so
+    assert ab["ade_minus_full_low_m"] == "nan" and ab["ade_minus_full_high_m"] == "nan"
+    assert full["ade_minus_full_m"] == "" and "ADE − full (95 %)" in printed and "(one block: no interval)" in printed
+    assert "too few samples to tell it from the test set's noise" in printed
     assert overall["full"]["paper_ade_m"] == "0.1360"  # the paper's figure next to ours
     # against the labels too: constant velocity vs the fitted labels, recomputed
     label_ade, _ = ade_fde(constant_velocity(manned_dataset, idx), manned_dataset.samples["label_xy"][idx])

@@ -32,6 +32,9 @@ class TrainConfig(StrictModel):
     max_minutes: float | None = Field(None, gt=0.0, description="stop after the epoch that passes this wall time")
     learning_rate: float = Field(1e-3, gt=0.0, le=1.0)
     weight_decay: float = Field(1e-5, ge=0.0, le=1.0)
+    gradient_clip_norm: float | None = Field(
+        None, gt=0.0, le=1e4, description="scale each batch's gradient down to at most this L2 norm over every "
+                                          "parameter (torch clip_grad_norm_; None: not clipped)")
     lr_decay: float = Field(0.5, gt=0.0, le=1.0, description="learning rate × this after lr_patience epochs in a row "
                                                            "without improvement")
     lr_patience: int = Field(1, ge=1, le=100, description="epochs without improvement before the learning rate decays "

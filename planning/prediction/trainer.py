@@ -176,6 +176,8 @@ class Trainer:
             if not torch.isfinite(loss):
                 raise TrainingError(f"epoch {epoch}: the loss became {loss.item()} (lower the learning rate)")
             loss.backward()
+            if c.gradient_clip_norm is not None:
+                torch.nn.utils.clip_grad_norm_(model.parameters(), c.gradient_clip_norm)
             opt.step()
             total += loss.item() * len(samples)
             count += len(samples)

@@ -176,3 +176,23 @@ def test_mirroring_is_refused_on_a_grid_not_centred_on_the_ego(manned_dataset, t
     with pytest.raises(TrainingError, match="not symmetric about the ego's x axis"):
         _train(DatasetFiles(copy), tmp_path / "out")
     _train(DatasetFiles(copy), tmp_path / "out", mirror=False)  # without mirroring it trains
+
+
+def test_a_gradient_clipped_to_a_tiny_norm_barely_moves_the_weights(manned_dataset, tmp_path):
+    # Adam divides by √v: a gradient scaled to norm 1e-12 meets its ε = 1e-8, so each step moves a weight by
+    # at most lr · 1e-12 / 1e-8 = 1e-7 instead of ~lr = 1e-3 — over the epoch's ~10 batches the clipped run
+    # stays within 1e-5 of its start, the unclipped one moves by more than 1e-4 (no weight decay: Adam adds
+    # it to the gradient after the clip, and normalised it moves every weight by ~lr)
+    def moved(name, **kw):
+        trainer = _train(manned_dataset, tmp_path / name, epochs=1, weight_decay=0.0, **kw)
+        torch.manual_seed(trainer.config.seed)  # the trainer's own start (Trainer.run seeds, then builds)
+        start = build_model(manned_dataset, trainer.config, trainer.train_idx).state_dict()
+        trainer.run()
+        end = torch.load(tmp_path / name / "checkpoint.pt", weights_only=False)["model"]
+        return max(float((end[k] - v).abs().max()) for k, v in start.items() if v.dtype.is_floating_point)
+
+    assert moved("clipped", gradient_clip_norm=1e-12) < 1e-5
+    assert moved("free") > 1e-4
+    # the clip is a training setting: a resume with another one is refused, naming it
+    with pytest.raises(TrainingError, match="gradient_clip_norm: 1e-12 there, 0.5 now"):
+        _train(manned_dataset, tmp_path / "clipped", epochs=2, weight_decay=0.0, gradient_clip_norm=0.5).run(resume=True)

@@ -64,7 +64,7 @@ def _prediction(args: argparse.Namespace) -> int:
 
     floor = ade_fde(test.samples["label_xy"][idx], test.samples["future_xy"][idx])
     md = markdown(results, rows, str(args.dataset)) + (
-        f"\nThe labels themselves (each future fitted to its behaviour cluster, the networks' training target) "
+        f"\nThe labels themselves (each future fitted to its behaviour cluster, the paper's training target) "
         f"are ADE {floor[0]:.3f} m / FDE {floor[1]:.3f} m from the recorded futures.\n")
     targets = check_targets(rows)
     (args.out / "prediction.md").write_text(md + "\n" + "\n".join(f"- {t}" for t in targets) + "\n")

@@ -109,8 +109,8 @@ def markdown(results: list[MethodResult], rows: list[dict], dataset: str) -> str
     overall = [r for r in rows if r["scenario"] == "all"]
     n = overall[0]["samples"] if overall else 0
     lines = [f"ADE / FDE (m) against the recorded 6 s futures of {n} test samples ({dataset}); 'vs label': "
-             f"against the futures fitted to their behaviour clusters (the paper's training target; ours trains on "
-             f"the recorded future, TrainConfig.target).", "",
+             f"against the futures fitted to their behaviour clusters (the paper's training target; "
+             f"TrainConfig.target chooses ours).", "",
              "| method | ADE | FDE | ADE / LSTM-only | FDE / LSTM-only | ADE, FDE vs label | ADE − full (95 %) | "
              "FDE − full (95 %) | paper ADE | paper FDE |",
              "|---|---|---|---|---|---|---|---|---|---|"]

@@ -21,13 +21,8 @@ from scipy.stats import bootstrap
 @dataclass(frozen=True)
 class PairedDifference:
     mean: float  # mean of a − b over the samples
-    low: float   # the interval's bounds
+    low: float   # the interval's bounds (NaN where the samples are one block)
     high: float
-    blocks: int
-
-    @property
-    def excludes_zero(self) -> bool:
-        return self.low > 0.0 or self.high < 0.0
 
 
 def block_sums(values: np.ndarray, runs: np.ndarray, block: int) -> tuple[np.ndarray, np.ndarray]:
@@ -37,10 +32,9 @@ def block_sums(values: np.ndarray, runs: np.ndarray, block: int) -> tuple[np.nda
         raise ValueError(f"values {values.shape} and runs {runs.shape} must be equal 1-d arrays")
     if block < 1:
         raise ValueError(f"block must be ≥ 1 sample, got {block}")
-    start = np.r_[True, runs[1:] != runs[:-1]]  # a new run starts a new block
+    start = np.r_[True, runs[1:] != runs[:-1]]
     position = np.arange(len(runs)) - np.maximum.accumulate(np.where(start, np.arange(len(runs)), 0))
-    new_block = start | (position % block == 0)
-    ids = np.cumsum(new_block) - 1
+    ids = np.cumsum(position % block == 0) - 1  # position 0 of a run in it: a new run starts a new block
     return np.bincount(ids, values), np.bincount(ids).astype(np.float64)
 
 
@@ -54,9 +48,9 @@ def paired_difference(a: np.ndarray, b: np.ndarray, runs: np.ndarray, block: int
     sums, counts = block_sums(a - b, runs, block)
     mean = float(sums.sum() / counts.sum())
     if len(sums) < 2:  # one block: nothing to resample
-        return PairedDifference(mean, float("nan"), float("nan"), len(sums))
+        return PairedDifference(mean, float("nan"), float("nan"))
     res = bootstrap((sums, counts), lambda s, c, axis=-1: s.sum(axis=axis) / c.sum(axis=axis), paired=True,
                     vectorized=True, n_resamples=resamples, confidence_level=confidence, method="percentile",
                     random_state=np.random.default_rng(seed))
     ci = res.confidence_interval
-    return PairedDifference(mean, float(ci.low), float(ci.high), len(sums))
+    return PairedDifference(mean, float(ci.low), float(ci.high))

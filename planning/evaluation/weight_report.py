@@ -38,7 +38,8 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) ->
                       **{f"influence_{n}": float(ml["influence"][j]) for j, n in enumerate(COST_NAMES)},
                       "influence": ", ".join(f"{x:.2f}" for x in ml["influence"])})
     keys = ["scenario", "frames", "cosine", "median_frame_cosine", "largest_learned", "largest_hidden", "argmax_agrees",
-            "uniform_cosine", *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES], "human_decisions",
+            "uniform_cosine", *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES],
+            "human_decisions",
             "ml_cosine", "ml_argmax_agrees", *[f"ml_{n}" for n in COST_NAMES], *[f"influence_{n}" for n in COST_NAMES]]
     write_table_csv(rows, keys, out / "recovery.csv")
     verdicts = []

@@ -30,9 +30,9 @@ def test_a_shift_is_found_with_an_interval_that_holds_it():
     d = paired_difference(a, b, runs)
     assert d.mean == pytest.approx(float(np.mean(a - b)))  # the point estimate is the plain mean
     # the standard error is 0.1 / √6000 = 0.0013 m: a 95 % interval about ±0.0026 m around 0.05
-    assert d.low < 0.05 < d.high and d.high - d.low < 0.01 and d.excludes_zero and d.blocks == 100
+    assert 0.0 < d.low < 0.05 < d.high and d.high - d.low < 0.01
     same = paired_difference(b + rng.normal(0.0, 0.1, runs.size), b, runs)  # no shift
-    assert same.low < 0.0 < same.high and not same.excludes_zero
+    assert same.low < 0.0 < same.high
     with pytest.raises(ValueError, match=r"paired errors must have one shape, got \(6000,\) and \(10,\)"):
         paired_difference(a, b[:10], runs)
 

@@ -195,4 +195,5 @@ def test_a_gradient_clipped_to_a_tiny_norm_barely_moves_the_weights(manned_datas
     assert moved("free") > 1e-4
     # the clip is a training setting: a resume with another one is refused, naming it
     with pytest.raises(TrainingError, match="gradient_clip_norm: 1e-12 there, 0.5 now"):
-        _train(manned_dataset, tmp_path / "clipped", epochs=2, weight_decay=0.0, gradient_clip_norm=0.5).run(resume=True)
+        _train(manned_dataset, tmp_path / "clipped", epochs=2, weight_decay=0.0,
+               gradient_clip_norm=0.5).run(resume=True)

@@ -34,8 +34,12 @@ class HumanConfig(StrictModel):
                                                description="distance over which a path moves to its lane")
     cruise_speed_mps: float = Field(5.0, gt=0.0, le=8.0)
     min_speed_mps: float = Field(1.5, gt=0.0, le=8.0)
-    slope_slowdown: float = Field(
-        2.0, ge=0.0, le=20.0, description="speed × 1/(1 + k·|slope| ahead): 30 % grade at k = 2 → 0.63 × cruise")
+    uphill_slowdown: float = Field(
+        4.0, ge=0.0, le=20.0,
+        description="speed × 1/(1 + k_up·g⁺ + k_down·g⁻), g± the mean climbing / descending grade along the path "
+                    "ahead (terrain_speed.py): a 30 % climb at k_up = 4 → 0.45 × cruise")
+    downhill_slowdown: float = Field(
+        1.0, ge=0.0, le=20.0, description="k_down of the same factor: a 30 % descent at k_down = 1 → 0.77 × cruise")
     roughness_slowdown_per_m: float = Field(
         3.0, ge=0.0, le=100.0, description="speed × 1/(1 + k·σ_z ahead): 10 cm roughness at k = 3 → 0.77 × cruise")
     accel_mps2: float = Field(0.8, gt=0.0, le=3.0)

@@ -6,7 +6,7 @@ lays out its own lane paths (lane_paths.py), feels each on the true terrain (ter
 weighs the four feelings with its hidden weights for the terrain class under the vehicle, and picks
 one Boltzmann-rationally (boltzmann.py). Between decisions it follows the chosen path by pure pursuit
 with a slowly wandering yaw-rate error (tracking noise), at a speed that follows the terrain — slower
-on slopes and rough ground — and it stops at the route's end. Each decision is kept in ``decisions``
+uphill than downhill, and on rough ground (terrain_speed.py) — and it stops at the route's end. Each decision is kept in ``decisions``
 (the hidden weights among them: the ground truth a recording keeps on its own channel).
 """
 
@@ -21,6 +21,7 @@ from sim_bridge.human.boltzmann import boltzmann_choice
 from sim_bridge.human.human_config import HumanConfig
 from sim_bridge.human.lane_paths import LanePaths, RouteFrame, lane_paths
 from sim_bridge.human.terrain_feel import TerrainFeel
+from sim_bridge.human.terrain_speed import path_grades, terrain_speed
 
 CYCLE_S = 0.01
 
@@ -105,11 +106,11 @@ class HumanDriver:
         f = costs @ w
         k, probability = boltzmann_choice(f, c.temperature, self._rng)
         self.path = paths.xy[k]
-        ahead = self.path[: max(2, int(c.lookahead_s * 10) * 2)]
-        slope = float(np.nanmean(np.abs(self.scenario.heightmap.slope_at(ahead[:, 0], ahead[:, 1]))))
-        sigma = float(np.sqrt(np.mean(self.feel.variance_at(ahead[:, 0], ahead[:, 1]))))
-        self._target_speed = max(c.min_speed_mps, c.cruise_speed_mps / (1 + c.slope_slowdown * slope)
-                                 / (1 + c.roughness_slowdown_per_m * sigma))
+        ahead = np.vstack([[x, y], self.path[: max(2, int(c.lookahead_s * 10) * 2)]])
+        climb, descent = path_grades(ahead, self.scenario.heightmap.height_at(ahead[:, 0], ahead[:, 1]))
+        sigma = float(np.sqrt(np.mean(self.feel.variance_at(ahead[1:, 0], ahead[1:, 1]))))
+        self._target_speed = terrain_speed(c.cruise_speed_mps, c.min_speed_mps, climb, descent, sigma,
+                                           c.uphill_slowdown, c.downhill_slowdown, c.roughness_slowdown_per_m)
         self.decisions.append(HumanDecision(now_ns, klass, tuple(float(a) for a in w), float(paths.end_offset_m[k]),
                                             float(paths.blend_m[k]), probability, self._target_speed))
 

@@ -1,5 +1,5 @@
 """`offroad dataset build LOGS... --out DS [--history T] [--block-s S] [--validation-fraction F] [--held-out]
-[--seed N]`:
+[--seed N] [--min-future-distance M]`:
 training samples from MANNED driving logs (planning/dataset/dataset_builder.py); `offroad dataset info DS`
 prints a built dataset's manifest counts."""
 
@@ -23,6 +23,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--held-out", action="store_true",
                    help="every sample is validation (a test set from a fresh collection no model trains on)")
     b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--min-future-distance", type=float, default=1.0, metavar="M",
+                   help="drop samples whose 6 s future stays within M metres of its start: the vehicle stuck "
+                        "(default 1; 0 keeps them)")
     b.add_argument("--no-progress", action="store_true")
     i = sub.add_parser("info", help="a built dataset's counts", description="a built dataset's counts")
     i.add_argument("dataset", type=Path)
@@ -45,7 +48,7 @@ def run(args: argparse.Namespace) -> int:
 
     config = DatasetConfig(history_steps=args.history, block_s=args.block_s,
                            validation_fraction=args.validation_fraction, held_out=args.held_out,
-                           seed=args.seed)
+                           seed=args.seed, min_future_distance_m=args.min_future_distance)
     runs = discover_runs(args.logs, SCENARIO_NAMES)
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))

@@ -54,7 +54,8 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
     out = Path(out)
     (out / "frames").mkdir(parents=True, exist_ok=True)
     c = _Collected()
-    dropped = {"maps_missing_or_gap": 0, "future_beyond_track": 0, "history_beyond_track": 0, "no_cluster": 0}
+    dropped = {"maps_missing_or_gap": 0, "future_beyond_track": 0, "history_beyond_track": 0, "standing": 0,
+               "no_cluster": 0}
     sources, run_start, shape, cell, origin = [], [], None, None, None
     step_ns = int(round(config.step_s * 1e9))
     future_offsets = np.arange(1, config.horizon_steps + 1, dtype=np.int64) * step_ns
@@ -86,6 +87,9 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
                 continue
             pose = rec.frame_pose[i]
             future_xy = world_to_ego(future[:, :2], pose)
+            if np.hypot(future_xy[:, 0], future_xy[:, 1]).max() < config.min_future_distance_m:
+                dropped["standing"] += 1
+                continue
             now = past[-1]
             label, fit, k = labeler.label(future_xy, now[3], now[4])
             if k < 0:

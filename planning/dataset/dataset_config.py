@@ -20,3 +20,9 @@ class DatasetConfig(StrictModel):
     seed: int = 0
     max_map_gap_s: float = Field(0.15, gt=0.0, le=1.0,
                                  description="consecutive map stacks of a sample at most this far apart")
+    min_future_distance_m: float = Field(
+        1.0, ge=0.0, le=100.0,
+        description="a sample whose future never gets this far from where it starts is dropped as 'standing': "
+                    "the simulated human never stops before its goal (and a stop at the goal ends the log, so "
+                    "those futures run beyond it), so a standing future is the vehicle stuck — tracks spinning "
+                    "on a crest or a climb — not driving to learn from; 0 keeps them (drivers who wait)")

@@ -137,6 +137,31 @@ def test_a_held_out_dataset_is_all_validation(manned_collection, dataset, tmp_pa
     assert len(held) == len(dataset) + dataset.manifest["dropped"]["spanning_into_the_other_split"]
 
 
+def test_samples_whose_future_stands_are_dropped_and_counted(manned_collection, tmp_path):
+    # The run starts from a stand and brakes onto its goal, so some 6 s futures stay short; nothing in it
+    # stands still mid-route, so the default 1 m drops none of them.
+    def build(name, metres):
+        rc = main(["dataset", "build", str(manned_collection), "--out", str(tmp_path / name), "--held-out",
+                   "--min-future-distance", str(metres), "--no-progress"])
+        return rc, tmp_path / name
+
+    rc, out = build("all", 0)
+    assert rc == 0
+    every = DatasetFiles(out)
+    reach = np.hypot(every.samples["future_xy"][..., 0], every.samples["future_xy"][..., 1]).max(axis=1)
+    assert every.manifest["dropped"]["standing"] == 0
+    rc, out = build("default", 1.0)
+    assert rc == 0 and len(DatasetFiles(out)) == len(every)  # no future within 1 m: none dropped
+    short = int(np.count_nonzero(reach < 20.0))
+    assert 0 < short < len(every)  # the start and the braking (≤ 20 m in 6 s) — the cruise reaches 20–30 m
+    rc, out = build("20m", 20.0)
+    assert rc == 0
+    strict = DatasetFiles(out)
+    assert strict.manifest["dropped"]["standing"] == short and len(strict) == len(every) - short
+    assert reach[reach >= 20.0].min() == pytest.approx(  # exactly the far-reaching ones are kept
+        np.hypot(strict.samples["future_xy"][..., 0], strict.samples["future_xy"][..., 1]).max(axis=1).min(), abs=1e-5)
+
+
 def test_a_dataset_with_missing_frames_is_refused_by_name(dataset, tmp_path):
     copy = tmp_path / "ds"
     shutil.copytree(dataset.root, copy)

@@ -22,6 +22,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--validation-fraction", type=float, default=0.05, help="share of blocks held out (default 0.05)")
     b.add_argument("--held-out", action="store_true",
                    help="every sample is validation (a test set from a fresh collection no model trains on)")
+    b.add_argument("--split-by", choices=("scenario", "collection"), default="scenario",
+                   help="validation blocks: every k-th of each scenario's runs (default), or of all runs in order "
+                        "(how datasets were split before session 12)")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--min-future-distance", type=float, default=1.0, metavar="M",
                    help="drop samples whose 6 s future stays within M metres of its start: the vehicle stuck "
@@ -48,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
 
     config = DatasetConfig(history_steps=args.history, block_s=args.block_s,
                            validation_fraction=args.validation_fraction, held_out=args.held_out,
-                           seed=args.seed, min_future_distance_m=args.min_future_distance)
+                           seed=args.seed, min_future_distance_m=args.min_future_distance,
+                           split_by=args.split_by)
     runs = discover_runs(args.logs, SCENARIO_NAMES)
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 from pydantic import Field
 
 from vehicle.config.strict_model import StrictModel
@@ -15,6 +17,10 @@ class DatasetConfig(StrictModel):
                                    description="past ego positions per sample (the LSTM-only baseline's input), 2 s")
     block_s: float = Field(30.0, gt=0.0, le=3600.0, description="train / validation blocks of time")
     validation_fraction: float = Field(0.05, gt=0.0, lt=1.0, description="share of the blocks held out")
+    split_by: Literal["scenario", "collection"] = Field(
+        "scenario", description="scenario: every k-th block of each scenario's runs is validation, so every scenario "
+                                "holds out its share; collection: every k-th block of all runs in order (before "
+                                "session 12; it can alias with the cycle over the scenarios — planning/dataset/time_split.py)")
     held_out: bool = Field(False, description="every sample is validation: a test set from a fresh collection "
                                               "(other terrain draws and human seeds) that no model trains on")
     seed: int = 0

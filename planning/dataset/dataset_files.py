@@ -28,7 +28,8 @@ class DatasetFiles:
             raise DatasetError(f"{manifest}: not JSON ({exc})") from exc
         if self.manifest.get("format") != FORMAT:
             raise DatasetError(f"{manifest}: format {self.manifest.get('format')!r}, this reader reads {FORMAT!r}")
-        self.config = DatasetConfig(**self.manifest["config"])
+        # a manifest written before split_by existed was split over the whole collection
+        self.config = DatasetConfig(**{"split_by": "collection", **self.manifest["config"]})
         self.channels: list[str] = list(self.manifest["channels"])
         self.map_shape = tuple(self.manifest["map_shape"])
         self.cell_m = float(self.manifest.get("cell_m") or 0.0)

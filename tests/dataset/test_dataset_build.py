@@ -92,6 +92,33 @@ def test_block_split_by_hand():
     assert split[5] == -1  # 19.5 s: future to 21.5 s in block 2, the other split
 
 
+def test_the_split_per_scenario_holds_out_blocks_of_every_scenario():
+    # Four one-block runs alternating two scenarios (0, 1, 0, 1), one sample each at 5 s of a 10 s block,
+    # every 2nd block held out (fraction 0.5). Counted over the collection, the held-out blocks are every
+    # other run — all of one scenario (the aliasing of session 12's split); counted per scenario, each of
+    # the two scenarios holds out one of its two blocks.
+    t0 = np.full(4, 5e9).astype(np.int64)
+    runs = np.arange(4)
+    starts = np.zeros(4, np.int64)
+    whole, _ = block_split(t0, runs, starts, int(1e9), int(2e9), 10.0, 0.5, seed=0)
+    scenario = np.array([0, 1, 0, 1])
+    held_whole = {int(g) for g in scenario[whole == VALIDATION]}
+    assert len(held_whole) == 1  # blocks 0, 2 or 1, 3: one scenario
+    per, _ = block_split(t0, runs, starts, int(1e9), int(2e9), 10.0, 0.5, seed=0, run_group=scenario)
+    assert [int(np.sum((per == VALIDATION) & (scenario == g))) for g in (0, 1)] == [1, 1]
+    # one group is the collection split exactly (the same offset draw): a random collection of 9 runs
+    rng = np.random.default_rng(3)
+    run_index = np.sort(rng.integers(0, 9, 400))
+    t0 = rng.integers(0, int(200e9), 400)
+    a = block_split(t0, run_index, np.zeros(9, np.int64), int(1e9), int(6e9), 30.0, 0.1, seed=5)
+    b = block_split(t0, run_index, np.zeros(9, np.int64), int(1e9), int(6e9), 30.0, 0.1, seed=5,
+                    run_group=np.zeros(9, np.int64))
+    assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
+    with pytest.raises(ValueError, match="one entry per run"):
+        block_split(t0, run_index, np.zeros(9, np.int64), int(1e9), int(6e9), 30.0, 0.1, seed=5,
+                    run_group=np.zeros(3, np.int64))
+
+
 def test_bad_logs_are_refused_naming_the_file_and_channel(manned_collection, tmp_path):
     with pytest.raises(DatasetError, match="no such file or directory"):
         discover_runs([tmp_path / "nothing"])
@@ -135,6 +162,12 @@ def test_a_held_out_dataset_is_all_validation(manned_collection, dataset, tmp_pa
     assert held.manifest["dropped"]["spanning_into_the_other_split"] == 0
     # the same samples as the split build plus those it dropped at the split's edges
     assert len(held) == len(dataset) + dataset.manifest["dropped"]["spanning_into_the_other_split"]
+    # a manifest from before split_by says how it was split: over the whole collection
+    assert dataset.config.split_by == "scenario"  # the default build
+    manifest = json.loads((out / "manifest.json").read_text())
+    del manifest["config"]["split_by"]
+    (out / "manifest.json").write_text(json.dumps(manifest))
+    assert DatasetFiles(out).config.split_by == "collection"
 
 
 def test_samples_whose_future_stands_are_dropped_and_counted(manned_collection, tmp_path):

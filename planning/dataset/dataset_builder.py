@@ -116,8 +116,7 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
     past_ns = max(config.history_steps - 1, config.ego_history_steps - 1) * step_ns
     run_group = None
     if config.split_by == "scenario":
-        names = sorted({run.scenario or "?" for run in runs})
-        run_group = np.asarray([names.index(run.scenario or "?") for run in runs], dtype=np.int64)
+        run_group = np.unique([run.scenario or "?" for run in runs], return_inverse=True)[1].astype(np.int64)
     split, block = block_split(t0, run_index, np.asarray(run_start, dtype=np.int64), past_ns,
                                int(future_offsets[-1]), config.block_s, config.validation_fraction, config.seed,
                                run_group=run_group)

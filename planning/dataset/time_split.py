@@ -37,8 +37,7 @@ def block_split(t0_ns: np.ndarray, run_index: np.ndarray, run_start_ns: np.ndarr
     block_ns = int(block_s * 1e9)
     rel = t0_ns - run_start_ns[run_index]
     local = rel // block_ns
-    blocks_per_run = np.zeros(max(len(run_start_ns), int(run_index.max()) + 1 if len(run_index) else 0),
-                              dtype=np.int64)  # a run without samples has none
+    blocks_per_run = np.zeros(len(run_start_ns), dtype=np.int64)  # a run without samples has none
     np.maximum.at(blocks_per_run, run_index, local + 1)
     first = np.concatenate([[0], np.cumsum(blocks_per_run)[:-1]]) if len(blocks_per_run) else np.zeros(0, np.int64)
     block = first[run_index] + local
@@ -57,8 +56,10 @@ def block_split(t0_ns: np.ndarray, run_index: np.ndarray, run_start_ns: np.ndarr
         group_first[members] = np.concatenate([[0], np.cumsum(counts)[:-1]])
         offset_of_run[members] = int(rng.integers(max(1, min(every, int(counts.sum())))))
 
+    sample_first, sample_offset = group_first[run_index], offset_of_run[run_index]
+
     def split_of(local_block):
-        return np.where((group_first[run_index] + local_block) % every == offset_of_run[run_index], VALIDATION, TRAIN)
+        return np.where((sample_first + local_block) % every == sample_offset, VALIDATION, TRAIN)
 
     split = split_of(local)
     first_touched = np.maximum((rel - past_ns) // block_ns, 0)

@@ -64,7 +64,11 @@ PIVOT_MAX_SPEED_MPS = 0.2  # a turn on the spot (planning/pivot_turn.py) only fr
 PIVOT_START_RAD = float(np.deg2rad(45.0))  # … facing farther than this from the route PIVOT_LOOKAHEAD_M ahead;
 PIVOT_DONE_RAD = float(np.deg2rad(5.0))  # … once turning, it turns on to within this
 PIVOT_LOOKAHEAD_M = 6.0  # the point the turn faces: the route this far past the vehicle's place on it (or the goal)
-PIVOT_MIN_TO_GO_M = 1.0  # at the goal (less of the route left than this) it never turns
+PIVOT_MIN_TO_GO_M = 1.0  # at the goal (less of the route left than this) it never turns …
+GOAL_REACHED_M = 1.5  # … once within this of the goal (the library's creeps from a standstill run 2.7–3.0 m: within
+# about half of that none brings the vehicle closer); farther beside it (at the finish line), it turns to the goal
+PIVOT_GOAL_START_RAD = float(np.deg2rad(10.0))  # … where it faces farther than this from it (the last metres'
+# forward arcs, |κ| ≤ 0.1 /m, reach ~0.3 m sideways over 2.5 m: the nose must face the goal)
 PIVOT_ROLL_STEP_RAD = float(np.deg2rad(10.0))  # the turn's headings checked against the roll limit
 
 
@@ -199,7 +203,8 @@ class PrimitivePlanner:
             # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
             # step never ended (measured).
             # Where every candidate crosses it (a stop chosen too late, or the goal already passed), the ones
-            # that cross it least: the stop is never given up.
+            # that cross it least: the stop is never given up (standing past the line beside the goal, the
+            # turn on the spot first faces the goal: GOAL_REACHED_M).
             past = ((cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]).max(axis=1)
             alive = _prefer(alive, past <= max(GOAL_TOLERANCE_M, np.min(past[alive], initial=np.inf)))
         if stopping:
@@ -260,22 +265,38 @@ class PrimitivePlanner:
     def _turn_on_the_spot(self, start: "StartState", inputs: PlannerInputs, ref_distance: float, to_go: float,
                           now_ns: int, elevation: np.ndarray) -> TimedTrajectory | None:
         """The pivot plan (planning/pivot_turn.py) where the vehicle stands facing more than PIVOT_START_RAD
-        away from the route PIVOT_LOOKAHEAD_M ahead — or is turning there and faces more than PIVOT_DONE_RAD
-        away: the turn then continues from its own yaw, rate and acceleration — and where no heading on the
-        way there rolls the vehicle beyond the roll limit on M_h (``elevation``, start frame). ``to_go``: the
-        route left beyond the start's place on it. None: plan with primitives."""
+        away from the route PIVOT_LOOKAHEAD_M ahead (the goal, nearer its end) — or is turning there and faces
+        more than PIVOT_DONE_RAD away: the turn then continues from its own yaw, rate and acceleration — and
+        is not at the goal (less than PIVOT_MIN_TO_GO_M of route left and within GOAL_REACHED_M of it), and
+        where no heading on the way there rolls the vehicle beyond the roll limit on M_h (``elevation``, start
+        frame). ``to_go``: the route left beyond the start's place on it. None: plan with primitives."""
         ref = self._reference
-        if not self.pivot_turns or start.speed_mps > PIVOT_MAX_SPEED_MPS or to_go < PIVOT_MIN_TO_GO_M:
+        # At the goal it never turns: with less than PIVOT_MIN_TO_GO_M of route left the direction to "6 m
+        # ahead" is the direction to the goal, which swings round for a vehicle standing on it. But a vehicle
+        # can reach the finish line beside the goal — every forward candidate then crosses the line at least
+        # as far as standing does, and the stop's finish-line filter (step 2b) keeps it standing (measured:
+        # fixed:rough on `rough` stood 0.14 m past the line, 2.28 m beside the goal, heading 33° away from the
+        # route, for 98 s — outside the drive's 2 m goal radius). Farther than GOAL_REACHED_M from the goal it
+        # has not arrived: it turns to face the goal (within PIVOT_GOAL_START_RAD, not the 45° the forward arcs
+        # handle with more room: facing 20–40° off at 2.3 m it stood as well), and the stop's creep takes it there.
+        at_line = to_go < PIVOT_MIN_TO_GO_M
+        at_goal = at_line and float(np.hypot(*(ref.xy[-1] - (start.x_m, start.y_m)))) <= GOAL_REACHED_M
+        if not self.pivot_turns or start.speed_mps > PIVOT_MAX_SPEED_MPS or at_goal:
             self._pivot = None
             return None
         s = min(ref.length_m - to_go + PIVOT_LOOKAHEAD_M, ref.length_m)
         tx, ty = np.interp(s, ref.s_m, ref.xy[:, 0]), np.interp(s, ref.s_m, ref.xy[:, 1])
         target = float(np.arctan2(ty - start.y_m, tx - start.x_m))
-        turning = self._pivot is not None and start.stitched  # _pivot: the last plan was this turn
-        yaw, rate, accel = self._pivot.state_at(now_ns) if turning else (
+        # _pivot: the last plan was this turn. It continues from its own state while the vehicle follows it;
+        # where the vehicle lags it by more than the stitching allows (start not stitched), from the measured
+        # yaw and rate — still a turn, done within PIVOT_DONE_RAD: a lagging turn dropped at once left the
+        # vehicle 17° short of facing the goal, and it stood (measured on `rough`, rough's row: 24° behind the
+        # turn's plan on loose ground, restarted from 73° with the goal at 97°).
+        turning = self._pivot is not None
+        yaw, rate, accel = self._pivot.state_at(now_ns) if turning and start.stitched else (
             start.yaw_rad, float(inputs.yaw_rate_radps) if np.isfinite(inputs.yaw_rate_radps) else 0.0, 0.0)
         turn = float(np.angle(np.exp(1j * (target - yaw))))
-        if abs(turn) <= (PIVOT_DONE_RAD if turning else PIVOT_START_RAD) or \
+        if abs(turn) <= (PIVOT_DONE_RAD if turning else PIVOT_GOAL_START_RAD if at_line else PIVOT_START_RAD) or \
                 self._turn_rolls_beyond_the_limit(yaw - start.yaw_rad, turn, elevation):
             self._pivot = None
             return None

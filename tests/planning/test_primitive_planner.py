@@ -220,6 +220,18 @@ def test_a_stop_from_cruise_never_speeds_up_on_the_way_to_the_goal(shared):
     assert np.hypot(x - goal[0], y - goal[1]) < 2.0 and v < 1e-3
 
 
+def _drive_with_modes(planner, pose, steps, stop_at_goal=None):
+    """_drive from standing at ``pose``: each plan's mode, the (x, y, yaw, v) after it, and those of the turns
+    on the spot; ends early standing within the demo's 2 m of ``stop_at_goal`` (after the first 4 s)."""
+    modes, track = [], []
+    for k, x, y, yaw, v in _drive(planner, *pose, 0.0, steps):
+        modes.append(planner.last.mode)
+        track.append((x, y, yaw, v))
+        if stop_at_goal is not None and k > 40 and v < 1e-3 and np.hypot(*(np.array([x, y]) - stop_at_goal)) < 2.0:
+            break
+    return modes, track, [t for t, m in zip(track, modes) if m == "pivot"]
+
+
 STALL = (67.6, 0.8, 0.97)  # 12.4 m before the goal of an 80 m route, 0.8 m left of it, nose 56° left of it
 
 
@@ -231,13 +243,7 @@ def test_standing_facing_away_near_the_goal_it_turns_on_the_spot_then_drives_ont
     # the primitives, onto the goal.
     goal = np.array([80.0, 0.0])
     p = PrimitivePlanner(shared[0], np.array([[50.0, 0.0], goal]), weights=PAPER_WEIGHTS["cross"], clusters=shared[1])
-    modes, track = [], []
-    for k, x, y, yaw, v in _drive(p, *STALL, 0.0, 300):
-        modes.append(p.last.mode)
-        track.append((x, y, yaw, v))
-        if k > 40 and v < 1e-3 and np.hypot(x - goal[0], y - goal[1]) < 2.0:
-            break
-    turning = [t for t, m in zip(track, modes) if m == "pivot"]
+    modes, track, turning = _drive_with_modes(p, STALL, 300, goal)
     # the whole 1.10 rad would take 3.45 s; the turn ends within 5° (0.087 rad) of it, ~0.6 s earlier on the
     # ramp-down (from 0.5 rad/s at 0.5 rad/s², ~0.09 rad take ~0.6 s): ~28 plans of 0.1 s, each re-planned
     assert modes[0] == "pivot" and 25 <= len(turning) <= 32
@@ -259,6 +265,71 @@ def test_without_the_turn_it_still_moves_rather_than_stand_where_the_corridor_ke
         plan = p.plan(PlannerInputs(*STALL, 0.0), k * 100_000_000)
     assert p.last.mode.startswith("primitives") and plan.speed_mps.max() > 1.0  # was: 0 m/s, standing
     assert np.sum(np.hypot(np.diff(plan.x_m), np.diff(plan.y_m))) >= 0.5 * p.last.reference_distance_m
+
+
+PAST_THE_LINE = (80.14, -2.28, float(np.deg2rad(-33.0)))  # 0.14 m past the finish line x = 80, 2.28 m beside the goal
+
+
+def test_standing_past_the_finish_line_beside_the_goal_it_turns_to_the_goal_and_creeps_onto_it(shared):
+    # Measured on `rough` with rough's row (goal (80, 50) there; here (80, 0)): the stop weaved and reached the
+    # finish line 2.28 m to the right of the goal, nose 33° right of the route. Every forward candidate from
+    # there crosses the line at least as far as standing does (0.14 m), so the stop's finish-line filter kept
+    # standing — 98 s, outside the drive's 2 m goal radius. Now: not within GOAL_REACHED_M (1.5 m) of the goal,
+    # so it has not arrived — a turn on the spot to face the goal, atan2(2.28, −0.14) = 93.5°, 126.5° to the
+    # left (~5.5 s at ≤ 0.5 rad/s), then the stop's creep (≤ 1.1 m/s; from a standstill the library's
+    # creeps run 2.7–3.0 m straight) to stand on it.
+    goal = np.array([80.0, 0.0])
+    p = PrimitivePlanner(shared[0], np.array([[0.0, 0.0], goal]), weights=PAPER_WEIGHTS["rough"], clusters=shared[1])
+    modes, track, turning = _drive_with_modes(p, PAST_THE_LINE, 200)
+    assert all(abs(x - PAST_THE_LINE[0]) < 1e-9 and abs(y - PAST_THE_LINE[1]) < 1e-9 for x, y, _, _ in turning)
+    # 126.5° at ≤ 0.5 rad/s: ≥ 2.2 rad / 0.5 = 4.4 s of turning (44 plans), ending within 5° of 93.5°
+    assert len(turning) >= 44 and turning[-1][2] == pytest.approx(np.deg2rad(93.5), abs=np.deg2rad(6.0))
+    assert modes[-1].startswith("stop") and max(v for _, _, _, v in track) <= 1.1 + 1e-9  # the stop's creep
+    x, y, yaw, v = track[-1]
+    assert np.hypot(x - goal[0], y - goal[1]) < 0.5 and v < 1e-3  # standing on the goal: a 2.3 m creep of 2.7–3.0
+    assert x <= goal[0] + 0.5  # and no farther past the finish line than GOAL_TOLERANCE_M
+
+
+@pytest.mark.parametrize("off_deg, turns", [(30.0, True), (15.0, True), (5.0, False)])
+def test_at_the_finish_line_beside_the_goal_it_turns_for_more_than_10_degrees(shared, off_deg, turns):
+    # At the line beside the goal the forward arcs (|κ| ≤ 0.1 /m) reach ~0.3 m sideways over the 2.7–3.0 m of a
+    # creep from a standstill: the 45° a turn starts for elsewhere left it standing 2.28 m from the goal facing
+    # 20–40° off (measured here before). There it turns for more than PIVOT_GOAL_START_RAD = 10°.
+    p = _planner(shared, np.array([[70.0, 0.0], [80.0, 0.0]]), stitch=False)
+    to_goal = np.arctan2(2.28, -0.14)  # 93.5°, from (80.14, -2.28)
+    p.plan(PlannerInputs(80.14, -2.28, float(to_goal - np.deg2rad(off_deg)), 0.0), 0)
+    assert (p.last.mode == "pivot") == turns, (off_deg, p.last.mode)
+
+
+def test_a_turn_the_vehicle_lags_behind_continues_from_the_measured_yaw(shared):
+    # The same start; once the turn's plan faces 80°, the measured yaw is 60° (20° behind: beyond the 15°
+    # stitching tolerance, as on loose ground in the closed loop). The goal is then 93.5° − 60° = 33.5° away,
+    # within the 45° a turn starts for — dropping the turn there left the vehicle standing 17° short of the
+    # goal (measured). It turns on from the measured yaw to face the goal (ruckig's plan ends within 1e-3 rad).
+    p = PrimitivePlanner(shared[0], np.array([[0.0, 0.0], [80.0, 0.0]]), weights=PAPER_WEIGHTS["rough"],
+                         clusters=shared[1])
+    for k, x, y, yaw, v in _drive(p, *PAST_THE_LINE, 0.0, 100):
+        if yaw >= np.deg2rad(80.0):
+            break
+    assert p.last.mode == "pivot"
+    plan = p.plan(PlannerInputs(x, y, float(np.deg2rad(60.0)), 0.0), (k + 1) * 100_000_000)
+    assert p.last.mode == "pivot" and plan.yaw_rad[0] == pytest.approx(np.deg2rad(60.0))  # from the measured yaw
+    assert plan.yaw_rad[-1] == pytest.approx(np.arctan2(-y, 80.0 - x), abs=1e-3)  # facing the goal at its end
+
+
+def test_standing_within_1_5_m_of_the_goal_past_the_line_it_does_not_turn(shared):
+    # Arrived: 0.14 m past the line and 1.3 m beside the goal (< GOAL_REACHED_M = 1.5 m), facing 33° away from
+    # it — no turn on the spot (a creep of ≥ 2.7 m facing the goal would end ≥ 1.4 m beyond it: no closer); it
+    # stands (the drive's 2 m goal radius holds it reached).
+    p = _planner(shared, np.array([[0.0, 0.0], [80.0, 0.0]]))
+    plans = []
+    for k, x, y, yaw, v in _drive(p, 80.14, -1.3, float(np.deg2rad(-33.0)), 0.0, 30):
+        plans.append((k, p.last.mode, x, y, yaw, v))
+    # from the 5th plan on (the reference finds the vehicle's place on the route 20 m per plan: 80 m, 4 plans)
+    assert all(m.startswith("stop") for k, m, *_ in plans if k >= 4)
+    assert all(abs(v) < 1e-3 for *_, v in plans)  # standing throughout
+    k, m, x, y, yaw, v = plans[-1]
+    assert np.hypot(x - 80.14, y + 1.3) < 1e-3 and abs(yaw - np.deg2rad(-33.0)) < np.deg2rad(1.0)  # where it stood (±1 mm)
 
 
 @pytest.mark.parametrize("start, why", [

@@ -13,6 +13,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.route_localisation import earliest_nearest
+
 
 @dataclass(frozen=True)
 class FollowerConfig:
@@ -60,17 +62,23 @@ class RouteFollower:
         self.config = config
         self.progress_m = 0.0
         self.goal_reached = False
+        self._localised = False  # the first step searches the whole route (engaged mid-route)
 
     def _project(self, x: float, y: float) -> tuple[float, float]:
-        """Arc length and signed lateral offset (left +) of the closest route point near current progress."""
+        """Arc length and signed lateral offset (left +) of the closest route point near current progress
+        (the first time: anywhere on the route)."""
         window = (self._s_at[1:] >= self.progress_m - 1.0) & (self._s_at[:-1] <= self.progress_m + self.config.search_window_m)
+        first = not self._localised
+        if first:
+            window[:] = True
         idx = np.nonzero(window)[0]
         p = np.array([x, y])
         rel = p - self.route[idx]
         t = np.clip(np.einsum("ij,ij->i", rel, self._seg[idx]) / self._seg_len[idx] ** 2, 0.0, 1.0)
         closest = self.route[idx] + t[:, None] * self._seg[idx]
         d = np.hypot(*(p - closest).T)
-        k = int(np.argmin(d))
+        k = earliest_nearest(d) if first else int(np.argmin(d))  # planning/route_localisation.py
+        self._localised = True
         seg = self._seg[idx[k]]
         cross = seg[0] * (p - closest[k])[1] - seg[1] * (p - closest[k])[0]
         return float(self._s_at[idx[k]] + t[k] * self._seg_len[idx[k]]), math.copysign(float(d[k]), cross)

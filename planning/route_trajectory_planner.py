@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.route_localisation import earliest_nearest
 from planning.route_resample import resample_route
 from planning.timed_trajectory import TimedTrajectory
 
@@ -62,11 +63,19 @@ class RouteTrajectoryPlanner:
         self.config = config
         self.length_m = float(self.s_m[-1])
         self._progress_m = 0.0
+        self._localised = False  # the first call searches the whole route
         self._last: TimedTrajectory | None = None
 
     def progress_m(self, x_m: float, y_m: float) -> float:
-        """Arc length of the ego's projection, searched forward of the last progress only."""
+        """Arc length of the ego's projection, searched forward of the last progress only — the first time
+        over the whole route: a vehicle engaged (or the service restarted) mid-route is found where it is, not
+        search_window_m per call from the route's start (300 m in, 15 plans — 1.5 s — to get there, each
+        aiming back towards the start; a standing vehicle turned on the spot to face it)."""
         c = self.config
+        if not self._localised:  # the earliest place as near as the nearest (planning/route_localisation.py)
+            k = earliest_nearest(np.hypot(self.xy[:, 0] - x_m, self.xy[:, 1] - y_m))  # ValueError: non-finite pose
+            self._progress_m, self._localised = float(self.s_m[k]), True
+            return self._progress_m
         lo = np.searchsorted(self.s_m, self._progress_m - 1.0)
         hi = np.searchsorted(self.s_m, self._progress_m + c.search_window_m) + 1
         pts = self.xy[lo:hi]

@@ -52,6 +52,17 @@ def test_replanning_from_standstill_accelerates_along_the_route(shared):
     assert speeds[-1] >= 2.0 and p.last.mode == "primitives"
 
 
+def test_engaged_mid_route_the_first_plan_drives_on_along_it(shared):
+    # Standing 150 m along a 300 m route, facing along it (engaged there, or the service restarted): the
+    # reference must find the vehicle where it is on the first plan. Searching 20 m per plan from the route's
+    # start, the first 7 plans aimed at the route 6 m past s = 20 … 140 m — behind the vehicle — and the first
+    # turned it on the spot to face back towards the start.
+    p = _planner(shared)
+    plan = p.plan(PlannerInputs(150.0, 0.0, 0.0, 0.0), 0)
+    assert p.last.mode == "primitives, from the measured state"  # not "pivot"
+    assert plan.x_m[-1] > 150.0 and np.abs(plan.yaw_rad).max() < np.deg2rad(5.0)  # on along the route
+
+
 def test_stops_on_the_goal_from_beside_the_route_with_primitives(shared):
     # 2.5 m left of an 80 m route, standing: it drives, converges (a lateral shift once cruising) and stops
     # on the goal — the stop is the library's decelerate/stop chain from wherever the vehicle is (the route

@@ -40,3 +40,24 @@ def test_rejects_bad_routes():
         RouteFollower(np.array([[0.0, 0.0], [0.0, 0.0], [1.0, 0.0]]), 2.0)
     with pytest.raises(ValueError, match="finite"):
         RouteFollower(np.array([[0.0, np.nan], [1.0, 0.0]]), 2.0)
+
+
+def test_engaged_mid_route_it_finds_its_place_on_the_first_step():
+    # A 100 m route of 1 m segments, the vehicle engaged 60 m along it: the first projection searches the whole
+    # route (a window of 15 m from s = 0 found s = 16 — the window's last segment's end — and aimed there),
+    # the later ones the window ahead of the progress.
+    route = np.stack([np.linspace(0.0, 100.0, 101), np.zeros(101)], axis=1)
+    f = RouteFollower(route, track_gauge_m=2.0)
+    cmd = f.step(Pose2D(60.0, 0.5, 0.0, 0.0), 0)
+    assert f.progress_m == pytest.approx(60.0) and cmd.cross_track_m == pytest.approx(0.5)
+    f.step(Pose2D(61.0, 0.0, 0.0, 1.0), 1)
+    assert f.progress_m == pytest.approx(61.0)
+
+
+def test_on_a_loop_it_starts_at_the_start_not_at_the_goal_beside_it():
+    # A 40 m square loop ending where it starts: at the start both s = 0 and s = 40 are 0 m away. The earliest
+    # place as near as the nearest (within 2 m) is s = 0 — the nearest alone could be the goal, reached at once.
+    loop = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 10.0], [0.0, 10.0], [0.0, 0.5]])
+    f = RouteFollower(loop, track_gauge_m=2.0)
+    cmd = f.step(Pose2D(0.2, 0.0, 0.0, 0.0), 0)  # 0.2 m from s = 0.2, 0.54 m from the end (0, 0.5)
+    assert f.progress_m == pytest.approx(0.2) and not cmd.goal_reached

@@ -19,5 +19,6 @@ def earliest_nearest(distances_m: np.ndarray, tolerance_m: float = SAME_PLACE_M)
         raise ValueError(f"distances to the route must be a non-empty finite vector, got shape {d.shape}")
     near = d <= d.min() + tolerance_m
     first = int(np.argmax(near))
-    end = first + (int(np.argmin(near[first:])) if not near[first:].all() else len(d) - first)
+    leaves = np.flatnonzero(~near[first:])  # where the first pass ends (none: it runs to the route's end)
+    end = first + (int(leaves[0]) if len(leaves) else len(d) - first)
     return first + int(np.argmin(d[first:end]))

@@ -272,10 +272,10 @@ def test_without_the_turn_it_still_moves_rather_than_stand_where_the_corridor_ke
     # less than half its distance are dropped before the corridor now: the plan moves.
     p = PrimitivePlanner(shared[0], np.array([[0.0, 0.0], [80.0, 0.0]]), weights=PAPER_WEIGHTS["cross"],
                          clusters=shared[1], pivot_turns=False, stitch=False)
-    for k in range(5):  # the reference finds the vehicle's place on the route 20 m per plan (its search window)
+    for k in range(5):  # every plan from the same measured state (stitch=False), from the first one on
         plan = p.plan(PlannerInputs(*STALL, 0.0), k * 100_000_000)
-    assert p.last.mode.startswith("primitives") and plan.speed_mps.max() > 1.0  # was: 0 m/s, standing
-    assert np.sum(np.hypot(np.diff(plan.x_m), np.diff(plan.y_m))) >= 0.5 * p.last.reference_distance_m
+        assert p.last.mode.startswith("primitives") and plan.speed_mps.max() > 1.0  # was: 0 m/s, standing
+        assert np.sum(np.hypot(np.diff(plan.x_m), np.diff(plan.y_m))) >= 0.5 * p.last.reference_distance_m
 
 
 PAST_THE_LINE = (80.14, -2.28, float(np.deg2rad(-33.0)))  # 0.14 m past the finish line x = 80, 2.28 m beside the goal
@@ -336,8 +336,7 @@ def test_standing_within_1_5_m_of_the_goal_past_the_line_it_does_not_turn(shared
     plans = []
     for k, x, y, yaw, v in _drive(p, 80.14, -1.3, float(np.deg2rad(-33.0)), 0.0, 30):
         plans.append((k, p.last.mode, x, y, yaw, v))
-    # from the 5th plan on (the reference finds the vehicle's place on the route 20 m per plan: 80 m, 4 plans)
-    assert all(m.startswith("stop") for k, m, *_ in plans if k >= 4)
+    assert all(m.startswith("stop") for k, m, *_ in plans)  # from the first plan on (found at the goal at once)
     assert all(abs(v) < 1e-3 for *_, v in plans)  # standing throughout
     k, m, x, y, yaw, v = plans[-1]
     assert np.hypot(x - 80.14, y + 1.3) < 1e-3 and abs(yaw - np.deg2rad(-33.0)) < np.deg2rad(1.0)  # where it stood (±1 mm)
@@ -350,9 +349,9 @@ def test_standing_within_1_5_m_of_the_goal_past_the_line_it_does_not_turn(shared
 ])
 def test_no_turn_on_the_spot_unless_standing_far_off_heading_with_route_left(shared, start, why):
     p = _planner(shared, np.array([[30.0, 0.0], [80.0, 0.0]]), stitch=False)
-    for k in range(5):  # the reference finds the vehicle's place on the route (20 m per plan)
+    for k in range(5):  # every plan from the same measured state (stitch=False), from the first one on
         p.plan(PlannerInputs(*start), k * 100_000_000)
-    assert p.last.mode != "pivot", why
+        assert p.last.mode != "pivot", why
 
 
 def test_no_turn_on_the_spot_into_a_roll_beyond_the_limit(shared):
@@ -370,6 +369,6 @@ def test_no_turn_on_the_spot_into_a_roll_beyond_the_limit(shared):
                          (np.tan(np.deg2rad(20.0)) * yc, True)):
         p = _planner(shared, route, stitch=False)
         stack = SimpleNamespace(geometry=g, elevation_m=layer, roughness_m2=np.zeros(g.shape))
-        for k in range(3):  # the reference finds the vehicle's place on the route (20 m per plan)
+        for k in range(3):  # every plan from the same measured state (stitch=False), from the first one on
             p.plan(standing, k * 100_000_000, stack=stack)
-        assert (p.last.mode == "pivot") == turns, (turns, p.last.mode)
+            assert (p.last.mode == "pivot") == turns, (turns, k, p.last.mode)

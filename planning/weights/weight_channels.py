@@ -1,6 +1,7 @@
 """The weight learner's and the predictor's records in the run log (JSON, one message each).
 
-/planning/weights: every solve — ok or refused (and why), the weights w/Σw the planner uses, Σw (the
+/planning/weights: every solve — ok or refused (and why), the weights w/Σw the planner uses (the low-pass
+of the solutions, weight_low_pass.py) and the window's own solution (null where refused), Σw (the
 softmax's inverse temperature), the loss at start and end (metres, eq. 21 / N), iterations, solve time,
 frames and candidates. /planning/prediction: each prediction of the network in the world frame with
 its time axis, and how long the tick took.
@@ -15,7 +16,8 @@ PREDICTION = "/planning/prediction"
 _NUM = {"type": "number"}
 _NUMS = {"type": "array", "items": _NUM}
 WEIGHTS_SCHEMA = {"title": "offroad.WeightSolution", "type": "object", "properties": {
-    "stamp_ns": {"type": "integer"}, "ok": {"type": "boolean"}, "weights": _NUMS, "scale": _NUM, "loss_m": _NUM,
+    "stamp_ns": {"type": "integer"}, "ok": {"type": "boolean"}, "weights": _NUMS,
+    "solved_weights": {"type": ["array", "null"], "items": _NUM}, "scale": _NUM, "loss_m": _NUM,
     "start_loss_m": _NUM, "iterations": {"type": "integer"}, "evaluations": {"type": "integer"}, "solve_ms": _NUM,
     "frames": {"type": "integer"}, "candidates": {"type": "integer"}, "reason": {"type": "string"}}}
 PREDICTION_SCHEMA = {"title": "offroad.Prediction", "type": "object", "properties": {
@@ -29,6 +31,7 @@ def _num(v) -> float | None:
 def write_weights(log, sol, now_ns: int) -> None:
     log.write_json(WEIGHTS, "offroad.WeightSolution", WEIGHTS_SCHEMA, {
         "stamp_ns": int(sol.stamp_ns), "ok": bool(sol.ok), "weights": [float(w) for w in sol.weights],
+        "solved_weights": None if sol.solved_weights is None else [float(w) for w in sol.solved_weights],
         "scale": _num(sol.scale), "loss_m": _num(sol.loss_m), "start_loss_m": _num(sol.start_loss_m),
         "iterations": int(sol.iterations), "evaluations": int(sol.evaluations), "solve_ms": float(sol.solve_ms),
         "frames": int(sol.frames), "candidates": int(sol.candidates), "reason": sol.reason}, now_ns)

@@ -44,6 +44,17 @@ class WeightConfig(StrictModel):
                     "two weights at the bound of 200 in every scenario). 100 (costs O(1): a candidate 0.01 dearer "
                     "is 1/e as likely): on frames whose prediction is the argmin of known weights, β = 20 / 50 / "
                     "100 / 200 recover them with cosine 0.80 / 0.94 / 0.99 / 0.997 (tests/weights)")
+    smoothing_time_s: float = Field(
+        0.0, ge=0.0, le=60.0,
+        description="τ of a low-pass between the solutions and the planner (weight_low_pass.py): "
+                    "ŵ ← ŵ + (1 − e^(−Δt/τ))(ŵ_solved − ŵ); 0 (default): each solution as it comes (the paper: "
+                    "'the planner always uses the latest weights'). A window's solution mostly sits on a face or "
+                    "vertex of the simplex and the next one elsewhere (1.33 of L1 change per second, offline). "
+                    "Measured in session 15 (docs/weights.md): τ = 2 s cuts that to 0.28 /s and selects better "
+                    "offline in all six scenarios (long_curve 91.0 → 95.4 %), but drove rougher in the closed loop "
+                    "on ramp, cross and rough on two terrain draws each — the planner's gain on the vehicle comes "
+                    "from weights that swing to a cost within a second of the terrain asking for it — so it is "
+                    "off by default")
     initial_weights: tuple[float, float, float, float] = Field(
         PAPER_WEIGHTS["base"], description="the first solve's start direction (w_h, w_r, w_Γ, w_s); later "
                                            "solves also start from the last solution (warm start)")

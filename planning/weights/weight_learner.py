@@ -7,6 +7,9 @@ the planner never waits; frames that arrive while a solve runs join the window, 
 takes the newest window (the intermediate ones are counted in ``skipped``). Inline (replay, tests):
 ``submit`` solves at once, so a recorded run replays the same weights every time.
 
+The weights published with a good solution are the low-pass of the solutions (weight_low_pass.py,
+WeightConfig.smoothing_time_s): ``weights`` what the planner uses, ``solved_weights`` the window's own.
+
 A refused solve (weight_solver.py) keeps the last good weights and is kept in ``events``; a frame older
 than the newest one in the window is refused and counted (``rejected_frames``), never raised.
 """
@@ -15,9 +18,11 @@ from __future__ import annotations
 
 import threading
 from collections import deque
+from dataclasses import replace
 
 from planning.weights.weight_config import WeightConfig
 from planning.weights.weight_frame import WeightFrame
+from planning.weights.weight_low_pass import WeightLowPass
 from planning.weights.weight_solver import WeightSolution, WeightSolver
 
 
@@ -26,6 +31,7 @@ class WeightLearner:
         self.config = config
         self.threaded = config.threaded if threaded is None else threaded
         self.solver = WeightSolver(config)
+        self.low_pass = WeightLowPass(config.smoothing_time_s, config.initial_weights)
         self._window: deque[WeightFrame] = deque(maxlen=config.window_frames)
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)
@@ -76,6 +82,10 @@ class WeightLearner:
     def _solve(self, frames: list[WeightFrame]) -> WeightSolution:
         sol = self.solver.solve(frames)
         with self._lock:
+            if sol.ok:
+                sol = replace(sol, weights=self.low_pass.update(sol.solved_weights, sol.stamp_ns, frames[0].stamp_ns))
+            elif self._latest is not None:  # a refused solve: the planner goes on with what it used
+                sol = replace(sol, weights=self._latest.weights)
             self.solves += 1
             self.solve_ms.append(sol.solve_ms)
             self._last = sol

@@ -36,7 +36,8 @@ def _blas() -> ThreadpoolController:
 @dataclass(frozen=True)
 class WeightSolution:
     ok: bool
-    weights: tuple[float, float, float, float]  # ŵ = w / Σw: what the planner uses (the last good ones if not ok)
+    weights: tuple[float, float, float, float]  # ŵ = w / Σw: what the planner uses (the last good ones if not ok;
+    # the learner then low-passes them over solves: weight_low_pass.py)
     scale: float  # Σw = β, the inverse temperature of the softmax
     loss_m: float  # objective at the solution (mean over frames of Σ_k P d), metres
     start_loss_m: float  # … at the warm start
@@ -47,6 +48,7 @@ class WeightSolution:
     candidates: int  # Σ m over the frames
     stamp_ns: int  # the newest frame's
     reason: str = ""  # why a solve was refused
+    solved_weights: tuple[float, float, float, float] | None = None  # this window's own minimiser (None: refused)
 
 
 def _direction_loss(v: np.ndarray, packed: PackedFrames, beta: float) -> tuple[float, np.ndarray]:
@@ -103,8 +105,9 @@ class WeightSolver:
             weights = good.weights if good is not None else tuple(float(x) for x in self.current)
             return WeightSolution(False, weights, beta, loss, start_loss, nit, nfev, ms, len(frames), m, stamp, reason)
         self._v = v / v.max()  # keep the direction well inside the bounds for the next warm start
-        sol = WeightSolution(True, tuple(float(x) for x in v / v.sum()), beta, loss, start_loss, nit, nfev, ms,
-                             len(frames), m, stamp)
+        solved = tuple(float(x) for x in v / v.sum())
+        sol = WeightSolution(True, solved, beta, loss, start_loss, nit, nfev, ms, len(frames), m, stamp,
+                             solved_weights=solved)
         self.last_good = sol
         return sol
 

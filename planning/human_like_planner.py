@@ -48,10 +48,20 @@ class HumanLikePlanner:
         self.last_frame = None  # the WeightFrame this step made (None: no prediction, or refused)
         self._stack_ns: int | None = None
         self._logged_solves = 0
+        self._learned_sum = np.zeros(4)  # Σ of the learned weights the plans were made with
+        self.learned_plans = 0  # plans made with learned weights (after the first good solve)
 
     @property
     def weights(self) -> np.ndarray:
         return self.planner.weights
+
+    @property
+    def mean_learned_weights(self) -> tuple[float, float, float, float] | None:
+        """The mean of the learned weights the plans were made with (None before the first good solve) —
+        what a drive adapted to; the last solution alone describes only its last second."""
+        if not self.learned_plans:
+            return None
+        return tuple(float(x) for x in self._learned_sum / self.learned_plans)
 
     @property
     def last(self):
@@ -66,6 +76,9 @@ class HumanLikePlanner:
         t0 = time.perf_counter()
         plan = self.planner.plan(inputs, now_ns, stack=stack)
         self.plan_ms.append((time.perf_counter() - t0) * 1e3)
+        if plan is not None and sol is not None:
+            self._learned_sum += self.planner.weights
+            self.learned_plans += 1
         p = self.prediction
         self.last_frame = None
         if plan is not None and p is not None and now_ns - p.stamp_ns <= self.max_prediction_age_ns:

@@ -67,6 +67,7 @@ class DemoSummary:
     weight_solves: int = 0
     weight_failures: int = 0
     learned_weights: tuple | None = None  # the last good solution's w/Σw (w_h, w_r, w_Γ, w_s)
+    mean_learned_weights: tuple | None = None  # the mean of the learned w/Σw the plans were made with
     weight_ms_p50: float = 0.0
     weight_ms_p99: float = 0.0
     stage_ms: dict = field(default_factory=dict)  # per-stage times on this machine (ms), for `offroad eval timing`
@@ -93,7 +94,9 @@ class DemoSummary:
         if self.weights != "adaptive":
             return ""
         w = ", ".join(f"{x:.2f}" for x in self.learned_weights) if self.learned_weights else "none yet"
-        return (f"; adaptive weights (w_h, w_r, w_Γ, w_s) = ({w}), {self.weight_solves} solves "
+        mean = ", ".join(f"{x:.2f}" for x in self.mean_learned_weights) if self.mean_learned_weights else "none yet"
+        return (f"; adaptive weights (w_h, w_r, w_Γ, w_s) = ({w}) last, ({mean}) mean over the plans, "
+                f"{self.weight_solves} solves "
                 f"({self.weight_failures} refused), {self.weight_ms_p50:.1f}/{self.weight_ms_p99:.1f} ms p50/p99")
 
 
@@ -204,6 +207,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         weight_solves=learner.solves if learner is not None else 0,
         weight_failures=len(learner.events) if learner is not None else 0,
         learned_weights=learned.weights if learned is not None else None,
+        mean_learned_weights=getattr(inner, "mean_learned_weights", None),
         weight_ms_p50=_percentile(learner.solve_ms, 50) if learner is not None else 0.0,
         weight_ms_p99=_percentile(learner.solve_ms, 99) if learner is not None else 0.0,
         scenario=scenario.name, planner=planner_name, goal_reached_s=goal_s, simulated_s=simulated,

@@ -2,7 +2,7 @@
 CAN, to its goal — with the adaptive weights (the paper's planner: the CNN-LSTM's prediction → eq. 21)
 and with each fixed-weight row of the paper's table. Per drive: goal reached and when, distance, mean
 deviation from the route, RMS vertical acceleration, max roll / pitch, safety stops (SOFT_STOP / ESTOP
-transitions of the gate), the share of cycles engaged and, for adaptive, the last learned weights.
+transitions of the gate), the share of cycles engaged and, for adaptive, the mean of the learned weights its plans used.
 
 Each drive is the lockstep closed loop of `offroad demo` (sim_bridge/demo_runner.py): deterministic for
 a scenario, seed and planner, one process per drive (pybullet keeps one world per process), ``jobs`` at
@@ -30,10 +30,10 @@ CLOSED_LOOP_KEY = {"base": "mean_deviation_m", "long_curve": "mean_deviation_m",
                    "rough": "rms_vertical_accel_mps2", "cross": "rms_vertical_accel_mps2"}
 KEYS = ["scenario", "planner", "goal_reached", "time_to_goal_s", "distance_m", "mean_deviation_m",
         "rms_vertical_accel_mps2", "max_roll_deg", "max_pitch_deg", "safety_stops", "engaged_fraction",
-        "learned_weights", "simulated_s", "wall_s"]
+        "mean_learned_weights", "simulated_s", "wall_s"]
 HEADERS = ["scenario", "planner", "goal", "time to goal (s)", "distance (m)", "mean deviation (m)",
            "RMS vertical accel (m/s²)", "max roll (°)", "max pitch (°)", "safety stops", "engaged",
-           "learned (w_h, w_r, w_Γ, w_s)", "simulated (s)", "wall (s)"]
+           "learned, mean over the plans (w_h, w_r, w_Γ, w_s)", "simulated (s)", "wall (s)"]
 
 
 @dataclass(frozen=True)
@@ -72,8 +72,8 @@ def drive(d: Drive) -> dict:
             "mean_deviation_m": s.mean_route_deviation_m, "rms_vertical_accel_mps2": s.rms_vertical_accel_mps2,
             "max_roll_deg": s.max_roll_deg, "max_pitch_deg": s.max_pitch_deg, "safety_stops": len(s.safety_stops),
             "engaged_fraction": s.engaged_fraction,
-            "learned_weights": ("(" + ", ".join(f"{w:.2f}" for w in s.learned_weights) + ")")
-            if s.learned_weights is not None else None,
+            "mean_learned_weights": ("(" + ", ".join(f"{w:.2f}" for w in s.mean_learned_weights) + ")")
+            if s.mean_learned_weights is not None else None,
             "simulated_s": s.simulated_s, "wall_s": s.wall_s}
 
 

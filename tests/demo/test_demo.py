@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 from mcap.reader import make_reader
 
@@ -49,6 +50,10 @@ def test_scenario_reaches_the_goal_without_a_safety_stop(name, weights, tmp_path
             elif channel.topic == "/planning/plan":
                 planned.append(tuple(record["weights"]))
     assert planned[-1] in solved
+    # the drive's mean: over the plans made with learned weights (each a solution's: the default low-pass is off)
+    learned = np.array([w for w in planned if w in solved])
+    assert len(learned) > 100
+    np.testing.assert_allclose(summary.mean_learned_weights, learned.mean(axis=0), atol=1e-9)
 
 
 def test_an_unknown_scenario_is_refused_before_anything_runs(tmp_path, capsys):

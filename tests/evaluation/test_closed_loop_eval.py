@@ -12,7 +12,7 @@ from sim_bridge.sim_config import SimConfig
 def _row(scenario, planner, goal, deviation=1.0, accel=1.0):
     return {"scenario": scenario, "planner": planner, "goal_reached": goal, "time_to_goal_s": 30.0 if goal else None,
             "distance_m": 60.0, "mean_deviation_m": deviation, "rms_vertical_accel_mps2": accel, "max_roll_deg": 5.0,
-            "max_pitch_deg": 3.0, "safety_stops": 0, "engaged_fraction": 0.95, "learned_weights": None,
+            "max_pitch_deg": 3.0, "safety_stops": 0, "engaged_fraction": 0.95, "mean_learned_weights": None,
             "simulated_s": 30.0 if goal else 90.0, "wall_s": 40.0}
 
 

@@ -4,14 +4,17 @@ Each solve of eq. 21 (weight_solver.py) explains a window of N frames — about 
 of the human's decisions — and its minimiser sits on a face or a vertex of the simplex more often than
 not (the softmax puts the probability on the nearest candidates best by letting one cost decide). Used
 as they come, the weights swung between vertices within seconds in the closed loop (long_curve, session
-15: (0.08, 0, 0.92, 0) at 0–5 s, (0.54, 0.27, 0.06, 0.14) at 10–15 s, (0, 0, 0.01, 0.99) at 25–30 s).
+15, 5 s means: (0.08, 0, 0.92, 0) at 0–5 s, (0.54, 0.27, 0.06, 0.14) at 10–15 s, (0, 0, 0.01, 0.99) at
+25–30 s).
 The paper's second layer (eqs. 20–21) is there because "single-time solutions might exhibit randomness
 or overfitting"; this carries the same idea across windows:
 
     ŵ ← ŵ + (1 − exp(−Δt / τ)) · (ŵ_solved − ŵ)
 
 Δt the time between the newest frames of this solution and the last (for the first solution: the span
-of its window), τ = WeightConfig.smoothing_time_s (0: each solution as it comes, the paper literally).
+of its window), τ = WeightConfig.smoothing_time_s — 0 by default: each solution as it comes, the paper
+literally. Measured (docs/weights.md, session 15): τ = 2 s selects better offline but rides rougher on
+the vehicle on three of six scenarios, whose gain comes from weights that swing within a second.
 A convex combination of directions is a direction (sum 1, every component ≥ 0). It starts from the
 configured initial weights. Δt from the stamps, not a count of solves, so the onboard thread — which
 skips windows while a solve runs — and an inline replay give one time constant.

@@ -3,7 +3,8 @@
 The weights are solved as a direction: w = β v / Σv with 0 ≤ v_j ≤ 1 (L-BFGS-B's bounds; DESIGN §2:
 weights are multipliers of costs, never negative) and β the fixed inverse temperature of the softmax
 (WeightConfig.inverse_temperature: why the scale is not left free is written there). The planner uses
-ŵ = v / Σv. Gradient by the chain rule: ∂L/∂v = β/Σv · (g − (g·ŵ)), g = ∂L/∂w (mixture_loss.py).
+ŵ = v / Σv, through the learner's low-pass (off by default: weight_low_pass.py). Gradient by the chain
+rule: ∂L/∂v = β/Σv · (g − (g·ŵ)), g = ∂L/∂w (mixture_loss.py).
 
 Starts: the last good solution (warm; consecutive windows share N − 1 frames) and, where that does not
 move, the configured start (cold), the lower end kept. A solve that does not give a finite direction or
@@ -36,8 +37,7 @@ def _blas() -> ThreadpoolController:
 @dataclass(frozen=True)
 class WeightSolution:
     ok: bool
-    weights: tuple[float, float, float, float]  # ŵ = w / Σw: what the planner uses (the last good ones if not ok;
-    # the learner then low-passes them over solves: weight_low_pass.py)
+    weights: tuple[float, float, float, float]  # ŵ = w / Σw (the last good ones if not ok); the learner low-passes it
     scale: float  # Σw = β, the inverse temperature of the softmax
     loss_m: float  # objective at the solution (mean over frames of Σ_k P d), metres
     start_loss_m: float  # … at the warm start

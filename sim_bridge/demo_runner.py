@@ -39,6 +39,7 @@ from vehicle.recording import foxglove_messages as fm
 from vehicle.recording.route_channel import write_run_context
 from vehicle.runtime.build import adaptive_weights, build_controller, build_planner, human_like_planner
 from vehicle.runtime.perception_planner import PerceptionPlanner
+from vehicle.runtime.realtime_loop import blas_threads, limit_blas_threads
 from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig, SafetyConfig
 
 GRAVITY_MPS2 = 9.81
@@ -71,6 +72,7 @@ class DemoSummary:
     weight_ms_p50: float = 0.0
     weight_ms_p99: float = 0.0
     stage_ms: dict = field(default_factory=dict)  # per-stage times on this machine (ms), for `offroad eval timing`
+    blas_threads: int | None = None  # the BLAS thread limit the drive ran under (None: no BLAS loaded)
 
     @property
     def safety_stops(self) -> list[str]:
@@ -119,6 +121,21 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
              planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
              weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
              learner: WeightConfig | None = None) -> DemoSummary:
+    """The drive of ``_drive`` (arguments there) in the onboard process's BLAS setup, one thread
+    (``offroad run`` sets it process-wide: vehicle/runtime/realtime_loop.py), restored afterwards: the
+    controller is timed as it runs onboard, and the drive is the same to the last bit either way."""
+    with limit_blas_threads():
+        threads = blas_threads()
+        summary = _drive(scenario, sim_config, out_dir, max_s, progress, planner_name, clusters, human, prefix,
+                         weight_mode, fixed_weights, learner)
+    summary.blas_threads = threads
+    return summary
+
+
+def _drive(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
+           planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
+           weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
+           learner: WeightConfig | None = None) -> DemoSummary:
     """``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
     ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s).
     ``human``: a HumanDriver (sim_bridge/human) — the vehicle is then in MANNED mode and the person

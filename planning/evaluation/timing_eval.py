@@ -3,7 +3,9 @@
 lockstep (`offroad demo --weights adaptive`): maps (perception), network (one streaming tick), weights
 (one eq. 21 solve — onboard on its own thread, here inline, so the planning cycle below includes it), the
 primitive planner's step, a control cycle without planning, and a planning cycle of the controller —
-LiDAR stack → maps → network → weights → plan → tracking → CAN frames, the perception → command time."""
+LiDAR stack → maps → network → weights → plan → tracking → CAN frames, the perception → command time.
+The drive runs in the onboard process's BLAS setup (one thread, sim_bridge/demo_runner.py), so the
+times are those of `offroad run`'s process, not of a numpy default that the vehicle never runs."""
 
 from __future__ import annotations
 
@@ -41,7 +43,8 @@ def timing_report(stage_ms: dict[str, list[float]], out: Path, scenario: str, se
                             f"(target ≤ {r['target_p99_ms']:g} ms, paper {r['paper_ms']:g} ms) — "
                             f"{'met' if ok else 'NOT met'}")
     md = (f"Per-stage latency on this machine (2 cores), `{scenario}` driven {seconds:.0f} s with adaptive weights in "
-          f"lockstep (weights solved inline: the planning cycle includes them):\n\n"
+          f"lockstep (weights solved inline: the planning cycle includes them; BLAS in one thread, as `offroad run` "
+          f"sets it):\n\n"
           + markdown_table(rows, keys, ["stage", "samples", "p50 (ms)", "p99 (ms)", "target p99 (ms)", "paper (ms)"],
                            digits=2))
     return md, verdicts

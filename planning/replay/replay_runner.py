@@ -67,7 +67,15 @@ def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, lear
            progress=None) -> list[ReplayFrame]:
     """Replay ``run`` with the planner ``spec``; ``clusters``: warmed-up clusters of ``library`` to share
     between replays (None: built, seconds); ``model``: the CNN-LSTM (.pt or ONNX directory; None: the
-    shipped ONNX export); ``progress``: a callable per frame (tqdm's update)."""
+    shipped ONNX export); ``progress``: a callable per frame (tqdm's update). BLAS runs in one thread, as
+    onboard (vehicle/runtime/realtime_loop.py; restored afterwards)."""
+    from vehicle.runtime.realtime_loop import limit_blas_threads
+
+    with limit_blas_threads():
+        return _replay(run, spec, library, clusters, model, learner_config, progress)
+
+
+def _replay(run: RecordedRun, spec: str, library, clusters, model, learner_config, progress) -> list[ReplayFrame]:
     from planning.primitive_planner import PrimitivePlanner
 
     kind, weights = parse_planner(spec)

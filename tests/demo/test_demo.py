@@ -12,6 +12,7 @@ from sim_bridge.demo_runner import run_demo
 from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
 from sim_bridge.terrain.registry import make_scenario
 from vehicle.cli.main import main
+from vehicle.runtime.realtime_loop import blas_threads
 
 EXTENT_M = 100.0
 
@@ -20,8 +21,11 @@ EXTENT_M = 100.0
 def test_scenario_reaches_the_goal_without_a_safety_stop(name, weights, tmp_path):
     s = make_scenario(name, extent_m=EXTENT_M)
     cfg = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), lidar=LidarConfig(azimuth_steps=512))
+    before = blas_threads()
     summary = run_demo(s, cfg, tmp_path, max_s=90.0, progress=False, weight_mode=weights)
     assert summary.goal_reached_s is not None, summary.line()
+    # driven in the onboard process's BLAS setup (one thread, as `offroad run`), the test's own back after
+    assert summary.blas_threads == 1 and blas_threads() == before
     assert not summary.stopped_by_safety, summary.safety_events
     assert summary.rx_rejections == 0
     # near the route: the costs may pick a line beside it, within the 3 m corridor of the end points

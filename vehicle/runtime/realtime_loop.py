@@ -34,11 +34,23 @@ def limit_blas_threads(threads: int = 1):
     """The estimator's 7 × 7 products in one BLAS thread: OpenBLAS's pool of one thread per core wakes
     and spins for products this small, and on a 2-core machine whose other core runs the planner and
     the log writer that cost the loop more than the products themselves (controller CPU per cycle,
-    loaded machine: 1.75 ms with the pool, 1.08 ms without). torch keeps its own intra-op threads.
-    Returns threadpoolctl's limiter (process-wide; ``restore_original_limits()`` undoes it)."""
+    loaded machine: 1.75 ms with the pool, 1.08 ms without). The planning cycle more so: the lockstep
+    drive's maps → command step took 22.1 / 66.3 ms p50 / p99 with the pool (its threads' CPU time as
+    much again as the cycle's own thread) and 17.1 / 32.2 ms without (session 16, ``base``, 60 s).
+    torch keeps its own intra-op threads. Returns threadpoolctl's limiter (process-wide; a context
+    manager, or ``restore_original_limits()`` undoes it)."""
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=threads, user_api="blas")
+
+
+def blas_threads() -> int | None:
+    """The most threads any loaded BLAS library may use now (None: no BLAS loaded), as a run records the
+    process setup it was timed under."""
+    from threadpoolctl import threadpool_info
+
+    counts = [int(lib["num_threads"]) for lib in threadpool_info() if lib.get("user_api") == "blas"]
+    return max(counts) if counts else None
 
 
 @dataclass

@@ -9,7 +9,9 @@ until M minutes of driving are recorded — each run in a process of its own, `-
 `--seed S` starts both sequences at S, so a second collection with another S is a fresh set (e.g. a
 validation set on terrain the training set never saw). Every run is an MCAP log under DIR; the
 human's hidden weights and decisions are on /ground_truth/human only. DIR/collection.json lists the
-runs.
+runs, rewritten as each one finishes (``"complete": false`` until the last): an interrupted collection
+continues with ``--resume`` and the same arguments — its finished runs are kept, the ones it was driving
+are driven again from the start (their partial logs deleted), and run k is the same drive either way.
 """
 
 from __future__ import annotations
@@ -43,6 +45,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0,
                    help="first terrain seed (one per pass over the scenarios) and offset of the human's seeds")
     p.add_argument("--jobs", type=int, default=1, help="runs driven at once, each in its own process")
+    p.add_argument("--resume", action="store_true",
+                   help="continue the interrupted collection in --out (the same arguments)")
     p.add_argument("--no-progress", action="store_true")
 
 
@@ -50,6 +54,40 @@ def run_seeds(k: int, n_scenarios: int, seed: int, sim_seed: int = 0, human_seed
     """(terrain seed, human seed) of run ``k``: a new terrain draw per pass over the scenarios, a new human
     seed per run, both from ``seed``."""
     return sim_seed + seed + k // n_scenarios, human_seed + seed + k
+
+
+def schedule(names: list[str], done: set[int]):
+    """(k, scenario) of the runs still to drive, in order: the scenarios in turn, without the ``done`` ones."""
+    return ((k, name) for k, name in zip(itertools.count(), itertools.cycle(names)) if k not in done)
+
+
+def run_number(log: Path) -> int:
+    """k of a run's log file, ``collect_{k:03d}_<scenario>_...mcap``."""
+    return int(log.name.split("_")[1])
+
+
+def earlier_runs(out: Path, identity: dict, resume: bool) -> list[dict] | None:
+    """The finished runs of the collection in ``out`` to continue (None: it is complete), after deleting
+    the logs of the runs it was driving when it stopped; [] for a new collection."""
+    index = out / "collection.json"
+    if not index.exists():
+        if resume:
+            raise ValueError(f"{out}: no collection.json, nothing to resume")
+        return []
+    earlier = json.loads(index.read_text())
+    if not resume:
+        raise ValueError(f"{index} exists: pass --resume to continue that collection, or another --out")
+    for key, value in identity.items():
+        if earlier.get(key, value) != value:
+            raise ValueError(f"{index}: collected with {key} {earlier.get(key)!r}, not {value!r}: "
+                             f"resume with the arguments it was started with")
+    if earlier.get("complete", True):
+        return None
+    done = {e["run"] for e in earlier["runs"]}
+    for log in out.glob("collect_*.mcap"):
+        if run_number(log) not in done:
+            log.unlink()  # a run in flight when the collection stopped: driven again
+    return earlier["runs"]
 
 
 def collect_one(k: int, name: str, sim: SimConfig, human_cfg: HumanConfig, out: Path, max_s: float,
@@ -86,10 +124,27 @@ def run(args: argparse.Namespace) -> int:
         sim = sim.model_copy(update={"lidar": sim.lidar.model_copy(update={"azimuth_steps": 512})})
     human_cfg = load_config(args.human, HumanConfig) if args.human else HumanConfig()
     args.out.mkdir(parents=True, exist_ok=True)
+    command = " ".join(["offroad collect --scenarios", *args.scenarios, f"--minutes {args.minutes:g}", f"--seed {args.seed}"]
+                       + ([f"--config {args.config}"] if args.config else []) + ([f"--human {args.human}"] if args.human else []))
+    identity = {"command": command, "max_run_time_s": args.max_run_time,
+                "sim_config": str(Path(args.config).resolve()) if args.config else None,  # the terrain regenerates
+                "human_config": str(Path(args.human).resolve()) if args.human else None}  # from these (evaluation)
+    runs = earlier_runs(args.out, identity, args.resume)
+    if runs is None:
+        print(f"offroad collect: {args.out / 'collection.json'} is complete; nothing to resume")
+        return 0
+
+    def write_index(complete: bool) -> None:
+        ordered = sorted(runs, key=lambda e: e["run"])
+        (args.out / "collection.json").write_text(json.dumps(
+            {"runs": ordered, "seconds": sum(e["seconds"] for e in ordered), **identity, "complete": complete},
+            indent=1))
+
     target_s = args.minutes * 60
-    runs, recorded_s = [], 0.0
-    bar = tqdm(total=round(target_s), unit="s", desc="collect", disable=args.no_progress)
-    schedule = zip(itertools.count(), itertools.cycle(names))
+    recorded_s = sum(e["seconds"] for e in runs)
+    bar = tqdm(total=round(target_s), initial=min(round(recorded_s), round(target_s)), unit="s", desc="collect",
+               disable=args.no_progress)
+    to_drive = schedule(names, {e["run"] for e in runs})
     pending = {}
     # one process per run (max_tasks_per_child=1), ``jobs`` at a time; a new run starts while the
     # recorded time plus the in-flight runs' expected time (the mean so far) is short of the target
@@ -98,7 +153,7 @@ def run(args: argparse.Namespace) -> int:
         while True:
             mean_s = recorded_s / len(runs) if runs else 0.0
             while len(pending) < args.jobs and recorded_s + mean_s * len(pending) < target_s:
-                k, name = next(schedule)
+                k, name = next(to_drive)
                 pending[pool.submit(collect_one, k, name, sim, human_cfg, args.out, args.max_run_time, len(names),
                                     args.seed)] = k
             if not pending:
@@ -109,16 +164,11 @@ def run(args: argparse.Namespace) -> int:
                 entry = future.result()
                 runs.append(entry)
                 recorded_s += entry["seconds"]
+                write_index(complete=False)
                 bar.update(round(entry["seconds"]))
                 print(f"run {entry['run']}: {entry['scenario']}, {entry['seconds']:.0f} s, {entry['decisions']} "
                       f"decisions, {'at the goal' if entry['finished'] else 'NOT at the goal'}", flush=True)
     bar.close()
-    runs.sort(key=lambda e: e["run"])
-    command = " ".join(["offroad collect --scenarios", *args.scenarios, f"--minutes {args.minutes:g}", f"--seed {args.seed}"]
-                       + ([f"--config {args.config}"] if args.config else []) + ([f"--human {args.human}"] if args.human else []))
-    configs = {"sim_config": str(Path(args.config).resolve()) if args.config else None,  # the terrain regenerates
-               "human_config": str(Path(args.human).resolve()) if args.human else None}  # from these (evaluation)
-    (args.out / "collection.json").write_text(json.dumps({"runs": runs, "seconds": recorded_s, "command": command,
-                                                          **configs}, indent=1))
+    write_index(complete=True)
     print(f"offroad collect: {len(runs)} runs, {recorded_s / 60:.1f} min in {args.out}")
     return 0

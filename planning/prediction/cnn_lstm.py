@@ -6,8 +6,9 @@ The encoder is AlexNet-shaped (the paper's backbone, §3.2): an 11 × 11 stride-
 three 3 × 3 convolutions with ReLU and overlapping 3 / 2 max pooling, then a linear layer to the
 feature vector — narrower than AlexNet (``width``) to train on a 2-core CPU. Channels spanning orders of
 magnitude (``log_scale``: the roughness, a variance whose rough-patch cells sit 400 standard deviations
-above the median) enter as log(1 + x / scale), then every channel is normalised by the training set's
-mean and std. Because it is applied to
+above the median) enter as log(1 + x / scale), channels fed as slopes (``slope_channels``: M_h as the
+rise per cell eq. 9 reads along a path, not as heights around the ego) as the magnitude of their grid
+gradient, then every channel is normalised by the training set's mean and std. Because it is applied to
 each stack alone, a stack's encoding does not change as newer stacks arrive: at inference each tick
 encodes only the newest stack (``encode``) and runs the LSTM over the T cached encodings
 (``predict_from_encodings``; planning/prediction/streaming_predictor.py).
@@ -44,19 +45,38 @@ class MapEncoder(nn.Module):
                              persistent=False)
         self.register_buffer("log_inv_scale", torch.tensor([1.0 / s if s > 0 else 1.0 for s in scale],
                                                            dtype=torch.float32).view(1, c, 1, 1), persistent=False)
+        self.register_buffer("slope_on", torch.tensor([name in config.slope_channels for name in config.channels],
+                                                      dtype=torch.bool).view(1, c, 1, 1), persistent=False)
+        self.any_slope = bool(config.slope_channels)
         mean = torch.tensor(config.channel_mean or [0.0] * c, dtype=torch.float32).view(1, c, 1, 1)
         std = torch.tensor(config.channel_std or [1.0] * c, dtype=torch.float32).view(1, c, 1, 1)
         self.register_buffer("mean", mean)
         self.register_buffer("inv_std", 1.0 / std.clamp_min(1e-6))
 
     def transform(self, maps: torch.Tensor) -> torch.Tensor:
-        """The log channels as log(1 + max(x, 0) / scale), the others as they are (before normalisation)."""
+        """The log channels as log(1 + max(x, 0) / scale), the slope channels as ``grid_slope``, the others as
+        they are (before normalisation)."""
         logged = torch.log(1.0 + torch.relu(maps) * self.log_inv_scale)
-        return torch.where(self.log_on, logged, maps)
+        out = torch.where(self.log_on, logged, maps)
+        return torch.where(self.slope_on, grid_slope(maps), out) if self.any_slope else out
 
     def forward(self, maps: torch.Tensor) -> torch.Tensor:
         """(B, C, ny, nx) -> (B, feature_dim)."""
         return self.head(self.features((self.transform(maps) - self.mean) * self.inv_std))
+
+
+def grid_slope(maps: torch.Tensor) -> torch.Tensor:
+    """|∇z| of (B, C, ny, nx) maps in rise per cell: central differences inside, one-sided at the edges
+    (numpy.gradient's; planning/prediction/trainer.py computes the input statistics with it)."""
+    return torch.sqrt(_difference(maps, 2) ** 2 + _difference(maps, 3) ** 2)
+
+
+def _difference(maps: torch.Tensor, dim: int) -> torch.Tensor:
+    n = maps.shape[dim]
+    first = maps.narrow(dim, 1, 1) - maps.narrow(dim, 0, 1)
+    inner = (maps.narrow(dim, 2, n - 2) - maps.narrow(dim, 0, n - 2)) * 0.5
+    last = maps.narrow(dim, n - 1, 1) - maps.narrow(dim, n - 2, 1)
+    return torch.cat([first, inner, last], dim=dim)
 
 
 class CnnLstm(nn.Module):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pydantic
 from pydantic import Field
 
 from vehicle.config.strict_model import StrictModel
@@ -22,9 +23,22 @@ class PredictorConfig(StrictModel):
     log_scale: dict[str, float] = Field(
         default_factory=dict, description="channels fed as log(1 + max(x, 0) / scale) before normalisation: a "
                                           "layer spanning orders of magnitude (roughness, a variance in m²)")
+    slope_channels: list[str] = Field(
+        default_factory=list, description="channels fed as the magnitude of their gradient over the grid, rise per "
+                                          "cell (central differences, one-sided at the edges): the slope a driver "
+                                          "feels (eq. 9) rather than heights around the ego; none by default")
     channel_mean: list[float] | None = Field(None, description="per-channel input normalisation (from the training "
                                                                "set); None: 0")
     channel_std: list[float] | None = Field(None, description="per-channel input scale; None: 1")
+
+    @pydantic.model_validator(mode="after")
+    def _transforms_of_fed_channels(self) -> "PredictorConfig":
+        for name in self.slope_channels:
+            if name not in self.channels:
+                raise ValueError(f"slope channel {name!r} is not fed to the encoder (channels {self.channels})")
+            if self.log_scale.get(name, 0.0) > 0:
+                raise ValueError(f"channel {name!r} cannot be fed both as a slope and log-scaled")
+        return self
 
     def describe(self) -> str:
         return (f"channels {self.channels}, T = {self.history_steps}, H = {self.horizon_steps}, maps "

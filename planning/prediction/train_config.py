@@ -25,6 +25,9 @@ class TrainConfig(StrictModel):
         default_factory=lambda: {"roughness_m2": 1e-4},
         description="map layers fed as log(1 + x / scale): roughness (m², 1e-4 = a 1 cm height std) spans orders of "
                     "magnitude; linear, its rough cells reached 400 std above the median")
+    slope_channels: list[str] = Field(
+        default_factory=list, description="map layers fed as the magnitude of their gradient (rise per cell) instead "
+                                          "of their values: [\"elevation_m\"] feeds M_h as slopes (none by default)")
     dropout: float = Field(0.0, ge=0.0, lt=1.0, description="dropout on the encodings and the LSTM output")
     epochs: int = Field(30, ge=1, le=1000, description="at most this many passes over the training split")
     patience: int = Field(4, ge=1, le=100, description="stop after this many epochs without a better validation ADE")

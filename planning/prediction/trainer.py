@@ -40,15 +40,20 @@ class TrainingError(ValueError):
 
 
 def channel_statistics(ds: DatasetFiles, idx: np.ndarray, channels: list[int], n: int, rng: np.random.Generator,
-                       log_scale: list[float] | None = None) -> tuple[list[float], list[float]]:
+                       log_scale: list[float] | None = None,
+                       slope: list[bool] | None = None) -> tuple[list[float], list[float]]:
     """Per-channel mean and std over ``n`` frames drawn from the samples ``idx`` (input normalisation),
-    of log(1 + max(x, 0) / s) for channels with a log scale s > 0 (as the encoder transforms them)."""
+    of log(1 + max(x, 0) / s) for channels with a log scale s > 0 and of the gradient magnitude for the
+    ``slope`` ones (as the encoder transforms them: cnn_lstm.grid_slope)."""
     pick = rng.choice(idx, size=min(n, len(idx)), replace=False)
     frames = np.stack([ds.frames[int(ds.samples["run"][k])][int(ds.samples["frame"][k]), channels] for k in pick])
     frames = frames.astype(np.float64)
     for c, s in enumerate(log_scale or []):
         if s > 0:
             frames[:, c] = np.log1p(np.maximum(frames[:, c], 0.0) / s)
+    for c, on in enumerate(slope or []):
+        if on:
+            frames[:, c] = np.hypot(*np.gradient(frames[:, c], axis=(1, 2)))
     return frames.mean(axis=(0, 2, 3)).tolist(), frames.std(axis=(0, 2, 3)).tolist()
 
 
@@ -70,12 +75,18 @@ def _fresh_model(ds: DatasetFiles, config: TrainConfig, train_idx: np.ndarray) -
     channels = config.channels or list(ds.channels)
     index = channel_index(ds, channels)
     log_scale = {k: v for k, v in config.log_scale.items() if k in channels}
+    unknown = sorted(set(config.slope_channels) - set(ds.channels))
+    if unknown:
+        raise TrainingError(f"slope_channels {', '.join(unknown)}: the dataset's channels are {', '.join(ds.channels)}")
+    slope = [c for c in channels if c in config.slope_channels]  # a dropped channel is no slope either
     mean, std = channel_statistics(ds, train_idx, index, config.normalisation_frames,
-                                   np.random.default_rng([config.seed, 7]), [log_scale.get(c, 0.0) for c in channels])
+                                   np.random.default_rng([config.seed, 7]), [log_scale.get(c, 0.0) for c in channels],
+                                   [c in slope for c in channels])
     return CnnLstm(PredictorConfig(channels=channels, history_steps=ds.config.history_steps,
                                    horizon_steps=ds.config.horizon_steps, map_shape=tuple(ds.map_shape),
                                    width=config.width, feature_dim=config.feature_dim, lstm_hidden=config.lstm_hidden,
-                                   dropout=config.dropout, log_scale=log_scale, channel_mean=mean, channel_std=std))
+                                   dropout=config.dropout, log_scale=log_scale, slope_channels=slope,
+                                   channel_mean=mean, channel_std=std))
 
 
 class Trainer:

@@ -1,10 +1,13 @@
 """`offroad collect`: MANNED logs — the human drives, the controller records and never commands."""
 
+import itertools
 import json
+import shutil
+from pathlib import Path
 
 from mcap.reader import make_reader
 
-from sim_bridge.cli_collect import run_seeds
+from sim_bridge.cli_collect import run_number, run_seeds, schedule
 from vehicle.cli.main import main
 
 
@@ -49,3 +52,42 @@ def test_collect_refuses_a_negative_seed_or_no_jobs(tmp_path, capsys):
     assert "--seed must be >= 0, got -1" in capsys.readouterr().err
     assert main(["collect", "--minutes", "1", "--jobs", "0", "--out", str(tmp_path)]) == 2
     assert "--jobs must be >= 1, got 0" in capsys.readouterr().err
+
+
+def test_an_interrupted_collection_resumes_with_its_finished_runs_and_drives_the_rest_again(manned_collection,
+                                                                                           tmp_path, capsys):
+    out = tmp_path / "logs"
+    shutil.copytree(manned_collection, out)
+    sim = manned_collection.parent / "sim.toml"  # the fixture's --config
+    index = json.loads((out / "collection.json").read_text())
+    assert index["complete"] is True and index["max_run_time_s"] == 300.0  # the default --max-run-time
+    args = ["collect", "--scenarios", "base", "--minutes", "0.1", "--out", str(out), "--config", str(sim),
+            "--no-progress"]
+    # the same --out again without --resume: refused, nothing touched
+    assert main(args) == 2
+    assert "collection.json exists: pass --resume" in capsys.readouterr().err
+    # complete: nothing to resume
+    assert main([*args, "--resume"]) == 0
+    assert "is complete; nothing to resume" in capsys.readouterr().out
+    # as an interruption leaves it: run 0 finished, run 1 in flight (a partial log, not listed)
+    (out / "collection.json").write_text(json.dumps({**index, "complete": False}))
+    partial = out / "collect_001_base_20261220T000000_000.mcap"
+    partial.write_bytes(b"half a run")
+    # other arguments than it was started with: refused, naming both
+    assert main(["collect", "--scenarios", "base", "--minutes", "0.2", "--out", str(out), "--config", str(sim),
+                 "--resume", "--no-progress"]) == 2
+    assert "--minutes 0.1" in capsys.readouterr().err and partial.exists()
+    # resumed: run 0's ~45 s already exceed the 6 s asked, so no run starts; run 1's partial log is gone
+    assert main([*args, "--resume"]) == 0
+    resumed = json.loads((out / "collection.json").read_text())
+    assert resumed["complete"] is True and resumed["runs"] == index["runs"] and not partial.exists()
+    assert "1 runs" in capsys.readouterr().out
+    assert main(["collect", "--minutes", "1", "--out", str(tmp_path / "empty"), "--resume"]) == 2
+    assert "no collection.json, nothing to resume" in capsys.readouterr().err
+
+
+def test_a_resumed_schedule_skips_the_finished_runs_and_keeps_each_runs_number():
+    # scenarios a, b in turn: runs 0 (a) and 2 (a) finished -> next 1 (b), 3 (b), 4 (a) — run k is scenario
+    # k mod 2 and its seeds are run_seeds(k), so a resumed run is the drive it would have been
+    assert list(itertools.islice(schedule(["a", "b"], {0, 2}), 3)) == [(1, "b"), (3, "b"), (4, "a")]
+    assert run_number(Path("collect_012_rough_20261220T131704_003.mcap")) == 12

@@ -9,6 +9,7 @@ import torch
 
 from planning.prediction.cnn_lstm import CnnLstm, trajectory_loss
 from planning.prediction.model_file import ModelFileError, load_model, save_model
+from planning.prediction.onnx_export import export_onnx
 from planning.prediction.predictor_config import PredictorConfig
 from planning.prediction.streaming_predictor import StreamingPredictor
 from vehicle.cli.main import main
@@ -122,3 +123,37 @@ def test_a_log_scaled_channel_enters_as_log_1_plus_x_over_scale():
     path_model = CnnLstm(SMALL)
     assert not bool(path_model.encoder.log_on.any())
     assert "log_on" not in path_model.state_dict()
+
+
+def test_a_slope_channel_enters_as_its_rise_per_cell(tmp_path):
+    torch.manual_seed(0)
+    m = CnnLstm(SMALL.model_copy(update={"slope_channels": ["elevation_m"]})).eval()
+    rows, cols = torch.meshgrid(torch.arange(128.0), torch.arange(128.0), indexing="ij")
+    maps = torch.zeros(1, 4, 128, 128)
+    maps[0, 0] = 0.3 * cols - 0.4 * rows + 5.0  # a plane: 0.3 up per column, 0.4 down per row
+    maps[0, 2] = 7.0
+    t = m.encoder.transform(maps)
+    # |∇z| = √(0.3² + 0.4²) = 0.5 per cell everywhere, the edges' one-sided differences included; the
+    # 5 m offset (the heights around the ego) is gone
+    torch.testing.assert_close(t[0, 0], torch.full((128, 128), 0.5), rtol=0, atol=1e-5)
+    assert torch.equal(t[0, 2], maps[0, 2])  # the other channels pass as they are
+    # against numpy's gradient (the trainer's statistics use it) on a rough surface
+    z = np.random.default_rng(3).normal(size=(128, 128)).astype(np.float32)
+    maps[0, 0] = torch.from_numpy(z)
+    np.testing.assert_allclose(m.encoder.transform(maps)[0, 0].numpy(), np.hypot(*np.gradient(z.astype(np.float64))),
+                               rtol=1e-5, atol=1e-6)
+    # the ONNX graph holds the transform: exported, its encoding of the plane is torch's
+    assert export_onnx(m, tmp_path / "onnx") <= 1e-5  # the export's own check, on seeded inputs
+    onnx = StreamingPredictor.from_onnx(tmp_path / "onnx", threads=1)
+    assert onnx.config.slope_channels == ["elevation_m"]
+    maps[0, 0] = 0.3 * cols - 0.4 * rows + 5.0
+    with torch.inference_mode():
+        np.testing.assert_allclose(onnx.backend._encoder.run(None, {"maps": maps.numpy()})[0],
+                                   m.encode(maps).numpy(), atol=1e-5)
+
+
+def test_slope_channels_must_be_fed_and_not_also_log_scaled():
+    with pytest.raises(ValueError, match="slope channel 'elevation_m' is not fed to the encoder"):
+        PredictorConfig(channels=["roughness_m2"], slope_channels=["elevation_m"])
+    with pytest.raises(ValueError, match="'roughness_m2' cannot be fed both as a slope and log-scaled"):
+        PredictorConfig(slope_channels=["roughness_m2"], log_scale={"roughness_m2": 1e-4})

@@ -197,3 +197,27 @@ def test_a_gradient_clipped_to_a_tiny_norm_barely_moves_the_weights(manned_datas
     with pytest.raises(TrainingError, match="gradient_clip_norm: 1e-12 there, 0.5 now"):
         _train(manned_dataset, tmp_path / "clipped", epochs=2, weight_decay=0.0,
                gradient_clip_norm=0.5).run(resume=True)
+
+
+def test_m_h_can_be_trained_as_slopes(manned_dataset, tmp_path):
+    trainer = _train(manned_dataset, tmp_path, epochs=1, slope_channels=["elevation_m"])
+    model = build_model(manned_dataset, trainer.config, trainer.train_idx)
+    assert model.config.slope_channels == ["elevation_m"]
+    # its normalisation is that of the slopes: recomputed here from the same seeded draw of frames
+    from planning.prediction.inference import channel_index
+    from planning.prediction.trainer import channel_statistics
+    mean, std = channel_statistics(manned_dataset, trainer.train_idx, channel_index(manned_dataset, ["elevation_m"]),
+                                   trainer.config.normalisation_frames, np.random.default_rng([trainer.config.seed, 7]),
+                                   None, [True])
+    assert model.config.channel_mean[0] == pytest.approx(mean[0]) and model.config.channel_std[0] == pytest.approx(std[0])
+    # base is gentle ground: its slopes are centimetres per 0.5 m cell, not the metres of its heights
+    assert 0.0 < mean[0] < 0.2
+    trainer.run()
+    assert load_model(tmp_path / "model.pt")[0].config.slope_channels == ["elevation_m"]
+    # an ablation without M_h drops its slope too; a slope of a channel the dataset lacks is refused
+    no_h = _train(manned_dataset, tmp_path / "no_h", slope_channels=["elevation_m"],
+                  channels=["roughness_m2", "potential", "momentum"])
+    assert build_model(manned_dataset, no_h.config, no_h.train_idx).config.slope_channels == []
+    with pytest.raises(TrainingError, match="slope_channels colour: the dataset's channels are elevation_m"):
+        build_model(manned_dataset, _train(manned_dataset, tmp_path / "c", slope_channels=["colour"]).config,
+                    trainer.train_idx)

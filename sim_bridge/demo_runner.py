@@ -123,7 +123,8 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
              learner: WeightConfig | None = None) -> DemoSummary:
     """The drive of ``_drive`` (arguments there) in the onboard process's BLAS setup, one thread
     (``offroad run`` sets it process-wide: vehicle/runtime/realtime_loop.py), restored afterwards: the
-    controller is timed as it runs onboard, and the drive is the same to the last bit either way."""
+    controller is timed as it runs onboard. The drives it computes are the same either way (session 16:
+    all 42 closed-loop drives of docs/RESULTS.md compared to the digit)."""
     with limit_blas_threads():
         threads = blas_threads()
         summary = _drive(scenario, sim_config, out_dir, max_s, progress, planner_name, clusters, human, prefix,

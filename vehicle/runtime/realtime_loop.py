@@ -36,7 +36,8 @@ def limit_blas_threads(threads: int = 1):
     the log writer that cost the loop more than the products themselves (controller CPU per cycle,
     loaded machine: 1.75 ms with the pool, 1.08 ms without). The planning cycle more so: the lockstep
     drive's maps → command step took 22.1 / 66.3 ms p50 / p99 with the pool (its threads' CPU time as
-    much again as the cycle's own thread) and 17.1 / 32.2 ms without (session 16, ``base``, 60 s).
+    much again as the cycle's own thread, the log writer's zstd thread wanting the same core) and
+    17.1 / 32.2 ms without (session 16, ``base``, 60 s).
     torch keeps its own intra-op threads. Returns threadpoolctl's limiter (process-wide; a context
     manager, or ``restore_original_limits()`` undoes it)."""
     from threadpoolctl import threadpool_limits

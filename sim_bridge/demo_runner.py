@@ -39,7 +39,7 @@ from vehicle.recording import foxglove_messages as fm
 from vehicle.recording.route_channel import write_run_context
 from vehicle.runtime.build import adaptive_weights, build_controller, build_planner, human_like_planner
 from vehicle.runtime.perception_planner import PerceptionPlanner
-from vehicle.runtime.realtime_loop import blas_threads, limit_blas_threads
+from vehicle.runtime.realtime_loop import blas_threads, in_onboard_blas_setup
 from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig, SafetyConfig
 
 GRAVITY_MPS2 = 9.81
@@ -117,27 +117,15 @@ def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
                          planner=PlannerConfig(kind=planner_name, weight_mode=weight_mode, **weights))
 
 
+@in_onboard_blas_setup
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
              planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
              weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
              learner: WeightConfig | None = None) -> DemoSummary:
-    """The drive of ``_drive`` (arguments there) in the onboard process's BLAS setup, one thread
-    (``offroad run`` sets it process-wide: vehicle/runtime/realtime_loop.py), restored afterwards: the
-    controller is timed as it runs onboard. The drives it computes are the same either way (session 16:
-    all 42 closed-loop drives of docs/RESULTS.md compared to the digit)."""
-    with limit_blas_threads():
-        threads = blas_threads()
-        summary = _drive(scenario, sim_config, out_dir, max_s, progress, planner_name, clusters, human, prefix,
-                         weight_mode, fixed_weights, learner)
-    summary.blas_threads = threads
-    return summary
-
-
-def _drive(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
-           planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
-           weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
-           learner: WeightConfig | None = None) -> DemoSummary:
-    """``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
+    """Driven in the onboard process's BLAS setup, one thread (``offroad run`` sets it process-wide:
+    vehicle/runtime/realtime_loop.py), so the controller is timed as it runs onboard; the drives are the
+    same either way (session 16: all 42 closed-loop drives of docs/RESULTS.md compared to the digit).
+    ``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
     ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s).
     ``human``: a HumanDriver (sim_bridge/human) — the vehicle is then in MANNED mode and the person
     drives; the controller runs as onboard (estimator, maps, planner: everything recorded) but never
@@ -210,6 +198,7 @@ def _drive(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 20
         simulated = hil.now_ns / 1e9
         rejections = sum(controller.rx.rejections.values())
         events = list(controller.stats.events)
+        threads = blas_threads()
         stages = {"maps": list(planner.map_ms), "control cycle (no plan)": list(hil.control_cycle_ms),
                   "planning cycle (maps → command)": list(hil.planning_cycle_ms)}
         if hasattr(inner, "predict_ms"):
@@ -221,7 +210,7 @@ def _drive(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 20
     learner = getattr(inner, "learner", None)
     learned = learner.latest() if learner is not None else None
     return DemoSummary(
-        weights="adaptive" if learner is not None else "fixed", stage_ms=stages,
+        weights="adaptive" if learner is not None else "fixed", stage_ms=stages, blas_threads=threads,
         weight_solves=learner.solves if learner is not None else 0,
         weight_failures=len(learner.events) if learner is not None else 0,
         learned_weights=learned.weights if learned is not None else None,

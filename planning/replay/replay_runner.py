@@ -20,6 +20,7 @@ import numpy as np
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.replay.recorded_run import RecordedRun
 from planning.route_trajectory_planner import PlannerInputs
+from vehicle.runtime.realtime_loop import in_onboard_blas_setup
 
 
 @dataclass(frozen=True)
@@ -63,19 +64,13 @@ def inputs_of(stacks, k: int) -> PlannerInputs:
                          float(np.hypot(*e.velocity_xy_mps)), float(e.roll_rad), float(e.pitch_rad), rate)
 
 
+@in_onboard_blas_setup
 def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, learner_config=None,
            progress=None) -> list[ReplayFrame]:
     """Replay ``run`` with the planner ``spec``; ``clusters``: warmed-up clusters of ``library`` to share
     between replays (None: built, seconds); ``model``: the CNN-LSTM (.pt or ONNX directory; None: the
     shipped ONNX export); ``progress``: a callable per frame (tqdm's update). BLAS runs in one thread, as
     onboard (vehicle/runtime/realtime_loop.py; restored afterwards)."""
-    from vehicle.runtime.realtime_loop import limit_blas_threads
-
-    with limit_blas_threads():
-        return _replay(run, spec, library, clusters, model, learner_config, progress)
-
-
-def _replay(run: RecordedRun, spec: str, library, clusters, model, learner_config, progress) -> list[ReplayFrame]:
     from planning.primitive_planner import PrimitivePlanner
 
     kind, weights = parse_planner(spec)

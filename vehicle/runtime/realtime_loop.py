@@ -9,6 +9,7 @@ signal handler) or after ``duration_s``.
 
 from __future__ import annotations
 
+import functools
 import sys
 import threading
 import time
@@ -43,6 +44,17 @@ def limit_blas_threads(threads: int = 1):
     from threadpoolctl import threadpool_limits
 
     return threadpool_limits(limits=threads, user_api="blas")
+
+
+def in_onboard_blas_setup(fn):
+    """``fn`` run under ``limit_blas_threads()`` (scoped: the caller's limit comes back afterwards) — how the
+    lockstep drive and the replay borrow the onboard process's setup."""
+    @functools.wraps(fn)
+    def wrapped(*args, **kwargs):
+        with limit_blas_threads():
+            return fn(*args, **kwargs)
+
+    return wrapped
 
 
 def blas_threads() -> int | None:

@@ -8,7 +8,8 @@ feature vector — narrower than AlexNet (``width``) to train on a 2-core CPU. C
 magnitude (``log_scale``: the roughness, a variance whose rough-patch cells sit 400 standard deviations
 above the median) enter as log(1 + x / scale), channels fed as slopes (``slope_channels``: M_h as the
 rise per cell eq. 9 reads along a path, not as heights around the ego) as the magnitude of their grid
-gradient, then every channel is normalised by the training set's mean and std. Because it is applied to
+gradient or, with ``slope_form = "forward"``, as its signed component along the ego's heading, then every
+channel is normalised by the training set's mean and std. Because it is applied to
 each stack alone, a stack's encoding does not change as newer stacks arrive: at inference each tick
 encodes only the newest stack (``encode``) and runs the LSTM over the T cached encodings
 (``predict_from_encodings``; planning/prediction/streaming_predictor.py).
@@ -48,6 +49,7 @@ class MapEncoder(nn.Module):
         self.register_buffer("slope_on", torch.tensor([name in config.slope_channels for name in config.channels],
                                                       dtype=torch.bool).view(1, c, 1, 1), persistent=False)
         self.any_slope = bool(config.slope_channels)
+        self.slope_form = config.slope_form
         mean = torch.tensor(config.channel_mean or [0.0] * c, dtype=torch.float32).view(1, c, 1, 1)
         std = torch.tensor(config.channel_std or [1.0] * c, dtype=torch.float32).view(1, c, 1, 1)
         self.register_buffer("mean", mean)
@@ -58,17 +60,22 @@ class MapEncoder(nn.Module):
         they are (before normalisation)."""
         logged = torch.log(1.0 + torch.relu(maps) * self.log_inv_scale)
         out = torch.where(self.log_on, logged, maps)
-        return torch.where(self.slope_on, grid_slope(maps), out) if self.any_slope else out
+        return torch.where(self.slope_on, grid_slope(maps, self.slope_form), out) if self.any_slope else out
 
     def forward(self, maps: torch.Tensor) -> torch.Tensor:
         """(B, C, ny, nx) -> (B, feature_dim)."""
         return self.head(self.features((self.transform(maps) - self.mean) * self.inv_std))
 
 
-def grid_slope(maps: torch.Tensor) -> torch.Tensor:
-    """|∇z| of (B, C, ny, nx) maps in rise per cell: central differences inside, one-sided at the edges
-    (numpy.gradient's; planning/prediction/trainer.py computes the input statistics with it)."""
-    return torch.sqrt(_difference(maps, 2) ** 2 + _difference(maps, 3) ** 2)
+def grid_slope(maps: torch.Tensor, form: str = "magnitude") -> torch.Tensor:
+    """The slope of (B, C, ny, nx) maps in rise per cell: |∇z| (``"magnitude"``) or ∂z/∂x, the signed rise
+    per column along the ego's heading (``"forward"``; the grid's columns are x, its rows y). Central
+    differences inside, one-sided at the edges (numpy.gradient's; planning/prediction/trainer.py computes
+    the input statistics with it)."""
+    along_x = _difference(maps, 3)
+    if form == "forward":
+        return along_x
+    return torch.sqrt(_difference(maps, 2) ** 2 + along_x ** 2)
 
 
 def _difference(maps: torch.Tensor, dim: int) -> torch.Tensor:

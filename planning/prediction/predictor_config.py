@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import pydantic
 from pydantic import Field
 
@@ -27,6 +29,10 @@ class PredictorConfig(StrictModel):
         default_factory=list, description="channels fed as the magnitude of their gradient over the grid, rise per "
                                           "cell (central differences, one-sided at the edges): the slope a driver "
                                           "feels (eq. 9) rather than heights around the ego; none by default")
+    slope_form: Literal["magnitude", "forward"] = Field(
+        "magnitude", description="what a slope channel carries: 'magnitude' |∇z| (the steepness eq. 9 reads, any "
+                                 "direction), 'forward' the signed rise per cell along the ego's x axis, its heading "
+                                 "(+ uphill ahead: the sign the human's speed follows, slower climbing than descending)")
     channel_mean: list[float] | None = Field(None, description="per-channel input normalisation (from the training "
                                                                "set); None: 0")
     channel_std: list[float] | None = Field(None, description="per-channel input scale; None: 1")

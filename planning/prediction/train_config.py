@@ -28,6 +28,9 @@ class TrainConfig(StrictModel):
     slope_channels: list[str] = Field(
         default_factory=list, description="map layers fed as the magnitude of their gradient (rise per cell) instead "
                                           "of their values: [\"elevation_m\"] feeds M_h as slopes (none by default)")
+    slope_form: Literal["magnitude", "forward"] = Field(
+        "magnitude", description="the slope channels as |∇z| ('magnitude') or as the signed rise along the ego's "
+                                 "heading ('forward'; PredictorConfig.slope_form)")
     dropout: float = Field(0.0, ge=0.0, lt=1.0, description="dropout on the encodings and the LSTM output")
     epochs: int = Field(30, ge=1, le=1000, description="at most this many passes over the training split")
     patience: int = Field(4, ge=1, le=100, description="stop after this many epochs without a better validation ADE")

@@ -41,10 +41,11 @@ class TrainingError(ValueError):
 
 def channel_statistics(ds: DatasetFiles, idx: np.ndarray, channels: list[int], n: int, rng: np.random.Generator,
                        log_scale: list[float] | None = None,
-                       slope: list[bool] | None = None) -> tuple[list[float], list[float]]:
+                       slope: list[bool] | None = None, slope_form: str = "magnitude") -> tuple[list[float], list[float]]:
     """Per-channel mean and std over ``n`` frames drawn from the samples ``idx`` (input normalisation),
-    of log(1 + max(x, 0) / s) for channels with a log scale s > 0 and of the gradient magnitude for the
-    ``slope`` ones (as the encoder transforms them: cnn_lstm.grid_slope)."""
+    of log(1 + max(x, 0) / s) for channels with a log scale s > 0 and of the slope (``slope_form``: the
+    gradient's magnitude or its component along x) for the ``slope`` ones (as the encoder transforms them:
+    cnn_lstm.grid_slope)."""
     pick = rng.choice(idx, size=min(n, len(idx)), replace=False)
     frames = np.stack([ds.frames[int(ds.samples["run"][k])][int(ds.samples["frame"][k]), channels] for k in pick])
     frames = frames.astype(np.float64)
@@ -53,7 +54,8 @@ def channel_statistics(ds: DatasetFiles, idx: np.ndarray, channels: list[int], n
             frames[:, c] = np.log1p(np.maximum(frames[:, c], 0.0) / s)
     for c, on in enumerate(slope or []):
         if on:
-            frames[:, c] = np.hypot(*np.gradient(frames[:, c], axis=(1, 2)))
+            d_rows, d_cols = np.gradient(frames[:, c], axis=(1, 2))
+            frames[:, c] = d_cols if slope_form == "forward" else np.hypot(d_rows, d_cols)
     return frames.mean(axis=(0, 2, 3)).tolist(), frames.std(axis=(0, 2, 3)).tolist()
 
 
@@ -81,11 +83,12 @@ def _fresh_model(ds: DatasetFiles, config: TrainConfig, train_idx: np.ndarray) -
     slope = [c for c in channels if c in config.slope_channels]  # a dropped channel is no slope either
     mean, std = channel_statistics(ds, train_idx, index, config.normalisation_frames,
                                    np.random.default_rng([config.seed, 7]), [log_scale.get(c, 0.0) for c in channels],
-                                   [c in slope for c in channels])
+                                   [c in slope for c in channels], config.slope_form)
     return CnnLstm(PredictorConfig(channels=channels, history_steps=ds.config.history_steps,
                                    horizon_steps=ds.config.horizon_steps, map_shape=tuple(ds.map_shape),
                                    width=config.width, feature_dim=config.feature_dim, lstm_hidden=config.lstm_hidden,
                                    dropout=config.dropout, log_scale=log_scale, slope_channels=slope,
+                                   slope_form=config.slope_form,
                                    channel_mean=mean, channel_std=std))
 
 

@@ -152,6 +152,29 @@ def test_a_slope_channel_enters_as_its_rise_per_cell(tmp_path):
                                    m.encode(maps).numpy(), atol=1e-5)
 
 
+def test_a_forward_slope_channel_keeps_the_sign_of_the_rise_along_the_heading(tmp_path):
+    torch.manual_seed(0)
+    m = CnnLstm(SMALL.model_copy(update={"slope_channels": ["elevation_m"], "slope_form": "forward"})).eval()
+    rows, cols = torch.meshgrid(torch.arange(128.0), torch.arange(128.0), indexing="ij")
+    maps = torch.zeros(1, 4, 128, 128)
+    maps[0, 0] = 0.3 * cols - 0.4 * rows + 5.0  # columns are the ego's x (its heading), rows its y
+    t = m.encoder.transform(maps)
+    # ∂z/∂x = +0.3 per cell: uphill ahead; the 0.4 across the heading and the 5 m offset are gone
+    torch.testing.assert_close(t[0, 0], torch.full((128, 128), 0.3), rtol=0, atol=1e-5)
+    maps[0, 0] = -maps[0, 0]  # the same plane driven the other way: downhill ahead, −0.3 (magnitude: 0.5 both)
+    torch.testing.assert_close(m.encoder.transform(maps)[0, 0], torch.full((128, 128), -0.3), rtol=0, atol=1e-5)
+    # against numpy's gradient along the columns (the trainer's statistics) on a rough surface
+    z = np.random.default_rng(3).normal(size=(128, 128)).astype(np.float32)
+    maps[0, 0] = torch.from_numpy(z)
+    np.testing.assert_allclose(m.encoder.transform(maps)[0, 0].numpy(), np.gradient(z.astype(np.float64), axis=1),
+                               rtol=1e-5, atol=1e-6)
+    # the form travels with the model: through the ONNX export and its predictor.json
+    assert export_onnx(m, tmp_path / "onnx") <= 1e-5
+    assert StreamingPredictor.from_onnx(tmp_path / "onnx", threads=1).config.slope_form == "forward"
+    with pytest.raises(ValueError, match="slope_form"):
+        PredictorConfig(slope_channels=["elevation_m"], slope_form="sideways")
+
+
 def test_slope_channels_must_be_fed_and_not_also_log_scaled():
     with pytest.raises(ValueError, match="slope channel 'elevation_m' is not fed to the encoder"):
         PredictorConfig(channels=["roughness_m2"], slope_channels=["elevation_m"])

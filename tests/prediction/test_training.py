@@ -221,3 +221,15 @@ def test_m_h_can_be_trained_as_slopes(manned_dataset, tmp_path):
     with pytest.raises(TrainingError, match="slope_channels colour: the dataset's channels are elevation_m"):
         build_model(manned_dataset, _train(manned_dataset, tmp_path / "c", slope_channels=["colour"]).config,
                     trainer.train_idx)
+    # the forward form's normalisation is that of the signed rise along x: a mean near 0 (base's climbs and
+    # descents about cancel), a spread of centimetres per cell
+    fwd = _train(manned_dataset, tmp_path / "fwd", slope_channels=["elevation_m"], slope_form="forward")
+    fwd_model = build_model(manned_dataset, fwd.config, fwd.train_idx)
+    assert fwd_model.config.slope_form == "forward"
+    mean_f, std_f = channel_statistics(manned_dataset, fwd.train_idx, channel_index(manned_dataset, ["elevation_m"]),
+                                       fwd.config.normalisation_frames, np.random.default_rng([fwd.config.seed, 7]),
+                                       None, [True], "forward")
+    assert fwd_model.config.channel_mean[0] == pytest.approx(mean_f[0])
+    assert fwd_model.config.channel_std[0] == pytest.approx(std_f[0])
+    assert abs(mean_f[0]) < mean[0]  # signed rises cancel where magnitudes add up
+    assert 0.0 < std_f[0] < 0.2

@@ -20,7 +20,7 @@ from __future__ import annotations
 import torch
 from torch import nn
 
-from planning.prediction.predictor_config import PredictorConfig
+from planning.prediction.predictor_config import PredictorConfig, SlopeForm
 
 
 class MapEncoder(nn.Module):
@@ -67,7 +67,7 @@ class MapEncoder(nn.Module):
         return self.head(self.features((self.transform(maps) - self.mean) * self.inv_std))
 
 
-def grid_slope(maps: torch.Tensor, form: str = "magnitude") -> torch.Tensor:
+def grid_slope(maps: torch.Tensor, form: SlopeForm = "magnitude") -> torch.Tensor:
     """The slope of (B, C, ny, nx) maps in rise per cell: |∇z| (``"magnitude"``) or ∂z/∂x, the signed rise
     per column along the ego's heading (``"forward"``; the grid's columns are x, its rows y). Central
     differences inside, one-sided at the edges (numpy.gradient's; planning/prediction/trainer.py computes

@@ -9,6 +9,9 @@ from pydantic import Field
 
 from vehicle.config.strict_model import StrictModel
 
+# what a slope channel carries (cnn_lstm.grid_slope): |∇z|, or the signed rise along the ego's heading
+SlopeForm = Literal["magnitude", "forward"]
+
 
 class PredictorConfig(StrictModel):
     channels: list[str] = Field(default_factory=lambda: ["elevation_m", "roughness_m2", "potential", "momentum"],
@@ -29,7 +32,7 @@ class PredictorConfig(StrictModel):
         default_factory=list, description="channels fed as the magnitude of their gradient over the grid, rise per "
                                           "cell (central differences, one-sided at the edges): the slope a driver "
                                           "feels (eq. 9) rather than heights around the ego; none by default")
-    slope_form: Literal["magnitude", "forward"] = Field(
+    slope_form: SlopeForm = Field(
         "magnitude", description="what a slope channel carries: 'magnitude' |∇z| (the steepness eq. 9 reads, any "
                                  "direction), 'forward' the signed rise per cell along the ego's x axis, its heading "
                                  "(+ uphill ahead: the sign the human's speed follows, slower climbing than descending)")

@@ -6,6 +6,7 @@ from typing import Literal
 
 from pydantic import Field
 
+from planning.prediction.predictor_config import SlopeForm
 from vehicle.config.strict_model import StrictModel
 
 
@@ -28,7 +29,7 @@ class TrainConfig(StrictModel):
     slope_channels: list[str] = Field(
         default_factory=list, description="map layers fed as the magnitude of their gradient (rise per cell) instead "
                                           "of their values: [\"elevation_m\"] feeds M_h as slopes (none by default)")
-    slope_form: Literal["magnitude", "forward"] = Field(
+    slope_form: SlopeForm = Field(
         "magnitude", description="the slope channels as |∇z| ('magnitude') or as the signed rise along the ego's "
                                  "heading ('forward'; PredictorConfig.slope_form)")
     dropout: float = Field(0.0, ge=0.0, lt=1.0, description="dropout on the encodings and the LSTM output")

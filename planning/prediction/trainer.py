@@ -29,7 +29,7 @@ from planning.prediction.history_lstm import HistoryLstm, HistoryLstmConfig
 from planning.prediction.inference import channel_index, forward_batch, predict
 from planning.prediction.metrics import ade_fde
 from planning.prediction.model_file import save_model
-from planning.prediction.predictor_config import PredictorConfig
+from planning.prediction.predictor_config import PredictorConfig, SlopeForm
 from planning.prediction.train_config import TrainConfig
 
 CHECKPOINT_FORMAT = "offroad-pilot training checkpoint 1"
@@ -41,7 +41,8 @@ class TrainingError(ValueError):
 
 def channel_statistics(ds: DatasetFiles, idx: np.ndarray, channels: list[int], n: int, rng: np.random.Generator,
                        log_scale: list[float] | None = None,
-                       slope: list[bool] | None = None, slope_form: str = "magnitude") -> tuple[list[float], list[float]]:
+                       slope: list[bool] | None = None,
+                       slope_form: SlopeForm = "magnitude") -> tuple[list[float], list[float]]:
     """Per-channel mean and std over ``n`` frames drawn from the samples ``idx`` (input normalisation),
     of log(1 + max(x, 0) / s) for channels with a log scale s > 0 and of the slope (``slope_form``: the
     gradient's magnitude or its component along x) for the ``slope`` ones (as the encoder transforms them:

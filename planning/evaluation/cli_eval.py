@@ -4,7 +4,8 @@
 prediction table (full model, each map removed, LSTM-only, constant velocity) on TEST_DS's validation
 samples (a `--held-out` dataset: all of them), with a figure per scenario. Models come from DIR
 (planning/evaluation/prediction_methods.py); with --train the missing ones are trained first, and an
-interrupted training resumes from its checkpoint.
+interrupted training resumes from its checkpoint. Methods also trained with other seeds
+(DIR/<method>.seed<K>) are compared averaged over their seeds as well.
 """
 
 from __future__ import annotations
@@ -40,7 +41,7 @@ def _prediction(args: argparse.Namespace) -> int:
     from planning.dataset.dataset_files import DatasetFiles
     from planning.evaluation.prediction_eval import check_targets, evaluate_methods, markdown, table_rows, write_csv
     from planning.evaluation.prediction_figure import pick_sample, prediction_figure
-    from planning.evaluation.prediction_methods import ensure_trained, prediction_methods
+    from planning.evaluation.prediction_methods import ensure_trained, prediction_methods, seed_model_paths
     from planning.prediction.train_config import TrainConfig
     from vehicle.config.load import load_config
 
@@ -55,7 +56,8 @@ def _prediction(args: argparse.Namespace) -> int:
     idx = test.indices("validation")
     if len(idx) == 0:
         raise ValueError(f"{args.dataset}: no validation sample to evaluate on")
-    results = evaluate_methods(methods, files, test, idx)
+    seeds = {m.name: seed_model_paths(args.models, m.name) for m in methods if m.train is not None}
+    results = evaluate_methods(methods, files, test, idx, seeds)
     scenarios = test.scenario_of(idx)
     rows = table_rows(results, scenarios, test.samples["run"][idx])
     args.out.mkdir(parents=True, exist_ok=True)
@@ -70,7 +72,9 @@ def _prediction(args: argparse.Namespace) -> int:
     (args.out / "prediction.md").write_text(md + "\n" + "\n".join(f"- {t}" for t in targets) + "\n")
     (args.out / "prediction.json").write_text(json.dumps({
         "dataset": str(args.dataset), "samples": int(len(idx)), "label_floor_m": {"ade": floor[0], "fde": floor[1]},
-        "models": {k: str(v) for k, v in files.items()}, "rows": rows, "targets": targets}, indent=1))
+        "models": {k: str(v) for k, v in files.items()},
+        "seed_models": {k: [str(p) for p in v] for k, v in seeds.items() if v}, "rows": rows, "targets": targets},
+        indent=1))
     if not args.no_figures:
         scen = np.asarray(scenarios)
         by_name = {r.method.name: r for r in results}

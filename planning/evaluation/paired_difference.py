@@ -7,7 +7,8 @@ they are not independent: resampling single samples would give far too narrow an
 ``block`` consecutive samples within a run (60 ≈ the 6 s horizon at the datasets' ~9 samples/s) are
 resampled instead, by scipy's bootstrap over the blocks' (error sum, sample count) pairs, whose
 statistic Σ sums / Σ counts is the plain mean over the samples drawn. This measures the test set's
-sampling noise only; a second training seed would add the training's.
+sampling noise only; ``difference_over_seeds`` adds the training's where each method was trained with
+more than one seed.
 """
 
 from __future__ import annotations
@@ -54,3 +55,36 @@ def paired_difference(a: np.ndarray, b: np.ndarray, runs: np.ndarray, block: int
                     random_state=np.random.default_rng(seed))
     ci = res.confidence_interval
     return PairedDifference(mean, float(ci.low), float(ci.high))
+
+
+def difference_over_seeds(a: np.ndarray, b: np.ndarray, runs: np.ndarray, block: int = 60,
+                          confidence: float = 0.95, resamples: int = 2000, seed: int = 0) -> PairedDifference:
+    """Mean of ``a − b`` where each method was trained with several seeds: ``a`` (S_a, N) and ``b`` (S_b, N)
+    hold each seed's per-sample errors on the same N samples. The estimate is the difference of the seed-
+    averaged errors; its interval comes from a two-level bootstrap that draws, in every resample, each
+    method's seeds with replacement (training noise) and the test set's blocks (its sampling noise), so a
+    difference smaller than what one training to the next varies by is not called beyond the noise.
+
+    With a single seed on each side it is ``paired_difference``. With few seeds the seed draw knows only
+    the spread those seeds show (two seeds: three possible averages per method), so the interval is a lower
+    bound on the training noise, not its measure."""
+    a, b = np.atleast_2d(np.asarray(a, dtype=np.float64)), np.atleast_2d(np.asarray(b, dtype=np.float64))
+    if a.shape[1] != b.shape[1]:
+        raise ValueError(f"paired errors must cover the same samples, got {a.shape[1]} and {b.shape[1]}")
+    if len(a) == 1 and len(b) == 1:
+        return paired_difference(a[0], b[0], runs, block, confidence, resamples, seed)
+    sums_a = np.stack([block_sums(x, runs, block)[0] for x in a])      # (S_a, blocks)
+    sums_b = np.stack([block_sums(x, runs, block)[0] for x in b])
+    counts = block_sums(a[0], runs, block)[1]
+    mean = float((sums_a.mean(axis=0) - sums_b.mean(axis=0)).sum() / counts.sum())
+    if len(counts) < 2:
+        return PairedDifference(mean, float("nan"), float("nan"))
+    rng = np.random.default_rng(seed)
+    draw_a = rng.multinomial(len(a), np.full(len(a), 1.0 / len(a)), size=resamples) / len(a)  # seed weights
+    draw_b = rng.multinomial(len(b), np.full(len(b), 1.0 / len(b)), size=resamples) / len(b)
+    blocks = rng.multinomial(len(counts), np.full(len(counts), 1.0 / len(counts)), size=resamples)
+    diff = (draw_a @ sums_a - draw_b @ sums_b) * blocks                 # (resamples, blocks)
+    stats = diff.sum(axis=1) / (blocks @ counts)
+    tail = (1.0 - confidence) / 2.0 * 100.0
+    low, high = np.percentile(stats, [tail, 100.0 - tail])
+    return PairedDifference(mean, float(low), float(high))

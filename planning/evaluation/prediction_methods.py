@@ -4,11 +4,14 @@ plus the constant-velocity baseline — and where each one's model lives.
 
 A method's model is ``MODELS/<name>/model.pt`` (an `offroad train --out MODELS/<name>` directory, with
 its checkpoint, so an interrupted evaluation resumes its training) or ``MODELS/<name>.pt`` (a shipped
-file). ``ensure_trained`` trains what is missing on a training dataset.
+file). ``ensure_trained`` trains what is missing on a training dataset. The same method trained with
+other seeds (``offroad train ... --seed K --out MODELS/<name>.seed<K>``, or ``MODELS/<name>.seed<K>.pt``)
+is found by ``seed_model_paths``: the table then also compares the methods averaged over their seeds.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -49,6 +52,23 @@ def model_path(models: Path, name: str) -> Path | None:
         if p.exists():
             return p
     return None
+
+
+def seed_model_paths(models: Path, name: str) -> list[Path]:
+    """The model files of ``name`` trained with other seeds, ``MODELS/<name>.seed<K>/model.pt`` or
+    ``MODELS/<name>.seed<K>.pt``, in the order of K (one per K; a run directory before a file)."""
+    found: dict[int, Path] = {}
+    if not models.is_dir():
+        return []
+    pattern = re.compile(rf"{re.escape(name)}\.seed(\d+)(\.pt)?")
+    for entry in sorted(models.iterdir()):
+        m = pattern.fullmatch(entry.name)
+        if m is None:
+            continue
+        path = entry if m.group(2) else entry / "model.pt"
+        if path.is_file() and (int(m.group(1)) not in found or not m.group(2)):
+            found[int(m.group(1))] = path
+    return [found[k] for k in sorted(found)]
 
 
 def ensure_trained(method: Method, models: Path, train_ds: DatasetFiles | None, progress: bool = True) -> Path:

@@ -5,27 +5,45 @@ from __future__ import annotations
 
 import csv
 import json
+import shutil
 
 import pytest
 
 from planning.evaluation.prediction_eval import check_targets
-from planning.prediction.inference import constant_velocity
+from planning.evaluation.prediction_methods import seed_model_paths
+from planning.prediction.inference import constant_velocity, predict
 from planning.prediction.metrics import ade_fde
+from planning.prediction.model_file import load_model
 from vehicle.cli.main import main
 
 
-def test_eval_prediction_trains_the_missing_methods_and_writes_the_table(manned_dataset, tmp_path, capsys):
-    cfg = tmp_path / "tiny.toml"
-    cfg.write_text("width = 4\nfeature_dim = 16\nlstm_hidden = 16\nnormalisation_frames = 32\n")
+TINY = "width = 4\nfeature_dim = 16\nlstm_hidden = 16\nnormalisation_frames = 32\n"
+
+
+@pytest.fixture(scope="module")
+def tiny_models(manned_dataset, tmp_path_factory):
+    """Every method of the table trained by `offroad eval prediction --train` (tiny, one epoch): the
+    directory, the TOML and the table's output directory."""
+    root = tmp_path_factory.mktemp("tiny_models")
+    cfg = root / "tiny.toml"
+    cfg.write_text(TINY)
+    models, out = root / "models", root / "out"
+    assert main(["eval", "prediction", "--dataset", str(manned_dataset.root), "--models", str(models), "--out",
+                 str(out), "--train", str(manned_dataset.root), "--config", str(cfg), "--epochs", "1",
+                 "--no-progress"]) == 0
+    return models, cfg, out
+
+
+def test_eval_prediction_trains_the_missing_methods_and_writes_the_table(manned_dataset, tiny_models, tmp_path,
+                                                                          capsys):
+    models, cfg, out = tiny_models
     ds = str(manned_dataset.root)
-    models, out = tmp_path / "models", tmp_path / "out"
     # without a training dataset a missing model is refused, naming the way to get it
-    assert main(["eval", "prediction", "--dataset", ds, "--models", str(models), "--out", str(out)]) == 2
+    assert main(["eval", "prediction", "--dataset", ds, "--models", str(tmp_path / "empty"), "--out",
+                 str(tmp_path / "out")]) == 2
     err = capsys.readouterr().err
     assert "no model for 'full'" in err and "pass --train DS to train it" in err
-    assert main(["eval", "prediction", "--dataset", ds, "--models", str(models), "--out", str(out), "--train", ds,
-                 "--config", str(cfg), "--epochs", "1", "--no-progress"]) == 0
-    printed = capsys.readouterr().out
+    printed = (out / "prediction.md").read_text()  # what the fixture's run printed: the table and the targets
     assert "| CNN-LSTM, all four maps (ours) |" in printed and "full model ADE" in printed
     rows = list(csv.DictReader(open(out / "prediction.csv")))
     overall = {r["method"]: r for r in rows if r["scenario"] == "all"}
@@ -65,6 +83,50 @@ def test_eval_prediction_trains_the_missing_methods_and_writes_the_table(manned_
                  "--config", str(cfg), "--epochs", "1", "--no-progress", "--no-figures"]) == 0
     again = {r["method"]: r for r in csv.DictReader(open(out / "prediction.csv")) if r["scenario"] == "all"}
     assert again == overall
+    assert overall["full"]["seeds"] == "1" and overall["full"]["ade_seed_mean_m"] == ""
+    assert "Over training seeds" not in printed
+
+
+def test_methods_trained_with_more_seeds_are_compared_over_them(manned_dataset, tiny_models, tmp_path, capsys):
+    trained, cfg, _ = tiny_models
+    ds, models, out = str(manned_dataset.root), tmp_path / "models", tmp_path / "out"
+    shutil.copytree(trained, models)
+    common = ["--config", str(cfg), "--epochs", "1", "--no-progress"]
+    # the full model trained a second time, with seed 1, beside the table's (seed 0)
+    assert main(["train", ds, "--out", str(models / "full.seed1"), "--seed", "1", *common]) == 0
+    assert seed_model_paths(models, "full") == [models / "full.seed1" / "model.pt"]
+    assert main(["eval", "prediction", "--dataset", ds, "--models", str(models), "--out", str(out), "--train", ds,
+                 *common, "--no-figures"]) == 0
+    printed = capsys.readouterr().out
+    overall = {r["method"]: r for r in csv.DictReader(open(out / "prediction.csv")) if r["scenario"] == "all"}
+    full, ablation = overall["full"], overall["without_potential"]
+    idx = manned_dataset.indices("validation")
+    truth = manned_dataset.samples["future_xy"][idx]
+    seed0 = ade_fde(predict(load_model(models / "full" / "model.pt")[0], manned_dataset, idx), truth)[0]
+    seed1 = ade_fde(predict(load_model(models / "full.seed1" / "model.pt")[0], manned_dataset, idx), truth)[0]
+    assert seed0 != pytest.approx(seed1, abs=1e-4)  # two seeds, two models
+    # the table's row is seed 0's; the mean over seeds is (seed 0 + seed 1) / 2
+    assert float(full["ade_m"]) == pytest.approx(seed0, abs=1e-4) and full["seeds"] == "2"
+    assert float(full["ade_seed_mean_m"]) == pytest.approx((seed0 + seed1) / 2, abs=1e-4)
+    # the ablation (one seed) against the full model's seed mean
+    assert ablation["seeds"] == "1"
+    assert float(ablation["ade_seeds_minus_full_m"]) == pytest.approx(
+        float(ablation["ade_m"]) - (seed0 + seed1) / 2, abs=2e-4)
+    assert "Over training seeds" in printed and f"| 2 | {seed0:.3f}, {seed1:.3f} |" in printed
+    assert "over 1 and 2 training seeds (this row's, the full model's)" in printed
+    js = json.loads((out / "prediction.json").read_text())
+    assert js["seed_models"] == {"full": [str(models / "full.seed1" / "model.pt")]}
+
+
+def test_seed_models_are_found_by_name_and_ordered_by_seed(tmp_path):
+    for name in ("full.seed2.pt", "full.seed10.pt", "full.seed2x.pt", "fuller.seed1.pt", "without_momentum.seed1.pt"):
+        (tmp_path / name).write_bytes(b"")
+    (tmp_path / "full.seed3").mkdir()           # a run directory without a model yet: not a model
+    (tmp_path / "full.seed2").mkdir()
+    (tmp_path / "full.seed2" / "model.pt").write_bytes(b"")
+    # seed 2's run directory wins over its file; 2 before 10 (numbers, not strings); no other names
+    assert seed_model_paths(tmp_path, "full") == [tmp_path / "full.seed2" / "model.pt", tmp_path / "full.seed10.pt"]
+    assert seed_model_paths(tmp_path / "absent", "full") == []
 
 
 def test_targets_are_checked_against_the_lstm_only_row():

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planning.evaluation.paired_difference import block_sums, paired_difference
+from planning.evaluation.paired_difference import block_sums, difference_over_seeds, paired_difference
 from planning.evaluation.prediction_eval import check_targets
 
 
@@ -64,3 +64,33 @@ def test_the_ablation_verdict_says_whether_the_difference_is_beyond_the_noise():
     assert "ADE − full +0.010 (-0.004 … +0.024)" in lines[2]
     assert lines[2].endswith("not worse beyond the test set's noise")
     assert lines[3].endswith(": worse beyond the test set's noise")
+
+
+def test_over_one_seed_each_it_is_the_paired_difference():
+    rng = np.random.default_rng(2)
+    runs = np.repeat(np.arange(10), 300)
+    b = rng.uniform(0.5, 1.5, runs.size)
+    a = b + 0.03 + rng.normal(0.0, 0.1, runs.size)
+    assert difference_over_seeds(a[None], b[None], runs) == paired_difference(a, b, runs)
+    with pytest.raises(ValueError, match="must cover the same samples, got 3000 and 10"):
+        difference_over_seeds(np.stack([a, a]), b[None, :10], runs)
+
+
+def test_seeds_that_disagree_widen_the_interval_to_their_spread():
+    # the ablation trained twice: one seed 2 cm worse than the full model, the other 8 cm — on 6,000
+    # samples whose test noise alone gives an interval of about ±0.003 m around the seeds' mean, 0.05
+    rng = np.random.default_rng(3)
+    runs = np.repeat(np.arange(20), 300)
+    full = rng.uniform(0.5, 1.5, runs.size)
+    ablation = np.stack([full + 0.02, full + 0.08]) + rng.normal(0.0, 0.1, (2, runs.size))
+    d = difference_over_seeds(ablation, full[None], runs)
+    assert d.mean == pytest.approx(float(np.mean(ablation.mean(axis=0) - full)))  # (0.02 + 0.08) / 2 ≈ 0.05
+    test_only = paired_difference(ablation.mean(axis=0), full, runs)
+    assert test_only.high - test_only.low < 0.01
+    # drawing the two seeds with replacement gives the averages 0.02 (¼), 0.05 (½) and 0.08 (¼): the 2.5 %
+    # and 97.5 % points fall on the single seeds, so the interval spans about 0.02 … 0.08
+    assert d.low == pytest.approx(0.02, abs=0.006) and d.high == pytest.approx(0.08, abs=0.006)
+    # a difference that one seed shows and the other reverses is not beyond the noise
+    flip = np.stack([full + 0.04, full - 0.02]) + rng.normal(0.0, 0.1, (2, runs.size))
+    d = difference_over_seeds(flip, full[None], runs)
+    assert d.mean == pytest.approx(0.01, abs=0.003) and d.low < 0.0 < d.high

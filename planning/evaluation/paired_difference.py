@@ -73,9 +73,9 @@ def difference_over_seeds(a: np.ndarray, b: np.ndarray, runs: np.ndarray, block:
         raise ValueError(f"paired errors must cover the same samples, got {a.shape[1]} and {b.shape[1]}")
     if len(a) == 1 and len(b) == 1:
         return paired_difference(a[0], b[0], runs, block, confidence, resamples, seed)
+    counts = block_sums(a[0], runs, block)[1]                          # the same blocks for every seed
     sums_a = np.stack([block_sums(x, runs, block)[0] for x in a])      # (S_a, blocks)
     sums_b = np.stack([block_sums(x, runs, block)[0] for x in b])
-    counts = block_sums(a[0], runs, block)[1]
     mean = float((sums_a.mean(axis=0) - sums_b.mean(axis=0)).sum() / counts.sum())
     if len(counts) < 2:
         return PairedDifference(mean, float("nan"), float("nan"))

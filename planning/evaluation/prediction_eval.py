@@ -31,7 +31,6 @@ class MethodResult:
     label_fde: np.ndarray | None = None
     seed_ade: np.ndarray | None = None   # (S, N): each training seed's errors, row 0 the model above
     seed_fde: np.ndarray | None = None
-    seed_files: tuple[Path, ...] = ()    # the other seeds' model files (rows 1 … S − 1)
 
     @property
     def seeds(self) -> int:
@@ -64,7 +63,6 @@ def evaluate_methods(methods: list[Method], model_files: dict[str, Path], ds: Da
             errors = [displacement_errors(predict(load_model(f)[0], ds, idx), truth) for f in others]
             result.seed_ade = np.stack([ade, *(e[0] for e in errors)])
             result.seed_fde = np.stack([fde, *(e[1] for e in errors)])
-            result.seed_files = tuple(others)
         out.append(result)
     return out
 
@@ -209,20 +207,20 @@ def check_targets(rows: list[dict]) -> list[str]:
             line = (f"{name}: ADE {r['ade_m']:.3f} vs {full['ade_m']:.3f}, FDE {r['fde_m']:.3f} vs "
                     f"{full['fde_m']:.3f} — {'worse than the full model' if worse else 'NOT worse in both'}")
             if r.get("ade_minus_full_m") is not None:
-                sure = all(r[f"{k}_minus_full_low_m"] > 0 for k in ("ade", "fde"))
-                known = np.isfinite(r["ade_minus_full_low_m"])
                 line += (f"; ADE − full {_difference(r, 'ade')}, FDE − full {_difference(r, 'fde')} m (95 % block "
-                         f"bootstrap over the test samples): "
-                         + ("too few samples to tell it from the test set's noise" if not known else
-                            "worse beyond the test set's noise" if sure else "not worse beyond the test set's noise"))
+                         f"bootstrap over the test samples): " + _verdict(r, "", "the test set's noise"))
             if r.get("ade_seeds_minus_full_m") is not None:
-                sure = all(r[f"{k}_seeds_minus_full_low_m"] > 0 for k in ("ade", "fde"))
                 line += (f"; over {r.get('seeds', 1)} and {full.get('seeds', 1)} training seeds (this row's, the full "
                          f"model's): ADE − full {_difference(r, 'ade', 'seeds_')}, FDE − full "
                          f"{_difference(r, 'fde', 'seeds_')} m (95 %, seeds and test blocks): "
-                         + ("too few samples to tell it from the noise"
-                            if not np.isfinite(r["ade_seeds_minus_full_low_m"]) else
-                            "worse beyond the training's and the test set's noise" if sure else
-                            "not worse beyond the training's and the test set's noise"))
+                         + _verdict(r, "seeds_", "the training's and the test set's noise"))
             out.append(line)
     return out
+
+
+def _verdict(row: dict, over: str, noise: str) -> str:
+    """Whether an ablation's ADE and FDE differences (``over``: '' or 'seeds_') are both above 0 beyond ``noise``."""
+    if not np.isfinite(row[f"ade_{over}minus_full_low_m"]):
+        return f"too few samples to tell it from {noise}"
+    sure = all(row[f"{k}_{over}minus_full_low_m"] > 0 for k in ("ade", "fde"))
+    return f"worse beyond {noise}" if sure else f"not worse beyond {noise}"

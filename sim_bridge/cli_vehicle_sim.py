@@ -80,8 +80,9 @@ def run(args: argparse.Namespace) -> int:
             sender.close()
     if args.summary:
         args.summary.write_text(json.dumps(summary, indent=1))
-    print(f"offroad vehicle-sim: {summary['sim_s']:.1f} s, {summary['distance_m']:.1f} m driven, "
-          f"{summary['command_timeouts']} command timeouts, {summary['overruns']} overruns")
+    print(f"offroad vehicle-sim: {summary['sim_s']:.1f} s in {summary['wall_s']:.1f} s "
+          f"(real-time factor {summary['real_time_factor']:.2f}), {summary['distance_m']:.1f} m driven, "
+          f"{summary['command_timeouts']} command timeouts, {summary['overruns']} overruns, {summary['resyncs']} resyncs")
     return 0
 
 
@@ -111,7 +112,12 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
         now += CONTROL_PERIOD_NS
         rk.keep_time()
     st = vehicle.ecu.state
-    return {"sim_s": now / 1e9, "distance_m": distance, "frames_sent": sent, "frames_received": received,
+    wall_s = (time.monotonic_ns() - epoch_ns) / 1e9
+    return {"sim_s": now / 1e9, "wall_s": wall_s,
+            # < 1: the host could not keep the vehicle real-time (cycles over 10 ms; each resync after
+            # 5 late periods drops the lag), so its frames came late — the controller sees stale inputs
+            "real_time_factor": now / 1e9 / wall_s if wall_s > 0 else 1.0, "resyncs": rk.resyncs,
+            "distance_m": distance, "frames_sent": sent, "frames_received": received,
             "command_timeouts": st.command_timeouts,
             "timeout_events_ms": [((z - c) / 1e6) for c, z in st.timeout_events],
             "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in vehicle.ecu.rejections.items()},

@@ -20,13 +20,14 @@ EXTENT_M = 100.0
 class Run:
     """Builds and owns the pair; ``trace`` records each cycle's gate state, command and truth."""
 
-    def __init__(self, scenario="base", gnss: GnssConfig = GnssConfig(), planner=None):
+    def __init__(self, scenario="base", gnss: GnssConfig = GnssConfig(), planner=None,
+                 safety: SafetyConfig = SafetyConfig(engage_when_ready=True)):
         self.db = load_database()
         self.scenario = make_scenario(scenario, extent_m=EXTENT_M)
         self.sim_config = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), gnss=gnss)
         # The route planner unless one is given: these runs test the runtime (stops, timeouts, faults), and
         # its plans are the same every run without the 5 s warm-up of the primitive planner's clusters.
-        self.config = RuntimeConfig(route=RouteConfig(file="unused.gpx"), safety=SafetyConfig(engage_when_ready=True),
+        self.config = RuntimeConfig(route=RouteConfig(file="unused.gpx"), safety=safety,
                                     planner=PlannerConfig(kind="route"))
         frame = LocalUtmFrame(self.scenario.origin_lat_deg, self.scenario.origin_lon_deg)  # = the sim's frame
         self.vehicle = SimulatedVehicle(self.scenario, self.sim_config, self.db)

@@ -24,6 +24,7 @@ from planning.weights.weight_config import WeightConfig
 from planning.weights.weight_frame import WeightFrame
 from planning.weights.weight_low_pass import WeightLowPass
 from planning.weights.weight_solver import WeightSolution, WeightSolver
+from vehicle.runtime.thread_priority import lower_current_thread_priority
 
 
 class WeightLearner:
@@ -96,6 +97,7 @@ class WeightLearner:
         return sol
 
     def _run(self) -> None:
+        lower_current_thread_priority()  # a background solve: the control loop comes first
         while True:
             with self._lock:
                 while not self._pending and not self._stop:

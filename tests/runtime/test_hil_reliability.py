@@ -94,6 +94,11 @@ def test_silent_feedback_soft_stops_within_the_limits(run_factory):
     stop = first(after, lambda row: row["state"] == "SOFT_STOP")
     # Stale after 3 cycle times of 20 ms = 60 ms without a valid frame (+ one 10 ms cycle).
     assert stop is not None and stop["t_ns"] - silenced_ns <= 70_000_000
+    reason = _stop_reason(r)
+    assert "inputs stale or invalid (VEHICLE_STATUS" in reason and "(limit 60 ms)" in reason, reason
+    # VEHICLE_STATUS carries the track speeds: the estimator's odometry (timeout 3 × 20 ms) goes stale with
+    # it, the IMU and the attitude (their own frames) do not.
+    assert reason.endswith("estimator unhealthy (stale: odometry)"), reason
     zero = first(after, lambda row: row["left"] == 0.0 and row["right"] == 0.0)
     k = r.trace.index(stop)
     a0 = max(0.0, max((r.trace[k - 1][s] - r.trace[k - 2][s]) / DT for s in ("left", "right")))
@@ -104,6 +109,30 @@ def test_silent_feedback_soft_stops_within_the_limits(run_factory):
     cmds = np.array([[row["left"], row["right"]] for row in after])
     assert np.max(np.abs(np.diff(cmds, axis=0))) <= A_MAX * DT + 1e-9  # never a step above a_max·dt
     assert r.trace[-1]["state"] == "DISENGAGED"  # and it stays down: no automatic re-engage
+
+
+def _stop_reason(r) -> str:
+    return next(d for _, name, d in r.controller.stats.events if name == "transition" and "-> SOFT_STOP" in d)
+
+
+def test_a_bench_input_timeout_of_10_periods_stops_after_200_ms(run_factory):
+    # [safety] input_timeout_periods = 10 (the bench profile, docs/hil.md): VEHICLE_STATUS (20 ms cycle)
+    # is stale only after 10 × 20 = 200 ms without a valid frame, against 60 ms by default.
+    from vehicle.runtime.runtime_config import SafetyConfig
+
+    r = run_factory(safety=SafetyConfig(engage_when_ready=True, input_timeout_periods=10))
+    assert r.controller.rx.timeout_ns["VEHICLE_STATUS"] == 200_000_000 and r.controller.rx.timeout_ns["IMU_RATES"] == 100_000_000
+    assert r.controller.estimator.config.odometry_timeout_s == pytest.approx(0.2)  # follows: 10 × 20 ms
+    r.run(9.0)
+    assert r.trace[-1]["state"] == "ENGAGED"
+    silenced_ns = r.hil.now_ns
+    r.hil.feedback_filter = lambda msg, now: None if msg.arbitration_id == 0x200 else msg
+    r.run(1.0)
+    after = [row for row in r.trace if row["t_ns"] >= silenced_ns]
+    stop = first(after, lambda row: row["state"] == "SOFT_STOP")
+    # Last frame at most one 20 ms cycle before the silence: stale 190–210 ms after it (+ one 10 ms cycle).
+    assert stop is not None and 180_000_000 <= stop["t_ns"] - silenced_ns <= 220_000_000, stop
+    assert "(limit 200 ms)" in _stop_reason(r)
 
 
 def test_planner_stall_of_300_ms_soft_stops(run_factory):

@@ -16,6 +16,14 @@ import pytest
 
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 GROUP = "239.74.163.2"
+# The bench profile (docs/hil.md): the simulated ECU shares this 2-core host with the controller, and a
+# busy hypervisor here steals ~30 % of it (measured: /proc/stat steal 2,420 of 7,710 ticks in one run),
+# stalling either process for 40–90 ms; the vehicle-sim then falls behind real time (real-time factor
+# 0.87–0.91) and 30 ms-old IMU frames stopped the vehicle within 0.2–6 s of engaging. The bench allows
+# 10 periods (IMU 100 ms, VEHICLE_STATUS / ATTITUDE 200 ms, ESTOP 500 ms; the estimator's sensor
+# timeouts follow), as the vehicle's ECU allows 100 ms without a command. The default of 3 periods is
+# tested lockstep, where no host can stall it (test_hil_reliability.py: silent feedback stops in 70 ms).
+BENCH_PROFILE = "[safety]\ninput_timeout_periods = 10\n"
 
 
 def _namespace_available() -> str | None:
@@ -40,7 +48,7 @@ def _hil(tmp_path: Path, body: str, timeout_s: float = 200) -> tuple[dict, dict,
     (tmp_path / "run.toml").write_text(
         f'[can]\ninterface = "udp_multicast"\nchannel = "{GROUP}"\n'
         f'[route]\nfile = "{tmp_path / "route.gpx"}"\n[log]\ndirectory = "{tmp_path / "logs"}"\nfsync = false\n'
-        '[lidar]\nsource = "udp"\nport = 2368\nazimuth_steps = 120\n')
+        '[lidar]\nsource = "udp"\nport = 2368\nazimuth_steps = 120\n' + BENCH_PROFILE)
     script = f"""set -e
 ip link set lo up multicast on
 ip route add 224.0.0.0/4 dev lo
@@ -63,11 +71,31 @@ wait $VS
     return (json.loads((tmp_path / "run.json").read_text()), json.loads((tmp_path / "vs.json").read_text()), logs)
 
 
+def _planned_distance_m(t_s: float, accel_mps2: float = 0.8, cruise_mps: float = 5.0) -> float:
+    """The planner's speed profile ([planner] accel_mps2, cruise_speed_mps) integrated over t_s from rest."""
+    t_ramp = cruise_mps / accel_mps2  # 6.25 s
+    if t_s <= t_ramp:
+        return 0.5 * accel_mps2 * t_s ** 2
+    return 0.5 * accel_mps2 * t_ramp ** 2 + cruise_mps * (t_s - t_ramp)  # 15.6 m + 5 m/s after
+
+
+def test_planned_distance_arithmetic():
+    assert _planned_distance_m(5.0) == pytest.approx(0.4 * 25.0)  # ½ · 0.8 · 5² = 10 m
+    assert _planned_distance_m(10.0) == pytest.approx(15.625 + 5.0 * 3.75)  # 34.4 m
+
+
 def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
-    run, vs, _ = _hil(tmp_path, "")
+    run, vs, logs = _hil(tmp_path, "")
     # 12 s of controller: ready from its start, engaged after 1 s settled -> ~11 s engaged (1100 cycles).
-    assert run["states"].get("ENGAGED", 0) >= 1000, run["events"]
-    assert vs["distance_m"] > 30.0  # 0.8 m/s² to 5 m/s, then cruise: ~40 m in 11 s
+    assert run["states"].get("ENGAGED", 0) >= 1000, (run["events"], logs)
+    # The vehicle lives on the simulation clock: behind real time (the host stalled it; each resync drops
+    # the lag) it drives only real_time_factor × the engaged time. Engaged 10.8 s at factor 0.87 (the worst
+    # measured) -> 9.4 s: 15.6 + 5 × 3.15 = 31.4 m planned, 29.9 m driven (the route's curves slow it);
+    # at 0.99 -> 37.9 m planned, 35.3 m driven. So ≥ 80 % of the plan; a factor below 0.7 is a host
+    # too slow for this test, said as such.
+    assert vs["real_time_factor"] >= 0.7, f"the host kept the simulated vehicle at {vs['real_time_factor']:.2f}× real time\n{logs}"
+    engaged_sim_s = run["states"]["ENGAGED"] * 0.01 * vs["real_time_factor"]
+    assert vs["distance_m"] >= 0.8 * _planned_distance_m(engaged_sim_s), (vs, logs)
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}  # every frame's CRC and counter good
     assert run["tx_refused"] == 0  # (overruns are timing: measured in bench/, not asserted here)
     # HDL-64E packets over UDP on loopback -> a map stack each planner cycle: 10 Hz × 12 s = 120

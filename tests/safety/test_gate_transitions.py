@@ -150,3 +150,22 @@ def test_numpy_bools_count_as_bools():
     gate.step(inputs(), 0)
     out = gate.step(inputs(engage_request=np.True_, bus_alive=np.True_, estop_active=np.False_), 0)
     assert out.state == GateState.ENGAGED
+
+
+def test_a_stop_says_which_input_and_why_the_estimator_is_unhealthy():
+    gate = engaged_gate()
+    out = gate.step(inputs(engage_request=True, inputs_valid=False, estimator_healthy=False,
+                           inputs_detail="IMU_RATES 41 ms old (limit 30 ms)", estimator_detail="stale: imu"), 0)
+    # at standstill the stop ramp is done at once: SOFT_STOP, then DISENGAGED in the same cycle
+    assert [d for n, d in out.events if n == "transition"] == [
+        "ENGAGED -> SOFT_STOP: inputs stale or invalid (IMU_RATES 41 ms old (limit 30 ms)); "
+        "estimator unhealthy (stale: imu)", "SOFT_STOP -> DISENGAGED: stopped"]
+
+
+def test_a_detail_never_permits_motion_and_garbage_is_left_out():
+    gate = SafetyGate(LIMITS, DT)
+    gate.step(inputs(), 0)
+    # a detail on a valid input changes nothing; a non-string detail is dropped from the words
+    assert gate.step(inputs(engage_request=True, inputs_detail="ignored"), 0).state == GateState.ENGAGED
+    out = gate.step(inputs(engage_request=True, estimator_healthy=False, estimator_detail=None), 0)
+    assert [d for n, d in out.events if n == "transition"][0] == "ENGAGED -> SOFT_STOP: estimator unhealthy"

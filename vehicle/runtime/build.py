@@ -104,4 +104,5 @@ def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame
         TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits),
         TrackSpeedRetimer(v.limits, cycle_s), SafetyGate(v.limits, cycle_s),
         plan_stale_ns=rate("planner").stale_after_ns, log=log,
-        engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS)
+        engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS,
+        input_timeout_periods=config.safety.input_timeout_periods)

@@ -27,6 +27,8 @@ from vehicle.estimation import StateEstimator
 from vehicle.runtime.feedback import FEEDBACK_MESSAGES, REQUIRED_MESSAGES, FeedbackAssembler
 from vehicle.runtime.planner_slot import PlannerSlot
 from vehicle.runtime import log_records
+from vehicle.runtime.stop_details import stale_inputs_detail, unhealthy_estimator_detail
+from vehicle.rates import STALE_AFTER_PERIODS
 from vehicle.safety.gate import GateInputs, GateState, SafetyGate
 
 BUS_SILENCE_NS = 500_000_000  # nothing valid at all for 0.5 s: the bus is lost (ESTOP)
@@ -45,10 +47,13 @@ class ControllerStats:
 class Controller:
     def __init__(self, db, estimator: StateEstimator, planner_slot: PlannerSlot, tracker: TrajectoryTracker,
                  retimer: TrackSpeedRetimer, gate: SafetyGate, plan_stale_ns: int, log=None,
-                 engage_when_ready: bool = False, cycle_ns: int = 10_000_000):
+                 engage_when_ready: bool = False, cycle_ns: int = 10_000_000,
+                 input_timeout_periods: int = STALE_AFTER_PERIODS):
+        """``input_timeout_periods``: a feedback message is stale once its last valid frame is older than
+        this many of its DBC cycle times (``[safety] input_timeout_periods``)."""
         self.db = db
         self.packer = CanPacker(db)
-        self.rx = RxValidator(db, FEEDBACK_MESSAGES)
+        self.rx = RxValidator(db, FEEDBACK_MESSAGES, timeout_cycles=input_timeout_periods)
         self.feedback = FeedbackAssembler()
         self.estimator, self.planner, self.tracker = estimator, planner_slot, tracker
         self.retimer, self.gate = retimer, gate
@@ -110,7 +115,9 @@ class Controller:
             estimator_healthy=bool(est.healthy), estimator_degraded=bool(est.degraded), plan_fresh=plan_fresh,
             estop_active=report.estop_active, bus_alive=bus_alive or self.last_valid_rx_ns is None,
             engage_request=engage, requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
-            roll_rad=report.roll_rad, pitch_rad=report.pitch_rad),
+            roll_rad=report.roll_rad, pitch_rad=report.pitch_rad,
+            inputs_detail="" if inputs_valid else stale_inputs_detail(self.rx, REQUIRED_MESSAGES, now_ns),
+            estimator_detail=unhealthy_estimator_detail(est, self.estimator.config)),
             now_ns)
         self.gate_output = out
         if out.state != GateState.ENGAGED:  # resume from what the gate actually sends

@@ -17,15 +17,18 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Literal
 
+import pydantic
 from pydantic import Field
 
 from perception.map_config import MapConfig
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.weights.weight_config import WeightConfig
+from vehicle.rates import NS_PER_S, STALE_AFTER_PERIODS, rate
 from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
+from vehicle.estimation.estimator_config import ATTITUDE_RATE
 from vehicle.logging.log_config import LoggingConfig
 from vehicle.service.service_config import ServiceConfig
 
@@ -91,9 +94,46 @@ class SafetyConfig(StrictModel):
     engage_when_ready: bool = Field(
         False, description="raise one engage request the first time everything is ready (HIL, tests); "
                            "never again after a stop — a restart or an operator request re-engages")
+    input_timeout_periods: int = Field(
+        STALE_AFTER_PERIODS, ge=1, le=20, strict=True,  # strict: `true` is not a count of periods
+        description="a required feedback message (VEHICLE_STATUS, IMU, ATTITUDE, ESTOP) is stale, and the "
+                    "vehicle stops, once its last valid frame is older than this many of its DBC cycle times "
+                    "(default: the rate table's 3 — 30 ms for the 100 Hz IMU). Raise it only for a bench whose "
+                    "simulated ECU shares a host that cannot keep it real-time (docs/hil.md). It also sets the "
+                    "[estimator] imu_timeout_s, attitude_timeout_s and odometry_timeout_s the file leaves out")
+
+
+def _sensor_timeouts_s(periods: int) -> dict[str, float]:
+    """The estimator's sensor timeouts at ``periods`` of each sensor's period (IMU 10 ms, attitude and
+    track odometry 20 ms — the CAN messages that carry them)."""
+    return {"imu_timeout_s": periods * rate("imu").period_ns / NS_PER_S,
+            "attitude_timeout_s": periods * ATTITUDE_RATE.period_ns / NS_PER_S,
+            "odometry_timeout_s": periods * rate("track_odometry").period_ns / NS_PER_S}
 
 
 class RuntimeConfig(StrictModel):
+    """The whole file. ``[safety] input_timeout_periods`` other than 3 also sets the ``[estimator]``
+    sensor timeouts the file leaves out to as many periods, so one key moves every staleness limit of
+    the inputs (a sensor stale in the estimator would stop the vehicle as surely as a stale frame)."""
+
+    @pydantic.model_validator(mode="before")
+    @classmethod
+    def _estimator_timeouts_follow_the_input_timeout(cls, data):
+        if not isinstance(data, dict):
+            return data
+        safety = data.get("safety", {})
+        periods = safety.get("input_timeout_periods") if isinstance(safety, dict) else getattr(
+            safety, "input_timeout_periods", None)
+        if isinstance(periods, bool) or not isinstance(periods, int) or periods == STALE_AFTER_PERIODS or periods < 1:
+            return data  # the default, or a bad value the field itself reports
+        estimator = data.get("estimator", {})
+        if isinstance(estimator, EstimatorConfig):
+            update = {k: v for k, v in _sensor_timeouts_s(periods).items() if k not in estimator.model_fields_set}
+            return {**data, "estimator": estimator.model_copy(update=update)}
+        if isinstance(estimator, dict):
+            return {**data, "estimator": {**_sensor_timeouts_s(periods), **estimator}}
+        return data
+
     can: CanConfig = CanConfig()
     vehicle: VehicleConfig = VehicleConfig()
     route: RouteConfig

@@ -73,6 +73,11 @@ def _degrees(angle_rad: float | None) -> str:
     return "unknown" if angle_rad is None else f"{math.degrees(angle_rad):.1f}°"
 
 
+def _with_detail(reason: str, detail: object) -> str:
+    """``reason (detail)`` where the caller said more; a detail that is not a non-empty string is left out."""
+    return f"{reason} ({detail})" if isinstance(detail, str) and detail else reason
+
+
 class SafetyGate:
     """Counters: ``non_finite_requests``, ``limited_requests``, ``refused_engages`` and the limiter's
     ``jerk_yields`` / the ramp's ``errors`` (via ``stop_ramp_errors``)."""
@@ -127,10 +132,10 @@ class SafetyGate:
         stop_reasons = []
         if not _is_true(inputs.inputs_valid):
             faults |= GateFault.INPUTS_INVALID
-            stop_reasons.append("inputs stale or invalid")
+            stop_reasons.append(_with_detail("inputs stale or invalid", inputs.inputs_detail))
         if not _is_true(inputs.estimator_healthy):
             faults |= GateFault.ESTIMATOR_UNHEALTHY
-            stop_reasons.append("estimator unhealthy")
+            stop_reasons.append(_with_detail("estimator unhealthy", inputs.estimator_detail))
         if not _is_false(inputs.estimator_degraded):
             faults |= GateFault.ESTIMATOR_DEGRADED
             stop_reasons.append("estimator degraded")

@@ -37,7 +37,8 @@ class GateInputs:
     ``plan_fresh``, ``bus_alive``, ``engage_request``) counts only when it is exactly True; a hazard
     flag (``estimator_degraded``, ``estop_active``) is taken as set unless it is exactly False. So a
     None or a garbage value never permits motion. ``drive_mode`` is a ``DriveMode`` or its int value;
-    anything else is treated as ESTOP.
+    anything else is treated as ESTOP. ``inputs_detail`` and ``estimator_detail`` only say, in the
+    reason of a stop or a refused engage, which input is stale and why the estimator is unhealthy.
     """
 
     drive_mode: DriveMode | int
@@ -52,6 +53,8 @@ class GateInputs:
     requested_right_mps: float
     roll_rad: float | None  # the INS attitude (ATTITUDE feedback); None or non-finite: not known,
     pitch_rad: float | None  # which counts as beyond the limits (no default: a caller cannot forget it)
+    inputs_detail: str = ""  # e.g. "IMU_RATES 41 ms old (limit 30 ms)"; never read as a flag
+    estimator_detail: str = ""  # e.g. "stale: imu"
 
 
 @dataclass(frozen=True)

@@ -98,8 +98,9 @@ def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
     assert vs["distance_m"] >= 0.8 * _planned_distance_m(engaged_sim_s), (vs, logs)
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}  # every frame's CRC and counter good
     assert run["tx_refused"] == 0  # (overruns are timing: measured in bench/, not asserted here)
-    # HDL-64E packets over UDP on loopback -> a map stack each planner cycle: 10 Hz × 12 s = 120
-    assert run["maps_built"] >= 100
+    # HDL-64E packets over UDP on loopback -> a map stack each planner cycle: 10 Hz × 12 s = 120 revolutions
+    # of the sim clock at factor 1 (measured 113 at 0.99), 104 at 0.87; ≥ 80 % of them
+    assert run["maps_built"] >= 0.8 * 120 * vs["real_time_factor"], (run["maps_built"], vs["real_time_factor"])
     assert vs["timeout_events_ms"] and vs["timeout_events_ms"][0] <= 110.0  # after `run` exits
     info = subprocess.run([OFFROAD, "log", "info", run["log_files"][0]], capture_output=True, text=True)
     assert info.returncode == 0 and "/can/rx" in info.stdout and "/estimator/state" in info.stdout

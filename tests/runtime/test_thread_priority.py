@@ -3,13 +3,17 @@
 import os
 import sys
 import threading
+import time
 
 import pytest
 
-from vehicle.runtime.thread_priority import (BACKGROUND_NICE_INCREMENT, MAX_NICE, current_thread_nice,
-                                              lower_current_thread_priority)
+from vehicle.runtime.thread_priority import BACKGROUND_NICE_INCREMENT, MAX_NICE, lower_current_thread_priority
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread nice values are Linux's")
+
+
+def current_thread_nice() -> int:
+    return os.getpriority(os.PRIO_PROCESS, threading.get_native_id())
 
 
 def _in_thread(fn):
@@ -41,11 +45,10 @@ def test_the_weight_learner_thread_runs_lowered():
     learner = WeightLearner(WeightConfig(), threaded=True)
     try:
         tid = learner._thread.native_id
-        deadline = threading.Event()
-        for _ in range(100):  # the thread lowers itself as it starts
+        for _ in range(100):  # the thread lowers itself as it starts (within 1 s)
             if os.getpriority(os.PRIO_PROCESS, tid) != current_thread_nice():
                 break
-            deadline.wait(0.01)
+            time.sleep(0.01)
         assert os.getpriority(os.PRIO_PROCESS, tid) == min(MAX_NICE, current_thread_nice() + BACKGROUND_NICE_INCREMENT)
     finally:
         learner.close()

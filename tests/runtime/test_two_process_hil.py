@@ -14,6 +14,8 @@ from pathlib import Path
 
 import pytest
 
+from vehicle.runtime.runtime_config import PlannerConfig
+
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 GROUP = "239.74.163.2"
 # The bench profile (docs/hil.md): the simulated ECU shares this 2-core host with the controller, and a
@@ -71,8 +73,10 @@ wait $VS
     return (json.loads((tmp_path / "run.json").read_text()), json.loads((tmp_path / "vs.json").read_text()), logs)
 
 
-def _planned_distance_m(t_s: float, accel_mps2: float = 0.8, cruise_mps: float = 5.0) -> float:
-    """The planner's speed profile ([planner] accel_mps2, cruise_speed_mps) integrated over t_s from rest."""
+def _planned_distance_m(t_s: float, accel_mps2: float = PlannerConfig().accel_mps2,
+                        cruise_mps: float = PlannerConfig().cruise_speed_mps) -> float:
+    """The planner's speed profile ([planner] accel_mps2, cruise_speed_mps: 0.8 m/s², 5 m/s) integrated over
+    t_s from rest."""
     t_ramp = cruise_mps / accel_mps2  # 6.25 s
     if t_s <= t_ramp:
         return 0.5 * accel_mps2 * t_s ** 2

@@ -14,14 +14,21 @@ from pydantic import Field
 
 from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
-from vehicle.rates import NS_PER_S, Rate, rate
+from vehicle.rates import NS_PER_S, STALE_AFTER_PERIODS, Rate, rate
 
 # The INS attitude message (CAN 0x220) is sent every 20 ms; the rate table has no entry for it yet.
 ATTITUDE_RATE = Rate("attitude", 50)
 
 
-def _stale_s(r: Rate) -> float:
-    return r.stale_after_ns / NS_PER_S
+def sensor_timeouts_s(periods: int = STALE_AFTER_PERIODS) -> dict[str, float]:
+    """The sensor timeouts at ``periods`` of each sensor's period (IMU 10 ms, track odometry and attitude
+    20 ms): the defaults below at the rate table's 3, and what ``[safety] input_timeout_periods`` sets."""
+    return {"imu_timeout_s": periods * rate("imu").period_ns / NS_PER_S,
+            "odometry_timeout_s": periods * rate("track_odometry").period_ns / NS_PER_S,
+            "attitude_timeout_s": periods * ATTITUDE_RATE.period_ns / NS_PER_S}
+
+
+_DEFAULT_TIMEOUTS_S = sensor_timeouts_s()
 
 
 class EstimatorConfig(StrictModel):
@@ -86,9 +93,9 @@ class EstimatorConfig(StrictModel):
     # --- health ---
     gnss_outage_s: float = Field(1.0, gt=0.0, le=60.0, description="degraded once no fix was accepted this long")
     max_position_std_m: float = Field(0.5, gt=0.0, le=100.0, description="healthy only below this 1σ")
-    imu_timeout_s: float = Field(_stale_s(rate("imu")), gt=0.0, le=10.0)
-    odometry_timeout_s: float = Field(_stale_s(rate("track_odometry")), gt=0.0, le=10.0)
-    attitude_timeout_s: float = Field(_stale_s(ATTITUDE_RATE), gt=0.0, le=10.0)
+    imu_timeout_s: float = Field(_DEFAULT_TIMEOUTS_S["imu_timeout_s"], gt=0.0, le=10.0)
+    odometry_timeout_s: float = Field(_DEFAULT_TIMEOUTS_S["odometry_timeout_s"], gt=0.0, le=10.0)
+    attitude_timeout_s: float = Field(_DEFAULT_TIMEOUTS_S["attitude_timeout_s"], gt=0.0, le=10.0)
 
     # --- time handling ---
     max_sample_lag_s: float = Field(

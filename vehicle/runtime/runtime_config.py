@@ -23,12 +23,12 @@ from pydantic import Field
 from perception.map_config import MapConfig
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.weights.weight_config import WeightConfig
-from vehicle.rates import NS_PER_S, STALE_AFTER_PERIODS, rate
+from vehicle.rates import STALE_AFTER_PERIODS
 from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
-from vehicle.estimation.estimator_config import ATTITUDE_RATE
+from vehicle.estimation.estimator_config import sensor_timeouts_s
 from vehicle.logging.log_config import LoggingConfig
 from vehicle.service.service_config import ServiceConfig
 
@@ -103,14 +103,6 @@ class SafetyConfig(StrictModel):
                     "[estimator] imu_timeout_s, attitude_timeout_s and odometry_timeout_s the file leaves out")
 
 
-def _sensor_timeouts_s(periods: int) -> dict[str, float]:
-    """The estimator's sensor timeouts at ``periods`` of each sensor's period (IMU 10 ms, attitude and
-    track odometry 20 ms — the CAN messages that carry them)."""
-    return {"imu_timeout_s": periods * rate("imu").period_ns / NS_PER_S,
-            "attitude_timeout_s": periods * ATTITUDE_RATE.period_ns / NS_PER_S,
-            "odometry_timeout_s": periods * rate("track_odometry").period_ns / NS_PER_S}
-
-
 class RuntimeConfig(StrictModel):
     """The whole file. ``[safety] input_timeout_periods`` other than 3 also sets the ``[estimator]``
     sensor timeouts the file leaves out to as many periods, so one key moves every staleness limit of
@@ -128,10 +120,10 @@ class RuntimeConfig(StrictModel):
             return data  # the default, or a bad value the field itself reports
         estimator = data.get("estimator", {})
         if isinstance(estimator, EstimatorConfig):
-            update = {k: v for k, v in _sensor_timeouts_s(periods).items() if k not in estimator.model_fields_set}
+            update = {k: v for k, v in sensor_timeouts_s(periods).items() if k not in estimator.model_fields_set}
             return {**data, "estimator": estimator.model_copy(update=update)}
         if isinstance(estimator, dict):
-            return {**data, "estimator": {**_sensor_timeouts_s(periods), **estimator}}
+            return {**data, "estimator": {**sensor_timeouts_s(periods), **estimator}}
         return data
 
     can: CanConfig = CanConfig()

@@ -38,10 +38,3 @@ def lower_current_thread_priority(increment: int = BACKGROUND_NICE_INCREMENT) ->
         return os.getpriority(os.PRIO_PROCESS, tid)
     except OSError:
         return None
-
-
-def current_thread_nice() -> int | None:
-    """The calling thread's nice value (None off Linux)."""
-    if not sys.platform.startswith("linux"):
-        return None
-    return os.getpriority(os.PRIO_PROCESS, threading.get_native_id())

@@ -17,7 +17,10 @@ adaptive replays of a MANNED collection (planning/evaluation/replay_cache.py).
   every other scenario's row (the ``*_all`` columns) are stricter than the paper: they include the
   row of the sibling scenario that weights the key cost even more (rough's w_r 0.797 on cross, whose
   key metric is roughness; undulate's w_h on ramp), which the human's own weights do not beat either
-  (measured: 50–97 % with the hidden weights themselves).
+  (measured: 50–97 % with the hidden weights themselves). The ``hidden_*`` columns grade, the same way, the
+  candidate the human's own hidden weights (its latest decision's, /ground_truth/human) choose among the
+  frame's candidates: what a learner that recovered the human exactly would score — the selection target's
+  reach for a human-like planner on these candidates.
 - ``candidates``: one frame per scenario (the middle of its predicted frames): the candidates each
   planner chose, their four costs and their totals under every scenario's weights (the paper's
   candidate-cost tables).
@@ -132,6 +135,7 @@ def selection(runs, compared: dict[str, tuple[str, ...]] = PAPER_COMPARED
         if unknown:
             raise ValueError(f"selection of {scenario}: compared rows {sorted(unknown)} are not other scenarios")
         counts = {"paper": [0, 0, 0], "all": [0, 0, 0]}
+        human = {"paper": [0, 0, 0], "all": [0, 0, 0]}  # the human's hidden weights choosing on the same candidates
         ours_series, theirs_series = [], {s: [] for s in others}
         for r in runs:
             if r.scenario != scenario:
@@ -139,8 +143,13 @@ def selection(runs, compared: dict[str, tuple[str, ...]] = PAPER_COMPARED
             for k in _evaluated_frames(r):
                 ours = key_metric(r, k, int(r.chosen[k]), metric)
                 theirs = {s: key_metric(r, k, fixed_choice(r, k, PAPER_WEIGHTS[s]), metric) for s in others}
+                hidden = (key_metric(r, k, fixed_choice(r, k, r.hidden[k]), metric)
+                          if np.all(np.isfinite(r.hidden[k])) and r.hidden[k].sum() > 0 else None)
                 for name, rows in (("paper", compared[scenario]), ("all", others)):
-                    counts[name][_grade(ours, min(theirs[s] for s in rows))] += 1
+                    best = min(theirs[s] for s in rows)
+                    counts[name][_grade(ours, best)] += 1
+                    if hidden is not None:
+                        human[name][_grade(hidden, best)] += 1
                 ours_series.append(ours)
                 for s in others:
                     theirs_series[s].append(theirs[s])
@@ -152,7 +161,11 @@ def selection(runs, compared: dict[str, tuple[str, ...]] = PAPER_COMPARED
                         f"non_optimal{suffix}": non, f"optimal_pct{suffix}": 100.0 * optimal / n if n else None,
                         f"joint_pct{suffix}": 100.0 * joint / n if n else None,
                         f"ours_is_optimal_pct{suffix}": 100.0 * (optimal + joint) / n if n else None})
-        del row["frames_all"]  # the same frames
+            h_optimal, h_joint, h_non = human[name]
+            h_n = h_optimal + h_joint + h_non
+            row.update({f"hidden_frames{suffix}": h_n,
+                        f"hidden_is_optimal_pct{suffix}": 100.0 * (h_optimal + h_joint) / h_n if h_n else None})
+        del row["frames_all"], row["hidden_frames_all"]  # the same frames
         out.append(row)
         series[scenario] = {"adaptive": np.array(ours_series), **{f"fixed:{s}": np.array(v) for s, v in theirs_series.items()}}
     return out, series

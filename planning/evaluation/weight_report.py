@@ -74,7 +74,7 @@ def selection_report(runs, out: Path, figures: bool = True) -> tuple[str, list[s
         r["paper_pct"] = PAPER_SELECTION_PCT[r["scenario"]]
     keys = ["scenario", "key_metric", "compared", "frames", "optimal", "joint_optimal", "non_optimal", "optimal_pct",
             "joint_pct", "ours_is_optimal_pct", "optimal_all", "joint_optimal_all", "non_optimal_all",
-            "ours_is_optimal_pct_all", "paper_pct"]
+            "ours_is_optimal_pct_all", "hidden_frames", "hidden_is_optimal_pct", "hidden_is_optimal_pct_all", "paper_pct"]
     write_table_csv(rows, keys, out / "selection.csv")
     if figures:
         for scenario, s in series.items():
@@ -85,13 +85,19 @@ def selection_report(runs, out: Path, figures: bool = True) -> tuple[str, list[s
                    f"{SELECTION_TARGET_PCT} %, paper {r['paper_pct']:.1f} %) — "
                    f"{'met' if r['ours_is_optimal_pct'] >= SELECTION_TARGET_PCT else 'NOT met'}; against every "
                    f"other row {r['ours_is_optimal_pct_all']:.1f} %"
+                   + (f"; the human's hidden weights on the same candidates {r['hidden_is_optimal_pct']:.1f} %"
+                      if r["hidden_frames"] else "")
                    if r["frames"] else "no frames — NOT measured") for r in rows]
     md = ("Per frame, the scenario's key metric of the adaptive planner's choice against the choices of the fixed-weight "
           "planners on the same candidates (paper §5.3.4) — the rows the paper compares in each scenario's "
-          "candidate-cost table ('compared'), and, stricter than the paper, every other scenario's row:\n\n"
-          + markdown_table(rows, keys[:10] + ["ours_is_optimal_pct_all", "paper_pct"],
+          "candidate-cost table ('compared'), and, stricter than the paper, every other scenario's row; 'human's "
+          "weights': the same for the candidate the simulated human's hidden weights choose among the same candidates "
+          "(frames where they are known) — what a learner that recovered them exactly would score:\n\n"
+          + markdown_table(rows, keys[:10] + ["ours_is_optimal_pct_all", "hidden_is_optimal_pct",
+                                              "hidden_is_optimal_pct_all", "paper_pct"],
                            ["scenario", "key metric", "compared", "frames", "optimal", "joint", "non-optimal",
-                            "optimal %", "joint %", "ours optimal %", "ours optimal %, every other row", "paper %"],
+                            "optimal %", "joint %", "ours optimal %", "ours optimal %, every other row",
+                            "human's weights optimal %", "human's weights, every other row", "paper %"],
                            digits=1))
     return md, verdicts
 

@@ -74,6 +74,28 @@ def test_selection_against_the_papers_rows_and_against_every_other_row_differ_wh
         selection([], compared={**PAPER_COMPARED, "base": ("base",)})
 
 
+def test_selection_grades_the_humans_hidden_weights_on_the_same_candidates():
+    # cross again (key metric roughness), R least rough but dear in J_Γ, S on the route: base's row picks S
+    # (f_S 0.205 < f_R 0.242, arithmetic above). Hidden weights (0.1, 0.8, 0.05, 0.05): f_R = 0.8·0.2 + 0.05·1.0
+    # = 0.210, f_S = 0.8·0.5 + 0.05·0.1 = 0.405 → R, J_r 0.2 < S's 0.5 → optimal, strictly, in both frames.
+    r_cand, s_cand = [0.0, 0.2, 1.0, 0.0], [0.0, 0.5, 0.1, 0.0]
+    frames = [np.array([r_cand, s_cand])] * 3
+    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(0.1, 0.8, 0.05, 0.05))])
+    cross = next(r for r in rows if r["scenario"] == "cross")
+    assert cross["hidden_frames"] == 2 and cross["hidden_is_optimal_pct"] == pytest.approx(100.0)
+    # against every other row too: rough's row picks R as well (J_r 0.2 = 0.2) → joint optimal, 100 %
+    assert cross["hidden_is_optimal_pct_all"] == pytest.approx(100.0)
+    # hidden weights all on J_Γ (0, 0, 1, 0): f_S 0.1 < f_R 1.0 → S, J_r 0.5 — as base's S: joint (100 %),
+    # and worse than rough's R (0.2) → non-optimal against every other row (0 %)
+    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(0.0, 0.0, 1.0, 0.0))])
+    cross = next(r for r in rows if r["scenario"] == "cross")
+    assert cross["hidden_is_optimal_pct"] == pytest.approx(100.0) and cross["hidden_is_optimal_pct_all"] == pytest.approx(0.0)
+    # frames before the human's first decision (hidden NaN) are not graded: no frame, no percentage
+    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(np.nan,) * 4)])
+    cross = next(r for r in rows if r["scenario"] == "cross")
+    assert cross["frames"] == 2 and cross["hidden_frames"] == 0 and cross["hidden_is_optimal_pct"] is None
+
+
 def test_learned_and_recovered_weights_are_means_over_the_evaluated_frames():
     run = _run("rough", [np.array([[0, 0, 0, 0], [1, 1, 1, 1.0]])] * 3, [0, 0, 0], [np.zeros(2)] * 3)
     w = next(r for r in learned_weights([run]) if r["scenario"] == "rough")

@@ -135,6 +135,30 @@ def test_a_bench_input_timeout_of_10_periods_stops_after_200_ms(run_factory):
     assert "(limit 200 ms)" in _stop_reason(r)
 
 
+def test_a_vehicle_held_fast_while_its_tracks_drive_is_stopped_as_immobilised(run_factory):
+    # The hull pinned to the ground at 0.5 s, before the engage at 1 s (a vehicle high-centred or dug in):
+    # the tracks follow the plan's 0.8 m/s² start while GNSS reads a standing vehicle. The gentle start
+    # keeps the estimator healthy (an abrupt stop at speed makes it refuse GNSS first: another guard).
+    r = run_factory()
+    r.run(0.5)
+    c, body = r.vehicle.world.client, r.vehicle.world.vehicle.body
+    position, orientation = c.getBasePositionAndOrientation(body)
+    c.createConstraint(body, -1, -1, -1, c.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                       childFrameOrientation=orientation)
+    r.run(6.5)
+    driving = first(r.trace, lambda row: min(row["left"], row["right"]) >= 0.3)  # commanded ≥ 0.3 m/s
+    stop = first(r.trace, lambda row: row["state"] == "SOFT_STOP")
+    assert driving is not None and stop is not None
+    # immobilised 3.0 s after the measured tracks reach 0.3 m/s: they lag the command by the drive's
+    # lag and odometry's 20 ms cycle, so 3.0–3.4 s after the command does
+    assert 3.0 <= (stop["t_ns"] - driving["t_ns"]) / 1e9 <= 3.4, (driving["t_ns"], stop["t_ns"])
+    reason = _stop_reason(r)
+    assert reason.startswith("ENGAGED -> SOFT_STOP: immobilised (tracks at ") and "for 3.0 s" in reason, reason
+    assert r.controller.immobilisation.immobilisations == 1
+    assert r.trace[-1]["state"] == "DISENGAGED"  # stopped and left there: an operator must look
+    assert np.hypot(*(r.trace[-1]["truth_xy"] - r.trace[0]["truth_xy"])) < 0.01  # it never moved
+
+
 def test_planner_stall_of_300_ms_soft_stops(run_factory):
     from planning.route_trajectory_planner import RouteTrajectoryPlanner
 

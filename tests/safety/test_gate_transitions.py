@@ -34,6 +34,8 @@ def test_a_request_held_since_start_up_is_no_rising_edge():
     (dict(estimator_healthy=False), "estimator unhealthy"),
     (dict(inputs_valid=False), "inputs stale or invalid"),
     (dict(requested_left_mps=math.nan), "non-finite request"),
+    (dict(immobilised=True), "immobilised"),
+    (dict(immobilised=None), "immobilised"),  # a hazard flag: anything but False counts as set
 ])
 def test_engage_refused(override, reason):
     gate = SafetyGate(LIMITS, DT)
@@ -61,6 +63,7 @@ def test_engage_refused_lists_every_reason():
     (dict(estimator_healthy=False), "estimator unhealthy"),
     (dict(drive_mode=DriveMode.MANNED), "drive mode MANNED"),
     (dict(requested_left_mps=math.inf), "non-finite request"),
+    (dict(immobilised=True), "immobilised"),
 ])
 def test_engaged_to_soft_stop_then_disengaged(override, reason):
     gate = engaged_gate()
@@ -169,3 +172,11 @@ def test_a_detail_never_permits_motion_and_garbage_is_left_out():
     assert gate.step(inputs(engage_request=True, inputs_detail="ignored"), 0).state == GateState.ENGAGED
     out = gate.step(inputs(engage_request=True, estimator_healthy=False, estimator_detail=None), 0)
     assert [d for n, d in out.events if n == "transition"][0] == "ENGAGED -> SOFT_STOP: estimator unhealthy"
+
+
+def test_an_immobilised_vehicle_stops_with_what_the_tracks_and_the_vehicle_did():
+    gate = engaged_gate()
+    detail = "tracks at 1.45 / 1.88 m/s for 3.0 s, the vehicle moving 0.02 m/s and turning 0.00 rad/s"
+    out = gate.step(inputs(engage_request=True, immobilised=True, immobilised_detail=detail), 0)
+    assert out.faults == GateFault.IMMOBILISED == 1 << 12  # bit 12 of CONTROLLER_HEARTBEAT.FAULTS
+    assert [d for n, d in out.events if n == "transition"][0] == f"ENGAGED -> SOFT_STOP: immobilised ({detail})"

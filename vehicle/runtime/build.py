@@ -13,6 +13,7 @@ from vehicle.runtime.controller import Controller
 from vehicle.runtime.planner_slot import PlannerSlot
 from vehicle.runtime.runtime_config import RuntimeConfig
 from vehicle.safety.gate import SafetyGate
+from vehicle.safety.immobilisation import ImmobilisationMonitor
 
 CYCLE_NS = rate("control").period_ns
 
@@ -103,6 +104,7 @@ def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame
         db, StateEstimator(config.estimator, frame, v.geometry.track_gauge_m), slot,
         TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits),
         TrackSpeedRetimer(v.limits, cycle_s), SafetyGate(v.limits, cycle_s),
+        ImmobilisationMonitor(config.safety.immobilisation, v.geometry.track_gauge_m),
         plan_stale_ns=rate("planner").stale_after_ns, log=log,
         engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS,
         input_timeout_periods=config.safety.input_timeout_periods)

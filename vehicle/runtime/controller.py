@@ -30,6 +30,7 @@ from vehicle.runtime import log_records
 from vehicle.runtime.stop_details import stale_inputs_detail, unhealthy_estimator_detail
 from vehicle.rates import STALE_AFTER_PERIODS
 from vehicle.safety.gate import GateInputs, GateState, SafetyGate
+from vehicle.safety.immobilisation import ImmobilisationMonitor
 
 BUS_SILENCE_NS = 500_000_000  # nothing valid at all for 0.5 s: the bus is lost (ESTOP)
 ENGAGE_SETTLE_NS = 1_000_000_000  # auto-engage only after everything has been ready for 1 s
@@ -46,17 +47,18 @@ class ControllerStats:
 
 class Controller:
     def __init__(self, db, estimator: StateEstimator, planner_slot: PlannerSlot, tracker: TrajectoryTracker,
-                 retimer: TrackSpeedRetimer, gate: SafetyGate, plan_stale_ns: int, log=None,
-                 engage_when_ready: bool = False, cycle_ns: int = 10_000_000,
+                 retimer: TrackSpeedRetimer, gate: SafetyGate, immobilisation: ImmobilisationMonitor,
+                 plan_stale_ns: int, log=None, engage_when_ready: bool = False, cycle_ns: int = 10_000_000,
                  input_timeout_periods: int = STALE_AFTER_PERIODS):
         """``input_timeout_periods``: a feedback message is stale once its last valid frame is older than
-        this many of its DBC cycle times (``[safety] input_timeout_periods``)."""
+        this many of its DBC cycle times (``[safety] input_timeout_periods``). ``immobilisation`` judges the
+        measured track speeds against the GNSS ground speed and the yaw rate (``[safety.immobilisation]``)."""
         self.db = db
         self.packer = CanPacker(db)
         self.rx = RxValidator(db, FEEDBACK_MESSAGES, timeout_cycles=input_timeout_periods)
         self.feedback = FeedbackAssembler()
         self.estimator, self.planner, self.tracker = estimator, planner_slot, tracker
-        self.retimer, self.gate = retimer, gate
+        self.retimer, self.gate, self.immobilisation = retimer, gate, immobilisation
         self.plan_stale_ns = plan_stale_ns
         self.log = log
         self.engage_when_ready = engage_when_ready
@@ -106,6 +108,10 @@ class Controller:
         bus_alive = self.last_valid_rx_ns is not None and now_ns - self.last_valid_rx_ns <= BUS_SILENCE_NS
         ready = (inputs_valid and est.healthy and not est.degraded and plan_fresh and report.drive_mode == 1)
         engage = self.engage_request
+        stuck = self.immobilisation.step(
+            report.left_speed_mps, report.right_speed_mps,
+            report.gnss_ground_speed_mps if self.rx.is_fresh("GNSS_VELOCITY", now_ns) else None,
+            est.yaw_rate_radps if est.initialised else None, now_ns)
         self._ready_since_ns = (self._ready_since_ns if self._ready_since_ns is not None else now_ns) if ready else None
         if (self.engage_when_ready and not self._auto_engage_used and self._ready_since_ns is not None
                 and now_ns - self._ready_since_ns >= ENGAGE_SETTLE_NS):
@@ -116,6 +122,7 @@ class Controller:
             estop_active=report.estop_active, bus_alive=bus_alive or self.last_valid_rx_ns is None,
             engage_request=engage, requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
             roll_rad=report.roll_rad, pitch_rad=report.pitch_rad,
+            immobilised=stuck.immobilised, immobilised_detail=stuck.detail,
             inputs_detail="" if inputs_valid else stale_inputs_detail(self.rx, REQUIRED_MESSAGES, now_ns),
             estimator_detail=unhealthy_estimator_detail(est, self.estimator.config)),
             now_ns)

@@ -27,6 +27,7 @@ class VehicleReport:
     estop_active: bool = False
     roll_rad: float = 0.0  # the INS attitude (ATTITUDE)
     pitch_rad: float = 0.0
+    gnss_ground_speed_mps: float = float("nan")  # |(VEL_EAST, VEL_NORTH)| of the last GNSS_VELOCITY
 
 
 class FeedbackAssembler:
@@ -68,6 +69,7 @@ class FeedbackAssembler:
             self._gnss_status = dict(signals)
         elif name == "GNSS_VELOCITY":
             self._gnss_velocity = (float(signals["VEL_EAST"]), float(signals["VEL_NORTH"]))
+            self.report.gnss_ground_speed_mps = float(np.hypot(*self._gnss_velocity))
         elif name == "GNSS_LATITUDE":
             self._lat = (counter, dict(signals))
             self._pair_gnss(rx_ns)

@@ -30,6 +30,7 @@ from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
 from vehicle.estimation.estimator_config import sensor_timeouts_s
 from vehicle.logging.log_config import LoggingConfig
+from vehicle.safety.immobilisation import ImmobilisationConfig
 from vehicle.service.service_config import ServiceConfig
 
 
@@ -101,6 +102,9 @@ class SafetyConfig(StrictModel):
                     "(default: the rate table's 3 — 30 ms for the 100 Hz IMU). Raise it only for a bench whose "
                     "simulated ECU shares a host that cannot keep it real-time (docs/hil.md). It also sets the "
                     "[estimator] imu_timeout_s, attitude_timeout_s and odometry_timeout_s the file leaves out")
+    immobilisation: ImmobilisationConfig = Field(
+        ImmobilisationConfig(), description="when the tracks drive and the vehicle does not move, the gate stops "
+                                             "(vehicle/safety/immobilisation.py)")
 
 
 class RuntimeConfig(StrictModel):

@@ -20,9 +20,10 @@ Transitions, evaluated in this order each cycle:
    the edge is refused with an ``engage_refused`` event naming every reason. The edge memory starts
    as "pressed", so a request already held at start-up is no edge.
 4. ENGAGED -> SOFT_STOP on a stale plan, invalid inputs, an unhealthy or degraded estimator, leaving
-   UNMANNED, a non-finite request, or the INS roll / pitch beyond ``max_roll_deg`` / ``max_pitch_deg``
+   UNMANNED, a non-finite request, the INS roll / pitch beyond ``max_roll_deg`` / ``max_pitch_deg``
    (or not known) — a tip-over guard on what the vehicle measures, behind the planner's roll limit on
-   what the map shows (on long_curve the map-based limit alone let the vehicle reach 33° of roll).
+   what the map shows (on long_curve the map-based limit alone let the vehicle reach 33° of roll) — or
+   ``immobilised``: the tracks drive and the vehicle has not moved for seconds (high-centred, dug in).
 5. SOFT_STOP -> DISENGAGED when both tracks are at zero. A soft stop is never cancelled: after any stop
    only a new rising edge in DISENGAGED engages again (no automatic re-engage).
 
@@ -149,6 +150,9 @@ class SafetyGate:
             faults |= GateFault.ATTITUDE_LIMIT
             stop_reasons.append(f"attitude roll {_degrees(roll)}, pitch {_degrees(pitch)} beyond the limits "
                                 f"({self.limits.max_roll_deg:g}°, {self.limits.max_pitch_deg:g}°)")
+        if not _is_false(inputs.immobilised):
+            faults |= GateFault.IMMOBILISED
+            stop_reasons.append(_with_detail("immobilised", inputs.immobilised_detail))
 
         left, right = _finite(inputs.requested_left_mps), _finite(inputs.requested_right_mps)
         if left is None or right is None:

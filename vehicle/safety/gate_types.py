@@ -27,6 +27,7 @@ class GateFault(IntFlag):
     REQUEST_LIMITED = 1 << 9  # a requested setpoint was changed by a cap (speed, difference, accel, jerk)
     STOP_RAMP_ERROR = 1 << 10  # ruckig failed in the soft-stop ramp; linear fallback used
     ATTITUDE_LIMIT = 1 << 11  # the INS roll or pitch beyond the limits, or not known
+    IMMOBILISED = 1 << 12  # the tracks drive, the vehicle does not move (vehicle/safety/immobilisation.py)
 
 
 @dataclass(frozen=True)
@@ -35,7 +36,7 @@ class GateInputs:
 
     Flags are read *fail-safe*: a permissive flag (``inputs_valid``, ``estimator_healthy``,
     ``plan_fresh``, ``bus_alive``, ``engage_request``) counts only when it is exactly True; a hazard
-    flag (``estimator_degraded``, ``estop_active``) is taken as set unless it is exactly False. So a
+    flag (``estimator_degraded``, ``estop_active``, ``immobilised``) is taken as set unless it is exactly False. So a
     None or a garbage value never permits motion. ``drive_mode`` is a ``DriveMode`` or its int value;
     anything else is treated as ESTOP. ``inputs_detail`` and ``estimator_detail`` only say, in the
     reason of a stop or a refused engage, which input is stale and why the estimator is unhealthy.
@@ -53,8 +54,10 @@ class GateInputs:
     requested_right_mps: float
     roll_rad: float | None  # the INS attitude (ATTITUDE feedback); None or non-finite: not known,
     pitch_rad: float | None  # which counts as beyond the limits (no default: a caller cannot forget it)
+    immobilised: bool  # the tracks drive and the vehicle does not move (vehicle/safety/immobilisation.py)
     inputs_detail: str = ""  # e.g. "IMU_RATES 41 ms old (limit 30 ms)"; never read as a flag
     estimator_detail: str = ""  # e.g. "stale: imu"
+    immobilised_detail: str = ""  # e.g. "tracks at 1.45 / 1.88 m/s for 3.0 s, the vehicle moving 0.02 m/s …"
 
 
 @dataclass(frozen=True)

@@ -108,8 +108,9 @@ class Controller:
         bus_alive = self.last_valid_rx_ns is not None and now_ns - self.last_valid_rx_ns <= BUS_SILENCE_NS
         ready = (inputs_valid and est.healthy and not est.degraded and plan_fresh and report.drive_mode == 1)
         engage = self.engage_request
+        status_fresh = self.rx.is_fresh("VEHICLE_STATUS", now_ns)  # stale track speeds judge nothing
         stuck = self.immobilisation.step(
-            report.left_speed_mps, report.right_speed_mps,
+            report.left_speed_mps if status_fresh else None, report.right_speed_mps if status_fresh else None,
             report.gnss_ground_speed_mps if self.rx.is_fresh("GNSS_VELOCITY", now_ns) else None,
             est.yaw_rate_radps if est.initialised else None, now_ns)
         self._ready_since_ns = (self._ready_since_ns if self._ready_since_ns is not None else now_ns) if ready else None

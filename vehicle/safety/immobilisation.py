@@ -71,8 +71,9 @@ class ImmobilisationMonitor:
 
     def step(self, left_mps: float, right_mps: float, ground_speed_mps: float | None,
              yaw_rate_radps: float | None, now_ns: int) -> ImmobilisationStatus:
-        """``left_mps`` / ``right_mps``: the measured track speeds; ``ground_speed_mps``: the GNSS horizontal
-        speed, None when stale; ``yaw_rate_radps``: the vehicle's, None when not known."""
+        """``left_mps`` / ``right_mps``: the measured track speeds (VEHICLE_STATUS), None when stale;
+        ``ground_speed_mps``: the GNSS horizontal speed, None when stale; ``yaw_rate_radps``: the vehicle's,
+        None when not known. Any of them unknown where it is needed: no judgement this cycle."""
         c = self.config
         left, right = _number(left_mps), _number(right_mps)
         tracks_known = left is not None and right is not None

@@ -76,18 +76,18 @@ class ImmobilisationMonitor:
         None when not known. Any of them unknown where it is needed: no judgement this cycle."""
         c = self.config
         left, right = _number(left_mps), _number(right_mps)
-        tracks_known = left is not None and right is not None
-        v_t = 0.5 * (left + right) if tracks_known else math.nan
-        half_difference = 0.5 * (right - left) if tracks_known else math.nan
+        if left is None or right is None:
+            return self._not_immobilised()
+        v_t, half_difference = 0.5 * (left + right), 0.5 * (right - left)
         ground, yaw_rate = _number(ground_speed_mps), _number(yaw_rate_radps)
         judged, unachieved = False, True
-        if tracks_known and abs(v_t) >= c.min_track_speed_mps:
+        if abs(v_t) >= c.min_track_speed_mps:
             if ground is None:
                 unachieved = False  # cannot tell: no stop on it
             else:
                 judged = True
                 unachieved &= abs(ground) <= max(c.max_motion_fraction * abs(v_t), c.ground_speed_floor_mps)
-        if tracks_known and abs(half_difference) >= c.min_track_speed_mps:
+        if abs(half_difference) >= c.min_track_speed_mps:
             omega_t = 2.0 * half_difference / self.gauge_m
             if yaw_rate is None:
                 unachieved = False
@@ -95,8 +95,7 @@ class ImmobilisationMonitor:
                 judged = True
                 unachieved &= abs(yaw_rate) <= c.max_motion_fraction * abs(omega_t)
         if not (judged and unachieved):
-            self._since_ns, self._reported = None, False
-            return ImmobilisationStatus(False, "")
+            return self._not_immobilised()
         if self._since_ns is None:
             self._since_ns = now_ns
         held_s = (now_ns - self._since_ns) / 1e9
@@ -110,6 +109,11 @@ class ImmobilisationMonitor:
         return ImmobilisationStatus(True, (
             f"tracks at {left:.2f} / {right:.2f} m/s for {held_s:.1f} s, the vehicle moving {moving} and "
             f"turning {turning}"))
+
+    def _not_immobilised(self) -> ImmobilisationStatus:
+        """A cycle with motion, or one that cannot be judged: the run without motion ends."""
+        self._since_ns, self._reported = None, False
+        return ImmobilisationStatus(False, "")
 
 
 def _number(value) -> float | None:

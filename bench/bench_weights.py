@@ -8,6 +8,7 @@ Frames: seeded, each a chooser's argmin under fixed weights as the prediction an
 (tests/weights/test_weight_solver.py), or recorded frames (``--frames FILE.pkl``, a list of WeightFrame).
 
     python bench/bench_weights.py [--frames-per-window 10] [--candidates 1000] [--solves 300]
+                                  [--objective expected_distance|likelihood]
 """
 
 from __future__ import annotations
@@ -21,7 +22,7 @@ from scipy.optimize import minimize
 
 from planning.weights import WeightConfig, WeightFrame, WeightSolver
 from planning.weights.weight_frame import PackedFrames
-from planning.weights.weight_solver import _blas, _direction_loss
+from planning.weights.weight_solver import _blas
 
 
 def synthetic_frames(n: int, m: int, seed: int = 0) -> list[WeightFrame]:
@@ -35,14 +36,15 @@ def synthetic_frames(n: int, m: int, seed: int = 0) -> list[WeightFrame]:
     return out
 
 
-def finite_difference_solve(frames, start, config: WeightConfig) -> float:
-    """The same L-BFGS-B over the direction (weight_solver.py), its gradient by finite differences."""
+def finite_difference_solve(frames, solver: WeightSolver) -> float:
+    """The same L-BFGS-B from the same start as ``solver``'s next solve, its gradient by finite differences."""
     packed = PackedFrames.of(frames)
-    beta = config.inverse_temperature
+    fun, _ = solver.objective_of(packed)
+    c = solver.config
     t0 = time.perf_counter()
     with _blas().limit(limits=1, user_api="blas"):
-        minimize(lambda v: _direction_loss(v, packed, beta)[0], start / start.max(), method="L-BFGS-B",
-                 bounds=[(0.0, 1.0)] * 4, options={"maxiter": config.max_iterations, "gtol": config.gradient_tolerance})
+        minimize(lambda x: fun(x)[0], solver.warm_start, method="L-BFGS-B", bounds=solver.bounds,
+                 options={"maxiter": c.max_iterations, "gtol": c.gradient_tolerance})
     return (time.perf_counter() - t0) * 1e3
 
 
@@ -52,22 +54,23 @@ def main() -> None:
     ap.add_argument("--candidates", type=int, default=1000)
     ap.add_argument("--solves", type=int, default=300)
     ap.add_argument("--frames", help="a pickle of recorded WeightFrames instead of synthetic ones")
+    ap.add_argument("--objective", default="expected_distance", choices=("expected_distance", "likelihood"),
+                    help="WeightConfig.objective: eq. 18 (the paper's) or the likelihood (likelihood_loss.py)")
     a = ap.parse_args()
     n = a.frames_per_window
     frames = pickle.load(open(a.frames, "rb")) if a.frames else synthetic_frames(a.solves + n, a.candidates)
-    config = WeightConfig(window_frames=n)
+    config = WeightConfig(window_frames=n, objective=a.objective)
     solver = WeightSolver(config)
     ours, peer, iters = [], [], []
     for k in range(min(a.solves, len(frames) - n)):
         window = frames[k:k + n]
-        start = solver.current
+        peer.append(finite_difference_solve(window, solver))  # first: it starts where ours is about to
         sol = solver.solve(window)
         ours.append(sol.solve_ms)
         iters.append(sol.iterations)
-        peer.append(finite_difference_solve(window, start, config))
     ours, peer = np.array(ours[5:]), np.array(peer[5:])  # the first solves warm caches and the start point
     m = np.mean([len(f) for f in frames])
-    print(f"weight solve, N = {n} frames × m = {m:.0f} candidates, {len(ours)} windows "
+    print(f"weight solve ({a.objective}), N = {n} frames × m = {m:.0f} candidates, {len(ours)} windows "
           f"(L-BFGS-B iterations p50 {np.median(iters):.0f}):")
     print(f"  analytic gradient, warm start (+ cold): p50 {np.median(ours):.2f} ms  p99 {np.percentile(ours, 99):.2f} ms")
     print(f"  peer, finite differences (warm only): p50 {np.median(peer):.2f} ms  p99 {np.percentile(peer, 99):.2f} ms")

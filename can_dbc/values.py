@@ -55,6 +55,10 @@ class FixType(IntEnum):
     RTK_FLOAT = 5
 
 
+# docs/can_protocol.md: the vehicle ECU zeroes its targets once no valid TRACK_SPEED_CMD arrived for this long
+ECU_COMMAND_TIMEOUT_NS = 100_000_000
+
+
 class VehicleFault(IntFlag):
     """``VEHICLE_STATUS.VEHICLE_FAULTS`` bit flags."""
 

@@ -5,7 +5,9 @@ and deterministically: each 10 ms the vehicle senses and sends its due frames, t
 its side of the bus and answers, the vehicle drains its side. Fault injection for the reliability
 tests sits on the wire: ``feedback_filter`` sees every vehicle frame before it is sent (return None to
 drop it, or a changed message to corrupt it); ``controller_frozen`` stops the controller answering
-(a hung process); the e-stop and GNSS faults live in the vehicle and its configuration.
+(a hung process: the vehicle's frames wait on its side of the bus, as in a stopped process's socket
+buffer, and a resumed controller drains them all at once); the e-stop and GNSS faults live in the
+vehicle and its configuration.
 """
 
 from __future__ import annotations
@@ -54,8 +56,8 @@ class LockstepHil:
                 msg = self.feedback_filter(msg, now)
             if msg is not None:
                 self.vehicle_bus.send(msg)
-        frames = drain(self.controller_bus)
         if not self.controller_frozen:
+            frames = drain(self.controller_bus)
             slot = self.controller.planner
             attempts = slot.plans + slot.failures
             t0 = time.perf_counter()

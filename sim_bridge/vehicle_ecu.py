@@ -22,12 +22,12 @@ import numpy as np
 
 from can_dbc.database import cycle_time_ns
 from can_dbc.packer import CanPacker
-from can_dbc.values import DriveMode, EstopSource, VehicleFault
+from can_dbc.values import ECU_COMMAND_TIMEOUT_NS, DriveMode, EstopSource, VehicleFault
 from sim_bridge.sensors.gnss import FixQuality, GnssMeasurement
 from sim_bridge.sensors.imu import ImuMeasurement
 from vehicle.can_io.rx_validator import RxValidator
 
-COMMAND_TIMEOUT_NS = 100_000_000
+COMMAND_TIMEOUT_NS = ECU_COMMAND_TIMEOUT_NS
 
 
 @dataclass(frozen=True)

@@ -9,6 +9,7 @@ bus that cannot be opened, a log directory that cannot be written. Then: READY t
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import signal
 import threading
@@ -114,6 +115,7 @@ def run(args: argparse.Namespace) -> int:
         "events": [(t, n, d) for t, n, d in controller.stats.events[-50:]],
         "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
         "maps_built": getattr(planner, "maps_built", 0), "plans": controller.planner.plans,
+        "lidar": dataclasses.asdict(source.stats) if source is not None else None,
     }
     if args.summary:
         args.summary.write_text(json.dumps(summary, indent=1))

@@ -14,6 +14,8 @@ WEIGHT_COMMANDS = {
     "recovery": "learned weights against the simulated human's hidden weights (cosine, argmax)",
     "selection": "per-frame optimal / joint optimal / non-optimal selection against the fixed-weight planners",
     "candidates": "candidate costs and totals under each scenario's weights, one table per scenario",
+    "objectives": "selection and recovery of the learner with each objective (eq. 18's expected distance, the "
+                  "likelihood) on the same replays",
     "all": "every experiment, tables + figures, and RESULTS.md",
 }
 
@@ -97,7 +99,7 @@ def run_weight_command(args: argparse.Namespace) -> int:
     from vehicle.config.load import load_config
 
     learner = load_config(args.learner, WeightConfig) if args.learner else WeightConfig()
-    runs = [relearn(r, learner) for r in runs]  # the learner as configured, on the replays' frames
+    replays, runs = runs, [relearn(r, learner) for r in runs]  # the learner as configured, on the replays' frames
     parts, verdicts = {}, []
     cmd = args.eval_command
     if cmd in ("weights", "all"):
@@ -110,6 +112,10 @@ def run_weight_command(args: argparse.Namespace) -> int:
     if cmd in ("selection", "all"):
         parts["selection"], v = wr.selection_report(runs, args.out, figures=not args.no_figures)
         verdicts += v
+    if cmd in ("objectives", "all"):
+        from planning.evaluation.objective_report import objectives_report
+
+        parts["objectives"] = objectives_report(replays, learner, args.out)
     if cmd in ("candidates", "all"):
         parts["candidates"] = wr.candidates_report(runs, args.out)
     if cmd == "all" and args.timing_seconds > 0:

@@ -28,6 +28,7 @@ def results_page(parts: dict[str, str], verdicts: list[str], runs, args, page: P
     titles = {"weights": "## Learned weights (paper Table of optimal human-like weights)",
               "recovery": "## Weight recovery (beyond the paper: the human's hidden weights)",
               "selection": "## Selection statistics (paper §5.3.4)",
+              "objectives": "## The learner's objective (beyond the paper: eq. 18 or the likelihood)",
               "candidates": "## Candidate costs (paper's candidate-cost tables)",
               "timing": "## Timing (paper §5: network 108 ms, weights 37 ms, planning 24 ms)",
               "closedloop": "## Closed loop (beyond the paper: adaptive vs fixed weights, driven in the simulator)"}

@@ -2,7 +2,8 @@
 
 /planning/weights: every solve — ok or refused (and why), the weights w/Σw the planner uses (the low-pass
 of the solutions, weight_low_pass.py) and the window's own solution (null where refused), Σw (the
-softmax's inverse temperature), the loss at start and end (metres, eq. 21 / N), iterations, solve time,
+softmax's inverse temperature), eq. 18's expected distance at start and end (metres, / N), the objective
+minimised (WeightConfig.objective) and its value at start and end (metres or nats), iterations, solve time,
 frames and candidates. /planning/prediction: each prediction of the network in the world frame with
 its time axis, and how long the tick took.
 """
@@ -18,7 +19,8 @@ _NUMS = {"type": "array", "items": _NUM}
 WEIGHTS_SCHEMA = {"title": "offroad.WeightSolution", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "ok": {"type": "boolean"}, "weights": _NUMS,
     "solved_weights": {"type": ["array", "null"], "items": _NUM}, "scale": _NUM, "loss_m": _NUM,
-    "start_loss_m": _NUM, "iterations": {"type": "integer"}, "evaluations": {"type": "integer"}, "solve_ms": _NUM,
+    "start_loss_m": _NUM, "objective": {"type": "string"}, "objective_value": _NUM, "start_objective_value": _NUM,
+    "iterations": {"type": "integer"}, "evaluations": {"type": "integer"}, "solve_ms": _NUM,
     "frames": {"type": "integer"}, "candidates": {"type": "integer"}, "reason": {"type": "string"}}}
 PREDICTION_SCHEMA = {"title": "offroad.Prediction", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "t_s": _NUMS, "x_m": _NUMS, "y_m": _NUMS, "predict_ms": _NUM}}
@@ -33,7 +35,9 @@ def write_weights(log, sol, now_ns: int) -> None:
         "stamp_ns": int(sol.stamp_ns), "ok": bool(sol.ok), "weights": [float(w) for w in sol.weights],
         "solved_weights": None if sol.solved_weights is None else [float(w) for w in sol.solved_weights],
         "scale": _num(sol.scale), "loss_m": _num(sol.loss_m), "start_loss_m": _num(sol.start_loss_m),
-        "iterations": int(sol.iterations), "evaluations": int(sol.evaluations), "solve_ms": float(sol.solve_ms),
+        "objective": sol.objective, "objective_value": _num(sol.objective_value),
+        "start_objective_value": _num(sol.start_objective_value), "iterations": int(sol.iterations),
+        "evaluations": int(sol.evaluations), "solve_ms": float(sol.solve_ms),
         "frames": int(sol.frames), "candidates": int(sol.candidates), "reason": sol.reason}, now_ns)
 
 

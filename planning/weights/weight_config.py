@@ -36,9 +36,37 @@ class WeightConfig(StrictModel):
                                   "changes it), the human's from the terrain: compared in time, a speed "
                                   "difference dominates d (measured on ramp: nearest candidate 4–7 m off in "
                                   "most frames), so w would be fitted to speed it cannot change")
+    objective: Literal["expected_distance", "likelihood"] = Field(
+        "likelihood",
+        description="what the window's solve minimises: 'expected_distance' — eq. 18, Σ_k P_k d_k (the paper's); "
+                    "'likelihood' (default) — the cross-entropy of P (eq. 19) against q = softmax(−d/σ) on the "
+                    "candidates near the prediction (likelihood_loss.py): convex in w, so one minimum from any start, "
+                    "and the scale Σw (the softmax's sharpness) fitted with the direction, up to max_weight. Measured "
+                    "in session 21 (docs/weights.md) on the six recorded runs: selection against the paper's rows "
+                    "+0.6 / +7.5 / +5.0 / −3.5 / +10.5 / +8.8 points (base … rough), the largest weight recovered on "
+                    "cross, long_curve and rough (eq. 18: long_curve only); driven on four terrain draws, 24 drives, "
+                    "every goal reached, key metric no different (mean log ratio −0.04, 95 % −0.16 … +0.07)")
+    target_spread_m: float = Field(
+        0.3, ge=0.0, le=20.0,
+        description="'likelihood': σ of q = softmax(−d/σ) — a candidate σ farther from the prediction than the nearest "
+                    "gets 1/e of its share; 0: the nearest alone. 0.3 m, about half the predictor's ADE (0.64 m)")
+    max_weight: float = Field(
+        1000.0, gt=0.0, le=1e6,
+        description="'likelihood': the upper bound of each w_j (costs O(1): 1,000 makes 0.001 of cost one nat). "
+                    "Where a window's frames are separated exactly by some direction, the likelihood keeps rising "
+                    "as w grows along it, and this bound ends it")
+    min_scale: float = Field(
+        5.0, ge=0.0, le=1e6,
+        description="'likelihood': a solution whose fitted scale Σw is below this is not adopted (the planner keeps "
+                    "the last weights; counted in the learner's events): a small Σw says P is nearly uniform — the "
+                    "costs do not explain where the prediction goes — and its direction then means nothing, yet "
+                    "the planner would follow it. Without it (0) the drives followed (0, 0, 0, 1) at Σw 0.1–0.5 "
+                    "off the route: long_curve 0.9–2.0 m mean deviation and 18–23° of roll on four terrain draws, "
+                    "a high-centred stop on cross; 5 (4–26 % of the windows on the recorded runs) drives as eq. 18")
     inverse_temperature: float = Field(
         100.0, gt=0.0, le=1e4,
-        description="β: the solve is over the direction ŵ of w with Σw = β, P = softmax(−β ŵ·J) (DESIGN §2: the "
+        description="'expected_distance': β: the solve is over the direction ŵ of w with Σw = β, "
+                    "P = softmax(−β ŵ·J) (DESIGN §2: the "
                     "magnitude of w is the softmax's inverse temperature). Left free, the loss falls as the softmax "
                     "sharpens until P is one-hot, and the bound on each w_j then decided the direction (measured: "
                     "two weights at the bound of 200 in every scenario). 100 (costs O(1): a candidate 0.01 dearer "

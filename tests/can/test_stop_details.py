@@ -1,8 +1,9 @@
-"""stale_inputs_detail: which required message is stale, how old, against which limit."""
+"""stale_inputs_detail: which required message is stale, how old, against which limit; stale_plan_detail:
+why the plan is not fresh."""
 
 from can_dbc.packer import CanPacker
 from vehicle.can_io.rx_validator import RxValidator
-from vehicle.runtime.stop_details import stale_inputs_detail
+from vehicle.runtime.stop_details import stale_inputs_detail, stale_plan_detail
 
 MS = 1_000_000
 STATUS = {"DRIVE_MODE": 1, "VEHICLE_FAULTS": 0, "LEFT_SPEED_MEAS": 0.0, "RIGHT_SPEED_MEAS": 0.0}
@@ -24,3 +25,12 @@ def test_the_limit_follows_the_configured_periods(db):
     rx.accept(packer.pack("VEHICLE_STATUS", STATUS), now_ns=0)
     assert stale_inputs_detail(rx, ["VEHICLE_STATUS"], 200 * MS) == ""  # exactly 10 × 20 ms: still fresh
     assert stale_inputs_detail(rx, ["VEHICLE_STATUS"], 250 * MS) == "VEHICLE_STATUS 250 ms old (limit 200 ms)"
+
+
+def test_a_stale_plan_says_whether_the_planner_fell_behind_or_the_tracker_refused():
+    # no plan at all; a plan 412 ms old against 3 × 100 ms; a fresh one (250 ms) the tracker gave up on
+    assert stale_plan_detail(None, 300 * MS, None, 1000 * MS) == "no plan yet"
+    assert stale_plan_detail(588 * MS, 300 * MS, None, 1000 * MS) == "newest plan 412 ms old (limit 300 ms)"
+    assert stale_plan_detail(750 * MS, 300 * MS, "off the trajectory: 3.1 m from the reference (limit 2.0 m)",
+                             1000 * MS) == "tracker: off the trajectory: 3.1 m from the reference (limit 2.0 m)"
+    assert stale_plan_detail(700 * MS, 300 * MS, None, 1000 * MS) == ""  # exactly 300 ms: still fresh

@@ -181,6 +181,18 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     frames = int(next(r for r in csv.DictReader((out / "selection.csv").read_text().splitlines())
                       if r["scenario"] == "base")["frames"])
     assert 0 < frames < 40  # after the predictor's T stacks and the first solve
+    # the objectives table re-learns the same frames with each objective: its row of the onboard one (the
+    # likelihood) is the selection table's, and the human's row is the selection table's hidden weights'
+    objectives = list(csv.DictReader((out / "objectives.csv").read_text().splitlines()))
+    paper = "expected distance (eq. 18, the paper's)"
+    assert [(r["objective"], r["measure"][:9]) for r in objectives] == [
+        (paper, "selection"), (paper, "recovery "), ("likelihood", "selection"), ("likelihood", "recovery "),
+        ("the human's hidden weights", "selection")]
+    base_row = next(r for r in csv.DictReader((out / "selection.csv").read_text().splitlines())
+                    if r["scenario"] == "base")
+    assert float(objectives[2]["base"]) == pytest.approx(float(base_row["ours_is_optimal_pct"]), abs=1e-4)
+    assert float(objectives[4]["base"]) == pytest.approx(float(base_row["hidden_is_optimal_pct"]), abs=1e-4)
+    assert "## The learner's objective (beyond the paper" in text
     printed = capsys.readouterr().out
     assert "selection base: optimal + joint optimal" in printed
     assert "closed loop base: adaptive did NOT reach the goal (0 of 1 fixed rows did)" in printed

@@ -174,6 +174,30 @@ def test_planner_stall_of_300_ms_soft_stops(run_factory):
     stop = first(r.trace, lambda row: row["state"] == "SOFT_STOP")
     # Last plan at 5.9 s (10 Hz); stale when older than 3 periods = 300 ms: first stale cycle 6.21 s.
     assert stop is not None and stop["t_ns"] == 6_210_000_000
+    # The reason says it is the planner that fell behind: 6.21 − 5.9 = 310 ms against 300 ms (and the
+    # tracker, holding the same trajectory, refuses it for the same age).
+    reason = _stop_reason(r)
+    assert reason == ("ENGAGED -> SOFT_STOP: plan stale (newest plan 310 ms old (limit 300 ms); "
+                      "tracker: stale trajectory: stamped 0.310 s ago (limit 0.3 s))"), reason
+
+
+def test_a_bench_plan_timeout_of_10_periods_stops_a_stalled_planner_after_1_s(run_factory):
+    from planning.route_trajectory_planner import RouteTrajectoryPlanner
+    from vehicle.runtime.runtime_config import SafetyConfig
+
+    class StallingPlanner(RouteTrajectoryPlanner):
+        def plan(self, inputs, now_ns):
+            return None if now_ns >= 6_000_000_000 else super().plan(inputs, now_ns)
+
+    # [safety] plan_timeout_periods = 10 (the bench profile, docs/hil.md); the tracker's max_plan_age_s follows
+    r = run_factory(safety=SafetyConfig(engage_when_ready=True, plan_timeout_periods=10))
+    r.controller.planner.planner = StallingPlanner(r.scenario.route_xy_m)
+    r.run(8.0)
+    stop = first(r.trace, lambda row: row["state"] == "SOFT_STOP")
+    # Last plan at 5.9 s; stale when older than 10 × 100 ms = 1 s: first stale cycle 5.9 + 1.0 + 0.01 = 6.91 s,
+    # 700 ms later than the default's 6.21 s (test_planner_stall_of_300_ms_soft_stops).
+    assert stop is not None and stop["t_ns"] == 6_910_000_000
+    assert _stop_reason(r).startswith("ENGAGED -> SOFT_STOP: plan stale (newest plan 1010 ms old (limit 1000 ms)")
 
 
 def test_estop_zeroes_the_command_on_the_next_cycle(run_factory):
@@ -204,6 +228,37 @@ def test_frozen_controller_lets_the_ecu_stop_within_100_ms(run_factory):
     assert zeroed_ns - last_cmd_ns <= 100_000_000 + 10_000_000  # the 100 ms timeout, checked each 10 ms
     # Targets zero from then on; the drives brake at their 1.5 m/s² limit: 5 m/s -> 0 in ~3.3 s (+ 0.15 s lag).
     assert r.vehicle.applied_targets == (0.0, 0.0) and r.trace[-1]["speed"] < 0.2
+
+
+
+@pytest.mark.parametrize("frames", ["waiting", "lost"])
+def test_a_controller_that_resumes_after_a_freeze_zeroes_at_once(run_factory, frames):
+    r = run_factory()
+    r.run(6.0)  # the controller's last cycle before the freeze at 5.99 s
+    v0 = r.trace[-1]["left"]
+    assert r.trace[-1]["state"] == "ENGAGED" and v0 > 3.0
+    if frames == "lost":  # nothing the vehicle sends during the freeze reaches the controller
+        r.hil.feedback_filter = lambda msg, now_ns: None if r.hil.controller_frozen else msg
+    r.hil.controller_frozen = True  # hangs for 1.5 s (SIGSTOP), then runs on
+    r.run(1.5)
+    resumed_ns = r.hil.now_ns
+    r.hil.controller_frozen = False
+    r.run(2.0)
+    after = [row for row in r.trace if row["t_ns"] >= resumed_ns]
+    # The ECU zeroed its targets 100 ms into the freeze and brakes. Its first cycle after it: ESTOP at once,
+    # zero with enable off — not a soft stop's ramp down from the 1.5 s-old setpoint v0, which would first
+    # drive the braking vehicle back up to it.
+    assert (after[0]["state"], after[0]["left"], after[0]["right"], after[0]["enable"]) == ("ESTOP", 0.0, 0.0, False)
+    reason = next(d for t, n, d in r.controller.stats.events if n == "transition" and t == resumed_ns)
+    if frames == "waiting":  # it reads the VEHICLE_STATUS frames that say COMMAND_TIMEOUT
+        assert reason == "ENGAGED -> ESTOP: vehicle fault COMMAND_TIMEOUT", reason
+    else:  # none arrived: it knows from its own clock — 7.50 − 5.99 = 1.51 s since its last cycle > 100 ms
+        assert reason == ("ENGAGED -> ESTOP: CAN bus lost; vehicle fault COMMAND_TIMEOUT (inferred: this cycle came "
+                          "1510 ms after the last, the ECU's command timeout is 100 ms)"), reason
+    # That zero command is valid, so the ECU clears the fault, and its next VEHICLE_STATUS (20 ms cycle) says so:
+    # DISENGAGED within 3 cycles, and never engaged again without a new request.
+    assert all(row["state"] == "DISENGAGED" for row in after[3:])
+    assert max(max(row["left"], row["right"]) for row in after) == 0.0
 
 
 def test_gnss_outage_of_5_s_dead_reckons_within_1_m_and_flags_degraded(run_factory):

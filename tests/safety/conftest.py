@@ -13,7 +13,7 @@ def inputs(**override) -> GateInputs:
     fields = dict(drive_mode=DriveMode.UNMANNED, inputs_valid=True, estimator_healthy=True,
                   estimator_degraded=False, plan_fresh=True, estop_active=False, bus_alive=True,
                   engage_request=False, requested_left_mps=0.0, requested_right_mps=0.0, roll_rad=0.0, pitch_rad=0.0,
-                  immobilised=False)
+                  immobilised=False, vehicle_faults=0)
     fields.update(override)
     return GateInputs(**fields)
 

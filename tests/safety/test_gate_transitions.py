@@ -7,7 +7,7 @@ import pytest
 
 from tests.safety.conftest import A_DT, DT, LIMITS, drive_to, engaged_gate, inputs
 from vehicle.safety.gate import SafetyGate
-from vehicle.safety.gate_types import DriveMode, GateFault, GateState
+from vehicle.safety.gate_types import DriveMode, GateFault, GateState, VehicleFault
 
 
 def test_starts_disengaged_and_sends_the_inactive_command():
@@ -125,6 +125,9 @@ def test_soft_stop_is_not_cancelled_and_no_auto_re_engage():
     (dict(drive_mode=3), GateFault.DRIVE_MODE_INVALID),  # 2-bit field value outside the DBC table
     (dict(estop_active=None), GateFault.ESTOP_ACTIVE),  # fail-safe: not exactly False is active
     (dict(bus_alive=None), GateFault.BUS_LOST),  # fail-safe: not exactly True is lost
+    (dict(vehicle_faults=int(VehicleFault.COMMAND_TIMEOUT)), GateFault.VEHICLE_FAULT),  # the ECU zeroed itself
+    (dict(vehicle_faults=int(VehicleFault.DRIVE_LEFT)), GateFault.VEHICLE_FAULT),
+    (dict(vehicle_faults=None), GateFault.VEHICLE_FAULT),  # fail-safe: not known counts as every fault
 ])
 def test_estop_is_zero_at_once_and_leaves_only_to_disengaged(override, fault):
     gate = engaged_gate()
@@ -180,3 +183,23 @@ def test_an_immobilised_vehicle_stops_with_what_the_tracks_and_the_vehicle_did()
     out = gate.step(inputs(engage_request=True, immobilised=True, immobilised_detail=detail), 0)
     assert out.faults == GateFault.IMMOBILISED == 1 << 12  # bit 12 of CONTROLLER_HEARTBEAT.FAULTS
     assert [d for n, d in out.events if n == "transition"][0] == f"ENGAGED -> SOFT_STOP: immobilised ({detail})"
+
+
+def test_a_vehicle_fault_names_each_bit_and_a_rejected_command_crc_alone_does_not_stop():
+    # COMMAND_TIMEOUT | OVERTEMP = 4 + 16 = 20, plus bit 6 (64), which the DBC's table does not define
+    gate = engaged_gate()
+    out = gate.step(inputs(engage_request=True, vehicle_faults=20 + 64), 0)
+    assert out.faults == GateFault.VEHICLE_FAULT == 1 << 13  # bit 13 of CONTROLLER_HEARTBEAT.FAULTS
+    assert [d for n, d in out.events if n == "transition"] == [
+        "ENGAGED -> ESTOP: vehicle fault COMMAND_TIMEOUT, OVERTEMP, undefined bits 0x40"]
+    # once the ECU reports no fault (its timeout clears with the next valid command): DISENGAGED, and only a
+    # new rising edge engages
+    out = gate.step(inputs(engage_request=True, vehicle_faults=0), 0)
+    assert out.state == GateState.DISENGAGED and ("transition", "ESTOP -> DISENGAGED: e-stop cleared") in out.events
+    assert gate.step(inputs(engage_request=True), 0).state == GateState.DISENGAGED
+    # COMMAND_CRC (8): one corrupted command the ECU rejected — it engages and drives on
+    gate = engaged_gate()
+    assert gate.step(inputs(engage_request=True, vehicle_faults=int(VehicleFault.COMMAND_CRC)), 0).state == GateState.ENGAGED
+    # a value outside the 8-bit signal is not a fault set to trust: every fault
+    out = gate.step(inputs(engage_request=True, vehicle_faults=256), 0)
+    assert [d for n, d in out.events if n == "transition"] == ["ENGAGED -> ESTOP: vehicle fault unknown (256)"]

@@ -54,9 +54,13 @@ def test_a_bad_time_constant_or_start_is_refused_by_name():
         WeightLowPass(2.0, (0.5, float("nan"), 0.2, 0.3))
 
 
+PAPER = WeightConfig(objective="expected_distance")  # eq. 18's solutions sit on the simplex's vertices
+
+
 def _deviation_frames(n: int, start_ns: int = 0) -> list[WeightFrame]:
     """Frames whose nearest candidate is the one of least deviation J_Γ and no other cost tells them
-    apart: the solution is (0, 0, 1, 0)."""
+    apart: eq. 18's solution is (0, 0, 1, 0) (the likelihood leaves the costs no frame tells apart where
+    they started: test_likelihood_loss.py)."""
     out = []
     for i in range(n):
         j = np.array([[0.1, 0.1, 0.0, 0.1], [0.1, 0.1, 0.02, 0.1], [0.1, 0.1, 0.04, 0.1]])
@@ -65,7 +69,7 @@ def _deviation_frames(n: int, start_ns: int = 0) -> list[WeightFrame]:
 
 
 def test_the_learner_publishes_the_low_pass_and_warm_starts_from_the_solution():
-    learner = WeightLearner(WeightConfig(smoothing_time_s=2.0), threaded=False)  # off by default
+    learner = WeightLearner(PAPER.model_copy(update={"smoothing_time_s": 2.0}), threaded=False)  # off by default
     frames = _deviation_frames(10)
     for f in frames:
         sol = learner.submit(f)
@@ -78,14 +82,14 @@ def test_the_learner_publishes_the_low_pass_and_warm_starts_from_the_solution():
 
 
 def test_by_default_the_planner_gets_each_solution_as_it_comes():
-    learner = WeightLearner(WeightConfig(), threaded=False)  # smoothing_time_s = 0
+    learner = WeightLearner(PAPER, threaded=False)  # smoothing_time_s = 0
     for f in _deviation_frames(3):
         sol = learner.submit(f)
     assert sol.weights == sol.solved_weights and sol.weights[2] > 0.99  # the same tuple, to the bit
 
 
 def test_a_refused_solve_keeps_the_weights_the_planner_uses():
-    learner = WeightLearner(WeightConfig(smoothing_time_s=2.0), threaded=False)  # off by default
+    learner = WeightLearner(PAPER.model_copy(update={"smoothing_time_s": 2.0}), threaded=False)  # off by default
     for f in _deviation_frames(5):
         good = learner.submit(f)
     # costs of 1e308 overflow β · ŵ · J: the solve is refused (non-finite)

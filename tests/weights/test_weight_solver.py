@@ -1,4 +1,5 @@
-"""L-BFGS-B on eq. 21: the weights that put the probability on the candidates nearest the prediction;
+"""L-BFGS-B on eq. 21 with eq. 18's expected distance (the paper's objective; the likelihood's own tests are in
+test_likelihood_loss.py): the weights that put the probability on the candidates nearest the prediction;
 refused solves keep the last good weights; the learner's window, its thread and its counted rejections."""
 
 from __future__ import annotations
@@ -10,6 +11,7 @@ from planning.weights import WeightConfig, WeightFrame, WeightSolver
 from planning.weights.weight_learner import WeightLearner
 
 W_TRUE = np.array([0.1, 0.7, 0.1, 0.1])
+PAPER = WeightConfig(objective="expected_distance")
 
 
 def _frames(n=10, m=400, seed=0, w=W_TRUE, start_ns=0):
@@ -30,7 +32,7 @@ def _cosine(a, b):
 
 def test_the_solution_recovers_the_weights_that_chose_the_predicted_candidates():
     frames = _frames()
-    sol = WeightSolver(WeightConfig(max_iterations=200)).solve(frames)
+    sol = WeightSolver(WeightConfig(objective="expected_distance", max_iterations=200)).solve(frames)
     w = np.array(sol.weights)
     assert sol.ok and sol.loss_m < 0.5 * sol.start_loss_m
     assert sum(sol.weights) == pytest.approx(1.0) and sol.scale == 100.0  # ŵ reported, β the sharpness
@@ -42,13 +44,14 @@ def test_the_solution_recovers_the_weights_that_chose_the_predicted_candidates()
 
 def test_a_sharper_softmax_recovers_the_direction_better():
     # the temperature is fixed, not solved for (weight_config.py): measured cosine 0.80 at β = 20, 0.99 at 100
-    cos = [_cosine(WeightSolver(WeightConfig(inverse_temperature=b, max_iterations=200)).solve(_frames()).weights,
+    cos = [_cosine(WeightSolver(WeightConfig(objective="expected_distance", inverse_temperature=b,
+                                                max_iterations=200)).solve(_frames()).weights,
                    W_TRUE) for b in (20.0, 100.0)]
     assert cos[0] < cos[1] and cos[1] >= 0.98
 
 
 def test_a_solve_starts_from_the_last_solution():
-    solver = WeightSolver(WeightConfig())
+    solver = WeightSolver(PAPER)
     first = solver.solve(_frames())
     np.testing.assert_allclose(solver.current, first.weights)  # the next start: where this one ended
     again = solver.solve(_frames())  # the same window again: it goes on from there, never back
@@ -56,7 +59,7 @@ def test_a_solve_starts_from_the_last_solution():
 
 
 def test_a_non_finite_solve_is_refused_and_the_last_weights_kept():
-    solver = WeightSolver(WeightConfig())
+    solver = WeightSolver(PAPER)
     good = solver.solve(_frames())
     # costs of 1e308 are finite, but β · ŵ · J overflows to inf for every candidate: softmax(−inf, −inf) is NaN
     huge = np.full((2, 4), 1e308)

@@ -11,7 +11,7 @@ from vehicle.geo.local_utm import LocalUtmFrame
 from vehicle.rates import rate
 from vehicle.runtime.controller import Controller
 from vehicle.runtime.planner_slot import PlannerSlot
-from vehicle.runtime.runtime_config import RuntimeConfig
+from vehicle.runtime.runtime_config import RuntimeConfig, plan_timeout_ns
 from vehicle.safety.gate import SafetyGate
 from vehicle.safety.immobilisation import ImmobilisationMonitor
 
@@ -105,6 +105,6 @@ def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame
         TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits),
         TrackSpeedRetimer(v.limits, cycle_s), SafetyGate(v.limits, cycle_s),
         ImmobilisationMonitor(config.safety.immobilisation, v.geometry.track_gauge_m),
-        plan_stale_ns=rate("planner").stale_after_ns, log=log,
+        plan_stale_ns=plan_timeout_ns(config.safety.plan_timeout_periods), log=log,
         engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS,
         input_timeout_periods=config.safety.input_timeout_periods)

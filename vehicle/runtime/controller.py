@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 import can
 
 from can_dbc.database import cycle_time_ns
+from can_dbc.values import ECU_COMMAND_TIMEOUT_NS, VehicleFault
 from can_dbc.packer import CanPacker
 from planning.route_trajectory_planner import PlannerInputs
 from vehicle.can_io.rx_validator import RxValidator
@@ -27,7 +28,7 @@ from vehicle.estimation import StateEstimator
 from vehicle.runtime.feedback import FEEDBACK_MESSAGES, REQUIRED_MESSAGES, FeedbackAssembler
 from vehicle.runtime.planner_slot import PlannerSlot
 from vehicle.runtime import log_records
-from vehicle.runtime.stop_details import stale_inputs_detail, unhealthy_estimator_detail
+from vehicle.runtime.stop_details import stale_inputs_detail, stale_plan_detail, unhealthy_estimator_detail
 from vehicle.rates import STALE_AFTER_PERIODS
 from vehicle.safety.gate import GateInputs, GateState, SafetyGate
 from vehicle.safety.immobilisation import ImmobilisationMonitor
@@ -72,6 +73,7 @@ class Controller:
         self.loop_overruns = 0
         self.estimate = None
         self.gate_output = None
+        self._last_step_ns: int | None = None
 
     def step(self, frames: list[can.Message], now_ns: int) -> list[can.Message]:
         st = self.stats
@@ -117,15 +119,19 @@ class Controller:
         if (self.engage_when_ready and not self._auto_engage_used and self._ready_since_ns is not None
                 and now_ns - self._ready_since_ns >= ENGAGE_SETTLE_NS):
             engage, self._auto_engage_used = True, True  # one rising edge per process start, never again
+        vehicle_faults, fault_detail = self._vehicle_faults(report.vehicle_faults, now_ns)
         out = self.gate.step(GateInputs(
             drive_mode=report.drive_mode if report.drive_mode is not None else 0, inputs_valid=inputs_valid,
             estimator_healthy=bool(est.healthy), estimator_degraded=bool(est.degraded), plan_fresh=plan_fresh,
             estop_active=report.estop_active, bus_alive=bus_alive or self.last_valid_rx_ns is None,
             engage_request=engage, requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
             roll_rad=report.roll_rad, pitch_rad=report.pitch_rad,
-            immobilised=stuck.immobilised, immobilised_detail=stuck.detail,
+            immobilised=stuck.immobilised, immobilised_detail=stuck.detail, vehicle_faults=vehicle_faults,
             inputs_detail="" if inputs_valid else stale_inputs_detail(self.rx, REQUIRED_MESSAGES, now_ns),
-            estimator_detail=unhealthy_estimator_detail(est, self.estimator.config)),
+            plan_detail="" if plan_fresh else stale_plan_detail(
+                latest[1] if latest is not None else None, self.plan_stale_ns,
+                track.reason if track is not None and not track.ok else None, now_ns),
+            estimator_detail=unhealthy_estimator_detail(est, self.estimator.config), vehicle_fault_detail=fault_detail),
             now_ns)
         self.gate_output = out
         if out.state != GateState.ENGAGED:  # resume from what the gate actually sends
@@ -148,6 +154,19 @@ class Controller:
             for msg in tx:
                 self.log.write_can_frame(msg, "tx", now_ns)
         return tx
+
+
+    def _vehicle_faults(self, reported: int, now_ns: int) -> tuple[int, str]:
+        """The ECU's VEHICLE_FAULTS, with COMMAND_TIMEOUT added where this cycle came more than the ECU's
+        command timeout after the last (a stalled process or host: the ECU has zeroed its targets, whether or
+        not a VEHICLE_STATUS saying so has been read yet), and the words for it."""
+        gap_ns = 0 if self._last_step_ns is None else now_ns - self._last_step_ns
+        self._last_step_ns = now_ns
+        if gap_ns <= ECU_COMMAND_TIMEOUT_NS or reported & VehicleFault.COMMAND_TIMEOUT:
+            return reported, ""
+        return reported | int(VehicleFault.COMMAND_TIMEOUT), (
+            f"inferred: this cycle came {gap_ns / 1e6:.0f} ms after the last, the ECU's command timeout is "
+            f"{ECU_COMMAND_TIMEOUT_NS / 1e6:.0f} ms")
 
 
 def _finite(v: float) -> float:

@@ -23,7 +23,7 @@ from pydantic import Field
 from perception.map_config import MapConfig
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.weights.weight_config import WeightConfig
-from vehicle.rates import STALE_AFTER_PERIODS
+from vehicle.rates import STALE_AFTER_PERIODS, rate
 from vehicle.config.strict_model import StrictModel
 from vehicle.config.vehicle_config import VehicleConfig
 from vehicle.control.tracker_config import TrackerConfig
@@ -91,6 +91,11 @@ class LidarSourceConfig(StrictModel):
     azimuth_steps: int = Field(1024, ge=16, le=4096)
 
 
+def plan_timeout_ns(periods: int) -> int:
+    """How old the newest plan may be at ``[safety] plan_timeout_periods`` planner periods."""
+    return periods * rate("planner").period_ns
+
+
 class SafetyConfig(StrictModel):
     engage_when_ready: bool = Field(
         False, description="raise one engage request the first time everything is ready (HIL, tests); "
@@ -102,33 +107,50 @@ class SafetyConfig(StrictModel):
                     "(default: the rate table's 3 — 30 ms for the 100 Hz IMU). Raise it only for a bench whose "
                     "simulated ECU shares a host that cannot keep it real-time (docs/hil.md). It also sets the "
                     "[estimator] imu_timeout_s, attitude_timeout_s and odometry_timeout_s the file leaves out")
+    plan_timeout_periods: int = Field(
+        STALE_AFTER_PERIODS, ge=1, le=20, strict=True,
+        description="the plan is stale, and the vehicle stops, once the newest one is older than this many "
+                    "planner periods (default: the rate table's 3 — 300 ms at 10 Hz). Raise it only for a bench "
+                    "whose host stalls the planner (docs/hil.md). It also sets the [tracker] max_plan_age_s the "
+                    "file leaves out")
     immobilisation: ImmobilisationConfig = Field(
         ImmobilisationConfig(), description="when the tracks drive and the vehicle does not move, the gate stops "
                                              "(vehicle/safety/immobilisation.py)")
 
 
+def _defaults_follow(data, periods_key: str, section: str, section_cls, defaults_at) -> object:
+    """The file's data (a dict, whose sections may be models) with ``[section]``'s values
+    ``defaults_at(periods)`` wherever the file leaves them out, when ``[safety] periods_key`` is a valid
+    count other than the default 3 (a bad value is left for the field itself to report)."""
+    if not isinstance(data, dict):
+        return data
+    safety = data.get("safety", {})
+    periods = safety.get(periods_key) if isinstance(safety, dict) else getattr(safety, periods_key, None)
+    if isinstance(periods, bool) or not isinstance(periods, int) or periods == STALE_AFTER_PERIODS or periods < 1:
+        return data
+    values = defaults_at(periods)
+    given = data.get(section, {})
+    if isinstance(given, section_cls):
+        update = {k: v for k, v in values.items() if k not in given.model_fields_set}
+        return {**data, section: given.model_copy(update=update)}
+    if isinstance(given, dict):
+        return {**data, section: {**values, **given}}
+    return data
+
+
 class RuntimeConfig(StrictModel):
     """The whole file. ``[safety] input_timeout_periods`` other than 3 also sets the ``[estimator]``
     sensor timeouts the file leaves out to as many periods, so one key moves every staleness limit of
-    the inputs (a sensor stale in the estimator would stop the vehicle as surely as a stale frame)."""
+    the inputs (a sensor stale in the estimator would stop the vehicle as surely as a stale frame);
+    ``[safety] plan_timeout_periods`` other than 3 sets the ``[tracker] max_plan_age_s`` it leaves out
+    (a trajectory the tracker refuses as old stops the vehicle as surely as a stale plan)."""
 
     @pydantic.model_validator(mode="before")
     @classmethod
-    def _estimator_timeouts_follow_the_input_timeout(cls, data):
-        if not isinstance(data, dict):
-            return data
-        safety = data.get("safety", {})
-        periods = safety.get("input_timeout_periods") if isinstance(safety, dict) else getattr(
-            safety, "input_timeout_periods", None)
-        if isinstance(periods, bool) or not isinstance(periods, int) or periods == STALE_AFTER_PERIODS or periods < 1:
-            return data  # the default, or a bad value the field itself reports
-        estimator = data.get("estimator", {})
-        if isinstance(estimator, EstimatorConfig):
-            update = {k: v for k, v in sensor_timeouts_s(periods).items() if k not in estimator.model_fields_set}
-            return {**data, "estimator": estimator.model_copy(update=update)}
-        if isinstance(estimator, dict):
-            return {**data, "estimator": {**sensor_timeouts_s(periods), **estimator}}
-        return data
+    def _limits_follow_the_timeout_periods(cls, data):
+        data = _defaults_follow(data, "input_timeout_periods", "estimator", EstimatorConfig, sensor_timeouts_s)
+        return _defaults_follow(data, "plan_timeout_periods", "tracker", TrackerConfig,
+                                lambda periods: {"max_plan_age_s": plan_timeout_ns(periods) / 1e9})
 
     can: CanConfig = CanConfig()
     vehicle: VehicleConfig = VehicleConfig()

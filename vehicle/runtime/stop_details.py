@@ -47,3 +47,20 @@ def unhealthy_estimator_detail(est: EstimatorOutput, config: EstimatorConfig) ->
     if est.position_std_m > config.max_position_std_m:
         parts.append(f"position 1σ {est.position_std_m:.2f} m > {config.max_position_std_m:g} m")
     return "; ".join(parts)
+
+
+def stale_plan_detail(plan_stamp_ns: int | None, stale_after_ns: int, tracker_reason: str | None,
+                      now_ns: int) -> str:
+    """Why the plan does not count as fresh: none yet, the newest one's age against its limit, and what
+    the tracker refused ("" where neither applies). "plan stale" alone cannot tell a planner that fell
+    behind (a stalled host, a slow cycle) from a tracker that gave up on a fresh plan (the pose too far
+    from it)."""
+    parts = []
+    if plan_stamp_ns is None:
+        parts.append("no plan yet")
+    elif now_ns - plan_stamp_ns > stale_after_ns:
+        parts.append(f"newest plan {(now_ns - plan_stamp_ns) / NS_PER_MS:.0f} ms old "
+                     f"(limit {stale_after_ns / NS_PER_MS:.0f} ms)")
+    if tracker_reason:
+        parts.append(f"tracker: {tracker_reason}")
+    return "; ".join(parts)

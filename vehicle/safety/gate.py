@@ -13,7 +13,9 @@ States (``GATE_STATE`` of the heartbeat) and what each sends:
 Transitions, evaluated in this order each cycle:
 
 1. any state -> ESTOP on ``estop_active``, ``DriveMode.ESTOP`` (or a drive mode outside the DBC
-   table), or ``bus_alive`` not True.
+   table), ``bus_alive`` not True, or a vehicle fault (``vehicle_faults`` ∩ STOPPING_VEHICLE_FAULTS: a
+   drive, its temperature, the ECU's command timeout — the vehicle already brakes on its own, so the gate
+   zeroes rather than ramping down from a setpoint the vehicle no longer follows).
 2. ESTOP -> DISENGAGED once none of 1. holds (the only way out of ESTOP).
 3. DISENGAGED -> ENGAGED on a *rising edge* of ``engage_request`` if the mode is UNMANNED, all inputs
    are valid, the estimator healthy and not degraded, the plan fresh and the request finite; otherwise
@@ -45,7 +47,8 @@ import math
 import numpy as np
 
 from vehicle.config.vehicle_config import VehicleLimits
-from vehicle.safety.gate_types import DriveMode, GateFault, GateInputs, GateOutput, GateState
+from vehicle.safety.gate_types import (STOPPING_VEHICLE_FAULTS, DriveMode, GateFault, GateInputs, GateOutput, GateState,
+                                       VehicleFault)
 from vehicle.safety.limits_check import check_limits
 from vehicle.safety.setpoint_limiter import SetpointLimiter
 from vehicle.safety.stop_ramp import StopRamp
@@ -72,6 +75,16 @@ def _finite(value: object) -> float | None:
 
 def _degrees(angle_rad: float | None) -> str:
     return "unknown" if angle_rad is None else f"{math.degrees(angle_rad):.1f}°"
+
+
+def _stopping_vehicle_faults(bits: object) -> str:
+    """The names of the stopping bits set in VEHICLE_FAULTS ("" for none); not an int in 0…255: "unknown"."""
+    if isinstance(bits, bool) or not isinstance(bits, (int, np.integer)) or not 0 <= int(bits) <= 0xFF:
+        return f"unknown ({bits!r})"
+    set_bits = int(bits) & STOPPING_VEHICLE_FAULTS
+    names = [f.name for f in VehicleFault if set_bits & f]
+    other = set_bits & ~sum(int(f) for f in VehicleFault)
+    return ", ".join(names + ([f"undefined bits 0x{other:02x}"] if other else []))
 
 
 def _with_detail(reason: str, detail: object) -> str:
@@ -129,6 +142,10 @@ class SafetyGate:
         if not _is_true(inputs.bus_alive):
             faults |= GateFault.BUS_LOST
             estop_reasons.append("CAN bus lost")
+        vehicle_faults = _stopping_vehicle_faults(inputs.vehicle_faults)
+        if vehicle_faults:
+            faults |= GateFault.VEHICLE_FAULT
+            estop_reasons.append(_with_detail(f"vehicle fault {vehicle_faults}", inputs.vehicle_fault_detail))
 
         stop_reasons = []
         if not _is_true(inputs.inputs_valid):
@@ -142,7 +159,7 @@ class SafetyGate:
             stop_reasons.append("estimator degraded")
         if not _is_true(inputs.plan_fresh):
             faults |= GateFault.PLAN_STALE
-            stop_reasons.append("plan stale")
+            stop_reasons.append(_with_detail("plan stale", inputs.plan_detail))
         if mode is not None and mode != DriveMode.UNMANNED:
             stop_reasons.append(f"drive mode {mode.name}")
         roll, pitch = _finite(inputs.roll_rad), _finite(inputs.pitch_rad)

@@ -5,9 +5,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from enum import IntFlag
 
-from can_dbc.values import DriveMode, GateState
+from can_dbc.values import DriveMode, GateState, VehicleFault
 
-__all__ = ["DriveMode", "GateFault", "GateInputs", "GateOutput", "GateState"]
+__all__ = ["DriveMode", "GateFault", "GateInputs", "GateOutput", "GateState", "STOPPING_VEHICLE_FAULTS",
+           "VehicleFault"]
 
 
 class GateFault(IntFlag):
@@ -28,6 +29,17 @@ class GateFault(IntFlag):
     STOP_RAMP_ERROR = 1 << 10  # ruckig failed in the soft-stop ramp; linear fallback used
     ATTITUDE_LIMIT = 1 << 11  # the INS roll or pitch beyond the limits, or not known
     IMMOBILISED = 1 << 12  # the tracks drive, the vehicle does not move (vehicle/safety/immobilisation.py)
+    VEHICLE_FAULT = 1 << 13  # the vehicle's ECU reports it is not following the commands (STOPPING_VEHICLE_FAULTS)
+
+
+# VEHICLE_STATUS.VEHICLE_FAULTS bits that say the vehicle is not following the commands: a drive, its
+# temperature, or the ECU's own command timeout (it zeroed its targets after 100 ms without a valid command:
+# a controller that stalled — a frozen process, a starved host — or a bus that lost its commands). Each makes
+# the gate's setpoint a fiction: the vehicle is braking on its own, so a jerk-limited ramp down from the
+# setpoint would first drive it back up to it. Every bit outside the DBC's table counts too (fail-safe).
+# Not COMMAND_CRC: the ECU latches it for one corrupted command frame that it rejected, and the next
+# valid one replaced (a lost stream of them is a COMMAND_TIMEOUT).
+STOPPING_VEHICLE_FAULTS = 0xFF & ~int(VehicleFault.COMMAND_CRC)
 
 
 @dataclass(frozen=True)
@@ -36,10 +48,12 @@ class GateInputs:
 
     Flags are read *fail-safe*: a permissive flag (``inputs_valid``, ``estimator_healthy``,
     ``plan_fresh``, ``bus_alive``, ``engage_request``) counts only when it is exactly True; a hazard
-    flag (``estimator_degraded``, ``estop_active``, ``immobilised``) is taken as set unless it is exactly False. So a
-    None or a garbage value never permits motion. ``drive_mode`` is a ``DriveMode`` or its int value;
-    anything else is treated as ESTOP. ``inputs_detail`` and ``estimator_detail`` only say, in the
-    reason of a stop or a refused engage, which input is stale and why the estimator is unhealthy.
+    flag (``estimator_degraded``, ``estop_active``, ``immobilised``) is taken as set unless it is exactly False, and
+    ``vehicle_faults`` that is not an int in 0…255 counts as every fault. So a None or a garbage value never
+    permits motion. ``drive_mode`` is a ``DriveMode`` or its int value;
+    anything else is treated as ESTOP. ``inputs_detail``, ``plan_detail`` and ``estimator_detail`` only say,
+    in the reason of a stop or a refused engage, which input is stale, why the plan is not fresh and why the
+    estimator is unhealthy.
     """
 
     drive_mode: DriveMode | int
@@ -55,9 +69,12 @@ class GateInputs:
     roll_rad: float | None  # the INS attitude (ATTITUDE feedback); None or non-finite: not known,
     pitch_rad: float | None  # which counts as beyond the limits (no default: a caller cannot forget it)
     immobilised: bool  # the tracks drive and the vehicle does not move (vehicle/safety/immobilisation.py)
+    vehicle_faults: int | None  # VEHICLE_STATUS.VEHICLE_FAULTS, VehicleFault bits (None: not known)
     inputs_detail: str = ""  # e.g. "IMU_RATES 41 ms old (limit 30 ms)"; never read as a flag
+    plan_detail: str = ""  # e.g. "newest plan 412 ms old (limit 300 ms)", "tracker: off the trajectory: …"
     estimator_detail: str = ""  # e.g. "stale: imu"
     immobilised_detail: str = ""  # e.g. "tracks at 1.45 / 1.88 m/s for 3.0 s, the vehicle moving 0.02 m/s …"
+    vehicle_fault_detail: str = ""  # e.g. "inferred: this cycle came 1515 ms after the last, the ECU's …"
 
 
 @dataclass(frozen=True)

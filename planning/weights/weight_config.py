@@ -83,6 +83,17 @@ class WeightConfig(StrictModel):
                     "on ramp, cross and rough on two terrain draws each — the planner's gain on the vehicle comes "
                     "from weights that swing to a cost within a second of the terrain asking for it — so it is "
                     "off by default")
+    smoothing_confidence_scale: float = Field(
+        0.0, ge=0.0, le=1e6,
+        description="S: with τ > 0, a solution counts in the low-pass for c·Δt, c = Σw / (Σw + S) — the confidence "
+                    "its fitted scale says ('likelihood': a sharp fit, large Σw, moves the weights, a flat one "
+                    "hardly); 0 (default): c = 1. Measured in session 23 (docs/weights.md) with τ = 2 s, S = 200 on "
+                    "the six recorded runs: selection 98.9 / 96.3 / 92.5 / 93.8 / 78.8 / 73.7 % (base … rough; "
+                    "τ = 0: 99.4 / 87.1 / 86.2 / 87.1 / 77.0 / 70.3), the human's largest weight recovered with "
+                    "cosine ≥ 0.9 on ramp, cross and rough (long_curve's cosine 0.71 → 0.22); driven on three "
+                    "terrain draws, 18 drives: every goal, no safety stop, long_curve's deviation 0.36–0.66 → "
+                    "0.16–0.21 m, but rougher in 9 of the 12 drives judged by vertical acceleration (mean +9 %), "
+                    "as τ = 2 s alone was — so it is off")
     initial_weights: tuple[float, float, float, float] = Field(
         PAPER_WEIGHTS["base"], description="the first solve's start direction (w_h, w_r, w_Γ, w_s); later "
                                            "solves also start from the last solution (warm start)")

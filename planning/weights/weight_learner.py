@@ -84,7 +84,10 @@ class WeightLearner:
         sol = self.solver.solve(frames)
         with self._lock:
             if sol.ok:
-                sol = replace(sol, weights=self.low_pass.update(sol.solved_weights, sol.stamp_ns, frames[0].stamp_ns))
+                s = self.config.smoothing_confidence_scale
+                confidence = sol.scale / (sol.scale + s) if s > 0.0 else 1.0
+                sol = replace(sol, weights=self.low_pass.update(sol.solved_weights, sol.stamp_ns, frames[0].stamp_ns,
+                                                                confidence))
             elif self._latest is not None:  # a refused solve: the planner goes on with what it used
                 sol = replace(sol, weights=self._latest.weights)
             self.solves += 1

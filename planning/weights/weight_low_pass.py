@@ -44,12 +44,14 @@ class WeightLowPass:
             return 1.0
         return 1.0 - math.exp(-max(dt_s, 0.0) / self.time_constant_s)
 
-    def update(self, solved_weights, stamp_ns: int, window_start_ns: int) -> tuple[float, float, float, float]:
+    def update(self, solved_weights, stamp_ns: int, window_start_ns: int,
+               confidence: float = 1.0) -> tuple[float, float, float, float]:
         """Fold in a good solution whose newest frame is ``stamp_ns`` (its oldest ``window_start_ns``) and
-        return the weights the planner uses from now on."""
+        return the weights the planner uses from now on. ``confidence`` in [0, 1] scales the time it counts
+        for: the gain is 1 − exp(−c Δt/τ)."""
         solved = np.asarray(solved_weights, dtype=np.float64)
         start = self._stamp_ns if self._stamp_ns is not None else window_start_ns
-        a = self.gain((int(stamp_ns) - int(start)) * 1e-9)
+        a = self.gain((int(stamp_ns) - int(start)) * 1e-9 * min(max(confidence, 0.0), 1.0))
         if a == 1.0:  # τ = 0: the solution itself, to the bit
             self.weights = solved.copy()
         else:

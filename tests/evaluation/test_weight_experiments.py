@@ -177,6 +177,10 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     assert "## Selection statistics (paper §5.3.4)" in text and "![weights.png](weights.png)" in text
     assert "## Closed loop (beyond the paper" in text and "![closedloop.png](closedloop.png)" in text
     assert "--closedloop-scenarios base --closedloop-planners adaptive,fixed:rough --closedloop-seconds 5" in text
+    from importlib.metadata import version
+
+    # the page says what it ran on: the drives follow the libraries' last bits (library_versions.py)
+    assert f"Measured with numpy {version('numpy')}, scipy {version('scipy')}, pybullet {version('pybullet')}" in text
     rows = {r.split(",")[0]: r for r in (out / "selection.csv").read_text().splitlines()[1:]}
     frames = int(next(r for r in csv.DictReader((out / "selection.csv").read_text().splitlines())
                       if r["scenario"] == "base")["frames"])

@@ -98,3 +98,29 @@ def test_a_refused_solve_keeps_the_weights_the_planner_uses():
     assert not refused.ok and refused.solved_weights is None
     assert refused.weights == good.weights  # the low-passed ones, not the last window's own solution
     assert learner.latest() is good and good.weights != good.solved_weights
+
+
+def test_a_solution_counts_for_its_confidence_times_the_time_it_spans():
+    lp = WeightLowPass(2.0, BASE_ROW)
+    lp.update(BASE_ROW, 0, 0)  # the clock starts at 0 s
+    # Σw = 50 against S = 200: c = 50 / 250 = 0.2, so 1 s counts as 0.2 s: gain 1 − e^(−0.2/2) = 0.0952
+    w = lp.update(DEVIATION_ONLY, S, 0, confidence=50.0 / (50.0 + 200.0))
+    assert w[2] == pytest.approx(0.167 + (1.0 - math.exp(-0.1)) * (1.0 - 0.167), abs=1e-12)  # 0.2463
+    # c is clipped to [0, 1]: c = 0 moves nothing, c > 1 counts as 1
+    assert lp.update(BASE_ROW, 2 * S, 0, confidence=0.0) == w
+    full = lp.update(DEVIATION_ONLY, 3 * S, 0, confidence=7.0)
+    assert full[2] == pytest.approx(w[2] + (1.0 - math.exp(-0.5)) * (1.0 - w[2]), abs=1e-12)
+
+
+def test_the_learner_weighs_each_solution_by_its_fitted_scale():
+    # the likelihood fits the scale: frames that tell the candidates apart sharply give a large Σw
+    config = WeightConfig(smoothing_time_s=2.0, smoothing_confidence_scale=200.0, min_scale=0.0)
+    learner = WeightLearner(config, threaded=False)
+    plain = WeightLearner(config.model_copy(update={"smoothing_confidence_scale": 0.0}), threaded=False)
+    for f in _deviation_frames(10):
+        sol, unweighted = learner.submit(f), plain.submit(f)
+    assert sol.ok and unweighted.ok and sol.solved_weights == unweighted.solved_weights  # the same solves
+    c = sol.scale / (sol.scale + 200.0)
+    assert 0.0 < c < 1.0
+    # with c < 1 every solution moved the published weights less from the base row's w_Γ = 0.167
+    assert 0.167 < sol.weights[2] < unweighted.weights[2]

@@ -27,8 +27,6 @@ from sim_bridge.sensors.gnss import FixQuality, GnssMeasurement
 from sim_bridge.sensors.imu import ImuMeasurement
 from vehicle.can_io.rx_validator import RxValidator
 
-COMMAND_TIMEOUT_NS = ECU_COMMAND_TIMEOUT_NS
-
 
 @dataclass(frozen=True)
 class EcuInputs:
@@ -54,7 +52,7 @@ class EcuState:
 
 
 class VehicleEcu:
-    def __init__(self, db, mode: DriveMode = DriveMode.UNMANNED, command_timeout_ns: int = COMMAND_TIMEOUT_NS):
+    def __init__(self, db, mode: DriveMode = DriveMode.UNMANNED, command_timeout_ns: int = ECU_COMMAND_TIMEOUT_NS):
         self._db = db
         self._packer = CanPacker(db)
         self._rx = RxValidator(db, ["TRACK_SPEED_CMD", "CONTROLLER_HEARTBEAT"])

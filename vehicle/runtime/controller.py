@@ -155,7 +155,6 @@ class Controller:
                 self.log.write_can_frame(msg, "tx", now_ns)
         return tx
 
-
     def _vehicle_faults(self, reported: int, now_ns: int) -> tuple[int, str]:
         """The ECU's VEHICLE_FAULTS, with COMMAND_TIMEOUT added where this cycle came more than the ECU's
         command timeout after the last (a stalled process or host: the ECU has zeroed its targets, whether or

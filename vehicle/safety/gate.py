@@ -77,13 +77,18 @@ def _degrees(angle_rad: float | None) -> str:
     return "unknown" if angle_rad is None else f"{math.degrees(angle_rad):.1f}°"
 
 
+_DEFINED_VEHICLE_FAULTS = sum(int(f) for f in VehicleFault)
+
+
 def _stopping_vehicle_faults(bits: object) -> str:
     """The names of the stopping bits set in VEHICLE_FAULTS ("" for none); not an int in 0…255: "unknown"."""
     if isinstance(bits, bool) or not isinstance(bits, (int, np.integer)) or not 0 <= int(bits) <= 0xFF:
         return f"unknown ({bits!r})"
     set_bits = int(bits) & STOPPING_VEHICLE_FAULTS
+    if not set_bits:  # every healthy cycle (100 Hz): no names to build
+        return ""
     names = [f.name for f in VehicleFault if set_bits & f]
-    other = set_bits & ~sum(int(f) for f in VehicleFault)
+    other = set_bits & ~_DEFINED_VEHICLE_FAULTS
     return ", ".join(names + ([f"undefined bits 0x{other:02x}"] if other else []))
 
 

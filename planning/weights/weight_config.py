@@ -94,6 +94,12 @@ class WeightConfig(StrictModel):
                     "terrain draws, 18 drives: every goal, no safety stop, long_curve's deviation 0.36–0.66 → "
                     "0.16–0.21 m, but rougher in 9 of the 12 drives judged by vertical acceleration (mean +9 %), "
                     "as τ = 2 s alone was — so it is off")
+    smoothing_rise_time_s: float | None = Field(
+        None, ge=0.0, le=60.0,
+        description="with τ > 0, the time constant of a weight the new solution raises (None, default: τ, as one "
+                    "it lowers; 0: at once) — an attack / release envelope per weight, normalised to a direction: "
+                    "the terrain's call for a cost (w_h at the foot of a climb) followed faster than the "
+                    "alternation between vertices")
     initial_weights: tuple[float, float, float, float] = Field(
         PAPER_WEIGHTS["base"], description="the first solve's start direction (w_h, w_r, w_Γ, w_s); later "
                                            "solves also start from the last solution (warm start)")

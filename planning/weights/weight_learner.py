@@ -32,7 +32,8 @@ class WeightLearner:
         self.config = config
         self.threaded = config.threaded if threaded is None else threaded
         self.solver = WeightSolver(config)
-        self.low_pass = WeightLowPass(config.smoothing_time_s, config.initial_weights)
+        self.low_pass = WeightLowPass(config.smoothing_time_s, config.initial_weights,
+                                      config.smoothing_rise_time_s)
         self._window: deque[WeightFrame] = deque(maxlen=config.window_frames)
         self._lock = threading.Lock()
         self._wake = threading.Condition(self._lock)

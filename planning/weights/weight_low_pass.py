@@ -28,21 +28,28 @@ import numpy as np
 
 
 class WeightLowPass:
-    def __init__(self, time_constant_s: float, initial_weights):
+    def __init__(self, time_constant_s: float, initial_weights, rise_time_constant_s: float | None = None):
+        """``rise_time_constant_s`` (WeightConfig.smoothing_rise_time_s; None: τ): the time constant of a
+        component the new solution raises, while one it lowers decays with τ — an attack / release
+        envelope of each weight, normalised to a direction again; 0: a rise is taken at once."""
         if not time_constant_s >= 0.0:
             raise ValueError(f"the low-pass time constant must be >= 0 s, got {time_constant_s}")
         w = np.asarray(initial_weights, dtype=np.float64)
         if w.shape != (4,) or not np.all(np.isfinite(w)) or np.any(w < 0) or not w.sum() > 0:
             raise ValueError(f"initial weights must be 4 finite values >= 0 with a positive sum, got {initial_weights}")
         self.time_constant_s = float(time_constant_s)
+        self.rise_time_constant_s = self.time_constant_s if rise_time_constant_s is None else float(rise_time_constant_s)
+        if not self.rise_time_constant_s >= 0.0:
+            raise ValueError(f"the low-pass rise time constant must be >= 0 s, got {rise_time_constant_s}")
         self.weights = w / w.sum()
         self._stamp_ns: int | None = None
 
-    def gain(self, dt_s: float) -> float:
+    def gain(self, dt_s: float, time_constant_s: float | None = None) -> float:
         """The share of the new solution taken after ``dt_s`` seconds: 1 − exp(−Δt/τ) (1 for τ = 0)."""
-        if self.time_constant_s == 0.0:
+        tau = self.time_constant_s if time_constant_s is None else time_constant_s
+        if tau == 0.0:
             return 1.0
-        return 1.0 - math.exp(-max(dt_s, 0.0) / self.time_constant_s)
+        return 1.0 - math.exp(-max(dt_s, 0.0) / tau)
 
     def update(self, solved_weights, stamp_ns: int, window_start_ns: int,
                confidence: float = 1.0) -> tuple[float, float, float, float]:
@@ -51,11 +58,14 @@ class WeightLowPass:
         for: the gain is 1 − exp(−c Δt/τ)."""
         solved = np.asarray(solved_weights, dtype=np.float64)
         start = self._stamp_ns if self._stamp_ns is not None else window_start_ns
-        a = self.gain((int(stamp_ns) - int(start)) * 1e-9 * min(max(confidence, 0.0), 1.0))
+        dt_s = (int(stamp_ns) - int(start)) * 1e-9 * min(max(confidence, 0.0), 1.0)
+        a = self.gain(dt_s)
         if a == 1.0:  # τ = 0: the solution itself, to the bit
             self.weights = solved.copy()
         else:
-            w = self.weights + a * (solved - self.weights)
+            rising = solved > self.weights
+            step = np.where(rising, self.gain(dt_s, self.rise_time_constant_s), a)
+            w = self.weights + step * (solved - self.weights)
             self.weights = w / w.sum()  # exactly a direction again (rounding)
         self._stamp_ns = int(stamp_ns)
         return tuple(float(x) for x in self.weights)

@@ -45,10 +45,16 @@ class Truth:
     accel_world_mps2: np.ndarray  # (N, 3)
 
 
-def make_truth(duration_s: float = 60.0) -> Truth:
+def make_truth(duration_s: float = 60.0, stop: tuple[float, float] | None = None) -> Truth:
+    """``stop`` = (at_s, fraction): from ``at_s`` the speed falls to ``fraction`` of itself within 0.2 s
+    (linearly: 25 m/s² from 5 m/s to 0) and stays there — the ground stopping the vehicle (high-centred,
+    dug into soft sand) while its tracks may keep turning (SensorModel.belts_hold_from_s)."""
     dt = 1e-3
     t = np.arange(int(round(duration_s / dt)) + 1) * dt
     along = np.clip((t - 1.0) * 1.25, 0.0, 5.0)  # speed along the slope
+    if stop is not None:
+        at_s, fraction = stop
+        along = along * (1.0 - (1.0 - fraction) * np.clip((t - at_s) / 0.2, 0.0, 1.0))
     yaw_rate = 0.25 * _smooth_box(t, 10, 18, 1.0) - 0.30 * _smooth_box(t, 25, 32, 1.0) + 0.15 * _smooth_box(t, 42, 52, 1.0)
     pitch = -0.15 * _smooth_box(t, 18, 38, 3.0)
     roll = 0.05 * np.sin(2 * np.pi * t / 20.0)
@@ -89,6 +95,9 @@ class SensorModel:
     attitude_noise_rad: float = 0.002
     gnss_outage_s: tuple[float, float] | None = None
     gnss_offset: dict[float, tuple[float, float]] = field(default_factory=dict)
+    gnss_velocity_offset: dict[float, tuple[float, float]] = field(default_factory=dict)  # as gnss_offset, m/s
+    belts_hold_from_s: float | None = None  # from then on the belts turn as they did then, whatever the ground does
+    belt_factor: tuple[float, float] | None = None  # (from_s, f): from then on the belts run f × faster (traction lost)
 
 
 def cycle_inputs(truth: Truth, model: SensorModel, frame: LocalUtmFrame) -> list[tuple[int, EstimatorInputs]]:
@@ -108,9 +117,12 @@ def cycle_inputs(truth: Truth, model: SensorModel, frame: LocalUtmFrame) -> list
         if k % 2 == 0:
             noise = rng.normal(0, model.attitude_noise_rad, 3)
             attitude = AttitudeSample(stamp, roll + noise[0], pitch + noise[1], yaw + noise[2])
-            along = truth.speed_mps[k] / np.cos(pitch)
-            body_z = truth.body_rates_radps[k, 2]
-            slip = 1.0 + model.slip_at_full_turn * min(1.0, abs(truth.yaw_rate_radps[k]) / 0.25)
+            held = k if model.belts_hold_from_s is None else min(k, int(round(model.belts_hold_from_s * 1e9 / TICK_NS)))
+            along = truth.speed_mps[held] / np.cos(truth.pitch_rad[held])
+            body_z = truth.body_rates_radps[held, 2]
+            slip = 1.0 + model.slip_at_full_turn * min(1.0, abs(truth.yaw_rate_radps[held]) / 0.25)
+            if model.belt_factor is not None and t >= model.belt_factor[0]:
+                slip *= model.belt_factor[1]
             n = rng.normal(0, model.odometry_noise_mps, 2)
             odometry = TrackSpeeds(stamp, (along - body_z * GAUGE_M / 2) * slip + n[0],
                                    (along + body_z * GAUGE_M / 2) * slip + n[1])
@@ -132,7 +144,7 @@ def _gnss_fix(truth: Truth, k: int, r: np.ndarray, model: SensorModel, frame: Lo
     east, north = model.gnss_offset.get(t, (0.0, 0.0))
     lat, lon = frame.to_latlon(antenna[0] + noise[0] + east, antenna[1] + noise[1] + north)
     # The receiver's ground velocity, as the simulator's and a real INS/GNSS unit's (0.03 m/s noise).
-    v_noise = rng.normal(0, 0.03, 2)
+    v_noise = rng.normal(0, 0.03, 2) + np.asarray(model.gnss_velocity_offset.get(t, (0.0, 0.0)))
     ve = truth.speed_mps[k] * np.cos(truth.yaw_rad[k]) + v_noise[0]
     vn = truth.speed_mps[k] * np.sin(truth.yaw_rad[k]) + v_noise[1]
     return GnssFix(stamp, float(lat), float(lon), 1200.0, model.gnss_std_m, 4, 14, 0.8, float(ve), float(vn))

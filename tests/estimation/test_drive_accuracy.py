@@ -35,6 +35,7 @@ def test_steady_state_heading_speed_and_consistency(nominal, truth):
     last = outputs[-1]
     # 10 Hz for 60 s = 600 fixes (t = 0 … 59.9; the one at 59.9 is delivered at 59.91 < 60.0), none gated out
     assert last.gnss_accepted == 600 and last.gnss_rejected == 0
+    assert last.gnss_velocity_rejected == 0 and last.speed_realignments == 0  # the 3 % turn slip is tracked
     nis = [x.last_gnss_nis for x in outputs[SETTLED::10]]
     assert 1.0 < np.mean(nis) < 3.0  # χ²(2) has mean 2: the covariance is neither over- nor under-confident
     # the speed and velocity agree: v_world = speed · (cos yaw, sin yaw)

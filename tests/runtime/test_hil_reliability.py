@@ -137,8 +137,7 @@ def test_a_bench_input_timeout_of_10_periods_stops_after_200_ms(run_factory):
 
 def test_a_vehicle_held_fast_while_its_tracks_drive_is_stopped_as_immobilised(run_factory):
     # The hull pinned to the ground at 0.5 s, before the engage at 1 s (a vehicle high-centred or dug in):
-    # the tracks follow the plan's 0.8 m/s² start while GNSS reads a standing vehicle. The gentle start
-    # keeps the estimator healthy (an abrupt stop at speed makes it refuse GNSS first: another guard).
+    # the tracks follow the plan's 0.8 m/s² start while GNSS reads a standing vehicle.
     r = run_factory()
     r.run(0.5)
     c, body = r.vehicle.world.client, r.vehicle.world.vehicle.body
@@ -157,6 +156,35 @@ def test_a_vehicle_held_fast_while_its_tracks_drive_is_stopped_as_immobilised(ru
     assert r.controller.immobilisation.immobilisations == 1
     assert r.trace[-1]["state"] == "DISENGAGED"  # stopped and left there: an operator must look
     assert np.hypot(*(r.trace[-1]["truth_xy"] - r.trace[0]["truth_xy"])) < 0.01  # it never moved
+
+
+def test_a_vehicle_stopped_dead_at_speed_keeps_its_estimate_and_is_stopped_as_immobilised(run_factory):
+    # The hull pinned at 6 s, at 4.7 m/s: the tracks keep turning at ~5 m/s. The estimator's odometry says
+    # 5 m/s, GNSS a standing vehicle; it re-aligns its speed to GNSS (slip, docs/estimation.md) instead of
+    # gating GNSS out until it is unhealthy (before: `estimator unhealthy (no GNSS fix accepted for 1 s)` at
+    # 7.01 s, the estimate 11 m ahead of the vehicle when it stopped), and the immobilisation guard stops it.
+    r = run_factory()
+    r.run(6.0)
+    c, body = r.vehicle.world.client, r.vehicle.world.vehicle.body
+    position, orientation = c.getBasePositionAndOrientation(body)
+    assert np.linalg.norm(c.getBaseVelocity(body)[0]) > 4.0
+    c.createConstraint(body, -1, -1, -1, c.JOINT_FIXED, [0, 0, 0], [0, 0, 0], position,
+                       childFrameOrientation=orientation)
+    pinned = len(r.trace)
+    r.run(5.0)
+    est = r.controller.estimate
+    assert est.speed_realignments == 1 and est.gnss_reinitialisations == 1
+    # the pin springs the hull back ~0.3 m within 0.5 s, so the GNSS velocities agree for the 0.3 s the
+    # rule asks only from ~6.5 s: the estimate is back on the vehicle within 1 s of the pin, and stays
+    err = [np.hypot(*(row["est_xy"] - row["truth_xy"])) for row in r.trace[pinned + 100:]]
+    assert max(err) < 0.1, max(err)
+    reason = _stop_reason(r)
+    assert reason.startswith("ENGAGED -> SOFT_STOP: immobilised (tracks at ") and "for 3.0 s" in reason, reason
+    stop = first(r.trace, lambda row: row["state"] == "SOFT_STOP")
+    # immobilised after 3.0 s of tracks ≥ 0.3 m/s with the vehicle at ≤ 20 % of them: GNSS ground speed
+    # falls below 20 % of 4.8 m/s once the bounce is over (~6.5 s), so 3.0 … 4.0 s after the pin
+    assert 3.0 <= (stop["t_ns"] - 6_000_000_000) / 1e9 <= 4.0, stop["t_ns"]
+    assert not any("estimator unhealthy" in d for _, name, d in r.controller.stats.events if name == "transition")
 
 
 def test_planner_stall_of_300_ms_soft_stops(run_factory):

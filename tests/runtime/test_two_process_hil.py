@@ -120,9 +120,14 @@ def test_planned_distance_arithmetic():
 
 def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
     run, vs, logs = _hil_on_a_real_time_host(tmp_path, "")
-    # 12 s of controller: ready from its start, engaged after 1 s settled -> ~11 s engaged (1100 cycles).
+    # 12 s of controller: ready from its start, engaged after 1 s settled and never stopped -> ~11 s engaged
+    # (1100 of 1200 cycles). A loaded host skips cycles (counted as overruns: measured 1106 cycles, 473
+    # overruns, 993 engaged beside a test run and two simulator drives), so the engaged share is asserted,
+    # ≥ 85 % (11 / 12 = 92 %), with the loop at ≥ 80 % of its 100 Hz.
     transitions = "; ".join(d for _, n, d in run["events"] if n == "transition")  # a stop's reason among them
-    assert run["states"].get("ENGAGED", 0) >= 1000, f"{transitions} (states {run['states']})\n{logs}"
+    cycles = sum(run["states"].values())
+    assert transitions == "DISENGAGED -> ENGAGED: engage request", f"{transitions} (states {run['states']})\n{logs}"
+    assert cycles >= 0.8 * 1200 and run["states"].get("ENGAGED", 0) >= 0.85 * cycles, (run["states"], logs)
     # The vehicle lives on the simulation clock: behind real time (the host stalled it; each resync drops
     # the lag) it drives only real_time_factor × the engaged time. Engaged 10.8 s at factor 0.87 (the worst
     # measured) -> 9.4 s: 15.6 + 5 × 3.15 = 31.4 m planned, 29.9 m driven (the route's curves slow it);

@@ -124,3 +124,32 @@ def test_the_learner_weighs_each_solution_by_its_fitted_scale():
     assert 0.0 < c < 1.0
     # with c < 1 every solution moved the published weights less from the base row's w_Γ = 0.167
     assert 0.167 < sol.weights[2] < unweighted.weights[2]
+
+
+def test_a_rise_follows_its_own_time_constant_and_a_fall_the_low_pass():
+    lp = WeightLowPass(2.0, BASE_ROW, rise_time_constant_s=0.5)
+    lp.update(BASE_ROW, 0, 0)  # the clock starts at 0 s
+    w = np.array(lp.update(DEVIATION_ONLY, S // 10, 0))  # 0.1 s later
+    # w_Γ rises with τ_rise = 0.5 s: 0.167 + (1 − e^−0.2) · 0.833 = 0.3180; the others fall with τ = 2 s:
+    # w_h 0.184 · e^−0.05 = 0.1750, w_r 0.377 · e^−0.05 = 0.3586, w_s 0.272 · e^−0.05 = 0.2587 — then all
+    # over their sum 1.1104 (the envelope is a direction again)
+    rise, fall = 1.0 - math.exp(-0.2), math.exp(-0.05)
+    raw = np.array([0.184 * fall, 0.377 * fall, 0.167 + rise * 0.833, 0.272 * fall])
+    np.testing.assert_allclose(w, raw / raw.sum(), atol=1e-12)
+    assert raw.sum() == pytest.approx(1.1104, abs=1e-4)
+    # a rise of 0 takes a raised weight at once: w_Γ = 1 before normalising, the rest decayed
+    instant = WeightLowPass(2.0, BASE_ROW, rise_time_constant_s=0.0)
+    instant.update(BASE_ROW, 0, 0)
+    w0 = np.array(instant.update(DEVIATION_ONLY, S // 10, 0))
+    raw0 = np.array([0.184 * fall, 0.377 * fall, 1.0, 0.272 * fall])
+    np.testing.assert_allclose(w0, raw0 / raw0.sum(), atol=1e-12)
+    # unset (None) it is τ itself: the plain low-pass, to the bit
+    plain, same = WeightLowPass(2.0, BASE_ROW), WeightLowPass(2.0, BASE_ROW, rise_time_constant_s=2.0)
+    for lpx in (plain, same):
+        lpx.update(BASE_ROW, 0, 0)
+    assert plain.update(DEVIATION_ONLY, S // 10, 0) == same.update(DEVIATION_ONLY, S // 10, 0)
+    with pytest.raises(ValueError, match="rise time constant"):
+        WeightLowPass(2.0, BASE_ROW, rise_time_constant_s=-0.1)
+    # the learner builds its low-pass from [planner.learner] smoothing_rise_time_s
+    learner = WeightLearner(WeightConfig(smoothing_time_s=2.0, smoothing_rise_time_s=0.5), threaded=False)
+    assert learner.low_pass.rise_time_constant_s == 0.5 and learner.low_pass.time_constant_s == 2.0

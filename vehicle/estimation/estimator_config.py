@@ -85,6 +85,22 @@ class EstimatorConfig(StrictModel):
         0.5, gt=0.0, le=60.0,
         description="… after this long (before gnss_outage_s would declare the estimator degraded and stop the "
                     "vehicle; measured on `rough`: a 0.7 m offset after a slip was rejected until the soft stop)")
+    gnss_speed_realign_after_s: float = Field(
+        0.3, ge=0.0, le=60.0,
+        description="re-align the speed to GNSS after GNSS velocities rejected this long (0: never): the ground "
+                    "stopped or slowed the vehicle faster than the tracks (high-centred, dug in), and the odometry "
+                    "it trusted dead-reckons on. The speed becomes the GNSS ground speed along the heading, the "
+                    "track slip the belts' excess over it, the position the fix (docs/estimation.md). Measured on "
+                    "the synthetic drive stopped dead from 5 m/s: without it the estimate ran on at 4.7 m/s, "
+                    "25 m off in 5 s, unhealthy after 1.4 s")
+    gnss_speed_realign_consistency_mps: float = Field(
+        0.5, gt=0.0, le=20.0, description="... if the rejected velocities' innovations of that window agree within "
+                                          "this (scattered ones — multipath, a failing receiver — stay rejected)")
+    slip_realign_min_speed_mps: float = Field(
+        1.0, gt=0.0, le=20.0,
+        description="the slip is re-estimated from the belts only at a ground speed at least this (below it the "
+                    "fraction belt / ground − 1 grows without bound: a standing vehicle with turning tracks keeps "
+                    "its slip, and its odometry stays gated out until the belts agree again)")
     attitude_realign_after_s: float = Field(
         0.5, gt=0.0, le=60.0, description="re-align yaw to the INS after yaw rejections persisting this long")
     attitude_realign_consistency_rad: float = Field(

@@ -47,8 +47,10 @@ class EstimatorOutput:
     gnss_no_fix: int
     gnss_reinitialisations: int
     odometry_rejected: int
+    gnss_velocity_rejected: int  # GNSS ground velocities gated out (the position's rejections are gnss_rejected)
     attitude_rejected: int
     attitude_realignments: int
+    speed_realignments: int  # the speed re-aligned to GNSS (EstimatorConfig.gnss_speed_realign_after_s)
     inputs_rejected: int
     last_rejection: str | None
     last_gnss_nis: float | None

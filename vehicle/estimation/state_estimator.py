@@ -21,6 +21,15 @@ Rules that change the state other than by a Kalman update (each counted in the o
   fixes that all lie within ``gnss_drift_reinit_m`` of the estimate do so after
   ``gnss_drift_reinit_after_s`` already: a small consistent offset is the filter's own drift (slip).
 - INS re-alignment: the same rule for yaw (``attitude_realign_after_s``, ``..._consistency_rad``).
+- Speed re-alignment (slip): the same rule for GNSS ground velocities (``gnss_speed_realign_after_s``,
+  ``..._consistency_mps``). The tracks' odometry is the filter's most confident speed sensor, so when the
+  ground stops or slows the vehicle faster than the belts (high-centred, dug into sand) the odometry
+  keeps the speed and the GNSS velocity is gated out as the outlier, and then the position, until the
+  estimator is unhealthy with an estimate running away. A consistent run of rejected GNSS velocities
+  means the belts are slipping: the speed becomes the GNSS ground speed along the heading (its variance
+  the velocity's), the track slip the belts' excess over it (at ``slip_realign_min_speed_mps`` or faster;
+  below, it is left and the belts stay gated out until they agree again), and a fix of the same epoch
+  that the gate rejected re-initialises the position (counted in ``gnss_reinitialisations`` too).
 - Dead-reckoning limit: if the filter would have to predict over more than ``MAX_GAP_S`` without any
   sample, the estimate is dropped (initialised=False) and waits for a new fix and attitude.
 """
@@ -48,6 +57,7 @@ from vehicle.estimation.validation import attitude_problem, gnss_problem, gnss_u
 from vehicle.rates import NS_PER_S
 
 MAX_GAP_S = 2.0
+MIN_SLIP, MAX_SLIP = -0.9, 9.0  # a re-estimated track slip is kept within: belts at 0.1 … 10 × the ground speed
 _KIND_ORDER = {"attitude": 0, "imu": 1, "odometry": 2, "gnss": 3}
 
 
@@ -61,6 +71,7 @@ class _Counters:
     odometry_rejected: int = 0
     attitude_rejected: int = 0
     attitude_realignments: int = 0
+    speed_realignments: int = 0
     inputs_rejected: int = 0
 
 
@@ -103,6 +114,7 @@ class StateEstimator:
         self._gnss_streak = RejectionStreak(cfg.gnss_reinit_after_s, cfg.gnss_reinit_consistency_m)
         self._gnss_drift_streak = RejectionStreak(cfg.gnss_drift_reinit_after_s, cfg.gnss_reinit_consistency_m)
         self._yaw_streak = RejectionStreak(cfg.attitude_realign_after_s, cfg.attitude_realign_consistency_rad)
+        self._speed_streak = RejectionStreak(cfg.gnss_speed_realign_after_s, cfg.gnss_speed_realign_consistency_mps)
 
     # ------------------------------------------------------------------ step
 
@@ -229,7 +241,7 @@ class StateEstimator:
         hx, h = gnss_model(self._ekf.x, lever)
         applied, nis = self._ekf.update(z, hx, h, r, self._gate_2)
         self._last_gnss_nis = nis
-        self._gnss_velocity(g)
+        realigned = self._gnss_velocity(g, stamp_ns)
         if applied:
             self._counters.gnss_accepted += 1
             self._last_gnss_accepted_ns = stamp_ns
@@ -239,7 +251,9 @@ class StateEstimator:
         self._counters.gnss_rejected += 1
         small = float(np.hypot(*(z - hx)[:, 0])) <= cfg.gnss_drift_reinit_m
         drift = self._gnss_drift_streak.rejected(stamp_ns, z - hx) if small else self._gnss_drift_streak.accepted()
-        if self._gnss_streak.rejected(stamp_ns, z - hx) or drift:
+        # a speed re-aligned this epoch says the dead-reckoned position is wrong too (the rejected velocity
+        # update left the position as hx saw it)
+        if self._gnss_streak.rejected(stamp_ns, z - hx) or drift or realigned:
             self._gnss_streak.accepted()
             self._gnss_drift_streak.accepted()
             x, p = self._ekf.x.copy(), self._ekf.P.copy()
@@ -250,11 +264,12 @@ class StateEstimator:
             self._counters.gnss_reinitialisations += 1
             self._last_gnss_accepted_ns = stamp_ns
 
-    def _gnss_velocity(self, g: GnssFix) -> None:
-        """Ground velocity update: z = (v_e, v_n), h(x) = v (cos θ, sin θ); gated like the position."""
+    def _gnss_velocity(self, g: GnssFix, stamp_ns: int) -> bool:
+        """Ground velocity update: z = (v_e, v_n), h(x) = v (cos θ, sin θ); gated like the position. True
+        when its rejection completed a streak that re-aligned the speed (``_realign_speed``)."""
         ve, vn = float(g.velocity_east_mps), float(g.velocity_north_mps)
         if not (math.isfinite(ve) and math.isfinite(vn)) or math.hypot(ve, vn) > 100.0:
-            return
+            return False
         x = self._ekf.x
         v, yaw = float(x[V, 0]), float(x[YAW, 0])
         c, s = math.cos(yaw), math.sin(yaw)
@@ -263,9 +278,35 @@ class StateEstimator:
         h[0, YAW], h[0, V] = -v * s, c
         h[1, YAW], h[1, V] = v * c, s
         r = np.eye(2) * self.config.gnss_velocity_std_mps ** 2
-        applied, _ = self._ekf.update(np.array([[ve], [vn]]), hx, h, r, self._gate_2)
-        if not applied:
-            self._counters.gnss_velocity_rejected += 1
+        z = np.array([[ve], [vn]])
+        applied, _ = self._ekf.update(z, hx, h, r, self._gate_2)
+        if applied:
+            self._speed_streak.accepted()
+            return False
+        self._counters.gnss_velocity_rejected += 1
+        if self.config.gnss_speed_realign_after_s > 0.0 and self._speed_streak.rejected(stamp_ns, z - hx):
+            self._realign_speed(ve * c + vn * s, stamp_ns)
+            return True
+        return False
+
+    def _realign_speed(self, ground_speed_mps: float, stamp_ns: int) -> None:
+        """v := the GNSS ground speed along the heading; track_slip := the belts' excess over it (eq. of
+        odometry_model: belt = v (1 + slip)) where the latest odometry is fresh and the vehicle moves at
+        slip_realign_min_speed_mps or more — else the slip is kept (a standing vehicle's belts say nothing
+        of it). Both states lose their correlations (_reset_block)."""
+        cfg = self.config
+        x, p = self._ekf.x.copy(), self._ekf.P.copy()
+        x[V, 0] = ground_speed_mps
+        _reset_block(p, (V,), cfg.gnss_velocity_std_mps ** 2)
+        o = self._odometry
+        if (o is not None and abs(stamp_ns - o.stamp_ns) <= int(cfg.max_sample_lag_s * NS_PER_S)
+                and abs(ground_speed_mps) >= cfg.slip_realign_min_speed_mps):
+            belt, _ = odometry_speed_yaw_rate(float(o.left_mps), float(o.right_mps), self.track_gauge_m,
+                                              *self._tilt())
+            x[SLIP, 0] = min(max(belt / ground_speed_mps - 1.0, MIN_SLIP), MAX_SLIP)
+            _reset_block(p, (SLIP,), cfg.initial_track_slip_std ** 2)
+        self._ekf.set(x, p)
+        self._counters.speed_realignments += 1
 
     def _gnss_xy(self, g: GnssFix) -> np.ndarray | None:
         """The fix in the world frame as a (2, 1) column, or None (rejected, counted)."""
@@ -321,6 +362,7 @@ class StateEstimator:
                       gnss_rejected=c.gnss_rejected, gnss_no_fix=c.gnss_no_fix,
                       gnss_reinitialisations=c.gnss_reinitialisations, odometry_rejected=c.odometry_rejected,
                       attitude_rejected=c.attitude_rejected, attitude_realignments=c.attitude_realignments,
+                      speed_realignments=c.speed_realignments, gnss_velocity_rejected=c.gnss_velocity_rejected,
                       inputs_rejected=c.inputs_rejected, last_rejection=self._last_rejection,
                       last_gnss_nis=self._last_gnss_nis)
         if not self._initialised:

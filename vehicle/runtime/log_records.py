@@ -20,8 +20,10 @@ ESTIMATOR_SCHEMA = {"title": "offroad.EstimatorState", "type": "object", "proper
     "stamp_ns": {"type": "integer"}, "initialised": {"type": "boolean"}, "healthy": {"type": "boolean"},
     "degraded": {"type": "boolean"}, "x_m": _NUM, "y_m": _NUM, "yaw_rad": _NUM, "speed_mps": _NUM,
     "yaw_rate_radps": _NUM, "position_std_m": _NUM, "covariance_diagonal": {"type": "array", "items": _NUM},
-    "gnss_accepted": {"type": "integer"},
-    "gnss_rejected": {"type": "integer"}, "inputs_rejected": {"type": "integer"}}}
+    "track_slip": _NUM, "gnss_accepted": {"type": "integer"},
+    "gnss_rejected": {"type": "integer"}, "gnss_velocity_rejected": {"type": "integer"},
+    "odometry_rejected": {"type": "integer"}, "gnss_reinitialisations": {"type": "integer"},
+    "speed_realignments": {"type": "integer"}, "inputs_rejected": {"type": "integer"}}}
 SETPOINT_SCHEMA = {"title": "offroad.Setpoints", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "tracker_left_mps": _NUM, "tracker_right_mps": _NUM,
     "retimed_left_mps": _NUM, "retimed_right_mps": _NUM, "sent_left_mps": _NUM, "sent_right_mps": _NUM,
@@ -46,8 +48,10 @@ def estimator_record(now_ns: int, est) -> dict:
         "speed_mps": _num(est.speed_mps), "yaw_rate_radps": _num(est.yaw_rate_radps),
         "position_std_m": _num(est.position_std_m),
         "covariance_diagonal": [_num(v) for v in np.diag(est.covariance)],  # [x, y, yaw, v, ω, gyro bias, slip]
-        "gnss_accepted": int(est.gnss_accepted),
-        "gnss_rejected": int(est.gnss_rejected), "inputs_rejected": int(est.inputs_rejected)}
+        "track_slip": _num(est.track_slip), "gnss_accepted": int(est.gnss_accepted),
+        "gnss_rejected": int(est.gnss_rejected), "gnss_velocity_rejected": int(est.gnss_velocity_rejected),
+        "odometry_rejected": int(est.odometry_rejected), "gnss_reinitialisations": int(est.gnss_reinitialisations),
+        "speed_realignments": int(est.speed_realignments), "inputs_rejected": int(est.inputs_rejected)}
 
 
 def estimator_pose(now_ns: int, est) -> PoseInFrame:

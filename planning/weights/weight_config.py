@@ -99,7 +99,10 @@ class WeightConfig(StrictModel):
         description="with τ > 0, the time constant of a weight the new solution raises (None, default: τ, as one "
                     "it lowers; 0: at once) — an attack / release envelope per weight, normalised to a direction: "
                     "the terrain's call for a cost (w_h at the foot of a climb) followed faster than the "
-                    "alternation between vertices")
+                    "alternation between vertices. Measured in session 24 (docs/weights.md) with τ = 2 s, S = 200, "
+                    "τ_rise = 0.5 s: selection 98.9 / 94.4 / 91.1 / 92.2 / 82.5 / 72.5 % offline, recovery ≥ 0.9 "
+                    "on ramp and cross; driven on two terrain draws, every goal, but rougher in all 8 drives judged "
+                    "by vertical acceleration (mean +11 %) — so it is off")
     initial_weights: tuple[float, float, float, float] = Field(
         PAPER_WEIGHTS["base"], description="the first solve's start direction (w_h, w_r, w_Γ, w_s); later "
                                            "solves also start from the last solution (warm start)")

@@ -63,9 +63,9 @@ class WeightLowPass:
         if a == 1.0:  # τ = 0: the solution itself, to the bit
             self.weights = solved.copy()
         else:
-            rising = solved > self.weights
-            step = np.where(rising, self.gain(dt_s, self.rise_time_constant_s), a)
-            w = self.weights + step * (solved - self.weights)
+            if self.rise_time_constant_s != self.time_constant_s:  # an attack / release envelope
+                a = np.where(solved > self.weights, self.gain(dt_s, self.rise_time_constant_s), a)
+            w = self.weights + a * (solved - self.weights)
             self.weights = w / w.sum()  # exactly a direction again (rounding)
         self._stamp_ns = int(stamp_ns)
         return tuple(float(x) for x in self.weights)

@@ -97,7 +97,6 @@ class SensorModel:
     gnss_offset: dict[float, tuple[float, float]] = field(default_factory=dict)
     gnss_velocity_offset: dict[float, tuple[float, float]] = field(default_factory=dict)  # as gnss_offset, m/s
     belts_hold_from_s: float | None = None  # from then on the belts turn as they did then, whatever the ground does
-    belt_factor: tuple[float, float] | None = None  # (from_s, f): from then on the belts run f × faster (traction lost)
 
 
 def cycle_inputs(truth: Truth, model: SensorModel, frame: LocalUtmFrame) -> list[tuple[int, EstimatorInputs]]:
@@ -121,8 +120,6 @@ def cycle_inputs(truth: Truth, model: SensorModel, frame: LocalUtmFrame) -> list
             along = truth.speed_mps[held] / np.cos(truth.pitch_rad[held])
             body_z = truth.body_rates_radps[held, 2]
             slip = 1.0 + model.slip_at_full_turn * min(1.0, abs(truth.yaw_rate_radps[held]) / 0.25)
-            if model.belt_factor is not None and t >= model.belt_factor[0]:
-                slip *= model.belt_factor[1]
             n = rng.normal(0, model.odometry_noise_mps, 2)
             odometry = TrackSpeeds(stamp, (along - body_z * GAUGE_M / 2) * slip + n[0],
                                    (along + body_z * GAUGE_M / 2) * slip + n[1])

@@ -91,8 +91,8 @@ class EstimatorConfig(StrictModel):
                     "stopped or slowed the vehicle faster than the tracks (high-centred, dug in), and the odometry "
                     "it trusted dead-reckons on. The speed becomes the GNSS ground speed along the heading, the "
                     "track slip the belts' excess over it, the position the fix (docs/estimation.md). Measured on "
-                    "the synthetic drive stopped dead from 5 m/s: without it the estimate ran on at 4.7 m/s, "
-                    "25 m off in 5 s, unhealthy after 1.4 s")
+                    "the synthetic drive stopped dead from 5 m/s at 6 s: without it the estimate ran on at 4.7 m/s, "
+                    "18 m off by 10 s, unhealthy from 7.11 s; with it < 0.1 m from 6.61 s, healthy throughout")
     gnss_speed_realign_consistency_mps: float = Field(
         0.5, gt=0.0, le=20.0, description="... if the rejected velocities' innovations of that window agree within "
                                           "this (scattered ones — multipath, a failing receiver — stay rejected)")

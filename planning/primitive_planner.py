@@ -181,6 +181,24 @@ class PrimitivePlanner:
         goal, finish = self._goal_in(start)
         goal_in_reach = to_go <= float(cands.length_m.max())
         end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
+        if stopping:
+            # 2. The reference stands at the goal within the horizon: so must the plan — and never faster than
+            # now on the way: otherwise the costs (none of which sees speed) picked stops that first sped up and
+            # then braked at the library's limit, which the tracker's along-track feedback pushes past what
+            # the tracks can do (measured on the 320 m `base`: 3.4 -> 4.1 m/s inside the stop, 2.2 m past the goal).
+            # From a crawl or a standstill short of the goal it may creep up to STOP_CREEP_MPS: without that
+            # a vehicle that stood 2.2 m short of the goal could only choose to stand (measured on `cross`
+            # with adaptive weights: 88 s standing there until the time limit).
+            # Before the corridors and the finish line (2a, 2b), which only choose among such stops: after them,
+            # a vehicle standing more than a creep's reach (2.7–3.0 m, straight: at 0 m/s a turn only changes
+            # the curvature state) beside the route kept, by the corridor, only candidates that stand first
+            # and then run onto the route — neither standing at their end nor within the creep's speed. Each
+            # was re-planned from its standing start the next cycle, so the vehicle never moved (measured on
+            # `undulate`, a smoothed learner: 6.8 m beside the goal, 100 s, to the time limit). Now it creeps
+            # straight as near the goal as it can, and standing there turns on the spot to face the goal.
+            alive = _prefer(alive, cands.at_point("speed_mps", -1) < STANDING_MPS)
+            alive = _prefer(alive, cands.speed_mps.max(axis=1)
+                            <= max(start.speed_mps, STOP_CREEP_MPS) + STOP_SPEED_MARGIN_MPS)
         if goal_in_reach and not stopping:
             # 2. Moving, where the reference moves: a candidate covering less than half its distance is dropped
             # before the corridor below. One standing where it is ends where it starts, and from a standstill
@@ -208,17 +226,7 @@ class PrimitivePlanner:
             past = ((cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]).max(axis=1)
             alive = _prefer(alive, past <= max(GOAL_TOLERANCE_M, np.min(past[alive], initial=np.inf)))
         if stopping:
-            # 3. The reference stands at the goal within the horizon: so must the plan, as close to the goal
-            # as any candidate stands (within GOAL_TOLERANCE_M of the closest) — and never faster than now on
-            # the way: otherwise the costs (none of which sees speed) picked stops that first sped up and
-            # then braked at the library's limit, which the tracker's along-track feedback pushes past what
-            # the tracks can do (measured on the 320 m `base`: 3.4 -> 4.1 m/s inside the stop, 2.2 m past the goal).
-            # From a crawl or a standstill short of the goal it may creep up to STOP_CREEP_MPS: without that
-            # a vehicle that stood 2.2 m short of the goal could only choose to stand (measured on `cross`
-            # with adaptive weights: 88 s standing there until the time limit).
-            alive = _prefer(alive, cands.at_point("speed_mps", -1) < STANDING_MPS)
-            alive = _prefer(alive, cands.speed_mps.max(axis=1)
-                            <= max(start.speed_mps, STOP_CREEP_MPS) + STOP_SPEED_MARGIN_MPS)
+            # 3. … as close to the goal as any of those stops stands (within GOAL_TOLERANCE_M of the closest).
             to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
             alive = _prefer(alive, to_goal <= np.min(to_goal[alive], initial=np.inf) + GOAL_TOLERANCE_M)
         else:

@@ -182,6 +182,39 @@ def test_standing_short_of_the_goal_it_creeps_on_to_it(shared):
     assert abs(track[-1][0] - goal[0]) < 1.0 and track[-1][1] < 1e-3  # within 1 m of the goal, standing
 
 
+BESIDE_THE_GOAL = [
+    # 4 m short of the goal and 3 m beside the route, facing along it: the straight creep (3 m) ends at (79, −3);
+    # the goal is then atan2(3, 1) = 71.6° off the nose (> 45°): a turn on the spot, then a creep of 3.16 m
+    (76.0, -3.0, 0.0, True),
+    # where `undulate` (a smoothed learner, seed 3) stood after its stop had swerved: 2.5 m short, 6.8 m beside,
+    # nose 58° left, the goal atan2(6.8, 2.5) = 69.8° — within 45°, so it creeps at once, curving with the
+    # curvature the turn left (the tracking here is ideal)
+    (77.5, -6.8, float(np.deg2rad(58.0)), False),
+]
+
+
+@pytest.mark.parametrize("x, y, yaw, pivots", BESIDE_THE_GOAL)
+def test_standing_beside_the_route_short_of_the_goal_it_creeps_and_turns_until_it_stands_on_it(shared, x, y, yaw,
+                                                                                                pivots):
+    # Farther beside the route than a creep reaches (2.7–3.0 m from a standstill, straight), the 1 m end-point
+    # corridor came before the stop's own filters and kept only candidates that stand first and then run onto
+    # the route, at up to 3 m/s, ending at speed. Re-planned from their standing start every cycle, the vehicle
+    # never moved: (76, −3) stood 400 cycles (40 s) where it was, and `undulate` stood 6.8 m beside its goal
+    # for 100 s. The stop's filters (end standing, ≤ 1.1 m/s) come first now: it creeps, and turns on the spot
+    # where the goal is more than 45° off its nose.
+    goal = np.array([80.0, 0.0])
+    p = _planner(shared, np.array([[0.0, 0.0], goal]), stitch=True)
+    p.weights = np.array([0.27, 0.30, 0.12, 0.30])  # the learner's weights there (w_h, w_r, w_Γ, w_s)
+    modes, track, turning = _drive_with_modes(p, (x, y, yaw), 300, goal)
+    assert all(m.startswith("stop") or m == "pivot" for m in modes)  # within reach of the goal throughout
+    assert (len(turning) > 0) == pivots
+    assert max(v for *_, v in track) <= 1.1 + 1e-9  # the creep's cap: STOP_CREEP_MPS + STOP_SPEED_MARGIN_MPS
+    xe, ye, _, ve = track[-1]
+    # standing within the demo's 2 m goal radius (measured 0.26 and 1.17 m), no farther past the line than 0.5 m
+    assert np.hypot(xe - goal[0], ye - goal[1]) < 2.0 and ve < 1e-3 and len(track) < 300
+    assert xe <= goal[0] + 0.5
+
+
 def test_the_corridor_narrows_to_1_m_once_the_goal_is_within_reach(shared):
     # Smoothness only (w_Γ = 0, as the weight learner can end up), cruising at 2 m/s 2 m beside the route:
     # far from the goal the smoothest plan (straight on, J_s = 0) ends 2 m off the route, inside the 3 m

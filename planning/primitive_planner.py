@@ -199,7 +199,7 @@ class PrimitivePlanner:
             alive = _prefer(alive, cands.at_point("speed_mps", -1) < STANDING_MPS)
             alive = _prefer(alive, cands.speed_mps.max(axis=1)
                             <= max(start.speed_mps, STOP_CREEP_MPS) + STOP_SPEED_MARGIN_MPS)
-        if goal_in_reach and not stopping:
+        elif goal_in_reach:
             # 2. Moving, where the reference moves: a candidate covering less than half its distance is dropped
             # before the corridor below. One standing where it is ends where it starts, and from a standstill
             # beside the route, facing away from it, that is the end point nearest the route: the 1 m corridor

@@ -47,12 +47,12 @@ class MapBuilder:
     def maps(self, binned: BinnedCloud, inputs: MapInputs, stamp_ns: int) -> MapStack:
         cfg, g = self.config, self.geometry
         filled = fill_from_coarser(binned, g, cfg.statistics.min_points_per_cell,
-                                   cfg.statistics.unobserved_elevation_m)
+                                   cfg.statistics.unobserved_elevation_m, cfg.statistics.min_points_for_variance)
         obstacles = obstacle_map(filled, g.level_factors, cfg.obstacle)
         guide = guide_point(route_to_map(inputs.route_world_xy_m, inputs.ego), g)
         return MapStack(
             stamp_ns=stamp_ns, geometry=g, ego=inputs.ego,
-            elevation_m=filled.mean_z_m, roughness_m2=filled.variance_z_m2, obstacle=obstacles,
+            elevation_m=filled.mean_z_m, roughness_m2=filled.roughness_m2, obstacle=obstacles,
             potential=potential_field(g.centres_xy, guide.xy_m, obstacles, g.cell_m, cfg.potential_field),
             momentum=momentum_map(g.centres_xy, inputs.ego.velocity_xy_mps, cfg.momentum),
             max_difference_m=filled.max_difference_m, observed_level=filled.observed_level,

@@ -46,11 +46,24 @@ class StatisticsConfig(StrictModel):
         1, ge=1, le=100,
         description="a cell with fewer points is null (paper: null = no points) and is read from a coarser level",
     )
+    min_points_for_variance: int | None = Field(
+        None, ge=1, le=100,
+        description="a cell with fewer points has no roughness (M_r, eq. 2) of its own and reads it from the "
+                    "finest coarser level with enough; ≥ min_points_per_cell. None: min_points_per_cell, the "
+                    "paper's rule (where that is 1, one point reads as a variance of 0: perfectly smooth)",
+    )
     unobserved_elevation_m: float = Field(
         0.0, ge=-50.0, le=50.0,
         description="pre-fill of the coarsest level (paper: 'blank values'): the height of the ground the "
                     "vehicle stands on, so unseen ground reads as level ground",
     )
+
+    @pydantic.model_validator(mode="after")
+    def _variance_needs_a_mean(self) -> "StatisticsConfig":
+        if self.min_points_for_variance is not None and self.min_points_for_variance < self.min_points_per_cell:
+            raise ValueError(f"min_points_for_variance ({self.min_points_for_variance}) must be at least "
+                             f"min_points_per_cell ({self.min_points_per_cell}): a cell without a mean has no variance")
+        return self
 
 
 class ObstacleConfig(StrictModel):

@@ -87,3 +87,29 @@ def test_bad_ego_and_route_are_rejected_by_name():
         MapBuilder().step(MapInputs(np.zeros((1, 3), np.float32), ego, np.zeros((1, 2))), 0)
     with pytest.raises(MapInputError, match="1 non-finite"):
         MapBuilder().step(MapInputs(np.zeros((1, 3), np.float32), ego, np.array([[0, 0], [1, np.nan]])), 0)
+
+
+def test_a_one_point_cell_reads_its_roughness_from_the_coarser_cell_when_asked():
+    # Seen from (0, 0): in the 1 m cell x ∈ [20, 21), y ∈ [0, 1) (the level above the 0.5 m cells), four
+    # points of a 0.2 m step, z = 0, 0, 0.2, 0.2, one in each of its four fine cells.
+    # Eq. 2 with one point per fine cell: variance 0 in each (perfectly smooth). Asking for 2 points, each fine
+    # cell reads the 1 m cell's variance of its four points: mean 0.1, (4 · 0.1²) / 4 = 0.01 m². The elevation
+    # stays each fine cell's own point.
+    ego = EgoState(np.zeros(3), 0.0, 0.0, 0.0, np.zeros(2))
+    world_xy = np.array([[20.25, 0.25], [20.75, 0.25], [20.25, 0.75], [20.75, 0.75]])
+    z = np.array([0.0, 0.0, 0.2, 0.2])
+    scan = np.vstack([_ground_seen_from(ego, world_xy[k:k + 1], z[k]) for k in range(4)])
+    paper = MapBuilder(mount=MOUNT).step(MapInputs(scan, ego, ROUTE), 0)
+    cfg = MapConfig.model_validate({"statistics": {"min_points_for_variance": 2}})
+    asked = MapBuilder(cfg, MOUNT).step(MapInputs(scan, ego, ROUTE), 0)
+    cells = [paper.geometry.cell_of(x, y) for x, y in world_xy]
+    for (j, i), zk in zip(cells, z):
+        assert paper.roughness_m2[j, i] == 0.0
+        assert asked.roughness_m2[j, i] == pytest.approx(0.01, abs=1e-6)
+        assert asked.elevation_m[j, i] == pytest.approx(zk, abs=1e-5) == paper.elevation_m[j, i]
+
+
+def test_a_variance_threshold_below_the_cells_own_is_refused_by_name():
+    with pytest.raises(ValueError, match=r"min_points_for_variance \(2\) must be at least min_points_per_cell \(3\)"):
+        MapConfig.model_validate({"statistics": {"min_points_per_cell": 3, "min_points_for_variance": 2}})
+    assert MapConfig.model_validate({"statistics": {"min_points_per_cell": 3}}).statistics.min_points_for_variance is None

@@ -55,7 +55,7 @@ def test_non_finite_and_outside_points_are_dropped_and_counted(points, corruptio
 def test_empty_scan_is_fully_filled_and_flagged_unobserved(prefill):
     f = fill_from_coarser(bin_cloud(np.empty((0, 3), np.float32), G), G, 1, prefill)
     assert np.all(f.observed_level == G.levels)
-    assert np.all(f.mean_z_m == prefill) and not np.isnan(f.variance_z_m2).any()
+    assert np.all(f.mean_z_m == prefill) and not np.isnan(f.roughness_m2).any()
 
 
 @settings(max_examples=40, deadline=None)

@@ -1,7 +1,9 @@
 """Replay one recorded frame through the map builder: scan + ego + route from an MCAP log -> MapStack.
 
 Reads frame N (the N-th /lidar/points message, from 0), the /perception/map_info written with it
-(ego state, sensor mount), the route on /route and the run's map configuration (metadata), and
+(ego state, sensor mount), the route on /route and the run's map configuration (the onboard run
+context /perception/map_config of `offroad demo` / `collect` / `run` logs, else the metadata of
+`offroad sim` logs, else the defaults), and
 rebuilds the maps. The recorded Grid of that frame comes back too, so the two can be compared: a
 replay gives exactly what was recorded.
 """
@@ -23,6 +25,7 @@ from perception.map_channels import CONFIG_METADATA, MAP_INFO, MAPS, ego_from_in
 from perception.map_config import MapConfig
 from perception.map_stack import MapStack
 from vehicle.recording.foxglove_messages import grid_layers
+from vehicle.recording.route_channel import MAP_CONFIG
 
 LIDAR, ROUTE = "/lidar/points", "/route"
 
@@ -74,11 +77,13 @@ def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
             for record in reader.iter_metadata():
                 if record.name == CONFIG_METADATA:
                     config = MapConfig.model_validate(json.loads(record.metadata["json"]))
+            context = None  # the onboard builder's configuration, where the run recorded it
+            wants_context = bool(counts.get(MAP_CONFIG))
             cloud, route, scan_ns = None, None, None
             infos: dict[int, dict] = {}
             grids: dict[int, Grid] = {}
             k = 0
-            for _, channel, message in reader.iter_messages(topics=[LIDAR, MAP_INFO, ROUTE, MAPS]):
+            for _, channel, message in reader.iter_messages(topics=[LIDAR, MAP_INFO, ROUTE, MAPS, MAP_CONFIG]):
                 if channel.topic == LIDAR:
                     if k == frame:
                         pc = PointCloud.FromString(message.data)
@@ -92,11 +97,14 @@ def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
                     infos[info["scan_stamp_ns"]] = info
                 elif channel.topic == MAPS:
                     grids[message.log_time] = Grid.FromString(message.data)
-                if cloud is not None and scan_ns in infos and route is not None and (
+                elif channel.topic == MAP_CONFIG:
+                    context = MapConfig.model_validate(json.loads(message.data))
+                if cloud is not None and scan_ns in infos and route is not None and (context is not None or not wants_context) and (
                         infos[scan_ns]["stamp_ns"] in grids or k > frame + 1):
                     break
     except McapError as exc:
         raise RecordingError(f"{path}: not a readable MCAP file: {exc}") from None
+    config = context if context is not None else config
     info = infos.get(scan_ns)
     if info is None:
         raise RecordingError(f"{path}: no {MAP_INFO} for scan {frame} (stamp {scan_ns})")

@@ -23,6 +23,7 @@ from can_dbc.database import load_database
 from can_dbc.values import DriveMode
 from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
+from perception.map_config import MapConfig
 from planning.primitive_planner import distance_to_polyline
 from planning.weights.weight_config import WeightConfig
 from sim_bridge.human.ground_truth import write_decision
@@ -104,17 +105,19 @@ class DemoSummary:
 
 def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
                 fixed_weights: tuple[float, float, float, float] | None = None,
-                learner: WeightConfig | None = None) -> RuntimeConfig:
+                learner: WeightConfig | None = None, maps: MapConfig | None = None) -> RuntimeConfig:
     """The runtime configuration of the demo: defaults, engaged once ready, the named planner; weights
     learned from the network's prediction (auto / adaptive) by ``learner`` (None: the onboard default
-    WeightConfig) or fixed ones (``fixed_weights``, default the configuration's: the paper's base row)."""
+    WeightConfig) or fixed ones (``fixed_weights``, default the configuration's: the paper's base row);
+    the onboard map builder's ``maps`` (None: the default MapConfig)."""
     if planner_name not in ("primitives", "route"):
         raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
     weights = {} if fixed_weights is None else {"weights": tuple(fixed_weights)}
     if learner is not None:
         weights["learner"] = learner
+    extra = {} if maps is None else {"maps": maps}
     return RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True),
-                         planner=PlannerConfig(kind=planner_name, weight_mode=weight_mode, **weights))
+                         planner=PlannerConfig(kind=planner_name, weight_mode=weight_mode, **weights), **extra)
 
 
 @in_onboard_blas_setup
@@ -132,10 +135,11 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     engages, and each of the person's decisions goes to /ground_truth/human (never read by learning).
     The run ends on the goal (the person's: standing at the route's end). ``fixed_weights``: the
     (w_h, w_r, w_Γ, w_s) of a fixed-weight run (None: the configuration's); ``learner``: the weight
-    learner of an adaptive run (None: the onboard default)."""
+    learner of an adaptive run (None: the onboard default). The onboard map builder uses ``sim_config.maps``
+    (its [maps]), so a map setting is driven where it is configured."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
-    config = demo_config(planner_name, weight_mode, fixed_weights, learner)
+    config = demo_config(planner_name, weight_mode, fixed_weights, learner, sim_config.maps)  # [maps]: the onboard maps'
     if human is not None:
         config = config.model_copy(update={"safety": SafetyConfig(engage_when_ready=False)})
     log = RuntimeLog(out_dir, prefix=f"{prefix}_{scenario.name}", fsync=False)

@@ -117,5 +117,7 @@ class SimConfig(StrictModel):
     imu: ImuConfig = ImuConfig()
     odometry: OdometryConfig = OdometryConfig()
     terrain: TerrainConfig = TerrainConfig()
-    maps: MapConfig = MapConfig()
+    maps: MapConfig = Field(MapConfig(), description="the perception maps built from the scans: those `offroad sim` "
+                                                      "records, and the onboard map builder's in `offroad demo`, "
+                                                      "`collect` and `eval closedloop`")
     recording: RecordingConfig = RecordingConfig()

@@ -110,3 +110,30 @@ def test_facing_away_from_the_route_the_vehicle_turns_on_the_spot_then_drives_to
     turned = np.angle(np.exp(1j * (during[-1, 3] - during[0, 3])))
     assert moved < 0.5  # on the spot: the centre stays within half a metre
     assert -1.6 <= turned < -1.2  # turned right, towards the route (most of the 1.6 rad by the last turn plan)
+
+
+def test_the_simulator_configurations_maps_are_the_onboard_map_builders(tmp_path):
+    # A [maps] setting in the simulator's TOML used to reach `offroad sim` alone; the demo's onboard builder kept
+    # the defaults. A 1 s drive with min_points_for_variance = 3 records that setting as its run context
+    # (/perception/map_config, what `offroad replay` rebuilds with), and its map stacks were built with it: the
+    # recorded M_r of its first scan is the rebuild's with the setting, and not the default's: there a fine cell
+    # holding one point reads its variance, 0; here it reads a coarser cell's spread.
+    from perception.map_config import MapConfig
+    from perception.map_replay import replay_frame
+    from sim_bridge.demo_runner import demo_config
+    from vehicle.recording.route_channel import MAP_CONFIG
+
+    maps = MapConfig.model_validate({"statistics": {"min_points_for_variance": 3}})
+    cfg = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), lidar=LidarConfig(azimuth_steps=512), maps=maps)
+    assert demo_config(maps=maps).maps == maps and demo_config().maps == MapConfig()
+    run_demo(make_scenario("base", extent_m=EXTENT_M), cfg, tmp_path, max_s=1.0, progress=False)
+    (path,) = sorted(tmp_path.glob("*.mcap"))
+    with open(path, "rb") as f:
+        recorded = [json.loads(m.data) for _, _, m in make_reader(f).iter_messages(topics=[MAP_CONFIG])]
+    assert len(recorded) == 1 and MapConfig.model_validate(recorded[0]) == maps
+    frame = replay_frame(path, 0)  # rebuilt with the recorded configuration
+    onboard = frame.recorded_layers["roughness_m2"]
+    np.testing.assert_allclose(frame.stack.roughness_m2, onboard, atol=1e-6)
+    single = frame.stack.binned.levels[0].count == 1
+    assert single.sum() > 50  # the far field's sparse cells
+    assert np.mean(onboard[single] > 0) > 0.9  # the default would give exactly 0 in all of them

@@ -47,6 +47,7 @@ class ReplayedRun:
     learner_costs: np.ndarray  # (Σ', 4) their normalised J (WeightConfig.candidate_set: a superset of the above)
     learner_distances_m: np.ndarray  # (Σ',) their d(Γ_k, Γ̃_pre)
     learner_set: str = "selectable"  # the candidate set they were made with: "selectable", or "drivable:N"
+    predictor: str = "network"  # what the learner learned from: the CNN-LSTM, or "recorded" (the driven future)
 
     def frame(self, k: int) -> slice:
         start = int(self.counts[:k].sum())
@@ -58,7 +59,8 @@ class ReplayedRun:
 
     def save(self, path: Path) -> None:
         np.savez_compressed(path, **{k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)},
-                            meta=json.dumps({"name": self.name, "scenario": self.scenario, "learner_set": self.learner_set}))
+                            meta=json.dumps({"name": self.name, "scenario": self.scenario, "learner_set": self.learner_set,
+                                             "predictor": self.predictor}))
 
     @classmethod
     def load(cls, path: Path) -> "ReplayedRun":
@@ -69,7 +71,8 @@ class ReplayedRun:
             fields["learner_counts"] = np.where(fields["predicted"], fields["counts"], 0)
             keep = np.repeat(fields["predicted"], fields["counts"])
             fields["learner_costs"], fields["learner_distances_m"] = fields["costs"][keep], fields["distances_m"][keep]
-        return cls(meta["name"], meta["scenario"], **fields, learner_set=meta.get("learner_set", "selectable"))
+        return cls(meta["name"], meta["scenario"], **fields, learner_set=meta.get("learner_set", "selectable"),
+                   predictor=meta.get("predictor", "network"))
 
 
 def collection_runs(collection: Path) -> list[dict]:
@@ -104,13 +107,14 @@ def learner_set_of(config) -> str:
     return f"drivable:{config.drivable_sample}" if config.candidate_set == "drivable" else config.candidate_set
 
 
-def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | None = None) -> ReplayedRun:
+def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | None = None,
+               predictor: str = "network") -> ReplayedRun:
     recorded = read_recorded_run(run["files"])
     if max_frames is not None:
         from dataclasses import replace
 
         recorded = replace(recorded, stacks=recorded.stacks[:max_frames])
-    frames = replay(recorded, "adaptive", library, clusters=clusters, model=model)
+    frames = replay(recorded, "adaptive", library, clusters=clusters, model=model, predictor=predictor)
     h_t, h_w, h_c = hidden_weights(run["files"])
     stamp = np.array([f.stamp_ns for f in frames], dtype=np.int64)
     idx = np.searchsorted(h_t, stamp, side="right") - 1  # the human's latest decision at each frame
@@ -133,12 +137,14 @@ def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | 
         np.array([len(f.learner_costs) if f.learner_costs is not None else 0 for f in frames], dtype=int),
         cat(lambda f: f.learner_costs if f.learner_costs is not None else np.zeros((0, 4)), 4),
         cat(lambda f: f.learner_distances_m if f.learner_distances_m is not None else np.zeros(0)),
-        learner_set_of(WeightConfig()))  # replay()'s learner: the onboard default
+        learner_set_of(WeightConfig()), predictor)  # replay()'s learner: the onboard default
 
 
 def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | None = None,
-                  progress: bool = True) -> list[ReplayedRun]:
-    """Every run of ``collection`` replayed (or loaded from ``cache`` where already done)."""
+                  progress: bool = True, predictor: str = "network") -> list[ReplayedRun]:
+    """Every run of ``collection`` replayed (or loaded from ``cache`` where already done); ``predictor``:
+    what the learner learns from (replay_runner.PREDICTORS). A cached replay of the other kind is a
+    ValueError naming the cache (one cache holds one kind)."""
     from tqdm import tqdm
 
     from planning.clusters import BehaviourClusters, ClusterConfig
@@ -150,13 +156,17 @@ def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | N
     for run in tqdm(collection_runs(collection), disable=not progress, desc="replay runs", unit="run"):
         path = cache / f"{run['name']}{'' if max_frames is None else f'_first{max_frames}'}.npz"
         if path.exists():
-            done.append(ReplayedRun.load(path))
+            cached = ReplayedRun.load(path)
+            if cached.predictor != predictor:
+                raise ValueError(f"{path}: replayed with the {cached.predictor!r} predictor, asked for {predictor!r} — "
+                                 f"give another --cache")
+            done.append(cached)
             continue
         if library is None:
             library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
             clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
             clusters.warm_up()
-        replayed = replay_run(run, library, clusters, model, max_frames)
+        replayed = replay_run(run, library, clusters, model, max_frames, predictor)
         replayed.save(path)
         done.append(replayed)
     return done

@@ -24,6 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--planner", required=True, help="adaptive, or fixed:SCENARIO (the paper's weight row)")
     p.add_argument("--out", type=Path, required=True, help="the replay's MCAP file")
     p.add_argument("--model", type=Path, help="adaptive: the CNN-LSTM (.pt or ONNX directory; default: shipped)")
+    p.add_argument("--predictor", choices=("network", "recorded"), default="network",
+                   help="adaptive: the learner learns from the CNN-LSTM's prediction (network, default) or from the "
+                        "run's own driven future in its place (recorded: an evaluation instrument)")
     p.add_argument("--max-frames", type=int, help="replay only the first N map stacks")
     p.add_argument("--no-progress", action="store_true")
 
@@ -56,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
         recorded = replace(recorded, stacks=recorded.stacks[:args.max_frames])
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     with tqdm(total=len(recorded.stacks), disable=args.no_progress, desc="replay", unit="frame") as bar:
-        frames = replay(recorded, args.planner, library, model=args.model, progress=bar.update)
+        frames = replay(recorded, args.planner, library, model=args.model, progress=bar.update,
+                        predictor=args.predictor)
     args.out.parent.mkdir(parents=True, exist_ok=True)
     solutions = 0
     with McapRecorder(args.out) as rec:

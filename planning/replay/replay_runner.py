@@ -23,6 +23,9 @@ from planning.route_trajectory_planner import PlannerInputs
 from vehicle.runtime.realtime_loop import in_onboard_blas_setup
 
 
+PREDICTORS = ("network", "recorded")  # the adaptive chain's prediction: the CNN-LSTM, or the run's driven future
+
+
 @dataclass(frozen=True)
 class ReplayFrame:
     stamp_ns: int
@@ -66,19 +69,23 @@ def inputs_of(stacks, k: int) -> PlannerInputs:
 
 @in_onboard_blas_setup
 def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, learner_config=None,
-           progress=None) -> list[ReplayFrame]:
+           progress=None, predictor: str = "network") -> list[ReplayFrame]:
     """Replay ``run`` with the planner ``spec``; ``clusters``: warmed-up clusters of ``library`` to share
     between replays (None: built, seconds); ``model``: the CNN-LSTM (.pt or ONNX directory; None: the
-    shipped ONNX export); ``progress``: a callable per frame (tqdm's update). BLAS runs in one thread, as
-    onboard (vehicle/runtime/realtime_loop.py; restored afterwards)."""
+    shipped ONNX export); ``predictor``: "network" (the CNN-LSTM) or "recorded" (the run's own driven
+    future in its place: planning/prediction/recorded_future.py, evaluation only); ``progress``: a callable
+    per frame (tqdm's update). BLAS runs in one thread, as onboard (vehicle/runtime/realtime_loop.py;
+    restored afterwards)."""
     from planning.primitive_planner import PrimitivePlanner
 
     kind, weights = parse_planner(spec)
+    if predictor not in PREDICTORS:
+        raise ValueError(f"predictor must be one of {', '.join(PREDICTORS)}, got {predictor!r}")
     inner = PrimitivePlanner(library, run.route_xy_m, weights=weights or PAPER_WEIGHTS["base"],
                              grid=run.map_config.grid, clusters=clusters, stitch=False)
     planner = inner
     if kind == "adaptive":
-        planner = _adaptive(inner, model, learner_config)
+        planner = _adaptive(inner, _predictor(run, model, predictor), learner_config)
     frames = []
     try:
         for k, stack in enumerate(run.stacks):
@@ -93,14 +100,22 @@ def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, lear
     return frames
 
 
-def _adaptive(inner, model, learner_config):
-    from planning.human_like_planner import HumanLikePlanner
+def _predictor(run: RecordedRun, model, predictor: str):
+    if predictor == "recorded":
+        from planning.prediction.recorded_future import RecordedFuture
+
+        return RecordedFuture(run.files)
     from planning.prediction.streaming_predictor import StreamingPredictor
+
+    return StreamingPredictor.from_path(model)
+
+
+def _adaptive(inner, predictor, learner_config):
+    from planning.human_like_planner import HumanLikePlanner
     from planning.weights.weight_config import WeightConfig
     from planning.weights.weight_learner import WeightLearner
 
-    return HumanLikePlanner(inner, StreamingPredictor.from_path(model),
-                            WeightLearner(learner_config or WeightConfig(), threaded=False))
+    return HumanLikePlanner(inner, predictor, WeightLearner(learner_config or WeightConfig(), threaded=False))
 
 
 def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:

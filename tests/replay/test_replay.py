@@ -90,3 +90,37 @@ def test_replay_cli_writes_a_plan_per_frame_and_names_bad_input(manned_collectio
     if len(logs) > 1:
         with pytest.raises(ReplayError, match="no /route channel .* pass all of its files"):
             read_recorded_run(logs[1:])
+
+
+def test_the_recorded_future_is_the_one_the_network_is_trained_on_and_ends_with_the_track(manned_collection,
+                                                                                         manned_dataset):
+    from planning.prediction.recorded_future import RecordedFuture
+
+    future = RecordedFuture(sorted(manned_collection.glob("*.mcap")))
+    s = manned_dataset.samples
+    assert len(s["t0_ns"]) > 100
+    for k in range(0, len(s["t0_ns"]), 37):  # every sample's 6 s future (the dataset's labels are fitted to it)
+        np.testing.assert_allclose(future.step(None, int(s["t0_ns"][k])), s["future_xy"][k], atol=1e-9)
+    # the run's last map stack has no 6 s of track after it: no prediction, counted
+    last = read_recorded_run(sorted(manned_collection.glob("*.mcap"))).stacks[-1].stamp_ns
+    assert future.step(None, last) is None and future.missing == 1
+    assert future.step(None, 12345) is None and future.missing == 2  # not a map stack's stamp
+
+
+def test_adaptive_replay_on_the_recorded_future_predicts_from_the_first_frame(recorded, library, tmp_path,
+                                                                              manned_collection):
+    frames = replay(recorded, "adaptive", library, predictor="recorded")
+    # no T stacks to wait for: the first frame already has the future to learn from (the network's: frame T − 1)
+    assert frames[0].distances_m is not None and all(f.distances_m is not None for f in frames if f.planned)
+    net = replay(recorded, "adaptive", library)
+    assert [f.chosen for f in frames][:3] == [f.chosen for f in net][:3]  # before any solve: the same weights
+    assert any(a.weights != b.weights for a, b in zip(frames, net))  # then learned from another trajectory
+    with pytest.raises(ValueError, match="predictor must be one of network, recorded, got 'oracle'"):
+        replay(recorded, "adaptive", library, predictor="oracle")
+    from planning.evaluation.replay_cache import replayed_runs
+
+    cache = tmp_path / "cache"
+    (run,) = replayed_runs(manned_collection, cache, max_frames=12, progress=False, predictor="recorded")
+    assert run.predictor == "recorded" and run.predicted.all()  # 12 frames, each with the driven future
+    with pytest.raises(ValueError, match="replayed with the 'recorded' predictor, asked for 'network'"):
+        replayed_runs(manned_collection, cache, max_frames=12, progress=False)

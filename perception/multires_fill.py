@@ -50,16 +50,17 @@ def fill_from_coarser(binned: BinnedCloud, geometry: GridGeometry, min_points: i
     var = np.zeros(shape)
     diff = np.zeros(shape)
     level_of = np.full(shape, L, dtype=np.int8)
-    rough_level = np.full(shape, L, dtype=np.int8)
+    own = min_var == min_points  # the paper's rule: the variance comes with the mean (no second pass)
+    rough_level = level_of if own else np.full(shape, L, dtype=np.int8)
     for k in range(L - 1, -1, -1):  # coarse to fine: a finer observation overwrites a coarser one
         stats = binned.levels[k]
         parent = geometry.parent_index[k]
-        count = stats.count.ravel()[parent]
-        seen = count >= min_points
+        seen = (stats.count >= min_points).ravel()[parent]
         mean[seen] = stats.mean_z_m.ravel()[parent[seen]]
         diff[seen] = stats.max_difference_m.ravel()[parent[seen]]
         level_of[seen] = k
-        enough = count >= min_var
+        enough = seen if own else (stats.count >= min_var).ravel()[parent]
         var[enough] = stats.variance_z_m2.ravel()[parent[enough]]
-        rough_level[enough] = k
+        if not own:
+            rough_level[enough] = k
     return FilledStatistics(mean, var, diff, level_of, rough_level)

@@ -31,8 +31,9 @@ class HumanLikePlanner:
     wants_maps = True
 
     def __init__(self, planner, predictor, learner: WeightLearner, log=None, max_stack_gap_s: float = 0.25,
-                 max_prediction_age_s: float = 0.5):
+                 max_prediction_age_s: float = 0.5, frame_costs=None):
         self.planner, self.predictor, self.learner, self.log = planner, predictor, learner, log
+        self.frame_costs = frame_costs  # None: the planner's costs to the learner (plan_frame's costs_of otherwise)
         c = learner.config
         if hasattr(planner, "learner_sample"):  # the primitive planner: the drivable candidates the frame weighs
             planner.learner_sample = c.drivable_sample if c.candidate_set == "drivable" else 0
@@ -84,7 +85,7 @@ class HumanLikePlanner:
         if plan is not None and p is not None and now_ns - p.stamp_ns <= self.max_prediction_age_ns:
             try:
                 c = self.learner.config
-                frame = plan_frame(self.planner.last, p, c.candidate_set, c.alignment)
+                frame = plan_frame(self.planner.last, p, c.candidate_set, c.alignment, self.frame_costs)
             except ValueError as exc:
                 self.frames_refused += 1
                 self.last_frame_error = str(exc)

@@ -51,11 +51,15 @@ def add_weight_parsers(sub) -> None:
         e.add_argument("--no-figures", action="store_true")
         e.add_argument("--no-progress", action="store_true")
         e.add_argument("--cache", type=Path, help="where the replays are kept (default OUT/replays)")
-        if name != "all":  # the results page is the onboard chain's: the network's prediction
+        if name != "all":  # the results page is the onboard chain's: the network's prediction, the maps' costs
             e.add_argument("--predictor", choices=("network", "recorded"), default="network",
                            help="what the learner learns from: the CNN-LSTM's prediction (network, default) or the "
                                 "human's recorded future in its place (recorded: how far the prediction bounds the "
                                 "learner); a cache holds one kind")
+            e.add_argument("--learner-costs", choices=("maps", "terrain"), default="maps",
+                           help="the costs the learner weighs: the planner's from the LiDAR maps (maps, default) or "
+                                "J_h and J_r felt on the collection's true terrain (terrain: how far the maps' costs "
+                                "bound the learner); a cache holds one kind")
         if name == "all":
             e.add_argument("--results", type=Path, help="the results page (default OUT/RESULTS.md; the repository's "
                                                         "is docs/RESULTS.md with --out docs/results)")
@@ -96,7 +100,8 @@ def run_weight_command(args: argparse.Namespace) -> int:
         raise ValueError(f"--max-frames must be ≥ 1, got {args.max_frames}")
     args.out.mkdir(parents=True, exist_ok=True)
     runs = replayed_runs(args.logs, args.cache or args.out / "replays", model=args.model, max_frames=args.max_frames,
-                         progress=not args.no_progress, predictor=getattr(args, "predictor", "network"))
+                         progress=not args.no_progress, predictor=getattr(args, "predictor", "network"),
+                         cost_source=getattr(args, "learner_costs", "maps"))
     if not runs:
         raise ValueError(f"{args.logs}: the collection holds no run")
     from planning.evaluation.replay_cache import relearn

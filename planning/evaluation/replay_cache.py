@@ -48,6 +48,7 @@ class ReplayedRun:
     learner_distances_m: np.ndarray  # (Σ',) their d(Γ_k, Γ̃_pre)
     learner_set: str = "selectable"  # the candidate set they were made with: "selectable", or "drivable:N"
     predictor: str = "network"  # what the learner learned from: the CNN-LSTM, or "recorded" (the driven future)
+    cost_source: str = "maps"  # the learner's J_h, J_r: the planner's from its maps, or "terrain" (felt on the truth)
 
     def frame(self, k: int) -> slice:
         start = int(self.counts[:k].sum())
@@ -60,7 +61,7 @@ class ReplayedRun:
     def save(self, path: Path) -> None:
         np.savez_compressed(path, **{k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)},
                             meta=json.dumps({"name": self.name, "scenario": self.scenario, "learner_set": self.learner_set,
-                                             "predictor": self.predictor}))
+                                             "predictor": self.predictor, "cost_source": self.cost_source}))
 
     @classmethod
     def load(cls, path: Path) -> "ReplayedRun":
@@ -72,7 +73,7 @@ class ReplayedRun:
             keep = np.repeat(fields["predicted"], fields["counts"])
             fields["learner_costs"], fields["learner_distances_m"] = fields["costs"][keep], fields["distances_m"][keep]
         return cls(meta["name"], meta["scenario"], **fields, learner_set=meta.get("learner_set", "selectable"),
-                   predictor=meta.get("predictor", "network"))
+                   predictor=meta.get("predictor", "network"), cost_source=meta.get("cost_source", "maps"))
 
 
 def collection_runs(collection: Path) -> list[dict]:
@@ -81,8 +82,8 @@ def collection_runs(collection: Path) -> list[dict]:
     if not index.exists():
         raise FileNotFoundError(f"{collection}: no collection.json (an `offroad collect --out` directory)")
     runs = json.loads(index.read_text())["runs"]
-    return [{"name": f"run{r['run']:03d}_{r['scenario']}", "scenario": r["scenario"], "files": r["files"]}
-            for r in runs]
+    return [{"name": f"run{r['run']:03d}_{r['scenario']}", "scenario": r["scenario"], "files": r["files"],
+             **({"terrain_seed": r["terrain_seed"]} if "terrain_seed" in r else {})} for r in runs]
 
 
 def hidden_weights(files) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -108,13 +109,14 @@ def learner_set_of(config) -> str:
 
 
 def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | None = None,
-               predictor: str = "network") -> ReplayedRun:
+               predictor: str = "network", frame_costs=None, cost_source: str = "maps") -> ReplayedRun:
     recorded = read_recorded_run(run["files"])
     if max_frames is not None:
         from dataclasses import replace
 
         recorded = replace(recorded, stacks=recorded.stacks[:max_frames])
-    frames = replay(recorded, "adaptive", library, clusters=clusters, model=model, predictor=predictor)
+    frames = replay(recorded, "adaptive", library, clusters=clusters, model=model, predictor=predictor,
+                    frame_costs=frame_costs)
     h_t, h_w, h_c = hidden_weights(run["files"])
     stamp = np.array([f.stamp_ns for f in frames], dtype=np.int64)
     idx = np.searchsorted(h_t, stamp, side="right") - 1  # the human's latest decision at each frame
@@ -137,14 +139,17 @@ def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | 
         np.array([len(f.learner_costs) if f.learner_costs is not None else 0 for f in frames], dtype=int),
         cat(lambda f: f.learner_costs if f.learner_costs is not None else np.zeros((0, 4)), 4),
         cat(lambda f: f.learner_distances_m if f.learner_distances_m is not None else np.zeros(0)),
-        learner_set_of(WeightConfig()), predictor)  # replay()'s learner: the onboard default
+        learner_set_of(WeightConfig()), predictor, cost_source)  # replay()'s learner: the onboard default
 
 
 def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | None = None,
-                  progress: bool = True, predictor: str = "network") -> list[ReplayedRun]:
+                  progress: bool = True, predictor: str = "network", cost_source: str = "maps") -> list[ReplayedRun]:
     """Every run of ``collection`` replayed (or loaded from ``cache`` where already done); ``predictor``:
-    what the learner learns from (replay_runner.PREDICTORS). A cached replay of the other kind is a
-    ValueError naming the cache (one cache holds one kind)."""
+    what the learner learns from (replay_runner.PREDICTORS); ``cost_source``: "maps" (the planner's) or
+    "terrain" (J_h, J_r felt on the regenerated true terrain: planning/evaluation/terrain_costs.py). A cached
+    replay of another kind is a ValueError naming the cache (one cache holds one kind)."""
+    if cost_source not in ("maps", "terrain"):
+        raise ValueError(f"the learner's cost source must be 'maps' or 'terrain', got {cost_source!r}")
     from tqdm import tqdm
 
     from planning.clusters import BehaviourClusters, ClusterConfig
@@ -157,8 +162,9 @@ def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | N
         path = cache / f"{run['name']}{'' if max_frames is None else f'_first{max_frames}'}.npz"
         if path.exists():
             cached = ReplayedRun.load(path)
-            if cached.predictor != predictor:
-                raise ValueError(f"{path}: replayed with the {cached.predictor!r} predictor, asked for {predictor!r} — "
+            if (cached.predictor, cached.cost_source) != (predictor, cost_source):
+                raise ValueError(f"{path}: replayed with the {cached.predictor!r} predictor and the learner's "
+                                 f"{cached.cost_source!r} costs, asked for {predictor!r} and {cost_source!r} — "
                                  f"give another --cache")
             done.append(cached)
             continue
@@ -166,7 +172,12 @@ def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | N
             library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
             clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
             clusters.warm_up()
-        replayed = replay_run(run, library, clusters, model, max_frames, predictor)
+        frame_costs = None
+        if cost_source == "terrain":
+            from planning.evaluation.terrain_costs import terrain_costs_of
+
+            frame_costs = terrain_costs_of(collection, run)
+        replayed = replay_run(run, library, clusters, model, max_frames, predictor, frame_costs, cost_source)
         replayed.save(path)
         done.append(replayed)
     return done

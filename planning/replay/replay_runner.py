@@ -69,12 +69,13 @@ def inputs_of(stacks, k: int) -> PlannerInputs:
 
 @in_onboard_blas_setup
 def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, learner_config=None,
-           progress=None, predictor: str = "network") -> list[ReplayFrame]:
+           progress=None, predictor: str = "network", frame_costs=None) -> list[ReplayFrame]:
     """Replay ``run`` with the planner ``spec``; ``clusters``: warmed-up clusters of ``library`` to share
     between replays (None: built, seconds); ``model``: the CNN-LSTM (.pt or ONNX directory; None: the
     shipped ONNX export); ``predictor``: "network" (the CNN-LSTM) or "recorded" (the run's own driven
     future in its place: planning/prediction/recorded_future.py, evaluation only); ``progress``: a callable
-    per frame (tqdm's update). BLAS runs in one thread, as onboard (vehicle/runtime/realtime_loop.py;
+    per frame (tqdm's update); ``frame_costs``: what the learner's frames get as costs (None: the planner's;
+    plan_frame's ``costs_of``, evaluation only). BLAS runs in one thread, as onboard (vehicle/runtime/realtime_loop.py;
     restored afterwards)."""
     from planning.primitive_planner import PrimitivePlanner
 
@@ -85,7 +86,7 @@ def replay(run: RecordedRun, spec: str, library, clusters=None, model=None, lear
                              grid=run.map_config.grid, clusters=clusters, stitch=False)
     planner = inner
     if kind == "adaptive":
-        planner = _adaptive(inner, _predictor(run, model, predictor), learner_config)
+        planner = _adaptive(inner, _predictor(run, model, predictor), learner_config, frame_costs)
     frames = []
     try:
         for k, stack in enumerate(run.stacks):
@@ -110,12 +111,13 @@ def _predictor(run: RecordedRun, model, predictor: str):
     return StreamingPredictor.from_path(model)
 
 
-def _adaptive(inner, predictor, learner_config):
+def _adaptive(inner, predictor, learner_config, frame_costs=None):
     from planning.human_like_planner import HumanLikePlanner
     from planning.weights.weight_config import WeightConfig
     from planning.weights.weight_learner import WeightLearner
 
-    return HumanLikePlanner(inner, predictor, WeightLearner(learner_config or WeightConfig(), threaded=False))
+    return HumanLikePlanner(inner, predictor, WeightLearner(learner_config or WeightConfig(), threaded=False),
+                            frame_costs=frame_costs)
 
 
 def _frame(inner, planner, plan, stamp_ns: int) -> ReplayFrame:

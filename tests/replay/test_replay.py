@@ -122,5 +122,23 @@ def test_adaptive_replay_on_the_recorded_future_predicts_from_the_first_frame(re
     cache = tmp_path / "cache"
     (run,) = replayed_runs(manned_collection, cache, max_frames=12, progress=False, predictor="recorded")
     assert run.predictor == "recorded" and run.predicted.all()  # 12 frames, each with the driven future
-    with pytest.raises(ValueError, match="replayed with the 'recorded' predictor, asked for 'network'"):
+    with pytest.raises(ValueError, match="replayed with the 'recorded' predictor and the learner's 'maps' costs, asked for 'network'"):
         replayed_runs(manned_collection, cache, max_frames=12, progress=False)
+
+
+def test_a_replay_whose_learner_weighs_the_true_terrains_costs_keeps_the_planners_plans(manned_collection, tmp_path):
+    from planning.evaluation.replay_cache import replayed_runs
+
+    (maps,) = replayed_runs(manned_collection, tmp_path / "maps", max_frames=12, progress=False, predictor="recorded")
+    (felt,) = replayed_runs(manned_collection, tmp_path / "felt", max_frames=12, progress=False, predictor="recorded",
+                            cost_source="terrain")
+    assert felt.cost_source == "terrain" and maps.cost_source == "maps"
+    # the plans are the planner's on its maps (the same candidates and costs), and so are the learner's frames'
+    # candidates (selectable: the same rows) with their deviation and smoothness; J_h and J_r are the terrain's
+    np.testing.assert_array_equal(felt.costs, maps.costs)
+    np.testing.assert_array_equal(felt.learner_counts, maps.learner_counts)
+    np.testing.assert_array_equal(felt.learner_costs[:, 2:], maps.learner_costs[:, 2:])
+    assert np.abs(felt.learner_costs[:, :2] - maps.learner_costs[:, :2]).max() > 1e-3
+    assert np.all(np.isfinite(felt.learner_costs)) and np.all(felt.learner_costs >= 0)
+    with pytest.raises(ValueError, match="and the learner's 'terrain' costs, asked for 'recorded' and 'maps'"):
+        replayed_runs(manned_collection, tmp_path / "felt", max_frames=12, progress=False, predictor="recorded")

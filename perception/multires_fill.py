@@ -11,8 +11,7 @@ The roughness (M_r, eq. 2's variance) may ask for more points than the mean: one
 0 — it reads as perfectly smooth ground although it says nothing of the cell's roughness — and two are a
 noisy estimate. A cell with fewer than ``min_points_variance`` points is null for the roughness alone and
 reads it from the finest coarser level that has enough (the same rule, applied to the statistic that
-needs the points); where no level has, it is the pre-fill's 0. ``roughness_level`` records which level
-the roughness came from.
+needs the points); where no level has, it is the pre-fill's 0.
 """
 
 from __future__ import annotations
@@ -33,7 +32,6 @@ class FilledStatistics:
     roughness_m2: np.ndarray  # M_r: the variance of z (eq. 2)
     max_difference_m: np.ndarray
     observed_level: np.ndarray  # int8: level the value came from; == levels where pre-filled
-    roughness_level: np.ndarray  # int8: level the roughness came from (== observed_level where the thresholds agree)
 
 
 def fill_from_coarser(binned: BinnedCloud, geometry: GridGeometry, min_points: int,
@@ -51,7 +49,6 @@ def fill_from_coarser(binned: BinnedCloud, geometry: GridGeometry, min_points: i
     diff = np.zeros(shape)
     level_of = np.full(shape, L, dtype=np.int8)
     own = min_var == min_points  # the paper's rule: the variance comes with the mean (no second pass)
-    rough_level = level_of if own else np.full(shape, L, dtype=np.int8)
     for k in range(L - 1, -1, -1):  # coarse to fine: a finer observation overwrites a coarser one
         stats = binned.levels[k]
         parent = geometry.parent_index[k]
@@ -61,6 +58,4 @@ def fill_from_coarser(binned: BinnedCloud, geometry: GridGeometry, min_points: i
         level_of[seen] = k
         enough = seen if own else (stats.count >= min_var).ravel()[parent]
         var[enough] = stats.variance_z_m2.ravel()[parent[enough]]
-        if not own:
-            rough_level[enough] = k
-    return FilledStatistics(mean, var, diff, level_of, rough_level)
+    return FilledStatistics(mean, var, diff, level_of)

@@ -32,7 +32,6 @@ class RecordedFuture:
         self._stamp_ns, self._track = rec.track_stamp_ns, rec.track
         self._pose = {int(s): tuple(p) for s, p in zip(rec.frame_stamp_ns, rec.frame_pose)}
         self._offsets_ns = np.arange(1, HORIZON_STEPS + 1, dtype=np.int64) * STEP_NS
-        self.served = 0
         self.missing = 0  # stacks without a recorded 6 s future (or not recorded as a map stack)
 
     def reset(self) -> None:
@@ -45,5 +44,4 @@ class RecordedFuture:
         if future is None:
             self.missing += 1
             return None
-        self.served += 1
         return world_to_ego(future[:, :2], pose)

@@ -45,13 +45,13 @@ def test_a_cell_with_too_few_points_for_a_variance_reads_it_from_a_coarser_level
     # three points z = 1, 2, 4: mean 7/3, variance (1 + 4 + 16)/3 − (7/3)² = 7 − 49/9 = 14/9.
     b = bin_cloud(cloud((0.5, 0.5, 1.0), (1.5, 0.5, 2.0), (1.6, 0.6, 4.0)), grid4)
     paper = fill_from_coarser(b, grid4, min_points=1, unobserved_elevation_m=0.0)
-    assert paper.roughness_m2[0, 0] == 0.0 and paper.roughness_level[0, 0] == 0  # one point reads as smooth
+    assert paper.roughness_m2[0, 0] == 0.0 == b.levels[0].variance_z_m2[0, 0]  # one point: its own 0, smooth
     f = fill_from_coarser(b, grid4, min_points=1, unobserved_elevation_m=0.0, min_points_variance=2)
     assert f.mean_z_m[0, 0] == 1.0 and f.observed_level[0, 0] == 0  # the mean stays the cell's own
-    assert f.roughness_level[0, 0] == 1
+    assert f.roughness_m2[0, 0] == b.levels[1].variance_z_m2[0, 0]  # the medium cell's, to the bit
     np.testing.assert_allclose(f.roughness_m2[0, 0], 14.0 / 9.0)
     # fine cell (0, 1) has two points (z = 2, 4): enough, its own variance (4 + 16)/2 − 3² = 1
-    assert f.roughness_level[0, 1] == 0 and f.roughness_m2[0, 1] == 1.0
+    assert f.roughness_m2[0, 1] == b.levels[0].variance_z_m2[0, 1] == 1.0
     np.testing.assert_array_equal(f.mean_z_m, paper.mean_z_m)  # only the variance moves
     np.testing.assert_array_equal(f.max_difference_m, paper.max_difference_m)
 

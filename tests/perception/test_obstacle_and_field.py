@@ -15,7 +15,7 @@ PF = PotentialFieldConfig()  # θ = 0.2, η = 50, d* = 10 m, D* = 2 m
 def _filled(diff, level):
     diff = np.asarray(diff, float)
     z = np.zeros_like(diff)
-    return FilledStatistics(z, z, diff, np.asarray(level, np.int8), np.asarray(level, np.int8))
+    return FilledStatistics(z, z, diff, np.asarray(level, np.int8))
 
 
 def test_obstacle_where_max_difference_exceeds_the_threshold():

@@ -110,6 +110,11 @@ def run_weight_command(args: argparse.Namespace) -> int:
 
     learner = load_config(args.learner, WeightConfig) if args.learner else WeightConfig()
     replays, runs = runs, [relearn(r, learner) for r in runs]  # the learner as configured, on the replays' frames
+    pooled = None
+    if args.eval_command in ("recovery", "selection", "all"):
+        from planning.evaluation.pooled_bound import pooled_run
+
+        pooled = [pooled_run(r, learner)[0] for r in runs]  # what the learner's own frames reveal
     parts, verdicts = {}, []
     cmd = args.eval_command
     if cmd in ("weights", "all"):
@@ -117,10 +122,10 @@ def run_weight_command(args: argparse.Namespace) -> int:
     if cmd in ("recovery", "all"):
         from planning.evaluation.human_identifiability import identifiability
 
-        parts["recovery"], v = wr.recovery_report(runs, args.out, identifiability(args.logs))
+        parts["recovery"], v = wr.recovery_report(runs, args.out, identifiability(args.logs), pooled)
         verdicts += v
     if cmd in ("selection", "all"):
-        parts["selection"], v = wr.selection_report(runs, args.out, figures=not args.no_figures)
+        parts["selection"], v = wr.selection_report(runs, args.out, figures=not args.no_figures, pooled=pooled)
         verdicts += v
     if cmd in ("objectives", "all"):
         from planning.evaluation.objective_report import objectives_report

@@ -25,11 +25,18 @@ def weights_report(runs, out: Path) -> str:
                 "scenario", "frames", *COST_NAMES, "largest", *[f"paper {n}" for n in COST_NAMES], "paper largest"]))
 
 
-def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) -> tuple[str, list[str]]:
+def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, pooled=None) -> tuple[str, list[str]]:
     """``revealed``: human_identifiability.identifiability of the same collection — how much of its weights
-    the human's driving reveals at all (the best any learner could recover), beside what ours did."""
+    the human's driving reveals at all (the best any learner could recover), beside what ours did;
+    ``pooled``: the same runs planned with the learner's objective solved once per human terrain class
+    (pooled_bound.pooled_run) — how much of them the learner's own frames reveal."""
     rows = recovery(runs)
+    by_pooled = {r["scenario"]: r for r in recovery(pooled)} if pooled is not None else {}
     for r in rows:
+        p = by_pooled.get(r["scenario"], {})
+        if p.get("frames"):
+            r.update({"pooled_cosine": p["cosine"], "pooled_argmax_agrees": p["argmax_agrees"],
+                      **{f"pooled_{n}": p[f"learned_{n}"] for n in COST_NAMES}})
         ml = (revealed or {}).get(r["scenario"], {})
         if ml.get("decisions"):
             r.update({"human_decisions": ml["decisions"], "ml_cosine": ml["ml_cosine"],
@@ -39,7 +46,7 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) ->
                       "influence": ", ".join(f"{x:.2f}" for x in ml["influence"])})
     keys = ["scenario", "frames", "cosine", "median_frame_cosine", "largest_learned", "largest_hidden", "argmax_agrees",
             "uniform_cosine", *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES],
-            "human_decisions",
+            "pooled_cosine", "pooled_argmax_agrees", *[f"pooled_{n}" for n in COST_NAMES], "human_decisions",
             "ml_cosine", "ml_argmax_agrees", *[f"ml_{n}" for n in COST_NAMES], *[f"influence_{n}" for n in COST_NAMES]]
     write_table_csv(rows, keys, out / "recovery.csv")
     verdicts = []
@@ -50,6 +57,8 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) ->
         ok = r["argmax_agrees"] and r["cosine"] >= COSINE_TARGET
         reveals = (f"; the human's own choices reveal cosine {r['ml_cosine']:.3f}"
                    f"{'' if r['ml_argmax_agrees'] else ' and not its largest weight'}" if "ml_cosine" in r else "")
+        reveals += (f"; the learner's frames pooled per human terrain class {r['pooled_cosine']:.3f}"
+                    f"{'' if r['pooled_argmax_agrees'] else ' and not its largest weight'}" if "pooled_cosine" in r else "")
         verdicts.append(f"recovery {r['scenario']}: cosine {r['cosine']:.3f} (target ≥ {COSINE_TARGET}), largest "
                         f"learned {r['largest_learned']} vs hidden {r['largest_hidden']} — {'met' if ok else 'NOT met'}"
                         + reveals + f"; equal weights score {r['uniform_cosine']:.3f}")
@@ -60,21 +69,30 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None) ->
           "(w_j · std J_j / T in nats, for w_h, w_r, w_Γ, w_s; near 0: no driving shows that weight). 'uniform "
           "cosine' is what equal weights (¼, ¼, ¼, ¼), learned from nothing, score against the same hidden means: "
           "any two positive weight vectors have cosine ≥ 0.5, so where it is near the target only the argmax "
-          "tells a learner from none:\n\n"
-          + markdown_table(rows, keys[:8] + ["human_decisions", "ml_cosine", "ml_argmax_agrees", "influence"],
+          "tells a learner from none. 'pooled': the learner's objective solved once over every frame of each of the "
+          "human's terrain classes instead of the last N (planning/evaluation/pooled_bound.py) — how much of the "
+          "hidden weights the learner's own frames (prediction, candidates, map costs) reveal:\n\n"
+          + markdown_table(rows, keys[:8] + ["pooled_cosine", "pooled_argmax_agrees", "human_decisions", "ml_cosine",
+                                             "ml_argmax_agrees", "influence"],
                            ["scenario", "frames", "cosine (means)", "median cosine per frame", "largest learned",
-                            "largest hidden", "argmax agrees", "uniform cosine", "human decisions",
-                            "human's ML cosine", "ML argmax agrees", "influence (h, r, Γ, s)"]))
+                            "largest hidden", "argmax agrees", "uniform cosine", "pooled cosine",
+                            "pooled argmax agrees", "human decisions", "human's ML cosine", "ML argmax agrees",
+                            "influence (h, r, Γ, s)"]))
     return md, verdicts
 
 
-def selection_report(runs, out: Path, figures: bool = True) -> tuple[str, list[str]]:
+def selection_report(runs, out: Path, figures: bool = True, pooled=None) -> tuple[str, list[str]]:
+    """``pooled``: as recovery_report's — the selection its per-class pooled weights make, beside ours."""
     rows, series = selection(runs)
+    by_pooled = {r["scenario"]: r for r in selection(pooled)[0]} if pooled is not None else {}
     for r in rows:
         r["paper_pct"] = PAPER_SELECTION_PCT[r["scenario"]]
+        if by_pooled.get(r["scenario"], {}).get("frames"):
+            r["pooled_is_optimal_pct"] = by_pooled[r["scenario"]]["ours_is_optimal_pct"]
     keys = ["scenario", "key_metric", "compared", "frames", "optimal", "joint_optimal", "non_optimal", "optimal_pct",
             "joint_pct", "ours_is_optimal_pct", "optimal_all", "joint_optimal_all", "non_optimal_all",
-            "ours_is_optimal_pct_all", "hidden_frames", "hidden_is_optimal_pct", "hidden_is_optimal_pct_all", "paper_pct"]
+            "ours_is_optimal_pct_all", "hidden_frames", "hidden_is_optimal_pct", "hidden_is_optimal_pct_all",
+            "pooled_is_optimal_pct", "paper_pct"]
     write_table_csv(rows, keys, out / "selection.csv")
     if figures:
         for scenario, s in series.items():
@@ -87,17 +105,22 @@ def selection_report(runs, out: Path, figures: bool = True) -> tuple[str, list[s
                    f"other row {r['ours_is_optimal_pct_all']:.1f} %"
                    + (f"; the human's hidden weights on the same candidates {r['hidden_is_optimal_pct']:.1f} %"
                       if r["hidden_frames"] else "")
+                   + (f"; the learner's frames pooled per human terrain class {r['pooled_is_optimal_pct']:.1f} %"
+                      if "pooled_is_optimal_pct" in r else "")
                    if r["frames"] else "no frames — NOT measured") for r in rows]
     md = ("Per frame, the scenario's key metric of the adaptive planner's choice against the choices of the fixed-weight "
           "planners on the same candidates (paper §5.3.4) — the rows the paper compares in each scenario's "
           "candidate-cost table ('compared'), and, stricter than the paper, every other scenario's row; 'human's "
           "weights': the same for the candidate the simulated human's hidden weights choose among the same candidates "
-          "(frames where they are known) — what a learner that recovered them exactly would score:\n\n"
+          "(frames where they are known) — what a learner that recovered them exactly would score; 'pooled': the "
+          "choices of the learner's objective solved once per human terrain class (planning/evaluation/pooled_bound.py), "
+          "what the learner's own frames support:\n\n"
           + markdown_table(rows, keys[:10] + ["ours_is_optimal_pct_all", "hidden_is_optimal_pct",
-                                              "hidden_is_optimal_pct_all", "paper_pct"],
+                                              "hidden_is_optimal_pct_all", "pooled_is_optimal_pct", "paper_pct"],
                            ["scenario", "key metric", "compared", "frames", "optimal", "joint", "non-optimal",
                             "optimal %", "joint %", "ours optimal %", "ours optimal %, every other row",
-                            "human's weights optimal %", "human's weights, every other row", "paper %"],
+                            "human's weights optimal %", "human's weights, every other row", "pooled optimal %",
+                            "paper %"],
                            digits=1))
     return md, verdicts
 

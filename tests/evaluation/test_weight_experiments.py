@@ -189,13 +189,27 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     # likelihood) is the selection table's, and the human's row is the selection table's hidden weights'
     objectives = list(csv.DictReader((out / "objectives.csv").read_text().splitlines()))
     paper = "expected distance (eq. 18, the paper's)"
+    pooled = ", solved once per human terrain class (what the frames reveal)"
     assert [(r["objective"], r["measure"][:9]) for r in objectives] == [
         (paper, "selection"), (paper, "recovery "), ("likelihood", "selection"), ("likelihood", "recovery "),
-        ("the human's hidden weights", "selection")]
+        (paper + pooled, "selection"), (paper + pooled, "recovery "), ("likelihood" + pooled, "selection"),
+        ("likelihood" + pooled, "recovery "), ("the human's hidden weights", "selection")]
     base_row = next(r for r in csv.DictReader((out / "selection.csv").read_text().splitlines())
                     if r["scenario"] == "base")
     assert float(objectives[2]["base"]) == pytest.approx(float(base_row["ours_is_optimal_pct"]), abs=1e-4)
-    assert float(objectives[4]["base"]) == pytest.approx(float(base_row["hidden_is_optimal_pct"]), abs=1e-4)
+    assert float(objectives[8]["base"]) == pytest.approx(float(base_row["hidden_is_optimal_pct"]), abs=1e-4)
+    # 'pooled': the learner's objective solved once per human terrain class on the cached frames (pooled_bound.py),
+    # the same in the selection table, its objectives row and recomputed here from the cache
+    from planning.evaluation.pooled_bound import pooled_run
+    from planning.evaluation.replay_cache import relearn
+
+    cached_runs = [relearn(ReplayedRun.load(p)) for p in sorted((out / "replays").glob("*.npz"))]
+    pooled_rows, _ = selection([pooled_run(r)[0] for r in cached_runs])
+    base_pooled = next(r for r in pooled_rows if r["scenario"] == "base")["ours_is_optimal_pct"]
+    assert float(base_row["pooled_is_optimal_pct"]) == pytest.approx(base_pooled, abs=1e-4)
+    assert float(objectives[6]["base"]) == pytest.approx(base_pooled, abs=1e-4)  # the likelihood's pooled row
+    recovered = next(csv.DictReader((out / "recovery.csv").read_text().splitlines()))
+    assert 0.5 <= float(recovered["pooled_cosine"]) <= 1.0  # two positive weight vectors: cosine ≥ 0.5
     assert "## The learner's objective (beyond the paper" in text
     printed = capsys.readouterr().out
     assert "selection base: optimal + joint optimal" in printed

@@ -57,7 +57,7 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, po
         ok = r["argmax_agrees"] and r["cosine"] >= COSINE_TARGET
         reveals = (f"; the human's own choices reveal cosine {r['ml_cosine']:.3f}"
                    f"{'' if r['ml_argmax_agrees'] else ' and not its largest weight'}" if "ml_cosine" in r else "")
-        reveals += (f"; the learner's frames pooled per human terrain class {r['pooled_cosine']:.3f}"
+        reveals += (f"; the learner's own frames, pooled per human terrain class, reveal {r['pooled_cosine']:.3f}"
                     f"{'' if r['pooled_argmax_agrees'] else ' and not its largest weight'}" if "pooled_cosine" in r else "")
         verdicts.append(f"recovery {r['scenario']}: cosine {r['cosine']:.3f} (target ≥ {COSINE_TARGET}), largest "
                         f"learned {r['largest_learned']} vs hidden {r['largest_hidden']} — {'met' if ok else 'NOT met'}"
@@ -105,7 +105,8 @@ def selection_report(runs, out: Path, figures: bool = True, pooled=None) -> tupl
                    f"other row {r['ours_is_optimal_pct_all']:.1f} %"
                    + (f"; the human's hidden weights on the same candidates {r['hidden_is_optimal_pct']:.1f} %"
                       if r["hidden_frames"] else "")
-                   + (f"; the learner's frames pooled per human terrain class {r['pooled_is_optimal_pct']:.1f} %"
+                   + (f"; the learner's own frames, pooled per human terrain class, support "
+                      f"{r['pooled_is_optimal_pct']:.1f} %"
                       if "pooled_is_optimal_pct" in r else "")
                    if r["frames"] else "no frames — NOT measured") for r in rows]
     md = ("Per frame, the scenario's key metric of the adaptive planner's choice against the choices of the fixed-weight "

@@ -14,8 +14,6 @@ from planning.evaluation.tables import markdown_table, write_table_csv
 from planning.evaluation.weight_experiments import SCENARIOS, recovery, selection
 
 OBJECTIVES = {"expected_distance": "expected distance (eq. 18, the paper's)", "likelihood": "likelihood"}
-
-
 POOLED = ", solved once per human terrain class (what the frames reveal)"
 
 

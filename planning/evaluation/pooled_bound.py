@@ -12,8 +12,8 @@ start. A pooled solve is never refused for a small scale Σw (``min_scale`` is 0
 class is part of what the frames reveal.
 
 Read the recovery cosine with care: a windowed learner's *mean* weights can score above these, because the
-mean of window directions that scatter over the simplex lies nearer its centre, and equal weights already
-score 0.57–0.96 against the hidden means (the recovery table's 'uniform cosine').
+mean of window directions that scatter over the simplex lies nearer its centre, where equal weights already
+score high against the hidden means (the recovery table's 'uniform cosine').
 """
 
 from __future__ import annotations

@@ -20,7 +20,7 @@ import time
 import can
 import numpy as np
 
-from sim_bridge.lockstep_run import Run
+from lab.harness.lockstep_run import Run
 from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
 from vehicle.logging.runtime_log import RuntimeLog

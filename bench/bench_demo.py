@@ -14,7 +14,7 @@ import argparse
 import tempfile
 from pathlib import Path
 
-from sim_bridge.demo_runner import demo_config, run_demo
+from lab.harness.demo_runner import demo_config, run_demo
 from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
 from sim_bridge.terrain.registry import SCENARIO_NAMES, make_scenario
 from vehicle.runtime.build import shared_clusters

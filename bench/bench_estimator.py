@@ -1,7 +1,7 @@
 """State estimator speed: µs per 100 Hz control cycle with a typical cycle's inputs.
 
 A cycle carries 1 IMU sample, an attitude and a track odometry sample every 2nd cycle and a GNSS fix
-every 10th (the rates of DESIGN §3), from a seeded 60 s drive at 5 m/s on a 0.1 rad/s arc with the
+every 10th (the rates of docs/design.md §3), from a seeded 60 s drive at 5 m/s on a 0.1 rad/s arc with the
 sensor noises of tests/estimation (so GNSS fixes pass the gate and take the full update path).
 Reported per cycle kind (p50/p99) and over all cycles; the first 500 cycles (5 s) warm up.
 
@@ -15,9 +15,16 @@ import time
 
 import numpy as np
 
-from vehicle.estimation import (AttitudeSample, EstimatorConfig, EstimatorInputs, GnssFix, ImuSample,
-                                StateEstimator, TrackSpeeds)
-from vehicle.geo.local_utm import LocalUtmFrame
+from foundation.geo.local_utm import LocalUtmFrame
+from vehicle.estimation import (
+    AttitudeSample,
+    EstimatorConfig,
+    EstimatorInputs,
+    GnssFix,
+    ImuSample,
+    StateEstimator,
+    TrackSpeeds,
+)
 
 GAUGE_M = 2.0
 TICK_NS = 10_000_000

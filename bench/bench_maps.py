@@ -14,8 +14,8 @@ from __future__ import annotations
 import argparse
 
 import numpy as np
-from timing import timed
 from scipy.stats import binned_statistic_2d
+from timing import timed
 
 from perception.cell_statistics import bin_coordinates
 from perception.cloud_transform import sensor_to_map

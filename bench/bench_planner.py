@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import argparse
 import time
-from types import SimpleNamespace
+from dataclasses import replace
 
 import numpy as np
 from bench_costs import ROUTE, WEIGHTS, candidates_of_size, real_map_stack
@@ -38,9 +38,9 @@ from planning.clusters import ClusterConfig
 from planning.costs import evaluate_costs, total_cost
 from planning.costs.prepared_candidates import PreparedCandidates
 from planning.costs.route_window import RouteWindowLookup
+from planning.planner import PlannerInputs
 from planning.primitive_planner import PrimitivePlanner
 from planning.primitives.library import PrimitiveLibrary, default_library_path
-from planning.route_trajectory_planner import PlannerInputs
 
 
 def _stack_at(stack, x_m: float, y_m: float, yaw_rad: float):
@@ -48,8 +48,7 @@ def _stack_at(stack, x_m: float, y_m: float, yaw_rad: float):
     is not needed for timing, only the frame bookkeeping the planner does."""
     e = stack.ego
     ego = EgoState(np.array([x_m, y_m, 0.0]), e.roll_rad, e.pitch_rad, yaw_rad, e.velocity_xy_mps)
-    return SimpleNamespace(geometry=stack.geometry, elevation_m=stack.elevation_m, roughness_m2=stack.roughness_m2,
-                           ego=ego, stamp_ns=stack.stamp_ns)
+    return replace(stack, ego=ego)
 
 
 def plan_step(library, clusters, m: int, stack, repeats: int, cost_every: bool = False, learner_sample: int = 0
@@ -65,7 +64,7 @@ def plan_step(library, clusters, m: int, stack, repeats: int, cost_every: bool =
     def step(old: bool):
         x, y, yaw, v = state["pose"]
         built = state["last"] if old else (x, y, yaw)
-        plan = planner.plan(PlannerInputs(x, y, yaw, v), state["k"] * 100_000_000, stack=_stack_at(stack, *built))
+        plan = planner.plan(PlannerInputs(x, y, yaw, v).with_maps(_stack_at(stack, *built)), state["k"] * 100_000_000)
         state["k"] += 1
         state["costed"].append(planner.last.costed)
         state["last"] = (x, y, yaw)
@@ -132,8 +131,8 @@ def pivot_step(library, clusters, stack, repeats: int, pivot_turns: bool) -> tup
     standing = PlannerInputs(40.0, 0.0, np.pi / 2, 0.0)
     layers = _stack_at(stack, 40.0, 0.0, np.pi / 2)
     for k in range(3):  # the reference finds the vehicle's place on the route (20 m per plan)
-        planner.plan(standing, k * 100_000_000, stack=layers)
-    return timed(lambda: planner.plan(standing, 0, stack=layers), repeats), planner.last.mode
+        planner.plan(standing.with_maps(layers), k * 100_000_000)
+    return timed(lambda: planner.plan(standing.with_maps(layers), 0), repeats), planner.last.mode
 
 
 def pivot_main(library, clusters, stack, repeats: int) -> None:

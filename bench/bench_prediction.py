@@ -18,13 +18,14 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from timing import timed
 
-from planning.prediction.cnn_lstm import CnnLstm
-from planning.prediction.model_file import load_model
-from planning.prediction.onnx_export import export_onnx
+from lab.training.cnn_lstm import CnnLstm
+from lab.training.model_file import load_model
+from lab.training.onnx_export import export_onnx
+from lab.training.torch_backend import TorchBackend
 from planning.prediction.predictor_config import PredictorConfig
 from planning.prediction.streaming_predictor import StreamingPredictor
-from timing import timed
 
 SHIPPED = Path(__file__).resolve().parents[1] / "planning" / "prediction" / "models" / "full.pt"
 
@@ -32,8 +33,8 @@ SHIPPED = Path(__file__).resolve().parents[1] / "planning" / "prediction" / "mod
 def stacks_for(model: CnnLstm, dataset: str | None, n: int) -> np.ndarray:
     c = model.config
     if dataset:
-        from planning.dataset.dataset_files import DatasetFiles
-        from planning.prediction.inference import channel_index
+        from lab.dataset.dataset_files import DatasetFiles
+        from lab.training.inference import channel_index
 
         ds = DatasetFiles(dataset)
         idx = ds.indices("validation")[:n]
@@ -69,7 +70,7 @@ def main() -> None:
     print(f"model: {path or 'fresh default-size network'} — {c.describe()}, width {c.width}, "
           f"{sum(p.numel() for p in model.parameters()):,} parameters; {a.threads} threads")
     rows = []
-    torch_stream = StreamingPredictor(model, threads=a.threads)
+    torch_stream = StreamingPredictor(TorchBackend(model, threads=a.threads))
     rows.append(("streaming, torch", tick_times(lambda s: torch_stream.step(s, 0), stacks)))
     with tempfile.TemporaryDirectory() as d:
         export_onnx(model, d)

@@ -13,7 +13,7 @@ import time
 
 import numpy as np
 
-from planning.primitives.build import FEASIBLE, build_library
+from lab.primitive_build.build import FEASIBLE, build_library
 from planning.primitives.library import PrimitiveLibrary, default_library_path
 
 

@@ -16,7 +16,13 @@ import can
 from cantools.database.can import Database
 
 from can_dbc.e2e import (
-    COUNTER_MODULO, COUNTER_SIGNAL, CRC_BYTE, CRC_SIGNAL, E2E_SIGNALS, frame_crc, next_counter,
+    COUNTER_MODULO,
+    COUNTER_SIGNAL,
+    CRC_BYTE,
+    CRC_SIGNAL,
+    E2E_SIGNALS,
+    frame_crc,
+    next_counter,
 )
 from can_dbc.signal_spec import MessageSpec, SignalSpec, message_spec
 

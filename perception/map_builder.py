@@ -1,6 +1,6 @@
 """One perception step: a LiDAR scan, the ego state and the global route in; the map stack out.
 
-The stage of DESIGN §3: ``MapBuilder(config, mount).step(MapInputs, now_ns) -> MapStack``. It keeps
+The stage of docs/design.md §3: ``MapBuilder(config, mount).step(MapInputs, now_ns) -> MapStack``. It keeps
 no state but the scan history of the accumulation (K = 1 by default: none), so a recorded log
 replayed through it gives the recorded maps.
 """

@@ -14,11 +14,11 @@ import json
 
 import numpy as np
 
+from foundation.mcap import foxglove_messages as fm
+from foundation.mcap.recorder import McapRecorder
 from perception.ego_state import EgoState, SensorMount
 from perception.map_config import MapConfig
 from perception.map_stack import LAYER_NAMES, MapStack
-from vehicle.recording import foxglove_messages as fm
-from vehicle.recording.mcap_recorder import McapRecorder
 
 MAPS = "/perception/maps"
 MAP_INFO = "/perception/map_info"

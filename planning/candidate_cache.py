@@ -17,7 +17,6 @@ from collections import OrderedDict
 
 import numpy as np
 
-
 from perception.grid_geometry import GridGeometry
 from planning.clusters import BehaviourClusters
 from planning.costs import CostConfig

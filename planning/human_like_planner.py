@@ -1,6 +1,6 @@
 """The paper's planner (§4, Fig. 2): maps → CNN-LSTM → weights (own thread) → primitive planner.
 
-``HumanLikePlanner.plan(inputs, now_ns, stack)`` per 10 Hz step: (1) a new map stack goes through the
+``HumanLikePlanner.plan(inputs, now_ns)`` per 10 Hz step: (1) a new map stack (``inputs.maps``) goes through the
 streaming predictor (only the newest stack is encoded; planning/prediction/streaming_predictor.py) and
 its prediction is kept in the world frame; (2) the primitive planner plans with the weight learner's
 latest good weights (the paper: "the planner always uses the latest weights"; before the first solve,
@@ -21,6 +21,11 @@ from collections import deque
 
 import numpy as np
 
+from perception.map_stack import MapStack
+from planning.plan_record import PlanRecord
+from planning.planner import PlannerInputs
+from planning.primitive_planner import PrimitivePlanner
+from planning.timed_trajectory import TimedTrajectory
 from planning.weights.plan_frames import plan_frame
 from planning.weights.predicted_trajectory import PredictedTrajectory
 from planning.weights.weight_channels import write_prediction, write_weights
@@ -28,15 +33,13 @@ from planning.weights.weight_learner import WeightLearner
 
 
 class HumanLikePlanner:
-    wants_maps = True
-
-    def __init__(self, planner, predictor, learner: WeightLearner, log=None, max_stack_gap_s: float = 0.25,
+    def __init__(self, planner: PrimitivePlanner, predictor, learner: WeightLearner, log=None,
+                 max_stack_gap_s: float = 0.25,
                  max_prediction_age_s: float = 0.5, frame_costs=None):
         self.planner, self.predictor, self.learner, self.log = planner, predictor, learner, log
         self.frame_costs = frame_costs  # None: the planner's costs to the learner (plan_frame's costs_of otherwise)
         c = learner.config
-        if hasattr(planner, "learner_sample"):  # the primitive planner: the drivable candidates the frame weighs
-            planner.learner_sample = c.drivable_sample if c.candidate_set == "drivable" else 0
+        planner.learner_sample = c.drivable_sample if c.candidate_set == "drivable" else 0  # what the frame weighs
         self.channels = list(predictor.config.channels)
         self.max_stack_gap_ns = int(max_stack_gap_s * 1e9)
         self.max_prediction_age_ns = int(max_prediction_age_s * 1e9)
@@ -68,14 +71,18 @@ class HumanLikePlanner:
     def last(self):
         return self.planner.last
 
-    def plan(self, inputs, now_ns: int, stack=None):
-        if stack is not None and stack.stamp_ns != self._stack_ns:
+    def last_record(self) -> PlanRecord:
+        return self.planner.last
+
+    def plan(self, inputs: PlannerInputs, now_ns: int) -> TimedTrajectory | None:
+        stack = inputs.maps
+        if isinstance(stack, MapStack) and stack.stamp_ns != self._stack_ns:
             self._predict(stack, now_ns)
         sol = self.learner.latest()
         if sol is not None:
             self.planner.weights = np.asarray(sol.weights, dtype=np.float64)
         t0 = time.perf_counter()
-        plan = self.planner.plan(inputs, now_ns, stack=stack)
+        plan = self.planner.plan(inputs, now_ns)
         self.plan_ms.append((time.perf_counter() - t0) * 1e3)
         if plan is not None and sol is not None:
             self._learned_sum += self.planner.weights

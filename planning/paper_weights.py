@@ -1,6 +1,6 @@
 """The paper's table of human-like cost weights per scenario, (w_h, w_r, w_Γ, w_s) — one copy for the
 planner's fixed-weight default (the base row), the runtime configuration and the simulated human's
-hidden defaults (DESIGN §6)."""
+hidden defaults (docs/design.md §6)."""
 
 PAPER_WEIGHTS: dict[str, tuple[float, float, float, float]] = {
     "base": (0.184, 0.377, 0.167, 0.272), "ramp": (0.879, 0.085, 0.007, 0.028),

@@ -1,25 +1,19 @@
 """The primitive planner (paper §4.3.3): the lowest-cost behaviour trajectory under the current weights.
 
 Each 10 Hz plan: the behaviour clusters Γ(S_i) of the ego's state bin (§4.3.2, `planning/clusters`),
-the four costs on the current map stack (§4.1, `planning/costs`), f = w·J with w/Σw (eq. 15), and the
-argmin — a chain of dynamically feasible primitives (§4.3.1, `planning/primitives`), each already
-expanded primitive by primitive into timed points over the 6 s horizon — moved from the map frame into
-the world frame as a TimedTrajectory from the plan's start (the previous plan now, stitched, or the
-measured state). The weights are fixed from configuration for
-now (default: the paper's base-scenario row); the weight learner plugs in through ``weights``.
+narrowed by the selection stages (planning/candidate_stages.py: drivable, stop, keep moving, goal,
+progress, corridor), the four costs of the survivors on the current map stack (§4.1, `planning/costs`),
+f = w·J with w/Σw (eq. 15), and the argmin — a chain of dynamically feasible primitives (§4.3.1,
+`planning/primitives`), already expanded into timed points over the 6 s horizon — moved from the map frame
+into the world frame as a TimedTrajectory from the plan's start (the previous plan now, stitched, or the
+measured state). The weights are the configured ones or, in the human-like planner, the learner's latest.
 
-Decisions the paper leaves open, here: (1) before the first map stack exists the costs read flat,
-smooth layers (only deviation and smoothness then matter); (2) progress and the stop at the goal come
-from the reference — the route's speed profile (cruise, curvature and braking caps, a stop at the
-route's end, planning/route_trajectory_planner.py) gives the distance to cover over the horizon and
-whether the horizon ends standing; the candidates that match it best are the ones the costs choose
-among (none of J_h, J_r, J_Γ, J_s rewards progress, so otherwise standing still would always win);
-(3) a corridor around the route bounds the candidates' end points, a finish line through the goal
-bounds how far they run, and a roll limit keeps them off side slopes (beyond the paper: J_h sees only
-the slope along a path). The stop itself is a chain of the library's decelerate and stop primitives,
-like every other manoeuvre: it starts wherever the vehicle is, not on the route; (4) standing with the
-nose far off the route, the plan is a turn on the spot instead (planning/pivot_turn.py, beyond the paper).
-docs/primitive_planner.md explains each choice and what was measured without it.
+Decisions the paper leaves open (docs/primitive_planner.md gives each one's reason): before the first
+map stack the costs read flat, smooth layers; progress and the stop at the goal come from the route
+planner's reference (its distance over the horizon, and whether it ends standing), since none of the four
+costs rewards progress; a corridor, a finish line and a roll limit bound the candidates; the stop is a
+chain of the library's own decelerate and stop primitives; standing with the nose far off the route, the
+plan is a turn on the spot (planning/pivot_turn.py).
 
 Speed: a bin's candidates are the same arrays in the map frame at every step, so their geometry-only
 cost terms are prepared once (planning/candidate_cache.py), and the route's nearest-segment lookup is
@@ -35,27 +29,21 @@ import numpy as np
 
 from perception.grid_geometry import GridGeometry
 from perception.map_config import GridConfig
+from perception.map_stack import MapStack
 from planning.candidate_cache import PreparedClusterCache
+from planning.candidate_stages import STANDING_MPS, StageContext, least_cost, run_stages
 from planning.clusters import BehaviourClusters, ClusterConfig
-from planning.costs import CostConfig, CostInputError, CostLayers, checked_layers, evaluate_costs, total_cost
+from planning.costs import CostConfig, CostInputError, CostLayers, checked_layers, evaluate_costs
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
 from planning.costs.prepared_candidates import half_gauge_cross_slope, track_samplers
 from planning.costs.route_window import RouteWindowLookup
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.pivot_turn import PivotLimits, PivotPlan, pivot_trajectory
-from planning.route_trajectory_planner import PlannerInputs, RoutePlannerConfig, RouteTrajectoryPlanner
+from planning.plan_record import PlanRecord
+from planning.planner import PlannerInputs
+from planning.route.reference_planner import RoutePlannerConfig, RouteTrajectoryPlanner
 from planning.timed_trajectory import TimedTrajectory
 
-START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of the start speed (the clusters' filter)
-PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
-MOVING_SHARE = 0.5  # within reach of the goal, before the corridor: at least half the reference distance
-CONTINUITY_COST_PER_MPS = 0.5  # normalised cost units (the four J are O(1)) per m/s of speed step at the start
-STANDING_MPS = 0.05  # a candidate ending slower than this ends standing
-STOP_SPEED_MARGIN_MPS = 0.1  # a stopping plan never runs faster than the start speed + this …
-STOP_CREEP_MPS = 1.0  # … or than this + the margin where the start is slower (standing short of the goal)
-GOAL_TOLERANCE_M = 0.5  # finish line overrun allowed; stopping: within this of the closest stop to the goal
-CORRIDOR_SLACK_M = 1.0  # outside the corridor: candidates ending within this of the closest to the route
-GOAL_CORRIDOR_M = 1.0  # the corridor once the goal is within reach: a stop cannot move sideways onto the goal
 CONTINUE_TOLERANCE_MPS = 1.5  # the previous plan is continued while the measured speed is this close …
 STITCH_POSITION_M = 1.0  # … the position this close …
 STITCH_HEADING_RAD = float(np.deg2rad(15.0))  # … and the heading this close
@@ -72,29 +60,7 @@ PIVOT_GOAL_START_RAD = float(np.deg2rad(10.0))  # … where it faces farther tha
 PIVOT_ROLL_STEP_RAD = float(np.deg2rad(10.0))  # the turn's headings checked against the roll limit
 
 
-@dataclass
-class PlanRecord:
-    """What the last plan chose, for logging and the weight learner."""
-
-    candidates: int = 0
-    chosen: int = -1
-    costs: np.ndarray | None = None  # (m, 4) normalised J; NaN rows: filtered out before costing
-    total: np.ndarray | None = None  # (m,) f = w·J (+ the continuity cost), +inf where filtered out
-    mode: str = ""
-    bin: tuple[int, int] = (-1, -1)
-    reference_distance_m: float = 0.0
-    costed: int = 0  # candidates whose four costs were computed (the filters' survivors, or all)
-    prepared: object = None  # the PreparedCandidates the rows index (map frame of the start pose; shared arrays)
-    start_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)  # world x, y, yaw of the candidates' start
-    stamp_ns: int = 0  # the plan's time: every candidate's t = 0
-    dt_s: float = 0.1  # the candidates' point spacing in time
-    drivable: np.ndarray | None = None  # (m,) bool: drivable from the start state (start speed, roll limit); the
-    # selectable ones are among them, and the weight learner may weigh the costed rest (learner_sample)
-
-
 class PrimitivePlanner:
-    wants_maps = True  # the perception planner hands over the newest map stack
-
     def __init__(self, library, route_xy_m, weights=PAPER_WEIGHTS["base"], cost_config: CostConfig = CostConfig(),
                  cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
@@ -146,11 +112,23 @@ class PrimitivePlanner:
         self._last_plan: TimedTrajectory | None = None
         self._last_curvature = np.zeros(0)
 
-    def plan(self, inputs: PlannerInputs, now_ns: int, stack=None) -> TimedTrajectory | None:
+    def last_record(self) -> PlanRecord:
+        return self.last
+
+    def close(self) -> None:
+        pass  # no thread of its own
+
+    def _weights_tuple(self) -> tuple[float, float, float, float]:
+        return tuple(float(w) for w in self.weights)
+
+    def plan(self, inputs: PlannerInputs, now_ns: int) -> TimedTrajectory | None:
+        """The least-cost candidate the stages keep (planning/candidate_stages.py) on ``inputs.maps`` (flat,
+        smooth layers before the first map stack), as a trajectory in the world frame; a turn on the spot
+        where the vehicle stands facing far from the route; None where no candidate is left."""
         start = self._start_state(inputs, now_ns)
         bin_, rows, cands = self.candidates.for_state(start.speed_mps, start.curvature_per_m)
         route = self.route.in_map_frame(start.x_m, start.y_m, start.yaw_rad)
-        layers = self._layers_at(start, inputs, stack)
+        layers = self._layers_at(start, inputs)
         try:
             elevation, _ = checked_layers(layers)
         except CostInputError:
@@ -162,105 +140,30 @@ class PrimitivePlanner:
         pivot = self._turn_on_the_spot(start, inputs, ref_distance, to_go, now_ns, elevation)
         if pivot is not None:
             return pivot
-        stopping = ref.speed_mps[-1] < STANDING_MPS
-        # Filters, hardest first; each keeps the candidates it prefers unless none of those is left. None of
-        # them reads a cost, and the costs of a candidate do not depend on the others (fixed-scale
-        # normalisation), so the four costs are computed for the survivors only (about a tenth of m).
-        alive = cands.valid.copy()
-        # 1. Drivable now: the candidate starts near the start state's speed (the clusters match κ too);
-        # the step is absorbed by the tracker and ruckig. Requiring the exact speed instead leaves only the
-        # segments of the very primitive being driven — committed for up to 3 s, the vehicle could neither
-        # return to the route nor stop in time (measured: parallel 2.5 m off for 40 m, overruns of 9 m).
-        start_gap = np.abs(cands.at_point("speed_mps", 0) - start.speed_mps)
-        alive = _prefer(alive, start_gap <= np.min(start_gap[alive], initial=np.inf) + START_SPEED_TOLERANCE_MPS)
-        # … and safe: no candidate that would drive at more than max_roll_deg of roll (cross slope of M_h
-        # under the two tracks). Beyond the paper: J_h only sees the slope along the path, and on
-        # long_curve the plan ran along the road bed's embankment at 33° of roll (measured).
-        alive = _prefer(alive, cands.max_cross_slope(elevation) <= self._max_cross_slope)
-        drivable = alive.copy()
         goal, finish = self._goal_in(start)
-        goal_in_reach = to_go <= float(cands.length_m.max())
-        end_off, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
-        if stopping:
-            # 2. The reference stands at the goal within the horizon: so must the plan — and never faster than
-            # now on the way: otherwise the costs (none of which sees speed) picked stops that first sped up and
-            # then braked at the library's limit, which the tracker's along-track feedback pushes past what
-            # the tracks can do (measured on the 320 m `base`: 3.4 -> 4.1 m/s inside the stop, 2.2 m past the goal).
-            # From a crawl or a standstill short of the goal it may creep up to STOP_CREEP_MPS: without that
-            # a vehicle that stood 2.2 m short of the goal could only choose to stand (measured on `cross`
-            # with adaptive weights: 88 s standing there until the time limit).
-            # Before the corridors and the finish line (2a, 2b), which only choose among such stops: after them,
-            # a vehicle standing more than a creep's reach (2.7–3.0 m, straight: at 0 m/s a turn only changes
-            # the curvature state) beside the route kept, by the corridor, only candidates that stand first
-            # and then run onto the route — neither standing at their end nor within the creep's speed. Each
-            # was re-planned from its standing start the next cycle, so the vehicle never moved (measured on
-            # `undulate`, a smoothed learner: 6.8 m beside the goal, 100 s, to the time limit). Now it creeps
-            # straight as near the goal as it can, and standing there turns on the spot to face the goal.
-            alive = _prefer(alive, cands.at_point("speed_mps", -1) < STANDING_MPS)
-            alive = _prefer(alive, cands.speed_mps.max(axis=1)
-                            <= max(start.speed_mps, STOP_CREEP_MPS) + STOP_SPEED_MARGIN_MPS)
-        elif goal_in_reach:
-            # 2. Moving, where the reference moves: a candidate covering less than half its distance is dropped
-            # before the corridor below. One standing where it is ends where it starts, and from a standstill
-            # beside the route, facing away from it, that is the end point nearest the route: the 1 m corridor
-            # kept it alone, every cycle (measured on `ramp` with cross's row: 12 m before the goal, 0.8 m off
-            # the route, 56° away from it — standing until the time limit). The progress filter proper (3)
-            # stays after the corridor: first, it let the plan leave the route where no candidate of the
-            # reference's length ends on it (measured on `ramp`: mean deviation 0.19–1.14 m → 0.57–1.47 m
-            # over the seven planners).
-            alive = _prefer(alive, cands.length_m >= MOVING_SHARE * ref_distance)
-        if goal_in_reach:
-            # 2a. The goal is within reach: the end point within GOAL_CORRIDOR_M of the route first (the corridor
-            # step 4, narrowed). Before the finish line, because a candidate that turns away from the goal never
-            # crosses its line: with the line first, at speed, where every candidate on the route would cross it
-            # within the horizon, only those leaving the route were kept (measured on `undulate`: 16 m off at
-            # 22 m to go, the vehicle then stood 5 m beside the goal, short of the line, until the time limit).
-            alive = _corridor(alive, end_off, min(self.corridor_m, GOAL_CORRIDOR_M))
-            # 2b. The plan must not run past it — no point beyond the
-            # finish line (through the goal, across the route's last direction) by more than GOAL_TOLERANCE_M.
-            # Without it a stop chosen too late overran the goal, and one "re-started" a little faster each
-            # step never ended (measured).
-            # Where every candidate crosses it (a stop chosen too late, or the goal already passed), the ones
-            # that cross it least: the stop is never given up (standing past the line beside the goal, the
-            # turn on the spot first faces the goal: GOAL_REACHED_M).
-            past = ((cands.x_m - goal[0]) * finish[0] + (cands.y_m - goal[1]) * finish[1]).max(axis=1)
-            alive = _prefer(alive, past <= max(GOAL_TOLERANCE_M, np.min(past[alive], initial=np.inf)))
-        if stopping:
-            # 3. … as close to the goal as any of those stops stands (within GOAL_TOLERANCE_M of the closest).
-            to_goal = np.hypot(cands.at_point("x_m", -1) - goal[0], cands.at_point("y_m", -1) - goal[1])
-            alive = _prefer(alive, to_goal <= np.min(to_goal[alive], initial=np.inf) + GOAL_TOLERANCE_M)
-        else:
-            # 3. Progress: cover the reference's distance (within 15 % of the closest any candidate left gets).
-            gap = np.abs(cands.length_m - ref_distance)
-            alive = _prefer(alive, gap <= np.min(gap[alive], initial=np.inf)
-                            + PROGRESS_TOLERANCE * max(ref_distance, 1.0))
-        # 4. The corridor around the route for the end point (within reach of the goal: 2a, narrowed — again
-        # here it would keep every survivor, the filters between only narrow).
-        # Where none ends inside (the vehicle is already farther off), those that end closest to it (within
-        # CORRIDOR_SLACK_M of the closest), so the plan always heads back — not wherever the costs like.
-        if not goal_in_reach:
-            alive = _corridor(alive, end_off, self.corridor_m)
-        # The four costs (eqs. 9–14) and f = w·J (eq. 15) of the survivors (of all: cost_every_candidate);
-        # a speed step at the start costs CONTINUITY_COST_PER_MPS more: without it a candidate restarting an
-        # accelerating primitive at its beginning ties on flat ground every step, and the vehicle never
-        # gets going (measured).
+        end_offset, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
+        ctx = StageContext(cands, start.speed_mps, elevation, self._max_cross_slope, ref_distance,
+                           stopping=ref.speed_mps[-1] < STANDING_MPS,
+                           goal_in_reach=to_go <= float(cands.length_m.max()), goal_xy_m=goal,
+                           finish_direction=finish, end_offset_m=end_offset, corridor_m=self.corridor_m)
+        drivable, alive = run_stages(cands.valid.copy(), ctx)
+        # The costs of the survivors (of all: cost_every_candidate), and of up to learner_sample more drivable
+        # ones for the weight learner's frame (never chosen).
         costed = np.arange(len(cands)) if self.cost_every_candidate else np.union1d(
             np.flatnonzero(alive), spread_sample(np.flatnonzero(drivable & ~alive), self.learner_sample))
         try:
-            report = evaluate_costs(cands.take(costed), layers, route, self.cost_config)
+            choice = least_cost(alive, ctx, lambda rows: evaluate_costs(cands.take(rows), layers, route,
+                                                                        self.cost_config).costs,
+                                self.weights, costed)
         except CostInputError:
             return None
-        costs = np.full((len(cands), 4), np.nan)
-        costs[costed] = report.costs
-        f = np.full(len(cands), np.inf)
-        f[costed] = total_cost(report.costs, self.weights) + CONTINUITY_COST_PER_MPS * start_gap[costed]
-        f[~alive] = np.inf
-        k = int(np.argmin(f))
-        if not np.isfinite(f[k]):
+        if choice.chosen < 0:
             return None
+        k, stopping = choice.chosen, ctx.stopping
         mode = ("stop" if stopping else "primitives") + ("" if start.stitched else ", from the measured state")
-        self.last = PlanRecord(len(f), k, costs, f, mode, bin_, ref_distance, len(costed), cands,
-                               (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt, drivable)
+        self.last = PlanRecord(len(cands), k, choice.costs, choice.total, mode, bin_, ref_distance, len(costed),
+                               cands, (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt, drivable,
+                               self._weights_tuple())
         c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
         xm, ym, theta, speed, curvature = cands.row(k)  # from the start point (t = 0) on
         x = start.x_m + c * xm - s * ym
@@ -312,7 +215,7 @@ class PrimitivePlanner:
                                        ref.config.horizon_s, self._pivot_limits, rate, accel)
         plan = self._pivot.trajectory
         self.last = PlanRecord(0, -1, None, None, "pivot", (-1, -1), ref_distance, 0, None,
-                               (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt, None)
+                               (start.x_m, start.y_m, start.yaw_rad), now_ns, self._dt, None, self._weights_tuple())
         self._last_plan = plan
         self._last_curvature = np.zeros(len(plan))  # standing: the next plan's primitives start straight
         return plan
@@ -373,22 +276,25 @@ class PrimitivePlanner:
         direction = end - self._reference.xy[-2]
         return to_start(end - (start.x_m, start.y_m)), to_start(direction / np.linalg.norm(direction))
 
-    def _layers_at(self, start: "StartState", inputs: PlannerInputs, stack):
+    def _layers_at(self, start: "StartState", inputs: PlannerInputs):
         """The cost layers in the frame of the plan's start pose, where the candidates start. A map stack
         is built in the ego frame of the last LiDAR revolution, up to ~0.1 s ago (0.5 m at 5 m/s), and the
         start may be the stitched pose: where the two differ, M_h and M_r are resampled into the start's
-        frame (planning/costs/layer_warp.py). Layers without an ego pose are taken to be in the measured
-        ego's frame."""
-        if stack is None:
+        frame (planning/costs/layer_warp.py). Cost layers without the pose they were built at are taken to
+        be in the measured ego's frame."""
+        maps = inputs.maps
+        if maps is None:
             return self._flat
-        e = getattr(stack, "ego", None)
-        built = (float(e.position_m[0]), float(e.position_m[1]), float(e.yaw_rad)) if e is not None else (
-            inputs.x_m, inputs.y_m, inputs.yaw_rad)
+        if isinstance(maps, MapStack):
+            e = maps.ego
+            built = (float(e.position_m[0]), float(e.position_m[1]), float(e.yaw_rad))
+        else:
+            built = maps.built_at if maps.built_at is not None else (inputs.x_m, inputs.y_m, inputs.yaw_rad)
         now = (start.x_m, start.y_m, start.yaw_rad)
         dx, dy, dyaw = relative_pose(built, now)
         if np.hypot(dx, dy) < SAME_POSE_M and abs(dyaw) < SAME_POSE_RAD:
-            return stack
-        return layers_in_current_frame(stack, built, now)
+            return maps
+        return layers_in_current_frame(maps, built, now)
 
 
 @dataclass(frozen=True)
@@ -408,19 +314,6 @@ def spread_sample(rows: np.ndarray, n: int) -> np.ndarray:
     if n <= 0:
         return rows[:0]
     return rows[np.unique(np.linspace(0, len(rows) - 1, n).round().astype(int))]
-
-
-def _corridor(alive: np.ndarray, end_offset_m: np.ndarray, corridor_m: float) -> np.ndarray:
-    """The candidates ending within ``corridor_m`` of the route — or, where none does, within
-    CORRIDOR_SLACK_M of the closest (the plan always heads back)."""
-    closest = np.min(end_offset_m[alive], initial=np.inf)
-    return _prefer(alive, end_offset_m <= max(corridor_m, closest + CORRIDOR_SLACK_M))
-
-
-def _prefer(alive: np.ndarray, keep: np.ndarray) -> np.ndarray:
-    """The candidates still ``alive`` and in ``keep`` — unless that would rule out all that are left."""
-    both = alive & keep
-    return both if both.any() else alive
 
 
 def distance_to_polyline(polyline: np.ndarray, points: np.ndarray) -> np.ndarray:

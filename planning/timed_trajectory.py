@@ -1,4 +1,4 @@
-"""A timed trajectory: the planner's output (DESIGN §3), the tracker's input.
+"""A timed trajectory: the planner's output (docs/design.md §3), the tracker's input.
 
 Points in the world frame (local UTM, ENU: x east, y north; yaw from east, counter-clockwise), at
 times ``t_s`` relative to ``stamp_ns`` (``time.monotonic_ns()`` of the plan). The constructor checks
@@ -14,13 +14,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from vehicle.config.vehicle_config import VehicleLimits
+from foundation.vehicle_config import VehicleLimits
 
 NS_PER_S = 1_000_000_000
 
 # A plan spans seconds; a time beyond a day is a unit bug (and keeps stamp + t in int64 ns).
 MAX_T_S = 86_400.0
-# Coordinates are in a *local* UTM frame (origin near the vehicle, vehicle/geo/local_utm.py): a point
+# Coordinates are in a *local* UTM frame (origin near the vehicle, foundation/geo/local_utm.py): a point
 # 100 km from the origin is not a plan for a 6 s horizon but a frame or unit bug.
 MAX_ABS_COORDINATE_M = 100_000.0
 # Yaw may be unwrapped by the planner; a 6 s plan never turns more than a few turns.

@@ -5,9 +5,9 @@ from __future__ import annotations
 import pydantic
 from pydantic import Field
 
+from foundation.config.strict_model import StrictModel
+from foundation.vehicle_config import VehicleConfig
 from perception.map_config import MapConfig
-from vehicle.config.strict_model import StrictModel
-from vehicle.config.vehicle_config import VehicleConfig
 
 
 class PhysicsConfig(StrictModel):

@@ -14,12 +14,15 @@ from dataclasses import dataclass, field
 import numpy as np
 from tqdm import tqdm
 
+from foundation.geo.local_utm import LocalUtmFrame
+from foundation.mcap.recorder import McapRecorder
+from foundation.rates import NS_PER_S, rate
 from perception import map_channels
 from perception.ego_state import MapInputError, lidar_mount
 from perception.map_builder import MapBuilder, MapInputs
-from planning.route_follower import FollowerConfig, Pose2D, RouteFollower
 from sim_bridge.perception_inputs import ego_from_truth
 from sim_bridge.recording import channels
+from sim_bridge.route_follower import FollowerConfig, Pose2D, RouteFollower
 from sim_bridge.sensors.gnss import Gnss
 from sim_bridge.sensors.imu import Imu
 from sim_bridge.sensors.lidar import Lidar
@@ -27,9 +30,6 @@ from sim_bridge.sensors.track_odometry import TrackOdometer
 from sim_bridge.sim_config import SimConfig
 from sim_bridge.terrain.scenario import Scenario
 from sim_bridge.world.physics_world import PhysicsWorld
-from vehicle.geo.local_utm import LocalUtmFrame
-from vehicle.rates import NS_PER_S, rate
-from vehicle.recording.mcap_recorder import McapRecorder
 
 DEFAULT_EPOCH_NS = 1_700_000_000 * NS_PER_S  # log times = this + sim time: deterministic, plausible dates
 

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from foundation.geo.local_utm import LocalUtmFrame
+from foundation.rates import NS_PER_S
 from sim_bridge.sensors.gnss import Gnss
 from sim_bridge.sensors.imu import Imu
 from sim_bridge.sensors.lidar import Lidar, LidarScan
@@ -19,8 +21,6 @@ from sim_bridge.sim_config import LidarConfig, SimConfig
 from sim_bridge.terrain.scenario import Scenario
 from sim_bridge.vehicle_ecu import DriveMode, EcuInputs, VehicleEcu
 from sim_bridge.world.physics_world import PhysicsWorld
-from vehicle.geo.local_utm import LocalUtmFrame
-from vehicle.rates import NS_PER_S
 
 CONTROL_PERIOD_NS = 10_000_000
 ATTITUDE_PERIOD_NS = 20_000_000

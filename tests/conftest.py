@@ -31,7 +31,7 @@ def builtin_scenarios():
 def manned_collection(tmp_path_factory):
     """One `offroad collect` run on `base` (200 m terrain, LiDAR 64 × 256): the simulated human drives
     160 m of route (~45 s) in MANNED mode while the controller records. Returns the --out directory."""
-    from vehicle.cli.main import main
+    from offroad.main import main
 
     root = tmp_path_factory.mktemp("collection")
     sim = root / "sim.toml"
@@ -46,8 +46,8 @@ def manned_collection(tmp_path_factory):
 def manned_dataset(manned_collection, tmp_path_factory):
     """`offroad dataset build` of ``manned_collection`` in 10 s blocks, every 3rd held out (a ~45 s run
     then has both splits). Returns its DatasetFiles."""
-    from planning.dataset.dataset_files import DatasetFiles
-    from vehicle.cli.main import main
+    from lab.dataset.dataset_files import DatasetFiles
+    from offroad.main import main
 
     out = tmp_path_factory.mktemp("ds") / "ds"
     assert main(["dataset", "build", str(manned_collection), "--out", str(out), "--block-s", "10",

@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
+from foundation.config.strict_model import StrictModel
 
 
 class ClusterConfig(StrictModel):

@@ -6,8 +6,15 @@ the weights of eq. 15 compare like with like; ``total_cost`` is f = w·J with w/
 
 from planning.costs.cost_config import CostConfig, DeviationCostConfig, HeightCostConfig, NormalisationConfig
 from planning.costs.cost_errors import CostInputError
-from planning.costs.cost_matrix import (COST_NAMES, CostLayers, CostReport, checked_layers, cost_matrix, evaluate_costs,
-                                        total_cost)
+from planning.costs.cost_matrix import (
+                                        COST_NAMES,
+                                        CostLayers,
+                                        CostReport,
+                                        checked_layers,
+                                        cost_matrix,
+                                        evaluate_costs,
+                                        total_cost,
+)
 
 __all__ = [
     "COST_NAMES", "CostConfig", "CostInputError", "CostLayers", "CostReport", "DeviationCostConfig",

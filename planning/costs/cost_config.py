@@ -10,7 +10,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
+from foundation.config.strict_model import StrictModel
 
 
 class HeightCostConfig(StrictModel):
@@ -52,7 +52,7 @@ class DeviationCostConfig(StrictModel):
 
 
 class NormalisationConfig(StrictModel):
-    """How the four columns are made comparable before f = w·J (DESIGN §2: the paper's tables are O(1)).
+    """How the four columns are made comparable before f = w·J (docs/design.md §2: the paper's tables are O(1)).
 
     "scale" (default): J_k / s_k with a fixed physical scale per cost — the value at which that cost is
     "one unit bad". A fixed scale keeps a column's meaning across frames and candidates: on flat ground

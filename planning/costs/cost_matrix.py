@@ -45,6 +45,7 @@ class CostLayers:
     geometry: GridGeometry
     elevation_m: np.ndarray  # M_h
     roughness_m2: np.ndarray  # M_r
+    built_at: tuple[float, float, float] | None = None  # world (x, y, yaw) of the ego frame they are in (None: now)
 
 
 @dataclass(frozen=True)

@@ -4,7 +4,7 @@
     J_h   = Σ_k C_h^k / H                                              (10)
 
 μ_z is M_h sampled bilinearly at the trajectory points (map_sampling.py). Decisions:
-- magnitude: the paper sums the signed slope, so a climb and a descent of one hill cancel; DESIGN §2
+- magnitude: the paper sums the signed slope, so a climb and a descent of one hill cancel; docs/design.md §2
   says use |C_h^k| — an undulating path then costs what it shakes.
 - ends: eq. 9 needs both neighbours; the first and last points take the one-sided difference, so
   every one of the H points has a C_h and eq. 10's mean is over H, as written.

@@ -7,10 +7,14 @@ from typing import Literal
 import pydantic
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
+from foundation.config.strict_model import StrictModel
 
 # what a slope channel carries (cnn_lstm.grid_slope): |∇z|, or the signed rise along the ego's heading
 SlopeForm = Literal["magnitude", "forward"]
+
+
+class ModelFileError(ValueError):
+    """A model file or exported directory that cannot be used; the message names the file and why."""
 
 
 class PredictorConfig(StrictModel):

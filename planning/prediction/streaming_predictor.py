@@ -1,20 +1,34 @@
 """The predictor at 10 Hz onboard: each tick encodes only the newest map stack and runs the LSTM over
 the last T cached encodings (the CNN is per stack, so older encodings stay valid), in ``step``. The
-network runs in torch or, exported, in onnxruntime (planning/prediction/predictor_backends.py)."""
+network runs exported, in onnxruntime (planning/prediction/onnx_backend.py); the offline tools can hand it
+any backend with the same three members (lab/training/torch_backend.py)."""
 
 from __future__ import annotations
 
 from collections import deque
+from pathlib import Path
+from typing import Protocol
 
 import numpy as np
 
-from planning.prediction.cnn_lstm import CnnLstm
-from planning.prediction.predictor_backends import OnnxBackend, TorchBackend
+from planning.prediction.onnx_backend import OnnxBackend
+from planning.prediction.predictor_config import PredictorConfig
+from planning.prediction.shipped import shipped_onnx
+
+
+class PredictorBackend(Protocol):
+    """The two halves of a CNN-LSTM: one stack (C, ny, nx) -> its encoding (F,); T encodings -> (H, 2)."""
+
+    config: PredictorConfig
+
+    def encode(self, maps: np.ndarray) -> np.ndarray: ...
+
+    def predict(self, encodings: np.ndarray) -> np.ndarray: ...
 
 
 class StreamingPredictor:
-    def __init__(self, model: CnnLstm | TorchBackend | OnnxBackend, threads: int = 2):
-        self.backend = TorchBackend(model, threads) if isinstance(model, CnnLstm) else model
+    def __init__(self, backend: PredictorBackend):
+        self.backend = backend
         c = self.backend.config
         self.config = c
         self._shape = (len(c.channels), *c.map_shape)
@@ -27,21 +41,13 @@ class StreamingPredictor:
 
     @classmethod
     def from_path(cls, path=None, threads: int = 2) -> "StreamingPredictor":
-        """The predictor of a model file (.pt: torch) or an exported directory (onnxruntime); None: the
-        shipped ONNX export. A model that is not a CNN-LSTM on the maps (the history-only baseline)
-        raises ValueError naming the file."""
-        from pathlib import Path
-
-        from planning.prediction.model_file import load_model
-        from planning.prediction.shipped import shipped_onnx
-
+        """The predictor of an exported ONNX directory; None: the shipped export. Anything else raises
+        ValueError naming the path: the vehicle runs ONNX (``offroad export-onnx MODEL.pt --out DIR``)."""
         path = Path(path) if path is not None else shipped_onnx()
-        if path.is_dir():
-            return cls.from_onnx(path, threads)
-        model = load_model(path)[0]
-        if not isinstance(model, CnnLstm):
-            raise ValueError(f"{path}: a {model.kind} model; the planner needs a CNN-LSTM on the maps")
-        return cls(model, threads)
+        if not path.is_dir():
+            raise ValueError(f"{path}: not an exported ONNX directory; the vehicle runs the CNN-LSTM under "
+                             f"onnxruntime (write one with: offroad export-onnx MODEL.pt --out DIR)")
+        return cls.from_onnx(path, threads)
 
     def reset(self) -> None:
         """Forget the cached stacks (after a gap in the maps: the next T ticks fill it again)."""

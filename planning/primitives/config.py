@@ -13,8 +13,8 @@ from typing import Literal
 import pydantic
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
-from vehicle.config.vehicle_config import VehicleGeometry, VehicleLimits
+from foundation.config.strict_model import StrictModel
+from foundation.vehicle_config import VehicleGeometry, VehicleLimits
 
 VehicleName = Literal["tracked", "wheeled"]
 VEHICLE_NAMES: tuple[str, ...] = ("tracked", "wheeled")

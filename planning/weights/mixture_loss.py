@@ -1,6 +1,6 @@
 """The two-layer mixture-of-experts objective of paper §4.2 and its gradient.
 
-f_ik = w · J_ik (eq. 15, w not normalised: its magnitude is the softmax's inverse temperature, DESIGN §2),
+f_ik = w · J_ik (eq. 15, w not normalised: its magnitude is the softmax's inverse temperature, docs/design.md §2),
 P_ik = softmax(−f_i)_k (eq. 19), L_i = Σ_k P_ik · d_ik (eq. 18), objective = (1/N) Σ_i L_i (eqs. 20–21;
 the paper sums — dividing by N keeps the minimiser and makes the value a distance in metres for any N).
 Gradient: ∂L_i/∂w = −Σ_k P_ik (d_ik − L_i) J_ik (the covariance of d and J under P, negated).

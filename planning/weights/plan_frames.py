@@ -20,7 +20,7 @@ def plan_frame(record, prediction: PredictedTrajectory, candidate_set: str = "se
     candidate (the candidate's start point at the prediction's point at plan time). ValueError where the
     plan has no candidates or fewer than two are left (WeightFrame.build). ``costs_of``: None (the planner's
     costs), or a callable (record, xy (m, H + 1, 2) in the frame of the plan's start pose, the planner's costs
-    (m, 4)) -> the costs the learner gets instead (an evaluation instrument: planning/evaluation/terrain_costs.py)."""
+    (m, 4)) -> the costs the learner gets instead (an evaluation instrument: lab/evaluation/terrain_costs.py)."""
     if record.prepared is None or record.costs is None or record.total is None:
         raise ValueError("the plan record holds no candidates (no plan was made)")
     if candidate_set == "selectable":

@@ -1,4 +1,4 @@
-"""Configuration of the weight learner (paper §4.2; DESIGN §2 on the scale of w)."""
+"""Configuration of the weight learner (paper §4.2; docs/design.md §2 on the scale of w)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,8 @@ from typing import Literal
 
 from pydantic import Field
 
+from foundation.config.strict_model import StrictModel
 from planning.paper_weights import PAPER_WEIGHTS
-from vehicle.config.strict_model import StrictModel
 
 
 class WeightConfig(StrictModel):
@@ -66,7 +66,7 @@ class WeightConfig(StrictModel):
     inverse_temperature: float = Field(
         100.0, gt=0.0, le=1e4,
         description="'expected_distance': β: the solve is over the direction ŵ of w with Σw = β, "
-                    "P = softmax(−β ŵ·J) (DESIGN §2: the "
+                    "P = softmax(−β ŵ·J) (docs/design.md §2: the "
                     "magnitude of w is the softmax's inverse temperature). Left free, the loss falls as the softmax "
                     "sharpens until P is one-hot, and the bound on each w_j then decided the direction (measured: "
                     "two weights at the bound of 200 in every scenario). 100 (costs O(1): a candidate 0.01 dearer "

@@ -20,11 +20,11 @@ import threading
 from collections import deque
 from dataclasses import replace
 
+from foundation.realtime.thread_priority import lower_current_thread_priority
 from planning.weights.weight_config import WeightConfig
 from planning.weights.weight_frame import WeightFrame
 from planning.weights.weight_low_pass import WeightLowPass
 from planning.weights.weight_solver import WeightSolution, WeightSolver
-from vehicle.runtime.thread_priority import lower_current_thread_priority
 
 
 class WeightLearner:

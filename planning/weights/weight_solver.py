@@ -1,7 +1,7 @@
 """L-BFGS-B on the window's objective (paper eq. 21: "we employ the L-BFGS algorithm").
 
 ``expected_distance`` (eq. 18, the paper's; mixture_loss.py): the weights are solved as a direction:
-w = β v / Σv with 0 ≤ v_j ≤ 1 (L-BFGS-B's bounds; DESIGN §2: weights are multipliers of costs, never
+w = β v / Σv with 0 ≤ v_j ≤ 1 (L-BFGS-B's bounds; docs/design.md §2: weights are multipliers of costs, never
 negative) and β the fixed inverse temperature of the softmax (WeightConfig.inverse_temperature: why the
 scale is not left free there is written there). Gradient by the chain rule: ∂L/∂v = β/Σv · (g − (g·ŵ)),
 g = ∂L/∂w. ``likelihood`` (likelihood_loss.py): w itself, 0 ≤ w_j ≤ max_weight — the objective is convex

@@ -1,1 +1,1 @@
-"""The simulated human driver (DESIGN §6): drives in MANNED mode with privileged terrain knowledge."""
+"""The simulated human driver (docs/design.md §6): drives in MANNED mode with privileged terrain knowledge."""

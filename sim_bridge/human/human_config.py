@@ -1,4 +1,4 @@
-"""Configuration of the simulated human driver (DESIGN §6, issue #6): its hidden preferences and habits.
+"""Configuration of the simulated human driver (docs/design.md §6, issue #6): its hidden preferences and habits.
 
 The weights are hidden: the simulator uses them to drive, the recording keeps them only on a separate
 ground-truth channel, and nothing that learns reads them. Default: the paper's table of human-like
@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pydantic import Field, field_validator
 
+from foundation.config.strict_model import StrictModel
 from planning.paper_weights import PAPER_WEIGHTS
 from sim_bridge.terrain.terrain_class import TerrainClass
-from vehicle.config.strict_model import StrictModel
 
 CLASS_NAMES = tuple(c.name.lower() for c in TerrainClass)
 

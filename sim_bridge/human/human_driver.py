@@ -1,4 +1,4 @@
-"""The simulated human driving the vehicle in MANNED mode (DESIGN §6, issue #6).
+"""The simulated human driving the vehicle in MANNED mode (docs/design.md §6, issue #6).
 
 ``HumanDriver.step(truth, now_ns) -> (left, right)``: the track speeds the driver's controls ask for,
 every 10 ms cycle. Every ``decision_period_s`` it looks at the state of ``reaction_delay_s`` ago,

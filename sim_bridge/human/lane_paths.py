@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from planning.route_resample import resample_route
+from planning.route.resample import resample_route
 
 
 @dataclass(frozen=True)

@@ -21,10 +21,20 @@ import numpy as np
 
 from sim_bridge.sensors.lidar import LidarScan
 from sim_bridge.sim_config import LidarConfig
-from vehicle.pointcloud.hdl64_packet import (DISTANCE_UNIT_M, FIRINGS_PER_PACKET, LASER_DTYPE, LASERS, LASERS_PER_BLOCK,
-                                             LOWER_BLOCK_ID, MAX_DISTANCE_M, MAX_DISTANCE_UNITS, PACKET_DTYPE,
-                                             UPPER_BLOCK_ID, rotational_position_from_azimuth_rad,
-                                             timestamp_us_of_hour)
+from vehicle.pointcloud.hdl64_packet import (
+    DISTANCE_UNIT_M,
+    FIRINGS_PER_PACKET,
+    LASER_DTYPE,
+    LASERS,
+    LASERS_PER_BLOCK,
+    LOWER_BLOCK_ID,
+    MAX_DISTANCE_M,
+    MAX_DISTANCE_UNITS,
+    PACKET_DTYPE,
+    UPPER_BLOCK_ID,
+    rotational_position_from_azimuth_rad,
+    timestamp_us_of_hour,
+)
 
 DEFAULT_INTENSITY = 100
 

@@ -11,15 +11,15 @@ import math
 
 import numpy as np
 
+from foundation.mcap import foxglove_messages as fm
+from foundation.mcap.recorder import McapRecorder
+from foundation.mcap.run_context import ROUTE, ROUTE_SCHEMA
 from sim_bridge.sensors.gnss import GnssMeasurement
 from sim_bridge.sensors.imu import ImuMeasurement
 from sim_bridge.sensors.lidar import LidarScan
 from sim_bridge.sensors.track_odometry import TrackOdometry
 from sim_bridge.terrain.scenario import Scenario
 from sim_bridge.world.tracked_vehicle import VehicleTruth
-from vehicle.recording import foxglove_messages as fm
-from vehicle.recording.mcap_recorder import McapRecorder
-from vehicle.recording.route_channel import ROUTE, ROUTE_SCHEMA
 
 LIDAR = "/lidar/points"
 GNSS_FIX = "/gnss/fix"

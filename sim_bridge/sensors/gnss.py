@@ -9,8 +9,8 @@ from enum import IntEnum
 
 import numpy as np
 
+from foundation.geo.local_utm import LocalUtmFrame
 from sim_bridge.sim_config import GnssConfig
-from vehicle.geo.local_utm import LocalUtmFrame
 
 
 class FixQuality(IntEnum):

@@ -1,6 +1,6 @@
 """Per-cell terrain classes.
 
-The simulated human keeps hidden preference weights per terrain class (DESIGN §6); its default
+The simulated human keeps hidden preference weights per terrain class (docs/design.md §6); its default
 table is the paper's per-scenario weight table (paper Table "optimal human-like weight"), so the
 classes are the paper's six scenario kinds.
 """

@@ -23,12 +23,12 @@ from pathlib import Path
 import numpy as np
 from pybullet_utils.bullet_client import BulletClient
 
+from foundation.vehicle_config import VehicleConfig
 from sim_bridge.sim_config import DriveConfig, PhysicsConfig
 from sim_bridge.terrain.scenario import StartPose
 from sim_bridge.world.terrain_body import TERRAIN_COLLISION_GROUP
 from sim_bridge.world.track_drive import TrackDrive
 from sim_bridge.world.vehicle_urdf import SLIDER_MASS_KG, WHEEL_MASS_FRACTION, vehicle_urdf, wheel_centre_z
-from vehicle.config.vehicle_config import VehicleConfig
 
 VEHICLE_COLLISION_GROUP = 0x2
 GRAVITY_MPS2 = 9.81

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from vehicle.config.vehicle_config import VehicleGeometry
+from foundation.vehicle_config import VehicleGeometry
 
 WHEEL_MASS_FRACTION = 0.02  # of total mass, per wheel
 SLIDER_MASS_KG = 5.0

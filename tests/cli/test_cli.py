@@ -3,12 +3,12 @@ import sys
 
 import pytest
 
-from vehicle.cli.commands import COMMANDS
-from vehicle.cli.main import main
+from offroad.commands import COMMANDS
+from offroad.main import main
 
 
 def test_help_lists_every_subcommand():
-    out = subprocess.run([sys.executable, "-m", "vehicle.cli.main", "--help"], capture_output=True, text=True,
+    out = subprocess.run([sys.executable, "-m", "offroad.main", "--help"], capture_output=True, text=True,
                          check=True).stdout
     for name in COMMANDS:
         assert name in out
@@ -49,3 +49,22 @@ def test_missing_subcommand_is_a_usage_error():
     with pytest.raises(SystemExit) as exc:
         main([])
     assert exc.value.code == 2
+
+
+def test_help_groups_the_commands():
+    out = subprocess.run([sys.executable, "-m", "offroad.main", "--help"], capture_output=True, text=True,
+                         check=True).stdout
+    # each group heading stands before its commands: run (vehicle) < demo (simulator) < train (data) < eval
+    at = [out.index(f"\n{group}:\n") for group in ("vehicle", "simulator", "data and training", "evaluation")]
+    assert at == sorted(at)
+    assert at[0] < out.index("  run ") < at[1] < out.index("  demo ") < at[2] < out.index("  train ") < at[3] \
+        < out.index("  eval ")
+
+
+def test_a_command_whose_extra_is_missing_names_the_extra():
+    # pybullet made unimportable, as on the onboard install (no [sim] extra)
+    code = "import sys; sys.modules['pybullet'] = None; from offroad.main import main; sys.exit(main(['sim', '--help']))"
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert out.returncode == 2
+    assert "offroad sim: error: this command needs pybullet" in out.stderr and "offroad-pilot[sim]" in out.stderr
+    assert "Traceback" not in out.stderr

@@ -1,8 +1,8 @@
 import pytest
 
+from foundation.config import ConfigError, load_config, parse_config
+from foundation.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
 from sim_bridge.sim_config import SimConfig
-from vehicle.config import ConfigError, load_config, parse_config
-from vehicle.config.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
 
 
 def test_defaults_are_the_issue_vehicle():

@@ -2,8 +2,8 @@
 
 import pytest
 
-from vehicle.config import ConfigError, parse_config
-from vehicle.runtime.runtime_config import RuntimeConfig, RouteConfig, SafetyConfig
+from foundation.config import ConfigError, parse_config
+from vehicle.runtime.runtime_config import RouteConfig, RuntimeConfig, SafetyConfig
 
 ROUTE = {"route": {"file": "route.gpx"}}
 

@@ -2,7 +2,7 @@
 
 import pytest
 
-from vehicle.config import ConfigError, parse_config
+from foundation.config import ConfigError, parse_config
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.runtime.runtime_config import RouteConfig, RuntimeConfig, SafetyConfig, plan_timeout_ns
 

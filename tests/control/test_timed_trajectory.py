@@ -6,8 +6,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from foundation.vehicle_config import VehicleLimits
 from planning.timed_trajectory import TimedTrajectory, TrajectoryShapeError
-from vehicle.config.vehicle_config import VehicleLimits
 
 LIMITS = VehicleLimits()  # max_speed 8.33 m/s
 

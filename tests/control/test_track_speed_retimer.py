@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from ruckig import Result
 
-from vehicle.config.vehicle_config import VehicleLimits
+from foundation.vehicle_config import VehicleLimits
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 
 LIMITS = VehicleLimits()  # a = 1.5 m/s², j = 5 m/s³, T = 8.33 m/s

@@ -8,8 +8,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from foundation.vehicle_config import VehicleLimits
 from planning.timed_trajectory import NS_PER_S, TimedTrajectory
-from vehicle.config.vehicle_config import VehicleLimits
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.control.trajectory_tracker import TrackerInputs, TrajectoryTracker, sample, wrap_angle
 

@@ -9,12 +9,12 @@ import shutil
 import numpy as np
 import pytest
 
-from planning.dataset.dataset_files import DatasetFiles
-from planning.dataset.errors import DatasetError
-from planning.dataset.run_logs import discover_runs
-from planning.dataset.run_reader import MAP_CHANNELS, read_run
-from planning.dataset.time_split import TRAIN, VALIDATION, block_split
-from vehicle.cli.main import main
+from lab.dataset.dataset_files import DatasetFiles
+from lab.dataset.errors import DatasetError
+from lab.dataset.run_logs import discover_runs
+from lab.dataset.run_reader import MAP_CHANNELS, read_run
+from lab.dataset.time_split import TRAIN, VALIDATION, block_split
+from offroad.main import main
 
 
 @pytest.fixture(scope="module")

@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
-from sim_bridge.demo_runner import run_demo
+from lab.harness.demo_runner import run_demo
+from offroad.main import main
 from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
 from sim_bridge.terrain.registry import make_scenario
-from vehicle.cli.main import main
 from vehicle.runtime.realtime_loop import blas_threads
 
 EXTENT_M = 100.0
@@ -66,8 +66,8 @@ def test_an_unknown_scenario_is_refused_before_anything_runs(tmp_path, capsys):
 
 
 def test_the_demo_learner_configuration_reaches_the_planner_and_a_bad_one_is_refused(tmp_path, capsys):
+    from lab.harness.demo_runner import demo_config
     from planning.weights.weight_config import WeightConfig
-    from sim_bridge.demo_runner import demo_config
 
     learner = WeightConfig(candidate_set="drivable", drivable_sample=64)
     config = demo_config("primitives", "adaptive", learner=learner)
@@ -118,10 +118,10 @@ def test_the_simulator_configurations_maps_are_the_onboard_map_builders(tmp_path
     # (/perception/map_config, what `offroad replay` rebuilds with), and its map stacks were built with it: the
     # recorded M_r of its first scan is the rebuild's with the setting, and not the default's: there a fine cell
     # holding one point reads its variance, 0; here it reads a coarser cell's spread.
+    from foundation.mcap.run_context import MAP_CONFIG
+    from lab.harness.demo_runner import demo_config
+    from lab.maps.map_replay import replay_frame
     from perception.map_config import MapConfig
-    from perception.map_replay import replay_frame
-    from sim_bridge.demo_runner import demo_config
-    from vehicle.recording.route_channel import MAP_CONFIG
 
     maps = MapConfig.model_validate({"statistics": {"min_points_for_variance": 3}})
     cfg = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), lidar=LidarConfig(azimuth_steps=512), maps=maps)

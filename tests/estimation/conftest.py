@@ -4,10 +4,17 @@ from __future__ import annotations
 
 import pytest
 
-from tests.estimation.synthetic_drive import (GAUGE_M, ORIGIN_LAT_DEG, ORIGIN_LON_DEG, SensorModel, cycle_inputs,
-                                              make_truth, run)
+from foundation.geo.local_utm import LocalUtmFrame
+from tests.estimation.synthetic_drive import (
+    GAUGE_M,
+    ORIGIN_LAT_DEG,
+    ORIGIN_LON_DEG,
+    SensorModel,
+    cycle_inputs,
+    make_truth,
+    run,
+)
 from vehicle.estimation import EstimatorConfig, StateEstimator
-from vehicle.geo.local_utm import LocalUtmFrame
 
 
 @pytest.fixture(scope="session")

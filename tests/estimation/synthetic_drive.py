@@ -15,8 +15,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from foundation.geo.local_utm import LocalUtmFrame
 from vehicle.estimation import AttitudeSample, EstimatorInputs, GnssFix, ImuSample, TrackSpeeds
-from vehicle.geo.local_utm import LocalUtmFrame
 
 ORIGIN_LAT_DEG, ORIGIN_LON_DEG = 40.05, 94.6  # the simulator's desert origin
 TICK_NS = 10_000_000

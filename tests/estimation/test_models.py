@@ -6,12 +6,17 @@ import numpy as np
 import pydantic
 import pytest
 
+from tests.estimation.conftest import new_estimator
 from vehicle.estimation import EstimatorConfig
-from vehicle.estimation.measurements import antenna_offset_world, gnss_model, gyro_yaw_rate, odometry_model, \
-    odometry_speed_yaw_rate
+from vehicle.estimation.measurements import (
+    antenna_offset_world,
+    gnss_model,
+    gyro_yaw_rate,
+    odometry_model,
+    odometry_speed_yaw_rate,
+)
 from vehicle.estimation.motion_model import DIM, propagate, wrap_angle
 from vehicle.estimation.rejection_streak import RejectionStreak
-from tests.estimation.conftest import new_estimator
 
 S = 1_000_000_000
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import pytest
 
-from planning.evaluation.closed_loop_eval import adaptive_rank, all_planners, closed_loop_report, run_closed_loop
+from lab.evaluation.closed_loop_eval import adaptive_rank, all_planners, closed_loop_report, run_closed_loop
 from sim_bridge.sim_config import SimConfig
 
 
@@ -55,7 +55,7 @@ def test_bad_requests_are_refused_before_driving(scenarios, planners, jobs, mess
 
 
 def test_a_stop_counts_once_not_on_entering_and_on_leaving_soft_stop():
-    from sim_bridge.demo_runner import DemoSummary
+    from lab.harness.demo_runner import DemoSummary
 
     s = DemoSummary("long_curve", "primitives", None, 90.0, 100.0, 70.0, 3.1, 31.9, 2.7, 1.2, safety_events=[
         (1_000_000_000, "transition", "DISENGAGED -> ENGAGED: engage request"),

@@ -9,13 +9,12 @@ import shutil
 
 import pytest
 
-from planning.evaluation.prediction_eval import check_targets
-from planning.evaluation.prediction_methods import seed_model_paths
-from planning.prediction.inference import constant_velocity, predict
-from planning.prediction.metrics import ade_fde
-from planning.prediction.model_file import load_model
-from vehicle.cli.main import main
-
+from lab.evaluation.prediction_eval import check_targets
+from lab.evaluation.prediction_methods import seed_model_paths
+from lab.training.inference import constant_velocity, predict
+from lab.training.metrics import ade_fde
+from lab.training.model_file import load_model
+from offroad.main import main
 
 TINY = "width = 4\nfeature_dim = 16\nlstm_hidden = 16\nnormalisation_frames = 32\n"
 

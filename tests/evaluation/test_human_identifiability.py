@@ -1,4 +1,4 @@
-"""What the simulated human's driving reveals of its weights (planning/evaluation/human_identifiability.py):
+"""What the simulated human's driving reveals of its weights (lab/evaluation/human_identifiability.py):
 the maximum-likelihood fit of Boltzmann choices, each weight's influence, and the re-made decisions of a
 real collection run."""
 
@@ -9,8 +9,14 @@ import json
 import numpy as np
 import pytest
 
-from planning.evaluation.human_identifiability import (HumanChoices, choice_log_likelihood, collection_configs,
-                                                       maximum_likelihood_weights, run_choices, weight_influence)
+from lab.evaluation.human_identifiability import (
+    HumanChoices,
+    choice_log_likelihood,
+    collection_configs,
+    maximum_likelihood_weights,
+    run_choices,
+    weight_influence,
+)
 
 
 def _boltzmann(costs, w, temperature, rng):

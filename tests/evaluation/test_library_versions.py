@@ -2,7 +2,7 @@
 
 from importlib.metadata import version
 
-from planning.evaluation.library_versions import NUMERICAL_LIBRARIES, library_versions, library_versions_line
+from lab.evaluation.library_versions import NUMERICAL_LIBRARIES, library_versions, library_versions_line
 
 
 def test_each_numerical_library_is_named_with_its_installed_version():

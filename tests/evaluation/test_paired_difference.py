@@ -1,12 +1,12 @@
-"""The ablation's paired difference and its block-bootstrap interval (planning/evaluation/paired_difference.py)."""
+"""The ablation's paired difference and its block-bootstrap interval (lab/evaluation/paired_difference.py)."""
 
 from __future__ import annotations
 
 import numpy as np
 import pytest
 
-from planning.evaluation.paired_difference import block_sums, difference_over_seeds, paired_difference
-from planning.evaluation.prediction_eval import check_targets
+from lab.evaluation.paired_difference import block_sums, difference_over_seeds, paired_difference
+from lab.evaluation.prediction_eval import check_targets
 
 
 def test_blocks_are_consecutive_samples_of_one_run():

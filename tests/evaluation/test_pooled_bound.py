@@ -1,4 +1,4 @@
-"""The pooled bound (planning/evaluation/pooled_bound.py): eq. 21's objective solved once over every frame of
+"""The pooled bound (lab/evaluation/pooled_bound.py): eq. 21's objective solved once over every frame of
 each of the human's terrain classes recovers weights that the frames' choices were made with, class by
 class, and the run it makes is graded as the learner's: each frame's weights and its argmin(J·ŵ + offset)."""
 
@@ -7,8 +7,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from planning.evaluation.pooled_bound import class_frames, pooled_run, pooled_weights
-from planning.evaluation.replay_cache import ReplayedRun
+from lab.evaluation.pooled_bound import class_frames, pooled_run, pooled_weights
+from lab.evaluation.replay_cache import ReplayedRun
 from planning.weights.weight_config import WeightConfig
 
 W_A = np.array([0.7, 0.1, 0.1, 0.1])  # class 0: height first

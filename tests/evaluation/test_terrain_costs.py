@@ -6,7 +6,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from planning.evaluation.terrain_costs import TerrainCosts
+from lab.evaluation.terrain_costs import TerrainCosts
 from sim_bridge.terrain.heightmap import Heightmap
 
 
@@ -51,7 +51,7 @@ def test_flat_ground_costs_nothing_to_height_and_roughness():
 
 
 def test_a_collection_run_without_a_terrain_seed_is_refused(tmp_path):
-    from planning.evaluation.terrain_costs import terrain_costs_of
+    from lab.evaluation.terrain_costs import terrain_costs_of
 
     (tmp_path / "collection.json").write_text('{"runs": [], "command": ""}')
     with pytest.raises(ValueError, match="run run000_base names no terrain seed"):

@@ -10,13 +10,13 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from planning.evaluation.replay_cache import ReplayedRun
-from planning.evaluation.weight_experiments import PAPER_COMPARED, learned_weights, recovery, selection
+from lab.evaluation.replay_cache import ReplayedRun
+from lab.evaluation.weight_experiments import PAPER_COMPARED, learned_weights, recovery, selection
+from lab.replay.recorded_run import read_recorded_run
+from lab.replay.replay_runner import replay
+from offroad.main import main
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.primitives.library import PrimitiveLibrary, default_library_path
-from planning.replay.recorded_run import read_recorded_run
-from planning.replay.replay_runner import replay
-from vehicle.cli.main import main
 
 
 def _run(scenario, costs_per_frame, chosen, route_offsets, hidden=(0.2, 0.5, 0.2, 0.1), used=(0.1, 0.6, 0.2, 0.1)):
@@ -120,7 +120,7 @@ def test_a_fixed_rows_choice_is_the_argmin_over_one_replays_candidates(manned_co
 
 
 def test_relearning_from_the_replays_frames_gives_the_replays_weights_and_choices(manned_collection):
-    from planning.evaluation.replay_cache import collection_runs, relearn, replay_run
+    from lab.evaluation.replay_cache import collection_runs, relearn, replay_run
 
     lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     run = replay_run(collection_runs(manned_collection)[0], lib, max_frames=40)
@@ -200,8 +200,8 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     assert float(objectives[8]["base"]) == pytest.approx(float(base_row["hidden_is_optimal_pct"]), abs=1e-4)
     # 'pooled': the learner's objective solved once per human terrain class on the cached frames (pooled_bound.py),
     # the same in the selection table, its objectives row and recomputed here from the cache
-    from planning.evaluation.pooled_bound import pooled_run
-    from planning.evaluation.replay_cache import relearn
+    from lab.evaluation.pooled_bound import pooled_run
+    from lab.evaluation.replay_cache import relearn
 
     cached_runs = [relearn(ReplayedRun.load(p)) for p in sorted((out / "replays").glob("*.npz"))]
     pooled_rows, _ = selection([pooled_run(r)[0] for r in cached_runs])

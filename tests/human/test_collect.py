@@ -7,8 +7,8 @@ from pathlib import Path
 
 from mcap.reader import make_reader
 
-from sim_bridge.cli_collect import run_number, run_seeds, schedule
-from vehicle.cli.main import main
+from offroad.commands.collect import run_number, run_seeds, schedule
+from offroad.main import main
 
 
 def test_collect_records_a_manned_run_with_maps_and_ground_truth(manned_collection):

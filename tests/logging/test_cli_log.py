@@ -5,7 +5,7 @@ from __future__ import annotations
 import can
 import pytest
 
-from vehicle.cli.main import main
+from offroad.main import main
 from vehicle.logging.runtime_log import RuntimeLog
 
 T0_NS = 2_000_000_000

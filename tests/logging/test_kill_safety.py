@@ -7,7 +7,7 @@ import json
 
 from mcap.reader import make_reader
 
-from vehicle.logging.log_scan import scan_log
+from foundation.mcap.log_scan import scan_log
 from vehicle.logging.runtime_log import RuntimeLog
 
 

@@ -12,9 +12,9 @@ from cantools.database.namedsignalvalue import NamedSignalValue
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 from mcap.reader import make_reader
 
-from vehicle.logging.log_scan import scan_log
+from foundation.mcap.foxglove_messages import pose_in_frame
+from foundation.mcap.log_scan import scan_log
 from vehicle.logging.runtime_log import RuntimeLog
-from vehicle.recording.foxglove_messages import pose_in_frame
 
 STATE_SCHEMA = {"type": "object", "properties": {"i": {"type": "integer"}}}
 FIXED_WALL_NS = 1_736_942_400_000_000_000  # 2025-01-15T12:00:00Z

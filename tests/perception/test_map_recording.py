@@ -9,10 +9,10 @@ import pytest
 from foxglove_schemas_protobuf.Grid_pb2 import Grid
 from mcap.reader import make_reader
 
+from foundation.mcap.foxglove_messages import grid_layers
+from lab.maps.map_replay import RecordingError, replay_frame
+from offroad.main import main
 from perception.map_channels import GRID_FIELDS, MAP_INFO, MAPS, ego_from_info, map_to_world_xy
-from perception.map_replay import RecordingError, replay_frame
-from vehicle.cli.main import main
-from vehicle.recording.foxglove_messages import grid_layers
 
 DURATION_S = 2
 

@@ -6,8 +6,7 @@ import pytest
 from perception.map_config import ObstacleConfig, PotentialFieldConfig
 from perception.multires_fill import FilledStatistics
 from perception.obstacle_map import obstacle_map
-from perception.potential_field import (attractive_potential, obstacle_distance, potential_field,
-                                        repulsive_potential)
+from perception.potential_field import attractive_potential, obstacle_distance, potential_field, repulsive_potential
 
 PF = PotentialFieldConfig()  # θ = 0.2, η = 50, d* = 10 m, D* = 2 m
 

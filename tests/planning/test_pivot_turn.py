@@ -7,8 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from foundation.vehicle_config import VehicleLimits
 from planning.pivot_turn import PivotLimits, pivot_trajectory
-from vehicle.config.vehicle_config import VehicleLimits
 
 LIMITS = PivotLimits.for_gauge(2.0)
 

@@ -2,20 +2,19 @@
 
 from __future__ import annotations
 
-from types import SimpleNamespace
+from dataclasses import replace
 
 import numpy as np
 import pytest
 
-from perception.ego_state import EgoState
+from foundation.vehicle_config import VehicleLimits
 from perception.grid_geometry import GridGeometry
 from perception.map_config import GridConfig
-
+from planning.costs import CostLayers
 from planning.paper_weights import PAPER_WEIGHTS
+from planning.planner import PlannerInputs
 from planning.primitive_planner import PrimitivePlanner
 from planning.primitives.library import PrimitiveLibrary, default_library_path
-from planning.route_trajectory_planner import PlannerInputs
-from vehicle.config.vehicle_config import VehicleLimits
 
 ROUTE = np.array([[0.0, 0.0], [300.0, 0.0]])
 
@@ -90,8 +89,7 @@ def _patch_stack(ego_x: float, patch_world_x: float):
     g = GridGeometry.from_config(GridConfig())
     x, y = g.centres_xy
     patch = (x + ego_x >= patch_world_x) & (x + ego_x < patch_world_x + 4.0) & (np.abs(y) < 2.0)
-    ego = EgoState(np.array([ego_x, 0.0, 0.0]), 0.0, 0.0, 0.0, np.array([4.0, 0.0]))
-    return SimpleNamespace(geometry=g, elevation_m=0.3 * patch, roughness_m2=0.02 * patch, ego=ego)
+    return CostLayers(g, 0.3 * patch, 0.02 * patch, built_at=(ego_x, 0.0, 0.0))
 
 
 def test_a_map_stack_from_an_earlier_pose_is_read_in_its_own_frame(shared):
@@ -102,14 +100,13 @@ def test_a_map_stack_from_an_earlier_pose_is_read_in_its_own_frame(shared):
     costs = []
     for stack_x in (0.0, 5.0):
         p = _planner(shared, cost_every_candidate=True)  # the costs of all m candidates, not only the survivors
-        assert p.plan(now, 0, stack=_patch_stack(stack_x, 20.0)) is not None
+        assert p.plan(now.with_maps(_patch_stack(stack_x, 20.0)), 0) is not None
         costs.append(p.last.costs)
     np.testing.assert_allclose(costs[0], costs[1], rtol=1e-9, atol=1e-12)
     assert np.max(costs[1][:, 1]) > 0.5  # some candidates cross the patch: J_r = 0.02 m² × share / 0.01 m²
     p = _planner(shared, cost_every_candidate=True)
-    stale = _patch_stack(0.0, 20.0)
-    stale.ego = now_pose = EgoState(np.array([5.0, 0.0, 0.0]), 0.0, 0.0, 0.0, np.zeros(2))  # mislabelled: read as now
-    assert now_pose is stale.ego and p.plan(now, 0, stack=stale) is not None
+    stale = replace(_patch_stack(0.0, 20.0), built_at=(5.0, 0.0, 0.0))  # mislabelled: read as built now
+    assert stale.built_at == (5.0, 0.0, 0.0) and p.plan(now.with_maps(stale), 0) is not None
     assert not np.allclose(p.last.costs[:, 1], costs[1][:, 1])  # the patch 5 m off: other roughness costs
 
 
@@ -137,13 +134,13 @@ def test_no_plan_along_a_side_slope_steeper_than_the_roll_limit(shared):
     # they sit at 0.5 · (5 − 2) − 0.5 · (3 − 2) = 1.0 over 2 m → 0.5 (26.6°).
     g = GridGeometry.from_config(GridConfig())
     _, yc = g.centres_xy
-    layers = SimpleNamespace(geometry=g, elevation_m=0.5 * np.maximum(yc - 2.0, 0.0), roughness_m2=np.zeros(g.shape))
+    layers = CostLayers(g, 0.5 * np.maximum(yc - 2.0, 0.0), np.zeros(g.shape))
     route = np.array([[-50.0, 4.0], [300.0, 4.0]])
     ends = {}
     for limit in (15.0, 90.0):
         lib, clusters = shared
         p = PrimitivePlanner(lib, route, weights=PAPER_WEIGHTS["long_curve"], clusters=clusters, max_roll_deg=limit)
-        plan = p.plan(PlannerInputs(0.0, 0.0, 0.0, 4.0), 0, stack=layers)
+        plan = p.plan(PlannerInputs(0.0, 0.0, 0.0, 4.0).with_maps(layers), 0)
         ends[limit] = float(plan.y_m[-1])
     assert ends[90.0] > 3.0  # no limit: onto the route, on the slope
     # with the limit: the tracks' cross slope ≤ 0.268 → the left track at most 0.268·2/0.5 + 2 ≈ 3.07 m … so
@@ -159,8 +156,8 @@ def test_costing_only_the_filters_survivors_chooses_what_costing_all_would(share
     x, y, yaw, v = 5.0, 0.5, 0.0, 3.0
     for k in range(30):
         stack = _patch_stack(x, 20.0)
-        a = fast.plan(PlannerInputs(x, y, yaw, v), k * 100_000_000, stack=stack)
-        b = full.plan(PlannerInputs(x, y, yaw, v), k * 100_000_000, stack=stack)
+        a = fast.plan(PlannerInputs(x, y, yaw, v).with_maps(stack), k * 100_000_000)
+        b = full.plan(PlannerInputs(x, y, yaw, v).with_maps(stack), k * 100_000_000)
         assert fast.last.chosen == full.last.chosen and fast.last.candidates == full.last.candidates
         np.testing.assert_array_equal(a.x_m, b.x_m)
         np.testing.assert_allclose(fast.last.costs[fast.last.chosen], full.last.costs[full.last.chosen], rtol=1e-12)
@@ -401,7 +398,7 @@ def test_no_turn_on_the_spot_into_a_roll_beyond_the_limit(shared):
     for layer, turns in ((np.zeros(g.shape), True), (np.tan(np.deg2rad(20.0)) * xc, False),
                          (np.tan(np.deg2rad(20.0)) * yc, True)):
         p = _planner(shared, route, stitch=False)
-        stack = SimpleNamespace(geometry=g, elevation_m=layer, roughness_m2=np.zeros(g.shape))
+        stack = CostLayers(g, layer, np.zeros(g.shape))
         for k in range(3):  # every plan from the same measured state (stitch=False), from the first one on
-            p.plan(standing, k * 100_000_000, stack=stack)
+            p.plan(standing.with_maps(stack), k * 100_000_000)
             assert (p.last.mode == "pivot") == turns, (turns, k, p.last.mode)

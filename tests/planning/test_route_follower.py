@@ -3,7 +3,7 @@ import math
 import numpy as np
 import pytest
 
-from planning.route_follower import FollowerConfig, Pose2D, RouteFollower
+from sim_bridge.route_follower import FollowerConfig, Pose2D, RouteFollower
 
 ROUTE = np.array([[0.0, 0.0], [100.0, 0.0]])
 

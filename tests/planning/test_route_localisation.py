@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from planning.route_localisation import earliest_nearest
-from planning.route_trajectory_planner import RouteTrajectoryPlanner
+from planning.route.localisation import earliest_nearest
+from planning.route.reference_planner import RouteTrajectoryPlanner
 
 
 def test_the_nearest_point_of_the_earliest_pass_as_near_as_the_nearest():

@@ -11,8 +11,12 @@ from sim_bridge.sim_config import LidarConfig
 from tests.pointcloud.conftest import hand_scan
 from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
 from vehicle.pointcloud.hdl64_decoder import Hdl64Decoder, PacketStatus
-from vehicle.pointcloud.hdl64_packet import (azimuth_rad_from_rotational_position, resolve_timestamp_ns,
-                                             rotational_position_from_azimuth_rad, timestamp_us_of_hour)
+from vehicle.pointcloud.hdl64_packet import (
+    azimuth_rad_from_rotational_position,
+    resolve_timestamp_ns,
+    rotational_position_from_azimuth_rad,
+    timestamp_us_of_hour,
+)
 
 N = 18  # 18 columns: 3 packets, 20° apart
 

@@ -9,8 +9,13 @@ import pytest
 from sim_bridge.lidar_packets import LidarUdpSender, encode_scan
 from tests.pointcloud.conftest import calibration_of
 from tests.pointcloud.test_round_trip import AZIMUTH_QUANTUM_RAD, FLOAT32_SLACK_M, RANGE_QUANTUM_M
-from vehicle.pointcloud import (Hdl64Decoder, InProcessPointCloudSource, PointCloudFrame, PointCloudStats,
-                                UdpPointCloudSource)
+from vehicle.pointcloud import (
+    Hdl64Decoder,
+    InProcessPointCloudSource,
+    PointCloudFrame,
+    PointCloudStats,
+    UdpPointCloudSource,
+)
 
 
 def _wait_for_frame(source, now_ns, timeout_s=5.0):

@@ -7,12 +7,13 @@ import numpy as np
 import pytest
 import torch
 
-from planning.prediction.cnn_lstm import CnnLstm, trajectory_loss
-from planning.prediction.model_file import ModelFileError, load_model, save_model
-from planning.prediction.onnx_export import export_onnx
+from lab.training.cnn_lstm import CnnLstm, trajectory_loss
+from lab.training.model_file import ModelFileError, load_model, save_model
+from lab.training.onnx_export import export_onnx
+from lab.training.torch_backend import TorchBackend
+from offroad.main import main
 from planning.prediction.predictor_config import PredictorConfig
 from planning.prediction.streaming_predictor import StreamingPredictor
-from vehicle.cli.main import main
 
 SMALL = PredictorConfig(history_steps=3, horizon_steps=60, map_shape=(128, 128), width=8, feature_dim=32,
                         lstm_hidden=32, channel_mean=[0.0, 0.001, 0.2, 0.5], channel_std=[0.5, 0.002, 0.3, 0.5])
@@ -39,7 +40,7 @@ def test_streaming_with_cached_encodings_equals_the_full_forward_pass():
     m = _model()
     rng = np.random.default_rng(2)
     frames = rng.normal(size=(6, 4, 128, 128)).astype(np.float32)
-    s = StreamingPredictor(m, threads=2)
+    s = StreamingPredictor(TorchBackend(m, threads=2))
     outs = [s.step(f, k * 100_000_000) for k, f in enumerate(frames)]
     assert outs[0] is None and outs[1] is None  # T = 3: nothing before the third stack
     with torch.inference_mode():
@@ -78,7 +79,7 @@ def test_onnx_export_runs_in_onnxruntime_equal_to_torch_within_1e_5(tmp_path, ca
     assert "max |difference|" in capsys.readouterr().out
     onnx = StreamingPredictor.from_onnx(tmp_path / "onnx", threads=2)
     assert onnx.backend.metrics == {"val_ade_m": 0.5} and onnx.config == m.config
-    ref = StreamingPredictor(m, threads=2)
+    ref = StreamingPredictor(TorchBackend(m, threads=2))
     rng = np.random.default_rng(5)
     frames = rng.normal(size=(7, 4, 128, 128)).astype(np.float32)
     for k, f in enumerate(frames):

@@ -8,13 +8,15 @@ import json
 
 import numpy as np
 
-from planning.prediction.inference import constant_velocity, predict
-from planning.prediction.metrics import ade_fde
-from planning.prediction.model_file import load_model
-from planning.prediction.onnx_export import onnx_vs_torch
-from planning.prediction.predictor_backends import OnnxBackend
+from lab.training.inference import constant_velocity, predict
+from lab.training.metrics import ade_fde
+from lab.training.model_file import load_model
+from lab.training.onnx_export import onnx_vs_torch
+from lab.training.result_models import RESULT_MODELS_DIR
+from lab.training.result_models import result_model as shipped_model
+from planning.prediction.onnx_backend import OnnxBackend
 from planning.prediction.predictor_config import PredictorConfig
-from planning.prediction.shipped import MODELS_DIR, shipped_model, shipped_onnx
+from planning.prediction.shipped import MODELS_DIR, shipped_onnx
 
 
 def test_the_shipped_files_are_small_and_made_for_the_vehicles_maps():
@@ -25,7 +27,7 @@ def test_the_shipped_files_are_small_and_made_for_the_vehicles_maps():
     for name in ("without_elevation_m", "without_roughness_m2", "without_potential", "without_momentum",
                  "history_lstm"):
         load_model(shipped_model(name))
-    table = json.loads((MODELS_DIR / "evaluation.json").read_text())
+    table = json.loads((RESULT_MODELS_DIR / "evaluation.json").read_text())
     assert {r["method"] for r in table["rows"]} >= {"full", "history_lstm", "constant_velocity"}
 
 

@@ -12,16 +12,16 @@ import numpy as np
 import pytest
 import torch
 
-from planning.dataset.dataset_files import DatasetFiles
-from planning.prediction.batches import batch_inputs, consecutive_chunks, mirror_frames, mirror_points
-from planning.prediction.cnn_lstm import CnnLstm
-from planning.prediction.inference import constant_velocity, forward_batch, predict
-from planning.prediction.metrics import ade_fde, displacement_errors
-from planning.prediction.model_file import load_model
+from lab.dataset.dataset_files import DatasetFiles
+from lab.training.batches import batch_inputs, consecutive_chunks, mirror_frames, mirror_points
+from lab.training.cnn_lstm import CnnLstm
+from lab.training.inference import constant_velocity, forward_batch, predict
+from lab.training.metrics import ade_fde, displacement_errors
+from lab.training.model_file import load_model
+from lab.training.train_config import TrainConfig
+from lab.training.trainer import Trainer, TrainingError, build_model
+from offroad.main import main
 from planning.prediction.predictor_config import PredictorConfig
-from planning.prediction.train_config import TrainConfig
-from planning.prediction.trainer import Trainer, TrainingError, build_model
-from vehicle.cli.main import main
 
 TINY = dict(width=4, feature_dim=16, lstm_hidden=16, normalisation_frames=32, chunk_len=4, chunks_per_batch=4)
 
@@ -204,8 +204,8 @@ def test_m_h_can_be_trained_as_slopes(manned_dataset, tmp_path):
     model = build_model(manned_dataset, trainer.config, trainer.train_idx)
     assert model.config.slope_channels == ["elevation_m"]
     # its normalisation is that of the slopes: recomputed here from the same seeded draw of frames
-    from planning.prediction.inference import channel_index
-    from planning.prediction.trainer import channel_statistics
+    from lab.training.inference import channel_index
+    from lab.training.trainer import channel_statistics
     mean, std = channel_statistics(manned_dataset, trainer.train_idx, channel_index(manned_dataset, ["elevation_m"]),
                                    trainer.config.normalisation_frames, np.random.default_rng([trainer.config.seed, 7]),
                                    None, [True])

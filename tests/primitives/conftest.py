@@ -16,7 +16,7 @@ SMALL = PrimitiveConfig(
 
 @pytest.fixture(scope="session")
 def small_build():
-    from planning.primitives.build import build_library
+    from lab.primitive_build.build import build_library
 
     return build_library("tracked", SMALL, workers=1, progress=False)
 

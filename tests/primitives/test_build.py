@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from planning.primitives.build import FEASIBLE, INFEASIBLE, build_library
+from lab.primitive_build.build import FEASIBLE, INFEASIBLE, build_library
 from tests.primitives.conftest import SMALL
 
 

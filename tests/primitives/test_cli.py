@@ -1,10 +1,10 @@
-"""`offroad primitives build` argument contract (planning/primitives/cli_primitives.py)."""
+"""`offroad primitives build` argument contract (offroad/commands/primitives.py)."""
 
 import argparse
 
 import pytest
 
-from planning.primitives import cli_primitives
+from offroad.commands import primitives as cli_primitives
 
 
 def _parser():

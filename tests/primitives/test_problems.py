@@ -4,9 +4,9 @@ import math
 
 import pytest
 
+from lab.primitive_build.problems import enumerate_problems, keep_arc_end
+from lab.primitive_build.vehicle_models import make_model
 from planning.primitives.config import PrimitiveConfig
-from planning.primitives.problems import enumerate_problems, keep_arc_end
-from planning.primitives.vehicle_models import make_model
 
 CFG = PrimitiveConfig()
 

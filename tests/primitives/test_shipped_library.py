@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
-from planning.primitives.verify import CvodesVerifier
-from planning.primitives.vehicle_models import make_model
+from lab.primitive_build.vehicle_models import make_model
+from lab.primitive_build.verify import CvodesVerifier
 
 T_S = 3.0  # duration of every primitive
 

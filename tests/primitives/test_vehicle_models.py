@@ -5,8 +5,8 @@ import math
 import numpy as np
 import pytest
 
+from lab.primitive_build.vehicle_models import make_model
 from planning.primitives.config import PrimitiveConfig
-from planning.primitives.vehicle_models import make_model
 
 CFG = PrimitiveConfig()  # gauge B = 2.0 m, slip 0.1, wheelbase 2.8 m, δ_max 0.6 rad
 

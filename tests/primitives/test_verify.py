@@ -1,8 +1,8 @@
 """The CVODES verifier must fail tampered primitives, naming what is wrong."""
 
 
-from planning.primitives.verify import CvodesVerifier
-from planning.primitives.vehicle_models import make_model
+from lab.primitive_build.vehicle_models import make_model
+from lab.primitive_build.verify import CvodesVerifier
 from tests.primitives.conftest import SMALL
 
 

@@ -10,13 +10,13 @@ import numpy as np
 import pytest
 from mcap.reader import make_reader
 
+from lab.replay.recorded_run import ReplayError, read_recorded_run
+from lab.replay.replay_runner import replay
+from lab.training.model_file import load_model
+from lab.training.result_models import result_model as shipped_model
+from offroad.main import main
 from planning.paper_weights import PAPER_WEIGHTS
-from planning.prediction.model_file import load_model
-from planning.prediction.shipped import shipped_model
 from planning.primitives.library import PrimitiveLibrary, default_library_path
-from planning.replay.recorded_run import ReplayError, read_recorded_run
-from planning.replay.replay_runner import replay
-from vehicle.cli.main import main
 
 FRAMES = 40  # 4 s of map stacks: the first T fill the predictor's history, the rest have predictions
 
@@ -94,7 +94,7 @@ def test_replay_cli_writes_a_plan_per_frame_and_names_bad_input(manned_collectio
 
 def test_the_recorded_future_is_the_one_the_network_is_trained_on_and_ends_with_the_track(manned_collection,
                                                                                          manned_dataset):
-    from planning.prediction.recorded_future import RecordedFuture
+    from lab.evaluation.recorded_future import RecordedFuture
 
     future = RecordedFuture(sorted(manned_collection.glob("*.mcap")))
     s = manned_dataset.samples
@@ -117,7 +117,7 @@ def test_adaptive_replay_on_the_recorded_future_predicts_from_the_first_frame(re
     assert any(a.weights != b.weights for a, b in zip(frames, net))  # then learned from another trajectory
     with pytest.raises(ValueError, match="predictor must be one of network, recorded, got 'oracle'"):
         replay(recorded, "adaptive", library, predictor="oracle")
-    from planning.evaluation.replay_cache import replayed_runs
+    from lab.evaluation.replay_cache import replayed_runs
 
     cache = tmp_path / "cache"
     (run,) = replayed_runs(manned_collection, cache, max_frames=12, progress=False, predictor="recorded")
@@ -127,7 +127,7 @@ def test_adaptive_replay_on_the_recorded_future_predicts_from_the_first_frame(re
 
 
 def test_a_replay_whose_learner_weighs_the_true_terrains_costs_keeps_the_planners_plans(manned_collection, tmp_path):
-    from planning.evaluation.replay_cache import replayed_runs
+    from lab.evaluation.replay_cache import replayed_runs
 
     (maps,) = replayed_runs(manned_collection, tmp_path / "maps", max_frames=12, progress=False, predictor="recorded")
     (felt,) = replayed_runs(manned_collection, tmp_path / "felt", max_frames=12, progress=False, predictor="recorded",

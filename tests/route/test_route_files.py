@@ -5,8 +5,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vehicle.geo.local_utm import LocalUtmFrame
-from vehicle.route import GlobalRoute, RouteFileError, load_route, write_gpx
+from foundation.geo.local_utm import LocalUtmFrame
+from planning.route import GlobalRoute, RouteFileError, load_route, write_gpx
 
 # Three points ~111 m apart going north, then east, near Jacksboro (the simulator's DEM origin area).
 LAT = [33.2000, 33.2010, 33.2010]

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from vehicle.cli.main import main
-from vehicle.config.load import load_config
+from foundation.config.load import load_config
+from offroad.main import main
 from vehicle.runtime.runtime_config import RuntimeConfig
 
 EXAMPLE = Path(__file__).resolve().parents[2] / "deploy" / "config.example.toml"

@@ -9,7 +9,8 @@ import time
 import can
 import numpy as np
 
-from planning.route_trajectory_planner import PlannerInputs, RouteTrajectoryPlanner
+from planning.planner import PlannerInputs
+from planning.route.reference_planner import RouteTrajectoryPlanner
 from vehicle.runtime.echo_filter import EchoSuppressingBus
 from vehicle.runtime.planner_slot import PlannerSlot
 

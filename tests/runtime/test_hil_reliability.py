@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lab.harness.lockstep_run import Run, first
 from sim_bridge.sim_config import GnssConfig, GnssJump, GnssOutage
-from sim_bridge.lockstep_run import Run, first
 
 A_MAX, J_MAX, DT = 1.5, 5.0, 0.01
 
@@ -188,7 +188,7 @@ def test_a_vehicle_stopped_dead_at_speed_keeps_its_estimate_and_is_stopped_as_im
 
 
 def test_planner_stall_of_300_ms_soft_stops(run_factory):
-    from planning.route_trajectory_planner import RouteTrajectoryPlanner
+    from planning.route.reference_planner import RouteTrajectoryPlanner
 
     class StallingPlanner(RouteTrajectoryPlanner):
         stall_after_ns = 6_000_000_000
@@ -210,7 +210,7 @@ def test_planner_stall_of_300_ms_soft_stops(run_factory):
 
 
 def test_a_bench_plan_timeout_of_10_periods_stops_a_stalled_planner_after_1_s(run_factory):
-    from planning.route_trajectory_planner import RouteTrajectoryPlanner
+    from planning.route.reference_planner import RouteTrajectoryPlanner
     from vehicle.runtime.runtime_config import SafetyConfig
 
     class StallingPlanner(RouteTrajectoryPlanner):

@@ -2,7 +2,7 @@
 
 import pytest
 
-from vehicle.runtime.rate_keeper import RateKeeper
+from foundation.realtime.rate_keeper import RateKeeper
 
 
 class FakeClock:

@@ -7,7 +7,7 @@ import time
 
 import pytest
 
-from vehicle.runtime.thread_priority import BACKGROUND_NICE_INCREMENT, MAX_NICE, lower_current_thread_priority
+from foundation.realtime.thread_priority import BACKGROUND_NICE_INCREMENT, MAX_NICE, lower_current_thread_priority
 
 pytestmark = pytest.mark.skipif(not sys.platform.startswith("linux"), reason="per-thread nice values are Linux's")
 

@@ -1,6 +1,6 @@
 """Gate inputs with every condition for driving met, overridden per test."""
 
-from vehicle.config.vehicle_config import VehicleLimits
+from foundation.vehicle_config import VehicleLimits
 from vehicle.safety.gate import SafetyGate
 from vehicle.safety.gate_types import DriveMode, GateInputs, GateState
 

@@ -5,8 +5,8 @@ import math
 
 import pytest
 
+from foundation.vehicle_config import VehicleLimits
 from tests.safety.conftest import A_DT, DT, LIMITS, drive_to, engaged_gate, inputs
-from vehicle.config.vehicle_config import VehicleLimits
 from vehicle.safety.gate import SafetyGate
 from vehicle.safety.gate_types import GateFault, GateState
 from vehicle.safety.limits_check import GateLimitsError

@@ -9,9 +9,9 @@ from hypothesis.extra.numpy import arrays
 
 from planning.timed_trajectory import TimedTrajectory
 from tests.safety.conftest import A_DT, DT, LIMITS, inputs
+from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.control.trajectory_tracker import TrackerInputs, TrajectoryTracker
-from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.safety.gate import SafetyGate
 from vehicle.safety.gate_types import DriveMode, GateState
 

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from can_dbc.database import load_database
+from foundation.vehicle_config import VehicleLimits
 from tests.safety.conftest import A_DT, DT, LIMITS, drive_to, engaged_gate, inputs
-from vehicle.config.vehicle_config import VehicleLimits
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.safety.gate import SafetyGate
 from vehicle.safety.gate_types import GateFault, GateState

@@ -1,4 +1,4 @@
-"""deploy/offroad-pilot.service holds the directives the controller and DESIGN §5 rely on."""
+"""deploy/offroad-pilot.service holds the directives the controller and docs/design.md §5 rely on."""
 
 from __future__ import annotations
 

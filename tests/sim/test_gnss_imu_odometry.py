@@ -1,11 +1,11 @@
 import numpy as np
 import pytest
 
+from foundation.geo.local_utm import LocalUtmFrame
 from sim_bridge.sensors.gnss import FixQuality, Gnss
 from sim_bridge.sensors.imu import Imu
 from sim_bridge.sensors.track_odometry import TrackOdometer
 from sim_bridge.sim_config import GnssConfig, ImuConfig, OdometryConfig
-from vehicle.geo.local_utm import LocalUtmFrame
 
 FRAME = LocalUtmFrame(40.05, 94.60)
 

@@ -10,7 +10,7 @@ from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
 from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
 from mcap.reader import make_reader
 
-from vehicle.cli.main import main
+from offroad.main import main
 
 DURATION_S = 3
 

@@ -101,7 +101,7 @@ def test_rough_patches_are_rough_but_within_what_the_tracked_vehicle_can_drive(b
     # 3 × 3 heightmap samples — well above the smooth corridor) yet stay drivable: the height difference
     # over 2 m (the track's contact scale) below the 0.35 m ground clearance at p95, local slopes below
     # the 35° a tracked vehicle climbs at the median.
-    from vehicle.config.vehicle_config import VehicleGeometry
+    from foundation.vehicle_config import VehicleGeometry
 
     s = builtin_scenarios["rough"]
     h = s.heightmap.heights_m.astype(np.float64)

@@ -3,9 +3,11 @@ cannot drive it is refused at start, naming the key."""
 
 from __future__ import annotations
 
+from types import SimpleNamespace
+
 import pytest
 
-from planning.prediction.shipped import shipped_model
+from lab.training.result_models import result_model
 from vehicle.runtime.build import adaptive_weights, human_like_planner
 from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig
 
@@ -24,10 +26,12 @@ def test_adaptive_weights_where_maps_exist_and_refused_without():
 
 
 def test_a_model_that_cannot_drive_the_planner_is_refused():
-    inner = object()  # never reached: the model is checked first
-    with pytest.raises(ValueError, match="a history_lstm model; the planner needs a CNN-LSTM"):
-        human_like_planner(_config(weight_mode="adaptive", model=shipped_model("history_lstm")), inner)
-    cfg = _config(weight_mode="adaptive", model=shipped_model("full"))
+    inner = SimpleNamespace(learner_sample=-1)  # the primitive planner's one member the learner sets; a model
+    # that cannot drive the planner is refused before it is touched
+    for name in ("history_lstm", "full"):  # a torch file, even of the right network: the vehicle runs ONNX
+        with pytest.raises(ValueError, match=r"\[planner\] model .*\.pt: not an exported ONNX directory"):
+            human_like_planner(_config(weight_mode="adaptive", model=result_model(name)), inner)
+    cfg = _config(weight_mode="adaptive")
     cfg = cfg.model_copy(update={"maps": cfg.maps.model_copy(update={"grid": cfg.maps.grid.model_copy(
         update={"cell_m": cfg.maps.grid.cell_m * 2})})})
     with pytest.raises(ValueError, match=r"made for maps of \(\d+, \d+\) cells, \[maps\] gives"):
@@ -36,5 +40,6 @@ def test_a_model_that_cannot_drive_the_planner_is_refused():
     try:
         assert planner.channels == ["elevation_m", "roughness_m2", "potential", "momentum"]
         assert planner.learner.threaded  # its own thread, as the paper's
+        assert inner.learner_sample == 0  # the default learner weighs the selectable candidates only
     finally:
         planner.close()

@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 
 from planning.paper_weights import PAPER_WEIGHTS
+from planning.planner import PlannerInputs
 from planning.primitive_planner import PrimitivePlanner
 from planning.primitives.library import PrimitiveLibrary, default_library_path
-from planning.route_trajectory_planner import PlannerInputs
 from planning.weights.plan_frames import plan_frame
 from planning.weights.predicted_trajectory import PredictedTrajectory
 

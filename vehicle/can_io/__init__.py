@@ -1,4 +1,4 @@
-"""CAN I/O of the controller: receive thread, frame validation, allow-listed transmit (DESIGN §5)."""
+"""CAN I/O of the controller: receive thread, frame validation, allow-listed transmit (docs/design.md §5)."""
 
 from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.can_io.rx_reason import RxReason, RxResult

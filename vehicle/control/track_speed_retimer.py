@@ -1,4 +1,4 @@
-"""Jerk-limited retiming of track-speed targets with ruckig's velocity interface (DESIGN §3).
+"""Jerk-limited retiming of track-speed targets with ruckig's velocity interface (docs/design.md §3).
 
 Two degrees of freedom (left, right track), ``ControlInterface.Velocity``: ruckig plans, from the
 current (velocity, acceleration) of each track, the time-optimal jerk-limited profile to the target
@@ -25,7 +25,7 @@ from dataclasses import dataclass
 
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, RuckigError, Synchronization
 
-from vehicle.config.vehicle_config import VehicleLimits
+from foundation.vehicle_config import VehicleLimits
 
 DOFS = 2  # left, right
 

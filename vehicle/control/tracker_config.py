@@ -17,8 +17,8 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
-from vehicle.rates import NS_PER_S, rate
+from foundation.config.strict_model import StrictModel
+from foundation.rates import NS_PER_S, rate
 
 
 class TrackerConfig(StrictModel):

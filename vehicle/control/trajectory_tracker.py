@@ -1,7 +1,7 @@
 """Trajectory tracking: the timed trajectory and the ego pose in, a body twist and track speeds out.
 
 ``TrajectoryTracker(config, track_gauge_m, limits).step(TrackerInputs, now_ns) -> TrackerOutput``
-(DESIGN §3). The reference is the trajectory *at the current time* (t = now − stamp, linear
+(docs/design.md §3). The reference is the trajectory *at the current time* (t = now − stamp, linear
 interpolation in time; yaw unwrapped first): its position, heading, speed v_r and yaw rate
 ω_r = dψ_r/dt (the feed-forward: ω_r = v_r κ on a path, and also right for a turn on the spot).
 Feedback is Kanayama's law, documented with its gains in vehicle/control/tracker_config.py.
@@ -25,8 +25,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from foundation.vehicle_config import VehicleLimits
 from planning.timed_trajectory import NS_PER_S, TimedTrajectory
-from vehicle.config.vehicle_config import VehicleLimits
 from vehicle.control.track_kinematics import saturate_tracks, tracks_from_twist, twist_from_tracks
 from vehicle.control.tracker_config import TrackerConfig
 

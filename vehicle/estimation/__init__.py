@@ -1,4 +1,4 @@
-"""State estimation (DESIGN §3): GNSS, INS attitude, IMU and track odometry fused by an EKF (filterpy)."""
+"""State estimation (docs/design.md §3): GNSS, INS attitude, IMU and track odometry fused by an EKF (filterpy)."""
 
 from vehicle.estimation.attitude_sample import AttitudeSample
 from vehicle.estimation.estimator_config import EstimatorConfig

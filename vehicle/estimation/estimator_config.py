@@ -2,7 +2,7 @@
 
 Defaults suit the simulator's sensors (RTK GNSS 0.02 m at 10 Hz, gyro 0.002 rad/s white noise with a
 0.0005 rad/s bias, track odometry 0.01 m/s, INS attitude 0.002 rad) with margins for what the models
-leave out (side slip, time skew, skid-steer slip). Sensor timeouts derive from vehicle/rates.py.
+leave out (side slip, time skew, skid-steer slip). Sensor timeouts derive from foundation/rates.py.
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ import math
 import pydantic
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
-from vehicle.config.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
-from vehicle.rates import NS_PER_S, STALE_AFTER_PERIODS, Rate, rate
+from foundation.config.strict_model import StrictModel
+from foundation.rates import NS_PER_S, STALE_AFTER_PERIODS, Rate, rate
+from foundation.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
 
 # The INS attitude message (CAN 0x220) is sent every 20 ms; the rate table has no entry for it yet.
 ATTITUDE_RATE = Rate("attitude", 50)

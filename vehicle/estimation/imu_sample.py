@@ -1,4 +1,4 @@
-"""One IMU sample as the INS/IMU reports it (DESIGN §4: body frame x forward, y left, z up)."""
+"""One IMU sample as the INS/IMU reports it (docs/design.md §4: body frame x forward, y left, z up)."""
 
 from __future__ import annotations
 

@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from vehicle.estimation.motion_model import B, DIM, SLIP, V, W, X, Y, YAW, wrap_angle
+from vehicle.estimation.motion_model import DIM, SLIP, YAW, B, V, W, X, Y, wrap_angle
 
 H_GYRO = np.zeros((1, DIM))
 H_GYRO[0, W] = H_GYRO[0, B] = 1.0

@@ -15,7 +15,7 @@ from collections import deque
 
 import numpy as np
 
-from vehicle.rates import NS_PER_S
+from foundation.rates import NS_PER_S
 
 
 class RejectionStreak:

@@ -1,4 +1,4 @@
-"""The vehicle state estimator (DESIGN §3): GNSS, INS attitude, IMU gyro and track odometry fused by
+"""The vehicle state estimator (docs/design.md §3): GNSS, INS attitude, IMU gyro and track odometry fused by
 an EKF (filterpy; why not a UKF: see gated_ekf.py) into the ego state, once per 100 Hz control cycle.
 
 ``StateEstimator(config, frame, track_gauge_m).step(EstimatorInputs, now_ns) -> EstimatorOutput``.
@@ -42,19 +42,27 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.stats import chi2
 
+from foundation.rates import NS_PER_S
 from vehicle.estimation.attitude_sample import AttitudeSample
 from vehicle.estimation.estimator_config import EstimatorConfig
 from vehicle.estimation.estimator_inputs import EstimatorInputs
 from vehicle.estimation.estimator_output import EstimatorOutput
 from vehicle.estimation.gated_ekf import GatedEkf
 from vehicle.estimation.gnss_fix import GnssFix
-from vehicle.estimation.measurements import (H_GYRO, H_YAW, antenna_offset_world, gnss_model, gyro_yaw_rate,
-                                             odometry_model, odometry_speed_yaw_rate, yaw_residual)
-from vehicle.estimation.motion_model import DIM, SLIP, B, V, W, X, Y, YAW, process_noise_density, wrap_angle
+from vehicle.estimation.measurements import (
+    H_GYRO,
+    H_YAW,
+    antenna_offset_world,
+    gnss_model,
+    gyro_yaw_rate,
+    odometry_model,
+    odometry_speed_yaw_rate,
+    yaw_residual,
+)
+from vehicle.estimation.motion_model import DIM, SLIP, YAW, B, V, W, X, Y, process_noise_density, wrap_angle
 from vehicle.estimation.rejection_streak import RejectionStreak
 from vehicle.estimation.track_speeds import TrackSpeeds
 from vehicle.estimation.validation import attitude_problem, gnss_problem, gnss_usable, imu_problem, odometry_problem
-from vehicle.rates import NS_PER_S
 
 MAX_GAP_S = 2.0
 MIN_SLIP, MAX_SLIP = -0.9, 9.0  # a re-estimated track slip is kept within: belts at 0.1 … 10 × the ground speed
@@ -77,7 +85,7 @@ class _Counters:
 
 class StateEstimator:
     def __init__(self, config: EstimatorConfig, frame, track_gauge_m: float):
-        """``frame``: the world frame (vehicle.geo.LocalUtmFrame); ``track_gauge_m``: the vehicle
+        """``frame``: the world frame (foundation.geo.LocalUtmFrame); ``track_gauge_m``: the vehicle
         config's geometry.track_gauge_m. A non-positive or non-finite gauge is a ValueError."""
         if not (isinstance(track_gauge_m, (int, float)) and math.isfinite(track_gauge_m) and track_gauge_m > 0.0):
             raise ValueError(f"track_gauge_m must be a positive finite number, got {track_gauge_m!r}")

@@ -1,6 +1,6 @@
 """Input checks: each returns ``None`` for a usable sample, else a short reason naming what was wrong.
 
-A rejected sample is counted and never used (DESIGN §4); nothing here raises on bad values, so a
+A rejected sample is counted and never used (docs/design.md §4); nothing here raises on bad values, so a
 malformed decoder output cannot crash the control loop.
 """
 

@@ -4,14 +4,14 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
+from foundation.config.strict_model import StrictModel
 
 MIB = 1024 * 1024
 KIB = 1024
 
 
 class LoggingConfig(StrictModel):
-    """Where and how the onboard controller records everything it sees and sends (DESIGN §3, §4)."""
+    """Where and how the onboard controller records everything it sees and sends (docs/design.md §3, §4)."""
 
     directory: str = Field("/var/log/offroad-pilot", min_length=1)
     prefix: str = Field("offroad", min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")

@@ -12,10 +12,10 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
-from vehicle.logging.crash_safe_sink import CrashSafeSink
+from foundation.mcap.crash_safe_sink import CrashSafeSink
+from foundation.mcap.log_scan import CLOCK_METADATA
 
 LIBRARY = "offroad-pilot"
-CLOCK_METADATA = "offroad.clock"
 
 
 class LogFile:

@@ -1,4 +1,4 @@
-"""The onboard runtime log (DESIGN §3 "everything ─► MCAP log"): size-rotated, kill-safe MCAP capture.
+"""The onboard runtime log (docs/design.md §3 "everything ─► MCAP log"): size-rotated, kill-safe MCAP capture.
 
 The real-time threads (100 Hz control loop, CAN receive) only *enqueue*: every ``write_*`` method
 snapshots its input (serialises JSON/protobuf, copies CAN bytes), appends it to a bounded mailbox and
@@ -15,7 +15,7 @@ boundary at or past ``max_file_bytes``. Chunks are written when they reach ``chu
 or are ``flush_period_s`` old, each as one write that leaves a valid MCAP file behind it
 (see crash_safe_sink), so ``kill -9`` loses at most the open chunk plus what was still queued.
 
-Clocks: log times are whatever the caller passes (``time.monotonic_ns()`` on the vehicle, DESIGN §4);
+Clocks: log times are whatever the caller passes (``time.monotonic_ns()`` on the vehicle, docs/design.md §4);
 each file carries an ``offroad.clock`` metadata record pairing a monotonic instant with UTC.
 """
 
@@ -37,9 +37,17 @@ import can
 import orjson
 from mcap.writer import CompressionType
 
-from vehicle.logging.can_channels import (CAN_FRAME_SCHEMA, CAN_FRAME_SCHEMA_NAME, CAN_TOPICS, DECODED_SCHEMA,
-                                          DECODED_SCHEMA_NAME, can_frame_fields, can_frame_json, decoded_json,
-                                          decoded_topic)
+from vehicle.logging.can_channels import (
+    CAN_FRAME_SCHEMA,
+    CAN_FRAME_SCHEMA_NAME,
+    CAN_TOPICS,
+    DECODED_SCHEMA,
+    DECODED_SCHEMA_NAME,
+    can_frame_fields,
+    can_frame_json,
+    decoded_json,
+    decoded_topic,
+)
 from vehicle.logging.log_file import LogFile
 
 MIB = 1024 * 1024

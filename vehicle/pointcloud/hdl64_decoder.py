@@ -43,10 +43,21 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
-from vehicle.pointcloud.hdl64_packet import (AZIMUTH_UNITS_PER_TURN, BLOCK_SIZE, DISTANCE_UNIT_M, EXPECTED_BLOCK_IDS,
-                                             FIRINGS_PER_PACKET, HEADER_STRUCT, LASERS, LASERS_PER_BLOCK,
-                                             MICROSECONDS_PER_HOUR, PACKET_DTYPE, PACKET_SIZE,
-                                             azimuth_rad_from_rotational_position, resolve_timestamp_ns)
+from vehicle.pointcloud.hdl64_packet import (
+    AZIMUTH_UNITS_PER_TURN,
+    BLOCK_SIZE,
+    DISTANCE_UNIT_M,
+    EXPECTED_BLOCK_IDS,
+    FIRINGS_PER_PACKET,
+    HEADER_STRUCT,
+    LASERS,
+    LASERS_PER_BLOCK,
+    MICROSECONDS_PER_HOUR,
+    PACKET_DTYPE,
+    PACKET_SIZE,
+    azimuth_rad_from_rotational_position,
+    resolve_timestamp_ns,
+)
 from vehicle.pointcloud.source import PointCloudFrame
 
 HALF_TURN_UNITS = AZIMUTH_UNITS_PER_TURN // 2

@@ -5,7 +5,7 @@ A source yields one organised frame per sensor revolution. Filled by a real sens
 (``InProcessPointCloudSource``). ``poll`` never raises and never blocks: it hands over the newest
 revolution that arrived since the previous poll, or None when none did (a consumer that polls
 slower than the sensor spins loses the older ones, counted as superseded). Staleness is the
-consumer's business: compare ``frame.stamp_ns`` with the rate table (vehicle/rates.py).
+consumer's business: compare ``frame.stamp_ns`` with the rate table (foundation/rates.py).
 """
 
 from __future__ import annotations

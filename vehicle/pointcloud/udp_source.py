@@ -1,6 +1,6 @@
 """HDL-64E data packets from a UDP socket -> ``PointCloudFrame``s (a real sensor's or the simulator's).
 
-A receive thread (I/O needs one, DESIGN §3) reads datagrams and feeds an ``Hdl64Decoder``; a
+A receive thread (I/O needs one, docs/design.md §3) reads datagrams and feeds an ``Hdl64Decoder``; a
 completed revolution waits in a one-frame slot that ``poll`` empties (a newer one replaces it,
 counted as superseded). Nothing from the network can raise into the caller: malformed datagrams
 are counted and dropped by the decoder, socket errors are counted and the thread carries on.

@@ -2,13 +2,13 @@
 
 from __future__ import annotations
 
+from foundation.geo.local_utm import LocalUtmFrame
+from foundation.rates import rate
 from perception.grid_geometry import GridGeometry
-from planning.route_trajectory_planner import RoutePlannerConfig, RouteTrajectoryPlanner
+from planning.route.reference_planner import RoutePlannerConfig, RouteTrajectoryPlanner
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.control.trajectory_tracker import TrajectoryTracker
 from vehicle.estimation import StateEstimator
-from vehicle.geo.local_utm import LocalUtmFrame
-from vehicle.rates import rate
 from vehicle.runtime.controller import Controller
 from vehicle.runtime.planner_slot import PlannerSlot
 from vehicle.runtime.runtime_config import RuntimeConfig, plan_timeout_ns

@@ -1,4 +1,4 @@
-"""One 100 Hz cycle of the onboard controller: frames in, frames out (DESIGN §3).
+"""One 100 Hz cycle of the onboard controller: frames in, frames out (docs/design.md §3).
 
     rx frames -> RxValidator (CRC, counter, timeout; rejections counted) -> feedback -> estimator
     estimator -> planner slot (10 Hz) -> tracker -> ruckig retimer -> safety gate -> TRACK_SPEED_CMD
@@ -18,18 +18,18 @@ from dataclasses import dataclass, field
 import can
 
 from can_dbc.database import cycle_time_ns
-from can_dbc.values import ECU_COMMAND_TIMEOUT_NS, VehicleFault
 from can_dbc.packer import CanPacker
-from planning.route_trajectory_planner import PlannerInputs
+from can_dbc.values import ECU_COMMAND_TIMEOUT_NS, VehicleFault
+from foundation.rates import STALE_AFTER_PERIODS
+from planning.planner import PlannerInputs
 from vehicle.can_io.rx_validator import RxValidator
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.control.trajectory_tracker import TrackerInputs, TrajectoryTracker
 from vehicle.estimation import StateEstimator
+from vehicle.runtime import log_records
 from vehicle.runtime.feedback import FEEDBACK_MESSAGES, REQUIRED_MESSAGES, FeedbackAssembler
 from vehicle.runtime.planner_slot import PlannerSlot
-from vehicle.runtime import log_records
 from vehicle.runtime.stop_details import stale_inputs_detail, stale_plan_detail, unhealthy_estimator_detail
-from vehicle.rates import STALE_AFTER_PERIODS
 from vehicle.safety.gate import GateInputs, GateState, SafetyGate
 from vehicle.safety.immobilisation import ImmobilisationMonitor
 

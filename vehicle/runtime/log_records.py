@@ -10,10 +10,9 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 
-from vehicle.recording import foxglove_messages as fm
+from foundation.mcap import foxglove_messages as fm
 
 _NUM = {"type": "number"}
 ESTIMATOR_SCHEMA = {"title": "offroad.EstimatorState", "type": "object", "properties": {

@@ -3,8 +3,8 @@
 Wraps a planner: each call polls the point-cloud source (UDP HDL-64 packets, or in-process), builds
 the map stack from the newest revolution with the current estimate (x, y, yaw from the estimator,
 roll and pitch from the INS; the map frame only needs heights relative to the footprint, so z = 0),
-records it (/perception/maps, /perception/map_info), then plans — a planner with ``wants_maps`` (the
-primitive planner) on the newest stack, and its choice goes to /planning/plan (planning/plan_channel.py).
+records it (/perception/maps, /perception/map_info), then plans with the newest stack in ``inputs.maps``;
+the planner's record of its choice goes to /planning/plan (planning/plan_record.py).
 Map and plan times are kept (``map_ms``, ``plan_ms``, the last 100,000). A malformed frame is counted
 (``rejected_frames``), never raised into the loop.
 """
@@ -19,12 +19,12 @@ import numpy as np
 from perception import map_channels
 from perception.ego_state import EgoState, MapInputError
 from perception.map_builder import MapBuilder, MapInputs
-from planning.plan_channel import write_plan
-from planning.route_trajectory_planner import PlannerInputs
+from planning.plan_record import write_plan
+from planning.planner import Planner, PlannerInputs
 
 
 class PerceptionPlanner:
-    def __init__(self, planner, source, builder: MapBuilder, route_xy_m: np.ndarray, log=None):
+    def __init__(self, planner: Planner, source, builder: MapBuilder, route_xy_m: np.ndarray, log=None):
         self.planner, self.source, self.builder = planner, source, builder
         self.route_xy_m = np.asarray(route_xy_m, dtype=np.float64)
         self.log = log
@@ -52,18 +52,16 @@ class PerceptionPlanner:
                     map_channels.write_maps(self.log, stack, self.builder.mount, frame.stamp_ns, self.map_ms[-1],
                                             now_ns)
         t0 = time.perf_counter()
-        if not getattr(self.planner, "wants_maps", False):
-            plan = self.planner.plan(inputs, now_ns)
-            self.plan_ms.append((time.perf_counter() - t0) * 1e3)
-            return plan
-        plan = self.planner.plan(inputs, now_ns, stack=self.last_stack)
+        plan = self.planner.plan(inputs.with_maps(self.last_stack), now_ns)
         self.plan_ms.append((time.perf_counter() - t0) * 1e3)
-        if self.log is not None and plan is not None:
+        record = self.planner.last_record()
+        if self.log is not None and plan is not None and record is not None:
             age = (now_ns - self.last_stack.stamp_ns) / 1e6 if self.last_stack is not None else None
-            write_plan(self.log, self.planner.last, self.planner.weights, self.plan_ms[-1], age, now_ns)
+            write_plan(self.log, record, self.plan_ms[-1], age, now_ns)
         return plan
 
+    def last_record(self):
+        return self.planner.last_record()
+
     def close(self) -> None:
-        closer = getattr(self.planner, "close", None)
-        if closer is not None:
-            closer()
+        self.planner.close()

@@ -1,7 +1,6 @@
 """The 10 Hz planner slot of the control loop, behind one small interface.
 
-A ``Planner`` turns the latest ego estimate into a ``TimedTrajectory`` (the route planner fills the
-slot until the primitive planner lands). The slot runs it either inline every 10th control cycle
+A ``Planner`` (planning/planner.py) turns the latest ego estimate and maps into a ``TimedTrajectory``. The slot runs it either inline every 10th control cycle
 (deterministic: lockstep tests, log replay) or on its own thread (the onboard process: a slow plan
 never delays a 100 Hz cycle). Either way the loop reads ``latest()`` — the newest plan and when it was
 made — and the safety gate judges its age: a planner that stalls makes the plan stale, never the loop.
@@ -12,14 +11,9 @@ from __future__ import annotations
 import threading
 import time
 from collections.abc import Callable
-from typing import Protocol
 
-from planning.route_trajectory_planner import PlannerInputs
+from planning.planner import Planner, PlannerInputs
 from planning.timed_trajectory import TimedTrajectory
-
-
-class Planner(Protocol):
-    def plan(self, inputs: PlannerInputs, now_ns: int) -> TimedTrajectory | None: ...
 
 
 class PlannerSlot:
@@ -91,6 +85,4 @@ class PlannerSlot:
         self._stop.set()
         if self._thread is not None:
             self._thread.join(timeout=2.0)
-        closer = getattr(self.planner, "close", None)
-        if closer is not None:
-            closer()
+        self.planner.close()

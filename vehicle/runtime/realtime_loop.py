@@ -15,9 +15,8 @@ import threading
 import time
 from dataclasses import dataclass, field
 
+from foundation.realtime.rate_keeper import RateKeeper
 from vehicle.runtime import log_records
-from vehicle.runtime.rate_keeper import RateKeeper
-
 
 GIL_SWITCH_INTERVAL_S = 0.001
 

@@ -1,7 +1,7 @@
-"""The onboard process's configuration: one TOML file per deployment (DESIGN §4), validated at start.
+"""The onboard process's configuration: one TOML file per deployment (docs/design.md §4), validated at start.
 
 Every section is optional except the route; an error names the key and the allowed range
-(vehicle.config.load). Example (`deploy/config.example.toml`):
+(foundation.config.load). Example (`deploy/config.example.toml`):
 
     [can]
     interface = "socketcan"
@@ -20,12 +20,12 @@ from typing import Literal
 import pydantic
 from pydantic import Field
 
+from foundation.config.strict_model import StrictModel
+from foundation.rates import STALE_AFTER_PERIODS, rate
+from foundation.vehicle_config import VehicleConfig
 from perception.map_config import MapConfig
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.weights.weight_config import WeightConfig
-from vehicle.rates import STALE_AFTER_PERIODS, rate
-from vehicle.config.strict_model import StrictModel
-from vehicle.config.vehicle_config import VehicleConfig
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
 from vehicle.estimation.estimator_config import sensor_timeouts_s

@@ -1,4 +1,4 @@
-"""The safety gate: the last stage before the track-speed command (DESIGN §3), a small explicit state machine.
+"""The safety gate: the last stage before the track-speed command (docs/design.md §3), a small explicit state machine.
 
 ``SafetyGate(limits, cycle_s).step(GateInputs, now_ns) -> GateOutput``, once per control cycle.
 
@@ -46,9 +46,16 @@ import math
 
 import numpy as np
 
-from vehicle.config.vehicle_config import VehicleLimits
-from vehicle.safety.gate_types import (STOPPING_VEHICLE_FAULTS, DriveMode, GateFault, GateInputs, GateOutput, GateState,
-                                       VehicleFault)
+from foundation.vehicle_config import VehicleLimits
+from vehicle.safety.gate_types import (
+    STOPPING_VEHICLE_FAULTS,
+    DriveMode,
+    GateFault,
+    GateInputs,
+    GateOutput,
+    GateState,
+    VehicleFault,
+)
 from vehicle.safety.limits_check import check_limits
 from vehicle.safety.setpoint_limiter import SetpointLimiter
 from vehicle.safety.stop_ramp import StopRamp

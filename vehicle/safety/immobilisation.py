@@ -32,7 +32,7 @@ from dataclasses import dataclass
 
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
+from foundation.config.strict_model import StrictModel
 
 
 class ImmobilisationConfig(StrictModel):

@@ -1,4 +1,4 @@
-"""The gate's own check of the drive limits against the absolute limits in code (DESIGN §4).
+"""The gate's own check of the drive limits against the absolute limits in code (docs/design.md §4).
 
 ``VehicleLimits`` already bounds every field when it is validated; the gate checks again because a
 model can be built without validation (``model_construct``) or its bounds edited later, and the
@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 
-from vehicle.config.vehicle_config import (
+from foundation.vehicle_config import (
     ABSOLUTE_MAX_ACCEL_MPS2,
     ABSOLUTE_MAX_JERK_MPS3,
     ABSOLUTE_MAX_PITCH_DEG,

@@ -26,7 +26,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from vehicle.config.vehicle_config import VehicleLimits
+from foundation.vehicle_config import VehicleLimits
 
 # A request changed by less than this is "unchanged" for the REQUEST_LIMITED report (float noise of
 # ruckig's own jerk-limited profile must not raise a fault every cycle).

@@ -17,7 +17,7 @@ import math
 
 from ruckig import ControlInterface, InputParameter, OutputParameter, Result, Ruckig, RuckigError, Synchronization
 
-from vehicle.config.vehicle_config import VehicleLimits
+from foundation.vehicle_config import VehicleLimits
 
 
 class StopRamp:

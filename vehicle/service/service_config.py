@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from vehicle.config.strict_model import StrictModel
+from foundation.config.strict_model import StrictModel
 
 
 class ServiceConfig(StrictModel):

@@ -1,0 +1,72 @@
+"""One MCAP file: protobuf channels (Foxglove schemas) and JSON channels (our own JSON Schemas).
+
+Times are explicit integer nanoseconds (docs/design.md §8, mcap's habit); a topic keeps the type it was
+first written with, and writing another type to it is an error naming both.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from mcap.writer import CompressionType, Writer
+from mcap_protobuf.schema import register_schema
+
+PROFILE = ""
+
+
+class McapRecorder:
+    def __init__(self, path: str | Path, chunk_size: int = 4 * 1024 * 1024,
+                 compression: CompressionType = CompressionType.ZSTD):
+        self.path = Path(path)
+        self._file = open(self.path, "wb")
+        self._writer = Writer(self._file, chunk_size=chunk_size, compression=compression)
+        self._writer.start(profile=PROFILE, library="offroad-pilot")
+        self._channels: dict[str, tuple[int, str]] = {}
+        self._json_schemas: dict[str, int] = {}
+        self.message_counts: dict[str, int] = {}
+
+    def write_proto(self, topic: str, message: Any, log_time_ns: int) -> None:
+        type_name = type(message).DESCRIPTOR.full_name
+        channel = self._channels.get(topic)
+        if channel is None:
+            schema_id = register_schema(self._writer, type(message))
+            channel = (self._writer.register_channel(topic, "protobuf", schema_id), type_name)
+            self._channels[topic] = channel
+        self._add(topic, channel, type_name, message.SerializeToString(), log_time_ns)
+
+    def write_json(self, topic: str, schema_name: str, schema: dict, payload: dict, log_time_ns: int) -> None:
+        channel = self._channels.get(topic)
+        if channel is None:
+            schema_id = self._json_schemas.get(schema_name)
+            if schema_id is None:
+                schema_id = self._writer.register_schema(schema_name, "jsonschema", json.dumps(schema).encode())
+                self._json_schemas[schema_name] = schema_id
+            channel = (self._writer.register_channel(topic, "json", schema_id), schema_name)
+            self._channels[topic] = channel
+        self._add(topic, channel, schema_name, json.dumps(payload, allow_nan=True).encode(), log_time_ns)
+
+    def _add(self, topic: str, channel: tuple[int, str], type_name: str, data: bytes, log_time_ns: int) -> None:
+        channel_id, channel_type = channel
+        if channel_type != type_name:
+            raise ValueError(f"topic {topic!r} carries {channel_type}; cannot write a {type_name}")
+        if log_time_ns < 0:
+            raise ValueError(f"topic {topic!r}: log time {log_time_ns} ns is negative")
+        count = self.message_counts.get(topic, 0)
+        self._writer.add_message(channel_id, log_time=log_time_ns, data=data, publish_time=log_time_ns, sequence=count)
+        self.message_counts[topic] = count + 1
+
+    def add_metadata(self, name: str, data: dict[str, str]) -> None:
+        self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+
+    def close(self) -> None:
+        if not self._file.closed:
+            self._writer.finish()
+            self._file.close()
+
+    def __enter__(self) -> "McapRecorder":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.close()

@@ -1,0 +1,176 @@
+"""`offroad eval closedloop` (beyond the paper, docs/design.md §7): every scenario driven in the simulator, over
+CAN, to its goal — with the adaptive weights (the paper's planner: the CNN-LSTM's prediction → eq. 21)
+and with each fixed-weight row of the paper's table. Per drive: goal reached and when, distance, mean
+deviation from the route, RMS vertical acceleration, max roll / pitch, safety stops (SOFT_STOP / ESTOP
+transitions of the gate), the share of cycles engaged and, for adaptive, the mean of the learned weights its plans used.
+
+Each drive is the lockstep closed loop of `offroad demo` (lab/harness/demo_runner.py): deterministic for
+a scenario, seed and planner, one process per drive (pybullet keeps one world per process), ``jobs`` at
+a time. The key metric per scenario is docs/design.md §7's, in its closed-loop form: deviation for base /
+long_curve, RMS vertical acceleration (what height variation and roughness do to the vehicle) for the
+others; the adaptive planner's rank on it among the planners that reached the goal is reported.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from dataclasses import dataclass
+from pathlib import Path
+
+from tqdm import tqdm
+
+from lab.evaluation.tables import markdown_table, write_table_csv
+from lab.replay.replay_runner import parse_planner
+from planning.paper_weights import PAPER_WEIGHTS
+
+DEFAULT_SECONDS = 120.0  # simulated seconds a drive may take (the 100 m worlds' drives take 22–35 s)
+DEFAULT_SIM_CONFIG = Path(__file__).parent / "configs" / "closedloop_sim.toml"  # 100 m worlds, 512-step LiDAR
+
+CLOSED_LOOP_KEY = {"base": "mean_deviation_m", "long_curve": "mean_deviation_m",
+                   "ramp": "rms_vertical_accel_mps2", "undulate": "rms_vertical_accel_mps2",
+                   "rough": "rms_vertical_accel_mps2", "cross": "rms_vertical_accel_mps2"}
+KEYS = ["scenario", "planner", "goal_reached", "time_to_goal_s", "distance_m", "mean_deviation_m",
+        "rms_vertical_accel_mps2", "max_roll_deg", "max_pitch_deg", "safety_stops", "engaged_fraction",
+        "mean_learned_weights", "simulated_s", "wall_s"]
+HEADERS = ["scenario", "planner", "goal", "time to goal (s)", "distance (m)", "mean deviation (m)",
+           "RMS vertical accel (m/s²)", "max roll (°)", "max pitch (°)", "safety stops", "engaged",
+           "learned, mean over the plans (w_h, w_r, w_Γ, w_s)", "simulated (s)", "wall (s)"]
+
+
+@dataclass(frozen=True)
+class Drive:
+    """One closed-loop drive: ``planner`` is "adaptive" or "fixed:SCENARIO" (that scenario's paper row)."""
+
+    scenario: str
+    planner: str
+    sim_config: dict  # SimConfig.model_dump(): picklable for the worker process
+    max_s: float
+    logs: str | None  # where the drive's MCAP goes (None: a temporary directory, deleted)
+    learner: dict | None = None  # WeightConfig.model_dump() of the adaptive drives (None: the onboard default)
+
+
+def all_planners() -> list[str]:
+    return ["adaptive"] + [f"fixed:{s}" for s in PAPER_WEIGHTS]
+
+
+def drive(d: Drive) -> dict:
+    """Drive ``d`` in this process; its row of the table."""
+    from lab.harness.demo_runner import run_demo
+    from planning.weights.weight_config import WeightConfig
+    from sim_bridge.scenario_source import load_scenario
+    from sim_bridge.sim_config import SimConfig
+
+    kind, weights = parse_planner(d.planner)
+    config = SimConfig(**d.sim_config)
+    scenario = load_scenario(d.scenario, config.terrain, config.seed)
+    prefix = "closedloop_" + d.planner.replace(":", "_")
+    with tempfile.TemporaryDirectory(prefix="offroad-closedloop-") as tmp:
+        s = run_demo(scenario, config, d.logs or tmp, max_s=d.max_s, progress=False, prefix=prefix,
+                     weight_mode="adaptive" if kind == "adaptive" else "fixed", fixed_weights=weights,
+                     learner=WeightConfig(**d.learner) if d.learner is not None else None)
+    return {"scenario": d.scenario, "planner": d.planner, "goal_reached": s.goal_reached_s is not None,
+            "time_to_goal_s": s.goal_reached_s, "distance_m": s.distance_m,
+            "mean_deviation_m": s.mean_route_deviation_m, "rms_vertical_accel_mps2": s.rms_vertical_accel_mps2,
+            "max_roll_deg": s.max_roll_deg, "max_pitch_deg": s.max_pitch_deg, "safety_stops": len(s.safety_stops),
+            "engaged_fraction": s.engaged_fraction,
+            "mean_learned_weights": ("(" + ", ".join(f"{w:.2f}" for w in s.mean_learned_weights) + ")")
+            if s.mean_learned_weights is not None else None,
+            "simulated_s": s.simulated_s, "wall_s": s.wall_s}
+
+
+def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s: float, jobs: int = 1,
+                    logs: Path | None = None, progress: bool = True, learner=None) -> list[dict]:
+    """Every (scenario, planner) driven; rows in the order asked; ``learner``: the WeightConfig of the
+    adaptive drives (None: the onboard default). ``ValueError`` on an unknown scenario or planner (before
+    anything is driven) or ``jobs`` < 1."""
+    unknown = [s for s in scenarios if s not in PAPER_WEIGHTS]
+    if unknown:
+        raise ValueError(f"unknown scenario(s) {', '.join(unknown)}; scenarios: {', '.join(PAPER_WEIGHTS)}")
+    for p in planners:
+        parse_planner(p)
+    if jobs < 1:
+        raise ValueError(f"--jobs must be >= 1, got {jobs}")
+    if not (math.isfinite(max_s) and max_s > 0):
+        raise ValueError(f"--seconds must be a positive number, got {max_s}")
+    if logs is not None:
+        logs.mkdir(parents=True, exist_ok=True)
+    learner_dump = learner.model_dump() if learner is not None else None
+    drives = [Drive(s, p, sim_config.model_dump(), max_s, str(logs) if logs is not None else None, learner_dump)
+              for s in scenarios for p in planners]
+    bar = tqdm(total=len(drives), disable=not progress, desc="closed loop", unit="drive")
+    rows: list[dict | None] = [None] * len(drives)
+    with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1) as pool:
+        futures = {pool.submit(drive, d): i for i, d in enumerate(drives)}
+        for f in as_completed(futures):
+            rows[futures[f]] = f.result()
+            bar.update(1)
+    bar.close()
+    return rows
+
+
+def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str]:
+    """(rank of the adaptive drive on the scenario's key metric among the drives that reached the goal —
+    1 = best —, how many reached it, the metric); rank None when the adaptive drive did not reach it."""
+    metric = CLOSED_LOOP_KEY[scenario]
+    done = [r for r in rows if r["scenario"] == scenario and r["goal_reached"]]
+    ours = [r for r in done if r["planner"] == "adaptive"]
+    if not ours:
+        return None, len(done), metric
+    return 1 + sum(r[metric] < ours[0][metric] for r in done if r["planner"] != "adaptive"), len(done), metric
+
+
+def closed_loop_report(rows: list[dict], out: Path, figures: bool = True) -> tuple[str, list[str]]:
+    """closedloop.csv, the Markdown (one table per scenario) and a verdict line per scenario."""
+    write_table_csv(rows, KEYS, out / "closedloop.csv")
+    parts, verdicts = [], []
+    for scenario in dict.fromkeys(r["scenario"] for r in rows):
+        mine = [r for r in rows if r["scenario"] == scenario]
+        rank, done, metric = adaptive_rank(rows, scenario)
+        parts.append(f"**{scenario}** (key metric: {metric}):\n\n" + markdown_table(mine, KEYS, HEADERS, digits=2))
+        if any(r["planner"] == "adaptive" for r in mine):
+            verdicts.append(f"closed loop {scenario}: adaptive " + (
+                f"reached the goal, {metric} rank {rank} of {done} planners that did" if rank is not None
+                else f"did NOT reach the goal ({done} of {len(mine) - 1} fixed rows did)"))
+    md = ("Each scenario driven in the simulator over CAN (lockstep, `offroad demo`) with the adaptive weights "
+          "and with each fixed row of the paper's table (`fixed:X` = scenario X's row):\n\n" + "\n\n".join(parts))
+    if figures and rows:
+        closed_loop_figure(rows, out / "closedloop.png")  # beside the tables; RESULTS.md links it
+    return md, verdicts
+
+
+def closed_loop_figure(rows: list[dict], path: Path) -> Path:
+    """Four panels (time to goal, RMS vertical accel, max roll, mean deviation): a bar per planner per
+    scenario; a drive that missed its goal is hatched and drawn at its simulated time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+
+    scenarios = list(dict.fromkeys(r["scenario"] for r in rows))
+    planners = list(dict.fromkeys(r["planner"] for r in rows))
+    panels = [("time_to_goal_s", "time to goal (s)"), ("rms_vertical_accel_mps2", "RMS vertical accel (m/s²)"),
+              ("max_roll_deg", "max roll (°)"), ("mean_deviation_m", "mean deviation (m)")]
+    fig, axes = plt.subplots(2, 2, figsize=(13, 8))
+    width = 0.8 / len(planners)
+    colours = plt.get_cmap("tab10")
+    for ax, (key, label) in zip(axes.flat, panels):
+        for j, p in enumerate(planners):
+            for i, s in enumerate(scenarios):
+                r = next((r for r in rows if r["scenario"] == s and r["planner"] == p), None)
+                if r is None:
+                    continue
+                value = r[key] if r[key] is not None else r["simulated_s"]
+                ax.bar(i + (j - (len(planners) - 1) / 2) * width, value, width, color=colours(j % 10),
+                       hatch=None if r["goal_reached"] else "//", edgecolor="black", linewidth=0.3,
+                       label=p if i == 0 else None)
+        ax.set_xticks(np.arange(len(scenarios)), scenarios)
+        ax.set_ylabel(label)
+    axes.flat[0].legend(fontsize=7, ncol=2, title="hatched: goal missed", title_fontsize=7)
+    fig.suptitle("closed loop: adaptive vs fixed-weight rows")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path

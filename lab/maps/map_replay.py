@@ -1,0 +1,114 @@
+"""Replay one recorded frame through the map builder: scan + ego + route from an MCAP log -> MapStack.
+
+Reads frame N (the N-th /lidar/points message, from 0), the /perception/map_info written with it
+(ego state, sensor mount), the route on /route and the run's map configuration (the onboard run
+context /perception/map_config of `offroad demo` / `collect` / `run` logs, else the metadata of
+`offroad sim` logs, else the defaults), and
+rebuilds the maps. The recorded Grid of that frame comes back too, so the two can be compared: a
+replay gives exactly what was recorded.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from foxglove_schemas_protobuf.Grid_pb2 import Grid
+from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
+from mcap.exceptions import McapError
+from mcap.reader import make_reader
+
+from foundation.mcap.foxglove_messages import grid_layers
+from foundation.mcap.run_context import MAP_CONFIG
+from perception.map_builder import MapBuilder, MapInputs
+from perception.map_channels import CONFIG_METADATA, MAP_INFO, MAPS, ego_from_info
+from perception.map_config import MapConfig
+from perception.map_stack import MapStack
+
+LIDAR, ROUTE = "/lidar/points", "/route"
+
+
+class RecordingError(ValueError):
+    """A log that cannot be replayed: not MCAP, or missing what the replay needs. Names the file."""
+
+
+@dataclass(frozen=True)
+class ReplayedFrame:
+    frame: int
+    frames_in_file: int
+    stack: MapStack
+    route_world_xy_m: np.ndarray
+    recorded_layers: dict[str, np.ndarray] | None  # the Grid recorded for this scan, if any
+
+
+def cloud_points(message: PointCloud) -> np.ndarray:
+    """x, y, z (float32, N × 3) of a PointCloud with float32 x/y/z fields at any offsets and stride."""
+    offsets = {f.name: f.offset for f in message.fields}
+    missing = {"x", "y", "z"} - set(offsets)
+    if missing:
+        raise RecordingError(f"point cloud lacks fields {sorted(missing)}")
+    raw = np.frombuffer(message.data, dtype=np.uint8).reshape(-1, message.point_stride)
+    return np.stack([raw[:, offsets[a]:offsets[a] + 4].copy().view("<f4")[:, 0] for a in "xyz"], axis=1)
+
+
+def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
+    path = Path(path)
+    if not path.exists():
+        raise FileNotFoundError(f"{path}: no such recording")
+    try:
+        with open(path, "rb") as fh:
+            reader = make_reader(fh)
+            summary = reader.get_summary()
+            if summary is None:
+                raise RecordingError(f"{path}: MCAP file has no summary (was the recording cut short?)")
+            counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
+            n_frames = counts.get(LIDAR, 0)
+            if not n_frames:
+                raise RecordingError(f"{path}: no LiDAR scans on {LIDAR}")
+            if not 0 <= frame < n_frames:
+                raise RecordingError(f"{path}: frame {frame} out of range: the file holds {n_frames} scans "
+                                     f"(frames 0–{n_frames - 1})")
+            for topic in (MAP_INFO, ROUTE):
+                if not counts.get(topic):
+                    raise RecordingError(f"{path}: no {topic} channel (record with [recording] maps = true)")
+            config = MapConfig()
+            for record in reader.iter_metadata():
+                if record.name == CONFIG_METADATA:
+                    config = MapConfig.model_validate(json.loads(record.metadata["json"]))
+            context = None  # the onboard builder's configuration, where the run recorded it
+            wants_context = bool(counts.get(MAP_CONFIG))
+            cloud, route, scan_ns = None, None, None
+            infos: dict[int, dict] = {}
+            grids: dict[int, Grid] = {}
+            k = 0
+            for _, channel, message in reader.iter_messages(topics=[LIDAR, MAP_INFO, ROUTE, MAPS, MAP_CONFIG]):
+                if channel.topic == LIDAR:
+                    if k == frame:
+                        pc = PointCloud.FromString(message.data)
+                        cloud, scan_ns = cloud_points(pc), pc.timestamp.seconds * 1_000_000_000 + pc.timestamp.nanos
+                    k += 1
+                elif channel.topic == ROUTE:
+                    r = json.loads(message.data)
+                    route = np.column_stack([r["x_m"], r["y_m"]])
+                elif channel.topic == MAP_INFO:
+                    info = json.loads(message.data)
+                    infos[info["scan_stamp_ns"]] = info
+                elif channel.topic == MAPS:
+                    grids[message.log_time] = Grid.FromString(message.data)
+                elif channel.topic == MAP_CONFIG:
+                    context = MapConfig.model_validate(json.loads(message.data))
+                if cloud is not None and scan_ns in infos and route is not None and (context is not None or not wants_context) and (
+                        infos[scan_ns]["stamp_ns"] in grids or k > frame + 1):
+                    break
+    except McapError as exc:
+        raise RecordingError(f"{path}: not a readable MCAP file: {exc}") from None
+    config = context if context is not None else config
+    info = infos.get(scan_ns)
+    if info is None:
+        raise RecordingError(f"{path}: no {MAP_INFO} for scan {frame} (stamp {scan_ns})")
+    ego, mount = ego_from_info(info)
+    stack = MapBuilder(config, mount).step(MapInputs(cloud, ego, route), info["stamp_ns"])
+    grid = grids.get(info["stamp_ns"])
+    return ReplayedFrame(frame, n_frames, stack, route, grid_layers(grid) if grid is not None else None)

@@ -1,0 +1,1 @@
+"""The `offroad` command: one dispatcher (main.py) and one module per command (commands/)."""

@@ -1,0 +1,64 @@
+"""`offroad dataset build LOGS... --out DS [--history T] [--block-s S] [--validation-fraction F] [--held-out]
+[--seed N] [--min-future-distance M]`:
+training samples from MANNED driving logs (lab/dataset/dataset_builder.py); `offroad dataset info DS`
+prints a built dataset's manifest counts."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    sub = p.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND")
+    sub.required = True
+    b = sub.add_parser("build", help="samples (T map stacks, 6 s future, cluster label) from MCAP logs",
+                       description="samples (T map stacks, 6 s future, cluster label) from MCAP logs")
+    b.add_argument("logs", nargs="+", type=Path, help="MCAP files or directories (an offroad collect --out DIR)")
+    b.add_argument("--out", type=Path, required=True, help="dataset directory to write")
+    b.add_argument("--history", type=int, default=5, help="T: map stacks per sample (default 5)")
+    b.add_argument("--block-s", type=float, default=30.0, help="train/validation blocks of time, s (default 30)")
+    b.add_argument("--validation-fraction", type=float, default=0.05, help="share of blocks held out (default 0.05)")
+    b.add_argument("--held-out", action="store_true",
+                   help="every sample is validation (a test set from a fresh collection no model trains on)")
+    b.add_argument("--split-by", choices=("scenario", "collection"), default="scenario",
+                   help="validation blocks: every k-th of each scenario's runs (default), or of all runs in order "
+                        "(how datasets were split before session 12)")
+    b.add_argument("--seed", type=int, default=0)
+    b.add_argument("--min-future-distance", type=float, default=1.0, metavar="M",
+                   help="drop samples whose 6 s future stays within M metres of its start: the vehicle stuck "
+                        "(default 1; 0 keeps them)")
+    b.add_argument("--no-progress", action="store_true")
+    i = sub.add_parser("info", help="a built dataset's counts", description="a built dataset's counts")
+    i.add_argument("dataset", type=Path)
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.dataset_command == "info":
+        from lab.dataset.dataset_files import DatasetFiles
+
+        m = DatasetFiles(args.dataset).manifest
+        print(json.dumps({k: m[k] for k in ("samples", "per_scenario", "dropped", "label_fit_m", "map_shape")}, indent=1))
+        return 0
+    from lab.dataset.cluster_labels import ClusterLabeler
+    from lab.dataset.dataset_builder import build_dataset
+    from lab.dataset.dataset_config import DatasetConfig
+    from lab.dataset.run_logs import discover_runs
+    from planning.clusters import BehaviourClusters, ClusterConfig
+    from planning.primitives.library import PrimitiveLibrary, default_library_path
+    from sim_bridge.terrain.registry import SCENARIO_NAMES
+
+    config = DatasetConfig(history_steps=args.history, block_s=args.block_s,
+                           validation_fraction=args.validation_fraction, held_out=args.held_out,
+                           seed=args.seed, min_future_distance_m=args.min_future_distance,
+                           split_by=args.split_by)
+    runs = discover_runs(args.logs, SCENARIO_NAMES)
+    library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
+    manifest = build_dataset(runs, args.out, ClusterLabeler(clusters, config.horizon_steps), config,
+                             progress=not args.no_progress)
+    s = manifest["samples"]
+    print(f"offroad dataset: {s['train']} train + {s['validation']} validation samples from {len(runs)} runs in "
+          f"{args.out}; label fit {manifest['label_fit_m']['p50']:.2f} m p50; dropped {manifest['dropped']}")
+    return 0

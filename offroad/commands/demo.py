@@ -1,0 +1,57 @@
+"""`offroad demo`: the closed loop — simulator, perception maps, planner and the vehicle runtime over CAN.
+
+No arguments: the built-in default scenario (`base`). ``--scenario NAME`` or ``--all`` (the six). Each run
+writes its MCAP log(s) under ``--out`` and prints a one-line summary; the exit status is 1 if a scenario
+missed its goal or a safety stop happened.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from foundation.config.load import load_config
+from lab.harness.demo_runner import demo_config, run_demo
+from planning.weights.weight_config import WeightConfig
+from sim_bridge.scenario_source import load_scenario
+from sim_bridge.sim_config import SimConfig
+from sim_bridge.terrain.registry import SCENARIO_NAMES
+from vehicle.runtime.build import shared_clusters
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="base", help=f"built-in scenario ({', '.join(SCENARIO_NAMES)}) or a DEM file")
+    p.add_argument("--all", action="store_true", help="every built-in scenario, one after the other")
+    p.add_argument("--out", type=Path, default=Path("demo_logs"), help="directory for the MCAP logs (default demo_logs)")
+    p.add_argument("--config", type=Path, help="simulator configuration TOML")
+    p.add_argument("--max-time", type=float, default=300.0, help="give up after this many simulated seconds")
+    p.add_argument("--planner", choices=["primitives", "route"], default="primitives",
+                   help="the 10 Hz planner: the primitive planner (paper §4.3, default) or the stand-in route planner")
+    p.add_argument("--weights", choices=["adaptive", "fixed"], default="adaptive",
+                   help="adaptive (default): the weights learned from the CNN-LSTM's prediction (paper §4.2); "
+                        "fixed: the configured weights (the paper's base row)")
+    p.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of --weights adaptive "
+                                                "(default: the onboard one; e.g. candidate_set = \"drivable\")")
+    p.add_argument("--no-progress", action="store_true")
+
+
+def run(args: argparse.Namespace) -> int:
+    config = load_config(args.config, SimConfig) if args.config else SimConfig()
+    learner = load_config(args.learner, WeightConfig) if args.learner else None
+    if config.lidar.azimuth_steps == 1024 and not args.config:
+        # 64 × 512: the demo's default, about twice as fast as the 64 × 1024 of `offroad sim` (bench_lidar)
+        config = config.model_copy(update={"lidar": config.lidar.model_copy(update={"azimuth_steps": 512})})
+    names = list(SCENARIO_NAMES) if args.all else [args.scenario]
+    args.out.mkdir(parents=True, exist_ok=True)
+    ok = True
+    clusters = None
+    for name in names:
+        scenario = load_scenario(name, config.terrain, config.seed, None, None, None, None)
+        if clusters is None and len(names) > 1:  # warm the primitive planner's clusters once for all runs
+            clusters = shared_clusters(demo_config(args.planner, args.weights), scenario.route_xy_m)
+        summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
+                           planner_name=args.planner, clusters=clusters,
+                           weight_mode=args.weights if args.planner == "primitives" else "fixed", learner=learner)
+        print(summary.line() + f"; log {', '.join(summary.log_files)}")
+        ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
+    return 0 if ok else 1

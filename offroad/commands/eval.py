@@ -1,0 +1,105 @@
+"""`offroad eval SUBCOMMAND`: the experiments as tables (CSV + Markdown) and figures.
+
+`offroad eval prediction --dataset TEST_DS --models DIR --out OUT [--train TRAIN_DS]`: the paper's
+prediction table (full model, each map removed, LSTM-only, constant velocity) on TEST_DS's validation
+samples (a `--held-out` dataset: all of them), with a figure per scenario. Models come from DIR
+(lab/evaluation/prediction_methods.py); with --train the missing ones are trained first, and an
+interrupted training resumes from its checkpoint. Methods also trained with other seeds
+(DIR/<method>.seed<K>) are compared averaged over their seeds as well.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    sub = p.add_subparsers(dest="eval_command", metavar="SUBCOMMAND")
+    sub.required = True
+    e = sub.add_parser("prediction", help="ADE/FDE of the CNN-LSTM, its map ablations and the baselines",
+                       description="ADE/FDE of the CNN-LSTM, its map ablations and the baselines")
+    e.add_argument("--dataset", type=Path, required=True, help="the test dataset (its validation samples are used)")
+    e.add_argument("--models", type=Path, required=True, help="directory of the methods' models")
+    e.add_argument("--out", type=Path, required=True, help="directory for prediction.csv, .md and figures")
+    e.add_argument("--train", type=Path, help="training dataset: train the methods whose model is missing")
+    e.add_argument("--config", type=Path, help="TrainConfig TOML for the trainings (each method changes channels "
+                                               "or model only)")
+    e.add_argument("--epochs", type=int)
+    e.add_argument("--max-minutes", type=float, help="wall-time budget of each training")
+    e.add_argument("--no-figures", action="store_true")
+    e.add_argument("--no-progress", action="store_true")
+    from offroad.commands.eval_weights import add_weight_parsers
+
+    add_weight_parsers(sub)
+
+
+def _prediction(args: argparse.Namespace) -> int:
+    import numpy as np
+
+    from foundation.config.load import load_config
+    from lab.dataset.dataset_files import DatasetFiles
+    from lab.evaluation.prediction_eval import check_targets, evaluate_methods, markdown, table_rows, write_csv
+    from lab.evaluation.prediction_figure import pick_sample, prediction_figure
+    from lab.evaluation.prediction_methods import ensure_trained, prediction_methods, seed_model_paths
+    from lab.training.train_config import TrainConfig
+
+    test = DatasetFiles(args.dataset)
+    train = DatasetFiles(args.train) if args.train else None
+    base = load_config(args.config, TrainConfig) if args.config else TrainConfig()
+    update = {k: v for k, v in (("epochs", args.epochs), ("max_minutes", args.max_minutes)) if v is not None}
+    base = base.model_copy(update=update)
+    methods = prediction_methods((train or test).channels, base)
+    files = {m.name: ensure_trained(m, args.models, train, progress=not args.no_progress)
+             for m in methods if m.train is not None}
+    idx = test.indices("validation")
+    if len(idx) == 0:
+        raise ValueError(f"{args.dataset}: no validation sample to evaluate on")
+    seeds = {m.name: seed_model_paths(args.models, m.name) for m in methods if m.train is not None}
+    results = evaluate_methods(methods, files, test, idx, seeds)
+    scenarios = test.scenario_of(idx)
+    rows = table_rows(results, scenarios, test.samples["run"][idx])
+    args.out.mkdir(parents=True, exist_ok=True)
+    write_csv(rows, args.out / "prediction.csv")
+    from lab.training.metrics import ade_fde
+
+    floor = ade_fde(test.samples["label_xy"][idx], test.samples["future_xy"][idx])
+    md = markdown(results, rows, str(args.dataset)) + (
+        f"\nThe labels themselves (each future fitted to its behaviour cluster, the paper's training target) "
+        f"are ADE {floor[0]:.3f} m / FDE {floor[1]:.3f} m from the recorded futures.\n")
+    targets = check_targets(rows)
+    (args.out / "prediction.md").write_text(md + "\n" + "\n".join(f"- {t}" for t in targets) + "\n")
+    (args.out / "prediction.json").write_text(json.dumps({
+        "dataset": str(args.dataset), "samples": int(len(idx)), "label_floor_m": {"ade": floor[0], "fde": floor[1]},
+        "models": {k: str(v) for k, v in files.items()},
+        "seed_models": {k: [str(p) for p in v] for k, v in seeds.items() if v}, "rows": rows, "targets": targets},
+        indent=1))
+    if not args.no_figures:
+        scen = np.asarray(scenarios)
+        by_name = {r.method.name: r for r in results}
+        shown = [n for n in ("full", "history_lstm", "constant_velocity") if n in by_name]
+        for s in sorted(set(scenarios)):
+            k = pick_sample(test, idx, scen == s)
+            if k is None:
+                continue
+            row = int(np.flatnonzero(idx == k)[0])
+            full = by_name.get("full")
+            title = (f"{s}: sample {k}, {test.samples['speed_mps'][k]:.1f} m/s"
+                     + (f"; CNN-LSTM ADE {full.ade[row]:.2f} m, FDE {full.fde[row]:.2f} m" if full else ""))
+            prediction_figure(test, k, {n: by_name[n].predictions[row] for n in shown},
+                              args.out / f"prediction_{s}.png", title)
+    print(md)
+    for t in targets:
+        print(t)
+    return 0
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.eval_command == "prediction":
+        return _prediction(args)
+    from offroad.commands.eval_weights import WEIGHT_COMMANDS, run_weight_command
+
+    if args.eval_command in WEIGHT_COMMANDS or args.eval_command in ("timing", "closedloop"):
+        return run_weight_command(args)
+    raise ValueError(f"unknown eval subcommand {args.eval_command!r}")

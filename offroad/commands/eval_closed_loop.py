@@ -1,0 +1,75 @@
+"""`offroad eval closedloop --out OUT [--scenarios all|a,b] [--planners all|adaptive,fixed:X] [--jobs N]`:
+every scenario driven in the simulator with adaptive weights and with each fixed-weight row
+(lab/evaluation/closed_loop_eval.py); `offroad eval all` runs it too (its --closedloop-* options)."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from lab.evaluation.closed_loop_eval import DEFAULT_SECONDS, DEFAULT_SIM_CONFIG
+
+CLOSED_LOOP_HELP = ("drive every scenario in the simulator with adaptive weights and with each fixed-weight row: "
+                    "time to goal, RMS vertical accel, max roll/pitch, mean deviation, safety stops")
+
+
+def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> None:
+    """The drive options; ``prefix`` "closedloop-" in `eval all` (where --sim-config is the timing run's)."""
+    e.add_argument(f"--{prefix}scenarios", default="all", help="comma-separated scenarios, or all (default)")
+    e.add_argument(f"--{prefix}planners", default="all",
+                   help="comma-separated planners (adaptive, fixed:SCENARIO), or all (default: adaptive and every row)")
+    e.add_argument(f"--{prefix}seconds", type=float, default=DEFAULT_SECONDS,
+                   help="simulated seconds a drive may take to reach its goal" + (" (0: no closed loop)" if prefix else ""))
+    e.add_argument(f"--{prefix}sim-config", type=Path, default=DEFAULT_SIM_CONFIG,
+                   help="simulator configuration TOML of the drives (world size, LiDAR, seed; default "
+                        "lab/evaluation/configs/closedloop_sim.toml: 100 m worlds)")
+    e.add_argument(f"--{prefix}logs", type=Path, help="keep every drive's MCAP here (default: not kept)")
+    e.add_argument("--jobs", type=int, default=1, help="drives at once, each in its own process")
+
+
+def add_closed_loop_parser(sub) -> None:
+    e = sub.add_parser("closedloop", help=CLOSED_LOOP_HELP, description=CLOSED_LOOP_HELP)
+    e.add_argument("--out", type=Path, required=True, help="directory for closedloop.csv / .md / .png")
+    add_closed_loop_arguments(e)
+    e.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of the adaptive drives "
+                                                "(default: the onboard one)")
+    e.add_argument("--no-figures", action="store_true")
+    e.add_argument("--no-progress", action="store_true")
+
+
+def _choices(text: str, every: list[str], what: str) -> list[str]:
+    if text == "all":
+        return list(every)
+    chosen = [t.strip() for t in text.split(",") if t.strip()]
+    if not chosen:
+        raise ValueError(f"--{what}: name at least one, or all")
+    return chosen
+
+
+def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> tuple[str, list[str]]:
+    """Drive as the options say and write the report into ``out``: (Markdown, verdicts)."""
+    from foundation.config.load import load_config
+    from lab.evaluation.closed_loop_eval import all_planners, closed_loop_report, run_closed_loop
+    from planning.paper_weights import PAPER_WEIGHTS
+    from planning.weights.weight_config import WeightConfig
+    from sim_bridge.sim_config import SimConfig
+
+    opt = lambda name: getattr(args, (prefix + name).replace("-", "_"))  # noqa: E731
+    scenarios = _choices(opt("scenarios"), list(PAPER_WEIGHTS), prefix + "scenarios")
+    planners = _choices(opt("planners"), all_planners(), prefix + "planners")
+    sim_config = load_config(opt("sim-config"), SimConfig)
+    learner = load_config(args.learner, WeightConfig) if getattr(args, "learner", None) else None  # eval all's too
+    rows = run_closed_loop(scenarios, planners, sim_config, opt("seconds"), args.jobs, opt("logs"),
+                           progress=not args.no_progress, learner=learner)
+    out.mkdir(parents=True, exist_ok=True)
+    md, verdicts = closed_loop_report(rows, out, figures=not args.no_figures)
+    (out / "closedloop.md").write_text(md + "\n")
+    return md, verdicts
+
+
+def run_closed_loop_command(args: argparse.Namespace) -> int:
+    md, verdicts = closed_loop_part(args, args.out)
+    print(md)
+    for v in verdicts:
+        print(v)
+    return 0

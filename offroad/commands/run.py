@@ -1,0 +1,125 @@
+"""`offroad run --config FILE`: the onboard controller process (systemd runs this on the vehicle).
+
+Start-up refuses before anything moves: a bad configuration, a malformed or empty route file, a
+bus that cannot be opened, a log directory that cannot be written. Then: READY to systemd, the
+100 Hz loop until SIGTERM / SIGINT (or ``--duration``), and on the way out three inactive commands
+(ENABLE 0, zero speeds) so the ECU stops at once rather than after its 100 ms timeout.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from can_dbc.database import load_database
+from foundation.config.load import load_config
+from foundation.geo.local_utm import LocalUtmFrame
+from foundation.mcap.run_context import write_run_context
+from perception.ego_state import lidar_mount
+from perception.map_builder import MapBuilder
+from planning.human_like_planner import HumanLikePlanner
+from planning.route.route_file import load_route
+from vehicle.can_io.receiver import CanReceiveThread
+from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
+from vehicle.logging.runtime_log import RuntimeLog
+from vehicle.runtime.build import CYCLE_NS, adaptive_weights, build_controller, build_planner, human_like_planner
+from vehicle.runtime.bus_spec import open_bus
+from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
+from vehicle.runtime.runtime_config import RuntimeConfig
+from vehicle.service.notifier import ServiceNotifier
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config", type=Path, required=True, help="deployment TOML (see deploy/config.example.toml)")
+    p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until SIGTERM)")
+    p.add_argument("--engage-when-ready", action="store_true",
+                   help="request engagement once, the first time everything has been ready for 1 s (HIL)")
+    p.add_argument("--summary", type=Path, help="write a JSON summary of the run here on exit")
+
+
+def run(args: argparse.Namespace) -> int:
+    use_realtime_switch_interval()
+    cfg = load_config(args.config, RuntimeConfig)
+    db = load_database()
+    first = load_route(cfg.route.file, None, max_segment_m=cfg.route.max_point_gap_m)
+    lat0 = cfg.route.origin_latitude_deg if cfg.route.origin_latitude_deg is not None else float(first.latitude_deg[0])
+    lon0 = cfg.route.origin_longitude_deg if cfg.route.origin_longitude_deg is not None else float(first.longitude_deg[0])
+    frame = LocalUtmFrame(lat0, lon0)
+    route = load_route(cfg.route.file, frame, max_segment_m=cfg.route.max_point_gap_m)
+    # The planner first: a bad [planner] (library missing, for another vehicle) fails here, before the bus
+    # is opened or anything is sent; its behaviour clusters take seconds to build, before READY.
+    inner_planner = build_planner(cfg, route.xy_m)
+    if adaptive_weights(cfg, maps=cfg.lidar.source == "udp"):  # the model too: refused here, before the bus opens
+        inner_planner = human_like_planner(cfg, inner_planner)
+    bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate)
+    lc = cfg.log
+    log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
+                     flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)
+    write_run_context(log, route.xy_m, cfg.maps, time.monotonic_ns(), route.name or str(cfg.route.file))  # replay
+    notifier = ServiceNotifier(cfg.service.stall_limit_ns)
+    source = planner = controller = None
+    try:
+        if cfg.lidar.source == "udp":
+            from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
+            from vehicle.pointcloud.udp_source import UdpPointCloudSource
+            from vehicle.runtime.perception_planner import PerceptionPlanner
+
+            lid = cfg.lidar
+            source = UdpPointCloudSource(lid.port, lid.host, calibration=Hdl64Calibration.evenly_spaced(
+                lid.upper_fov_deg, lid.lower_fov_deg, lid.azimuth_steps))
+            if isinstance(inner_planner, HumanLikePlanner):
+                inner_planner.log = log
+            planner = PerceptionPlanner(inner_planner, source,
+                                        MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log)
+        if args.engage_when_ready:
+            cfg = cfg.model_copy(update={"safety": cfg.safety.model_copy(update={"engage_when_ready": True})})
+        controller = build_controller(cfg, db, route.xy_m, frame, log=log,
+                                      planner=planner if planner is not None else inner_planner)
+        transmitter = CanTransmitter(bus, allowed_ids_for_sender(db))
+        stop = threading.Event()
+        for sig in (signal.SIGTERM, signal.SIGINT):
+            signal.signal(sig, lambda *_: stop.set())
+        with CanReceiveThread(bus) as receiver:
+            notifier.ready()
+            notifier.status(f"running: route {route.name or cfg.route.file} ({route.length_m:.0f} m)")
+            stats = run_loop(controller, receiver, transmitter, CYCLE_NS, stop, notifier, log,
+                             duration_s=args.duration)
+            for _ in range(3):
+                transmitter.send(controller.packer.pack("TRACK_SPEED_CMD", {
+                    "LEFT_SPEED_CMD": 0.0, "RIGHT_SPEED_CMD": 0.0, "ENABLE": 0}))
+        notifier.stopping()
+    finally:
+        if controller is not None:
+            controller.planner.close()
+        if source is not None:
+            source.close()
+        log.close()
+        notifier.close()
+        bus.shutdown()
+    cpu = np.array(stats.cpu_ns) / 1e3
+    err = np.array(stats.period_errors_ns) / 1e3
+    states = dict(controller.stats.states)
+    summary = {
+        "cycles": stats.cycles, "overruns": stats.overruns, "states": states,
+        "cycle_cpu_us_p50": float(np.median(cpu)) if len(cpu) else None,
+        "period_error_us_p99": float(np.percentile(err, 99)) if len(err) else None,
+        "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in controller.rx.rejections.items()},
+        "tx_refused": transmitter.refused, "tx_bus_errors": transmitter.bus_errors,
+        "events": [(t, n, d) for t, n, d in controller.stats.events[-50:]],
+        "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
+        "maps_built": planner.maps_built if planner is not None else 0, "plans": controller.planner.plans,
+        "lidar": dataclasses.asdict(source.stats) if source is not None else None,
+    }
+    if args.summary:
+        args.summary.write_text(json.dumps(summary, indent=1))
+    print(f"offroad run: {stats.cycles} cycles, {stats.overruns} overruns, states {states}, "
+          f"{sum(controller.rx.rejections.values())} rx rejections, log {', '.join(summary['log_files'])}")
+    return 0
+

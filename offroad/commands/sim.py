@@ -1,0 +1,45 @@
+"""`offroad sim`: drive a scenario with the route follower and record everything to MCAP."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from foundation.config.load import load_config
+from sim_bridge.scenario_source import load_scenario
+from sim_bridge.sim_config import SimConfig
+from sim_bridge.sim_runner import run_sim
+from sim_bridge.terrain.registry import SCENARIO_NAMES
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="base",
+                   help=f"built-in scenario ({', '.join(SCENARIO_NAMES)}) or a DEM file (.npz, .npy, .asc); default base")
+    p.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
+    p.add_argument("--out", type=Path, default=Path("run.mcap"), help="MCAP file to write (default run.mcap)")
+    p.add_argument("--config", type=Path, help="simulator configuration TOML (every section optional)")
+    p.add_argument("--seed", type=int, help="overrides the configuration's seed")
+    p.add_argument("--route", help="DEM only: route 'x,y;x,y;...' in local metres (default: chosen along the terrain)")
+    p.add_argument("--start", help="DEM only: start pose 'x,y,yaw_deg' (default: the route's start)")
+    p.add_argument("--dem-cell-size", type=float, help="DEM grid spacing in metres (.npy, or .npz without bounds)")
+    p.add_argument("--origin", help="DEM only: geographic origin 'lat,lon' in degrees")
+    p.add_argument("--no-progress", action="store_true", help="no progress bar")
+
+
+def run(args: argparse.Namespace) -> int:
+    config = load_config(args.config, SimConfig) if args.config else SimConfig()
+    if args.seed is not None:
+        config = config.model_copy(update={"seed": args.seed})
+    origin = None
+    if args.origin:
+        try:
+            lat, lon = (float(v) for v in args.origin.split(","))
+        except ValueError:
+            raise ValueError(f"--origin {args.origin!r}: expected 'lat,lon' in degrees") from None
+        origin = (lat, lon)
+    scenario = load_scenario(args.scenario, config.terrain, config.seed, args.route, args.start,
+                             args.dem_cell_size, origin)
+    summary = run_sim(scenario, config, args.duration, args.out, progress=not args.no_progress)
+    size_mb = args.out.stat().st_size / 1e6
+    print(f"{summary.line()}; wrote {args.out} ({size_mb:.1f} MB)")
+    return 0

@@ -1,0 +1,58 @@
+"""`offroad train DS --out DIR [--resume] [--model cnn_lstm|history_lstm] [--drop-channel NAME] ...`:
+train a predictor on a built dataset (lab/training/trainer.py). DIR gets model.pt (the best
+epoch by validation ADE), checkpoint.pt (to --resume) and history.json."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("dataset", type=Path, help="a dataset directory (offroad dataset build ... --out DS)")
+    p.add_argument("--out", type=Path, required=True, help="directory for model.pt, checkpoint.pt, history.json")
+    p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    p.add_argument("--model", choices=["cnn_lstm", "history_lstm"], default="cnn_lstm")
+    p.add_argument("--drop-channel", action="append", default=[], metavar="NAME",
+                   help="train without this map layer (an ablation); repeatable")
+    p.add_argument("--config", type=Path, help="a TOML of TrainConfig fields (lab/training/train_config.py)")
+    p.add_argument("--epochs", type=int)
+    p.add_argument("--patience", type=int)
+    p.add_argument("--max-minutes", type=float, help="stop after the epoch that passes this much wall time")
+    p.add_argument("--max-train-samples", type=int, help="train on the first N training samples only")
+    p.add_argument("--width", type=int, help="the CNN's first-layer channels")
+    p.add_argument("--seed", type=int)
+    p.add_argument("--no-progress", action="store_true")
+
+
+def train_config_from(args: argparse.Namespace, channels: list[str]):
+    from foundation.config.load import load_config
+    from lab.training.train_config import TrainConfig
+
+    config = load_config(args.config, TrainConfig) if args.config else TrainConfig()
+    update = {k: v for k, v in (("model", args.model), ("epochs", args.epochs), ("patience", args.patience),
+                                ("max_minutes", args.max_minutes), ("max_train_samples", args.max_train_samples),
+                                ("width", args.width), ("seed", args.seed)) if v is not None}
+    if args.drop_channel:
+        unknown = sorted(set(args.drop_channel) - set(channels))
+        if unknown:
+            raise ValueError(f"--drop-channel {', '.join(unknown)}: the dataset's channels are {', '.join(channels)}")
+        update["channels"] = [c for c in (config.channels or channels) if c not in args.drop_channel]
+        if not update["channels"]:
+            raise ValueError("--drop-channel dropped every map layer")
+    return TrainConfig(**{**config.model_dump(), **update})
+
+
+def run(args: argparse.Namespace) -> int:
+    from lab.dataset.dataset_files import DatasetFiles
+    from lab.training.trainer import Trainer
+
+    ds = DatasetFiles(args.dataset)
+    config = train_config_from(args, ds.channels)
+    metrics = Trainer(ds, args.out, config, progress=not args.no_progress).run(resume=args.resume)
+    (args.out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    print(f"offroad train: {config.model} best at epoch {metrics['epoch']} (stopped by {metrics['stopped_by']}): "
+          f"validation ADE {metrics['val_ade_m']:.3f} m, FDE {metrics['val_fde_m']:.3f} m on "
+          f"{metrics['val_samples']} samples; {args.out / 'model.pt'}")
+    return 0

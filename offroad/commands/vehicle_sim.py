@@ -1,0 +1,123 @@
+"""`offroad vehicle-sim --scenario X --bus IFACE:CHANNEL`: the simulated vehicle as its own process (HIL).
+
+The pybullet vehicle behind its ECU, in real time on a CAN bus: it sends status, IMU, attitude, GNSS
+and the e-stop unit's frames at their DBC rates and follows TRACK_SPEED_CMD in UNMANNED mode, stopping
+on its own 100 ms after the commands stop. ``--write-route`` exports the scenario's route as GPX for
+`offroad run`; ``--lidar-port`` streams the LiDAR as HDL-64E packets over UDP to the controller.
+SIGTERM / SIGINT end it; ``--summary`` writes what happened (distance, command timeouts and how fast
+the ECU zeroed its targets after the last command) as JSON.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import signal
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from can_dbc.database import load_database
+from can_dbc.values import DriveMode
+from foundation.config.load import load_config
+from foundation.realtime.rate_keeper import RateKeeper
+from sim_bridge.lidar_packets.encoder import encode_scan
+from sim_bridge.scenario_source import load_scenario
+from sim_bridge.sim_config import LidarConfig, SimConfig
+from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, SimulatedVehicle
+from sim_bridge.terrain.registry import SCENARIO_NAMES
+from vehicle.runtime.bus_spec import open_bus, parse_bus_spec
+from vehicle.runtime.realtime_loop import use_realtime_switch_interval
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--scenario", default="base", help=f"built-in scenario ({', '.join(SCENARIO_NAMES)}) or a DEM file")
+    p.add_argument("--bus", default="udp_multicast:239.74.163.2",
+                   help="interface:channel (socketcan:vcan0, udp_multicast:GROUP, virtual:NAME)")
+    p.add_argument("--config", type=Path, help="simulator configuration TOML")
+    p.add_argument("--duration", type=float, help="stop after this many simulated seconds")
+    p.add_argument("--mode", choices=["unmanned", "manned"], default="unmanned", help="drive mode the ECU reports")
+    p.add_argument("--write-route", type=Path, help="write the scenario's route as GPX here before starting")
+    p.add_argument("--lidar-port", type=int, help="stream the LiDAR as HDL-64E UDP packets to 127.0.0.1:PORT")
+    p.add_argument("--lidar-steps", type=int, default=120,
+                   help="azimuth steps of the streamed LiDAR (64 beams, swept one sector per 10 ms cycle; the "
+                        "default 120 keeps simulator, controller and perception real-time on 2 cores)")
+    p.add_argument("--summary", type=Path, help="write a JSON summary here on exit")
+
+
+def run(args: argparse.Namespace) -> int:
+    use_realtime_switch_interval()
+    config = load_config(args.config, SimConfig) if args.config else SimConfig()
+    interface, channel = parse_bus_spec(args.bus)
+    scenario = load_scenario(args.scenario, config.terrain, config.seed, None, None, None, None)
+    if args.write_route:
+        from foundation.geo.local_utm import LocalUtmFrame
+        from planning.route import GlobalRoute, write_gpx
+
+        frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
+        write_gpx(GlobalRoute.from_local_xy(scenario.route_xy_m, frame, name=scenario.name), args.write_route)
+    lidar_cfg = sender = None
+    if args.lidar_port:
+        from sim_bridge.lidar_packets.udp_sender import LidarUdpSender
+
+        lidar_cfg = config.lidar.model_copy(update={"azimuth_steps": args.lidar_steps})
+        sender = LidarUdpSender("127.0.0.1", args.lidar_port)
+    db = load_database()
+    mode = DriveMode.UNMANNED if args.mode == "unmanned" else DriveMode.MANNED
+    bus = open_bus(interface, channel)
+    stop = threading.Event()
+    for sig in (signal.SIGTERM, signal.SIGINT):
+        signal.signal(sig, lambda *_: stop.set())
+    try:
+        with SimulatedVehicle(scenario, config, db, mode, lidar_cfg, lidar_sweep=True) as vehicle:
+            summary = _loop(vehicle, bus, sender, lidar_cfg, stop, args.duration)
+    finally:
+        bus.shutdown()
+        if sender is not None:
+            sender.close()
+    if args.summary:
+        args.summary.write_text(json.dumps(summary, indent=1))
+    print(f"offroad vehicle-sim: {summary['sim_s']:.1f} s in {summary['wall_s']:.1f} s "
+          f"(real-time factor {summary['real_time_factor']:.2f}), {summary['distance_m']:.1f} m driven, "
+          f"{summary['command_timeouts']} command timeouts, {summary['overruns']} overruns, {summary['resyncs']} resyncs")
+    return 0
+
+
+def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None, stop: threading.Event,
+          duration_s: float | None) -> dict:
+    rk = RateKeeper(CONTROL_PERIOD_NS)
+    epoch_ns = time.monotonic_ns()  # LiDAR packet stamps in the host's monotonic time base
+    now = 0
+    start_xy = vehicle.truth().position_m[:2].copy()
+    distance, last_xy, sent, received = 0.0, start_xy.copy(), 0, 0
+    while not stop.is_set() and (duration_s is None or now < duration_s * 1e9):
+        for msg in vehicle.step(now):
+            try:
+                bus.send(msg)
+                sent += 1
+            except Exception:  # noqa: BLE001 — a full or lost bus is the controller's problem to detect
+                pass
+        while (msg := bus.recv(timeout=0.0)) is not None:
+            vehicle.receive(msg, now)
+            received += 1
+        if sender is not None and vehicle.last_scan is not None:  # a revolution completed this cycle
+            sender.send(encode_scan(vehicle.last_scan, lidar_cfg, epoch_ns + vehicle.last_scan.stamp_ns))
+            vehicle.last_scan = None
+        xy = vehicle.truth().position_m[:2]
+        distance += float(np.hypot(*(xy - last_xy)))
+        last_xy = xy.copy()
+        now += CONTROL_PERIOD_NS
+        rk.keep_time()
+    st = vehicle.ecu.state
+    wall_s = (time.monotonic_ns() - epoch_ns) / 1e9
+    return {"sim_s": now / 1e9, "wall_s": wall_s,
+            # < 1: the host could not keep the vehicle real-time (cycles over 10 ms; each resync after
+            # 5 late periods drops the lag), so its frames came late — the controller sees stale inputs
+            "real_time_factor": now / 1e9 / wall_s if wall_s > 0 else 1.0, "resyncs": rk.resyncs,
+            "distance_m": distance, "frames_sent": sent, "frames_received": received,
+            "command_timeouts": st.command_timeouts,
+            "timeout_events_ms": [((z - c) / 1e6) for c, z in st.timeout_events],
+            "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in vehicle.ecu.rejections.items()},
+            "overruns": rk.overruns, "final_xy": last_xy.tolist(), "start_xy": start_xy.tolist()}

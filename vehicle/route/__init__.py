@@ -1,7 +1,0 @@
-"""The global route: GPX / CSV route files in WGS84, projected into the local UTM frame (DESIGN §4)."""
-
-from vehicle.route.errors import RouteFileError
-from vehicle.route.global_route import GlobalRoute
-from vehicle.route.route_file import DEFAULT_MAX_SEGMENT_M, load_route, write_gpx
-
-__all__ = ["DEFAULT_MAX_SEGMENT_M", "GlobalRoute", "RouteFileError", "load_route", "write_gpx"]

@@ -5,7 +5,7 @@ Map: a real 128 × 128 stack from perception's MapBuilder, built from a syntheti
 noisy ground (0.25 m point spacing) with the default route through it. Candidates: Γ(S_i) of the
 kinematic arc library (planning/clusters/arc_library.py; the optimal-control library is not needed for
 timing) at 4 m/s, straight; copies rotated by seeded random yaws fill m beyond the cluster's size.
-Target (issue #5): planner ≤ 5 ms p50 at m ≥ 1,000 in total, so ≤ 3 ms for the costs.
+Target: the planner ≤ 5 ms p50 at m ≥ 1,000 in total, so ≤ 3 ms for the costs.
 
     python bench/bench_costs.py [--repeats 200]
 """

@@ -1,4 +1,4 @@
-"""The closed loop on all six scenarios (issue #5: every scenario reaches its goal without a safety stop).
+"""The closed loop on all six scenarios (target: every scenario reaches its goal without a safety stop).
 
 `offroad demo` per scenario — simulator, perception maps, the primitive planner, the vehicle runtime
 over a virtual CAN bus, in lockstep — and one table: time to goal, route length driven, mean deviation

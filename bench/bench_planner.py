@@ -1,4 +1,4 @@
-"""Primitive planner latency (issue #5: ≤ 5 ms p50 at m ≥ 1,000; the paper's planner: 24 ms).
+"""Primitive planner latency (target ≤ 5 ms p50 at m ≥ 1,000; the paper's planner: 24 ms).
 
 1. The whole plan step (``PrimitivePlanner.plan``: clusters of the start bin, the four costs on a real
    128 × 128 map stack, f = w·J, the progress / stop / corridor / start-state filters, argmin, expansion

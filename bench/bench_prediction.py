@@ -3,9 +3,9 @@ over the T cached encodings) in torch and in onnxruntime, against the peer that 
 CNN-LSTM over all T stacks every tick (no caching; the paper's 108 ms network). p50 / p99 in ms.
 
 Inputs: the validation map stacks of a dataset in order (``--dataset DS``) or, without one, seeded
-random stacks around the model's channel statistics. Model: ``--model FILE`` or the shipped one
-(planning/prediction/models/full.pt), else a fresh default-size network (the timing does not depend
-on the weights).
+random stacks around the model's channel statistics. Model: ``--model FILE``, else the torch model
+``full.pt`` in planning/prediction/models/ where one has been put there (the repository ships only its
+ONNX export, full_onnx/), else a fresh default-size network (the timing does not depend on the weights).
 
     python bench/bench_prediction.py [--dataset DS] [--model FILE] [--ticks 300] [--threads 2]
 """

@@ -21,7 +21,7 @@ ABSOLUTE_MAX_PITCH_DEG = 40.0
 
 
 class VehicleGeometry(StrictModel):
-    """Tracked vehicle body. Defaults: ~4 m × 2.4 m, ~3 t (issue #2)."""
+    """Tracked vehicle body. Defaults: the simulated platform, a ~4 m × 2.4 m, ~3 t tracked vehicle."""
 
     length_m: float = Field(4.0, gt=1.0, le=12.0)
     width_m: float = Field(2.4, gt=0.8, le=4.0)

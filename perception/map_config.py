@@ -114,9 +114,9 @@ class MomentumConfig(StrictModel):
 class AccumulationConfig(StrictModel):
     scans: int = Field(
         1, ge=1, le=50,
-        description="K: the last K scans, ego-motion compensated (paper: 1). Measured on the recorded runs "
-                    "(docs/weights.md, session 20): K = 3 makes M_r worse — consecutive scans placed with the "
-                    "estimated pose disagree by 7–8 mm per cell, more than smooth ground's own spread",
+        description="K: the last K scans, ego-motion compensated (paper: 1). The default stays 1: consecutive "
+                    "scans placed with the estimated pose disagree on a cell's height by more than smooth "
+                    "ground's own spread, so accumulating them makes M_r worse (docs/weights.md)",
     )
 
 

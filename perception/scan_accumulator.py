@@ -2,7 +2,7 @@
 
 Each scan's finite points are kept in the world frame with the pose they were taken at; at the next
 scan they are moved into that scan's map frame, so a static surface stays where it is while the
-vehicle moves. (Within one revolution there is no deskew: the simulator casts all rays at one time.)
+vehicle moves. (Within one revolution there is no deskew: a revolution is taken as cast from one pose.)
 """
 
 from __future__ import annotations

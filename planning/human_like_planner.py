@@ -21,7 +21,6 @@ from collections import deque
 
 import numpy as np
 
-from perception.map_stack import MapStack
 from planning.plan_record import PlanRecord
 from planning.planner import PlannerInputs
 from planning.primitive_planner import PrimitivePlanner
@@ -76,7 +75,7 @@ class HumanLikePlanner:
 
     def plan(self, inputs: PlannerInputs, now_ns: int) -> TimedTrajectory | None:
         stack = inputs.maps
-        if isinstance(stack, MapStack) and stack.stamp_ns != self._stack_ns:
+        if stack is not None and stack.stamp_ns != self._stack_ns:
             self._predict(stack, now_ns)
         sol = self.learner.latest()
         if sol is not None:

@@ -2,9 +2,8 @@
 
 Beyond the paper. The primitive library drives forward on arcs of at most |κ| = 0.1 /m (a 10 m radius):
 a vehicle standing beside the route with its nose far off the route's direction has no forward candidate
-that rejoins the route soon — near the goal none at all, when the goal lies inside both turning circles
-(measured on `ramp` with cross's weights: 12 m before the goal, 0.8 m off the route, heading 56° away —
-every candidate either stood or drove off, and it stood until the time limit). A tracked vehicle turns
+that rejoins the route soon — near the goal none at all, when the goal lies inside both turning circles,
+and every candidate then either stands or drives off. A tracked vehicle turns
 in place instead: the tracks run at ±ω·gauge/2, and the tracker already follows such a plan (its yaw
 rate is the feed-forward, its position the hold).
 

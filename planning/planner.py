@@ -14,10 +14,26 @@ from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Protocol
 
 if TYPE_CHECKING:
-    from perception.map_stack import MapStack
+    import numpy as np
+
+    from perception.ego_state import EgoState
+    from perception.grid_geometry import GridGeometry
     from planning.costs.cost_matrix import CostLayers
     from planning.plan_record import PlanRecord
     from planning.timed_trajectory import TimedTrajectory
+
+
+class EgoMaps(Protocol):
+    """A map stack as the planners read it: the layers on their grid, in the ego frame of the pose they were
+    built at, and when. perception's MapStack is one; so is a stack replayed from a log."""
+
+    stamp_ns: int
+    geometry: GridGeometry
+    ego: EgoState
+    elevation_m: np.ndarray  # M_h
+    roughness_m2: np.ndarray  # M_r
+
+    def layer(self, name: str) -> np.ndarray: ...
 
 
 @dataclass(frozen=True)
@@ -31,9 +47,10 @@ class PlannerInputs:
     roll_rad: float = 0.0  # from the INS (for levelling the maps)
     pitch_rad: float = 0.0
     yaw_rate_radps: float = 0.0
-    maps: MapStack | CostLayers | None = None  # the newest map stack (None: none yet, or no LiDAR)
+    maps: EgoMaps | CostLayers | None = None  # the newest map stack (None: none yet, or no LiDAR); CostLayers:
+    # bare M_h and M_r (tests, benchmarks)
 
-    def with_maps(self, maps: MapStack | CostLayers | None) -> PlannerInputs:
+    def with_maps(self, maps: EgoMaps | CostLayers | None) -> PlannerInputs:
         return replace(self, maps=maps)
 
 

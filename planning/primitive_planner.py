@@ -29,7 +29,6 @@ import numpy as np
 
 from perception.grid_geometry import GridGeometry
 from perception.map_config import GridConfig
-from perception.map_stack import MapStack
 from planning.candidate_cache import PreparedClusterCache
 from planning.candidate_stages import STANDING_MPS, StageContext, least_cost, run_stages
 from planning.clusters import BehaviourClusters, ClusterConfig
@@ -185,11 +184,10 @@ class PrimitivePlanner:
         # At the goal it never turns: with less than PIVOT_MIN_TO_GO_M of route left the direction to "6 m
         # ahead" is the direction to the goal, which swings round for a vehicle standing on it. But a vehicle
         # can reach the finish line beside the goal — every forward candidate then crosses the line at least
-        # as far as standing does, and the stop's finish-line filter (step 2b) keeps it standing (measured:
-        # fixed:rough on `rough` stood 0.14 m past the line, 2.28 m beside the goal, heading 33° away from the
-        # route, for 98 s — outside the drive's 2 m goal radius). Farther than GOAL_REACHED_M from the goal it
-        # has not arrived: it turns to face the goal (within PIVOT_GOAL_START_RAD, not the 45° the forward arcs
-        # handle with more room: facing 20–40° off at 2.3 m it stood as well), and the stop's creep takes it there.
+        # as far as standing does, and the goal stage's finish line keeps it standing there. Farther than
+        # GOAL_REACHED_M from the goal it has not arrived: it turns to face the goal (within
+        # PIVOT_GOAL_START_RAD: the last metres' forward arcs cannot correct a larger heading error), and the
+        # stop's creep takes it there.
         at_line = to_go < PIVOT_MIN_TO_GO_M
         at_goal = at_line and float(np.hypot(*(ref.xy[-1] - (start.x_m, start.y_m)))) <= GOAL_REACHED_M
         if not self.pivot_turns or start.speed_mps > PIVOT_MAX_SPEED_MPS or at_goal:
@@ -200,9 +198,8 @@ class PrimitivePlanner:
         target = float(np.arctan2(ty - start.y_m, tx - start.x_m))
         # _pivot: the last plan was this turn. It continues from its own state while the vehicle follows it;
         # where the vehicle lags it by more than the stitching allows (start not stitched), from the measured
-        # yaw and rate — still a turn, done within PIVOT_DONE_RAD: a lagging turn dropped at once left the
-        # vehicle 17° short of facing the goal, and it stood (measured on `rough`, rough's row: 24° behind the
-        # turn's plan on loose ground, restarted from 73° with the goal at 97°).
+        # yaw and rate — still a turn, done within PIVOT_DONE_RAD: a lagging turn on loose ground, dropped at
+        # once, would leave the vehicle short of facing the goal.
         turning = self._pivot is not None
         yaw, rate, accel = self._pivot.state_at(now_ns) if turning and start.stitched else (
             start.yaw_rad, float(inputs.yaw_rate_radps) if np.isfinite(inputs.yaw_rate_radps) else 0.0, 0.0)
@@ -240,10 +237,9 @@ class PrimitivePlanner:
         STITCH_POSITION_M / STITCH_HEADING_RAD / CONTINUE_TOLERANCE_MPS of the previous plan, the new plan
         starts at that plan's pose, speed and curvature now. Re-planning from the measured state instead
         removes the tracker's feedback — each plan starts exactly at the vehicle, so the tracking error
-        is always zero — and a tracked vehicle that under-steers on loose ground is then never corrected
-        (measured on `cross`: commanded κ = 0.1 /m for 4 s, yaw unchanged, off the route). It also
-        restarts every 0.1 s from a standstill primitive (never gets going) and follows every yaw-rate
-        spike of a slipping track into a hard-turning bin (both measured). Farther off, the plan restarts
+        is always zero — and a tracked vehicle that under-steers on loose ground is then never corrected.
+        It would also restart every 0.1 s from a standstill primitive (never getting going) and follow every
+        yaw-rate spike of a slipping track into a hard-turning bin. Farther off, the plan restarts
         at the measured pose and speed with the commanded curvature (straight for the very first plan)."""
         if not self.stitch:
             v = max(0.0, float(inputs.speed_mps))
@@ -262,8 +258,7 @@ class PrimitivePlanner:
                 or abs(planned.speed_mps - inputs.speed_mps) > CONTINUE_TOLERANCE_MPS):
             # Restart at the measured pose and speed; the curvature stays the commanded one — the measured
             # ω / v of a tracked vehicle on rough ground swings by ±0.1 /m within a second, and a bin
-            # picked from it holds only candidates turning hard that way (measured on `rough`: 17 m off
-            # the route in one plan).
+            # picked from it holds only candidates turning hard that way.
             return StartState(inputs.x_m, inputs.y_m, inputs.yaw_rad, max(0.0, float(inputs.speed_mps)),
                               planned.curvature_per_m, False)
         return planned
@@ -285,11 +280,11 @@ class PrimitivePlanner:
         maps = inputs.maps
         if maps is None:
             return self._flat
-        if isinstance(maps, MapStack):
+        if isinstance(maps, CostLayers):
+            built = maps.built_at if maps.built_at is not None else (inputs.x_m, inputs.y_m, inputs.yaw_rad)
+        else:
             e = maps.ego
             built = (float(e.position_m[0]), float(e.position_m[1]), float(e.yaw_rad))
-        else:
-            built = maps.built_at if maps.built_at is not None else (inputs.x_m, inputs.y_m, inputs.yaw_rad)
         now = (start.x_m, start.y_m, start.yaw_rad)
         dx, dy, dyaw = relative_pose(built, now)
         if np.hypot(dx, dy) < SAME_POSE_M and abs(dyaw) < SAME_POSE_RAD:

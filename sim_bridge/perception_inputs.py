@@ -1,7 +1,8 @@
 """What the simulated vehicle hands the map builder: the ego state (the mount: perception.ego_state).
 
-At this stage the ego state is the simulator's ground truth (as for the route follower); the
-vehicle runtime of a later issue replaces it with the estimator's output.
+The ego state is the simulator's ground truth (as the route follower's pose is), so `offroad sim`
+records the maps of a perfect estimate; onboard, vehicle/runtime/perception_planner.py builds it from
+the estimator's output instead.
 """
 
 from __future__ import annotations

@@ -2,8 +2,9 @@
 
 One loop over fixed physics steps of integer nanoseconds; a sensor samples at the steps where its
 period divides the time, so a run of D seconds holds exactly rate × D samples of each channel.
-The follower sees the ground-truth pose (this stage applies it directly to the simulated vehicle;
-the vehicle runtime of a later issue replaces it with estimated state over CAN).
+The follower sees the ground-truth pose and its track speeds drive the simulated vehicle directly: this
+job records the world, it does not exercise the controller (the closed loop over CAN with the estimated
+state is `offroad demo`, lab/harness/demo_runner.py).
 """
 
 from __future__ import annotations

@@ -2,6 +2,5 @@
 
 from foundation.config.errors import ConfigError
 from foundation.config.load import load_config, parse_config
-from foundation.vehicle_config import VehicleConfig
 
-__all__ = ["ConfigError", "VehicleConfig", "load_config", "parse_config"]
+__all__ = ["ConfigError", "load_config", "parse_config"]

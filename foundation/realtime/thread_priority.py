@@ -5,9 +5,8 @@ sets one thread's (man 2 setpriority: the nice value is a per-thread attribute).
 niceness needs no privilege. Who is lowered follows what lateness costs:
 
 - the control loop, the CAN and LiDAR receive threads: a late cycle is a late command — nice 0;
-- the planner: a plan older than 300 ms stops the vehicle — nice 0 too. At nice 10 (CFS weight 110
-  against 1024, ~10 % of a contended core, where it needs 20–30 %) a competing busy process let the
-  plan go stale 8 s into the two-process HIL drive (measured, session 19);
+- the planner: a plan older than 300 ms stops the vehicle — nice 0 too, so it is never starved. Nice 10
+  would give it CFS weight 110 against 1024, about 10 % of a contended core, where it needs 20–30 %;
 - the weight learner: the planner goes on with the last weights while a solve waits — lowered by
   ``BACKGROUND_NICE_INCREMENT``, so its L-BFGS solves never take a core from the three above.
 

@@ -19,8 +19,8 @@ class DatasetConfig(StrictModel):
     validation_fraction: float = Field(0.05, gt=0.0, lt=1.0, description="share of the blocks held out")
     split_by: Literal["scenario", "collection"] = Field(
         "scenario", description="scenario: every k-th block of each scenario's runs is validation, so every scenario "
-                                "holds out its share; collection: every k-th block of all runs in order (before "
-                                "session 12; it can alias with the cycle over the scenarios — lab/dataset/time_split.py)")
+                                "holds out its share; collection: every k-th block of all runs in order (it can "
+                                "alias with the cycle over the scenarios — lab/dataset/time_split.py)")
     held_out: bool = Field(False, description="every sample is validation: a test set from a fresh collection "
                                               "(other terrain draws and human seeds) that no model trains on")
     seed: int = 0

@@ -12,8 +12,8 @@ Spans across two blocks of the same split are kept.
 With ``run_group`` (the builder passes each run's scenario) the blocks are counted within each group —
 every k-th block of that group's runs in order, from an offset drawn per group — so every scenario with
 a block holds about the same share out. Counted over all runs in order, k (20 at 5 %) can alias with the
-collection's cycle over the scenarios (about 18 blocks of 30 s per pass over the six): session 12's
-training set had validation samples from three scenarios only, none from base, cross or rough.
+collection's cycle over the scenarios (about 18 blocks of 30 s per pass over the six) and leave whole
+scenarios without a validation sample.
 """
 
 from __future__ import annotations

@@ -1,9 +1,8 @@
 """The versions of the numerical libraries a results page was measured with.
 
 The drives and the collections are chaotic in the last bits of their arithmetic: the same code and seeds
-on another release of numpy, scipy, pybullet or CasADi drive another path (measured in session 23: the
-fixed-row `cross` drive of docs/RESULTS.md took 26.42 s to its goal on the machine that made the page and
-27.93 s on a fresh install of the same commit; the collection's `cross` run 150 s against 81 s). So the page
+on another release of numpy, scipy, pybullet or CasADi drive another path (docs/journal.md has a drive
+whose time to goal moved by 1.5 s between two installs of one commit). So the page
 says what it ran on, and `constraints.txt` pins that set for a reader who wants the numbers to the digit.
 """
 

@@ -4,7 +4,7 @@
 the 6 s the human actually drove from each map stack instead of what the network predicts: the estimator's
 track of the run, H = 60 points every 0.1 s in the stack's ego frame — the future the network is trained on
 (lab/dataset/dataset_builder.py builds it the same way). A learner that does no better with it than
-with the prediction is not bounded by the prediction (docs/weights.md, session 26). Where the track does not
+with the prediction is not bounded by the prediction (docs/weights.md). Where the track does not
 reach 6 s beyond a stack (the run's last seconds, or a gap in the estimator's health) there is no prediction,
 as when the network's T stacks are not filled yet.
 

@@ -1,6 +1,6 @@
 """The learner's J_h and J_r felt on the true terrain instead of read from the LiDAR maps — evaluation only.
 
-`offroad eval selection|recovery|… --learner-costs terrain` (docs/weights.md, session 26) replaces, in every
+`offroad eval selection|recovery|… --learner-costs terrain` (docs/weights.md) replaces, in every
 weight frame, each candidate's height and roughness costs by the ones the simulated human feels on the same
 path over the simulator's true surface (sim_bridge/human/terrain_feel.py: the same notions, divided by the
 planner's physical scales). J_Γ and J_s are geometry and stay the planner's. The plans themselves are the

@@ -75,6 +75,7 @@ class DemoSummary:
     weight_ms_p99: float = 0.0
     stage_ms: dict = field(default_factory=dict)  # per-stage times on this machine (ms), for `offroad eval timing`
     blas_threads: int | None = None  # the BLAS thread limit the drive ran under (None: no BLAS loaded)
+    figure: str | None = None  # the PNG of the drive (lab/harness/drive_figure.py), where one was asked for
 
     @property
     def safety_stops(self) -> list[str]:
@@ -125,10 +126,10 @@ def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
              planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
              weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
-             learner: WeightConfig | None = None) -> DemoSummary:
+             learner: WeightConfig | None = None, figure: bool = False) -> DemoSummary:
     """Driven in the onboard process's BLAS setup, one thread (``offroad run`` sets it process-wide:
     vehicle/runtime/realtime_loop.py), so the controller is timed as it runs onboard; the drives are the
-    same either way (session 16: all 42 closed-loop drives of docs/RESULTS.md compared to the digit).
+    same either way (all 42 closed-loop drives of docs/RESULTS.md compare equal to the digit).
     ``planner_name``: "primitives" (the primitive planner, paper §4.3) or "route" (the stand-in);
     ``clusters``: warmed-up behaviour clusters to share between runs (None: built here, ~5 s).
     ``human``: a HumanDriver (sim_bridge/human) — the vehicle is then in MANNED mode and the person
@@ -137,7 +138,8 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     The run ends on the goal (the person's: standing at the route's end). ``fixed_weights``: the
     (w_h, w_r, w_Γ, w_s) of a fixed-weight run (None: the configuration's); ``learner``: the weight
     learner of an adaptive run (None: the onboard default). The onboard map builder uses ``sim_config.maps``
-    (its [maps]), so a map setting is driven where it is configured."""
+    (its [maps]), so a map setting is driven where it is configured. ``figure``: also write a PNG of the
+    drive beside the log (lab/harness/drive_figure.py), with the maps of the moment halfway through it."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
     config = demo_config(planner_name, weight_mode, fixed_weights, learner, sim_config.maps)  # [maps]: the onboard maps'
@@ -161,6 +163,8 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []
+        trace: list[tuple[float, float, float]] = []  # (x, y, speed) every 0.1 s, for the figure
+        snapshots: list[tuple[int, object, object]] = []  # (time, map stack, plan) every 2 s, for the figure
         last_vz, distance, last_xy = None, 0.0, vehicle.truth().position_m[:2].copy()
         goal_s = None
         steps = int(max_s * 1e9 / CONTROL_PERIOD_NS)
@@ -193,6 +197,11 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
             last_xy = xy.copy()
             if k % 10 == 0:
                 deviations.append(float(distance_to_polyline(route, xy[None, :])[0]))
+                if figure:
+                    trace.append((float(xy[0]), float(xy[1]), float(np.hypot(*truth.velocity_mps[:2]))))
+            if figure and k % 200 == 0 and planner.last_stack is not None:
+                latest = controller.planner.latest()
+                snapshots.append((now, planner.last_stack, latest[0] if latest is not None else None))
             at_goal = human.finished if human is not None else (
                 np.hypot(*(xy - goal)) < 2.0 and np.hypot(*truth.velocity_mps[:2]) < 0.2)
             if goal_s is None and at_goal:
@@ -212,6 +221,17 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         hil.close()
         controller.planner.close()
     log.close()
+    figure_path = None
+    if figure:
+        from lab.harness.drive_figure import DriveTrace, drive_figure
+
+        xs, ys, vs = (np.array(c) for c in zip(*trace)) if trace else (np.zeros(0),) * 3
+        _, stack, plan = min(snapshots, key=lambda s: abs(s[0] - hil.now_ns / 2)) if snapshots else (0, None, None)
+        plan_xy = np.column_stack([plan.x_m, plan.y_m]) if plan is not None else None
+        goal_text = f"goal at {goal_s:.1f} s" if goal_s is not None else "goal NOT reached"
+        png = log.files[0].with_name(log.files[0].stem.rsplit("_", 1)[0] + ".png")  # beside the run's first log file
+        figure_path = str(drive_figure(scenario, DriveTrace(xs, ys, vs), stack, plan_xy,
+                                       f"{scenario.name}: {goal_text}, {distance:.0f} m driven", png))
     learner = inner.learner if isinstance(inner, HumanLikePlanner) else None
     learned = learner.latest() if learner is not None else None
     return DemoSummary(
@@ -228,7 +248,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         max_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
         rms_vertical_accel_mps2=float(np.sqrt(np.mean(np.square(vz_acc)))) if vz_acc else 0.0,
         safety_events=events, engaged_fraction=controller.stats.states["ENGAGED"] / max(1, controller.stats.cycles), rx_rejections=rejections,
-        log_files=[str(f) for f in log.files], plan_ms_p50=_percentile(planner.plan_ms, 50),
+        log_files=[str(f) for f in log.files], figure=figure_path, plan_ms_p50=_percentile(planner.plan_ms, 50),
         plan_ms_p99=_percentile(planner.plan_ms, 99), map_ms_p50=_percentile(planner.map_ms, 50))
 
 

@@ -31,6 +31,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
                    "build the behaviour-primitive library (CasADi: IPOPT + CVODES)"),
     "eval": (EVALUATION, "offroad.commands.eval",
              "the experiments as tables and figures, and docs/RESULTS.md (eval all)"),
+    "results": (EVALUATION, "offroad.commands.results",
+                "regenerate docs/RESULTS.md from a clean checkout: collect, build, evaluate (fixed seeds)"),
     "replay": (EVALUATION, "offroad.commands.replay",
                "the planner on a run's recorded maps and states (adaptive or fixed:SCENARIO weights)"),
     "maps": (EVALUATION, "offroad.commands.maps",

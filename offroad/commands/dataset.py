@@ -24,7 +24,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="every sample is validation (a test set from a fresh collection no model trains on)")
     b.add_argument("--split-by", choices=("scenario", "collection"), default="scenario",
                    help="validation blocks: every k-th of each scenario's runs (default), or of all runs in order "
-                        "(how datasets were split before session 12)")
+                        "(which can alias with the collection's cycle over the scenarios)")
     b.add_argument("--seed", type=int, default=0)
     b.add_argument("--min-future-distance", type=float, default=1.0, metavar="M",
                    help="drop samples whose 6 s future stays within M metres of its start: the vehicle stuck "

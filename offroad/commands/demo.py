@@ -51,7 +51,8 @@ def run(args: argparse.Namespace) -> int:
             clusters = shared_clusters(demo_config(args.planner, args.weights), scenario.route_xy_m)
         summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
                            planner_name=args.planner, clusters=clusters,
-                           weight_mode=args.weights if args.planner == "primitives" else "fixed", learner=learner)
-        print(summary.line() + f"; log {', '.join(summary.log_files)}")
+                           weight_mode=args.weights if args.planner == "primitives" else "fixed", learner=learner,
+                           figure=True)
+        print(summary.line() + f"; log {', '.join(summary.log_files)}; picture {summary.figure}")
         ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
     return 0 if ok else 1

@@ -12,14 +12,14 @@ It is the maximum-likelihood fit of a Boltzmann chooser (P) to the choices the p
 is convex in w: log-sum-exp of linear functions minus a linear function. Over the box 0 ≤ w ≤ w_max, L-BFGS-B
 finds its one minimum from any start, and the scale Σw (the inverse temperature) is fitted with the
 direction instead of fixed — what makes the choices as sharp as the prediction says they are. Eq. 18's
-expected distance is not convex in w: its minimisers sit on faces and vertices of the simplex (measured on
-the recorded runs, docs/weights.md), and with β fixed a cost whose differences across candidates are
+expected distance is not convex in w: its minimisers sit on faces and vertices of the simplex
+(docs/weights.md), and with β fixed a cost whose differences across candidates are
 small can only move P by a large weight.
 
 A cost that no frame of the window tells apart (equal on every candidate) does not enter the objective, so
 its weight stays where the solve started (the last solution, or the initial direction at scale β): the
 minimum is a line, not a point, along it (tests/weights/test_likelihood_loss.py). An L2 penalty on w would
-pull such weights to 0; measured on the recorded runs it cost cross its recovery (docs/weights.md), so
+pull such weights to 0 — a cost only some windows tell apart would lose its weight in the others — so
 there is none.
 """
 

@@ -15,37 +15,32 @@ class WeightConfig(StrictModel):
         10, ge=1, le=200, description="N of eq. 21: the last N frames (10 Hz) solved together; paper: a "
                                       "'short, consecutive' window, not given — 10 = 1 s")
     candidate_set: Literal["selectable", "drivable", "costed"] = Field(
-        "selectable", description="the candidates of a frame: 'selectable' — those the planner chose among (its "
-                                  "filters read no cost, so w decides only among these); 'drivable' — those and up to "
+        "selectable", description=("the candidates of a frame: 'selectable' — those the planner chose among (its "
+                                  "stages read no cost, so w decides only among these); 'drivable' — those and up to "
                                   "drivable_sample more of the candidates drivable from the start state (start speed, "
-                                  "roll limit), wherever they end: the corridor, progress and goal filters keep the "
-                                  "planner near the route, not the human, who drives lanes up to 12 m off it. Measured "
-                                  "on a 6-run collection (docs/weights.md): 'drivable' recovers cosine 0.70 / 0.57 on "
-                                  "undulate / rough (selectable: 0.45 / 0.52) and selects better, but in the closed loop "
-                                  "(every goal reached) it rides rougher on ramp, cross and undulate (its weights drop "
-                                  "w_Γ to 0 and the plan follows the off-route candidates), so it is not the default; "
-                                  "'costed' — every candidate with four costs (all valid ones with cost_every_candidate)")
+                                  "roll limit), wherever they end: the human drives lanes up to 12 m off the route, "
+                                  "which the planner's corridor, progress and goal stages exclude. 'drivable' recovers "
+                                  "the human's weights better offline but, with w_Γ then near 0, rides rougher in the "
+                                  "closed loop, so 'selectable' is the default (docs/weights.md); 'costed' — every "
+                                  "candidate with four costs (all valid ones with cost_every_candidate)"))
     drivable_sample: int = Field(
-        128, ge=0, le=4096, description="'drivable': the drivable candidates beyond the selectable ones the planner "
+        128, ge=0, le=4096, description=("'drivable': the drivable candidates beyond the selectable ones the planner "
                                         "costs for the learner, evenly spread over the bin's candidates (0: none; "
-                                        "128 recovers as all ~950 did, at an eighth of the costing)")
+                                        "128 recovers as all ~950 do, at an eighth of the costing)"))
     alignment: Literal["arc_length", "time"] = Field(
-        "arc_length", description="d(Γ_k, Γ̃_pre) (eq. 16) compares candidate point h with the prediction's point "
+        "arc_length", description=("d(Γ_k, Γ̃_pre) (eq. 16) compares candidate point h with the prediction's point "
                                   "as far along its path ('arc_length') or at the same time ('time', eq. 16 "
                                   "literally). The planner's speed comes from the route's reference (no weight "
-                                  "changes it), the human's from the terrain: compared in time, a speed "
-                                  "difference dominates d (measured on ramp: nearest candidate 4–7 m off in "
-                                  "most frames), so w would be fitted to speed it cannot change")
+                                  "changes it), the human's from the terrain: compared in time, a speed difference "
+                                  "dominates d, and w would be fitted to a speed it cannot change — so arc length "
+                                  "(docs/design.md §9)"))
     objective: Literal["expected_distance", "likelihood"] = Field(
         "likelihood",
-        description="what the window's solve minimises: 'expected_distance' — eq. 18, Σ_k P_k d_k (the paper's); "
+        description=("what the window's solve minimises: 'expected_distance' — eq. 18, Σ_k P_k d_k (the paper's); "
                     "'likelihood' (default) — the cross-entropy of P (eq. 19) against q = softmax(−d/σ) on the "
                     "candidates near the prediction (likelihood_loss.py): convex in w, so one minimum from any start, "
-                    "and the scale Σw (the softmax's sharpness) fitted with the direction, up to max_weight. Measured "
-                    "in session 21 (docs/weights.md) on the six recorded runs: selection against the paper's rows "
-                    "+0.6 / +7.5 / +5.0 / −3.5 / +10.5 / +8.8 points (base … rough), the largest weight recovered on "
-                    "cross, long_curve and rough (eq. 18: long_curve only); driven on four terrain draws, 24 drives, "
-                    "every goal reached, key metric no different (mean log ratio −0.04, 95 % −0.16 … +0.07)")
+                    "and the scale Σw (the softmax's sharpness) fitted with the direction, up to max_weight. It "
+                    "selects as well as eq. 18 or better and drives no differently (docs/weights.md)"))
     target_spread_m: float = Field(
         0.3, ge=0.0, le=20.0,
         description="'likelihood': σ of q = softmax(−d/σ) — a candidate σ farther from the prediction than the nearest "
@@ -57,52 +52,36 @@ class WeightConfig(StrictModel):
                     "as w grows along it, and this bound ends it")
     min_scale: float = Field(
         5.0, ge=0.0, le=1e6,
-        description="'likelihood': a solution whose fitted scale Σw is below this is not adopted (the planner keeps "
+        description=("'likelihood': a solution whose fitted scale Σw is below this is not adopted (the planner keeps "
                     "the last weights; counted in the learner's events): a small Σw says P is nearly uniform — the "
-                    "costs do not explain where the prediction goes — and its direction then means nothing, yet "
-                    "the planner would follow it. Without it (0) the drives followed (0, 0, 0, 1) at Σw 0.1–0.5 "
-                    "off the route: long_curve 0.9–2.0 m mean deviation and 18–23° of roll on four terrain draws, "
-                    "a high-centred stop on cross; 5 (4–26 % of the windows on the recorded runs) drives as eq. 18")
+                    "costs do not explain where the prediction goes — and its direction then means nothing, yet the "
+                    "planner would follow it off the route"))
     inverse_temperature: float = Field(
         100.0, gt=0.0, le=1e4,
-        description="'expected_distance': β: the solve is over the direction ŵ of w with Σw = β, "
-                    "P = softmax(−β ŵ·J) (docs/design.md §2: the "
-                    "magnitude of w is the softmax's inverse temperature). Left free, the loss falls as the softmax "
-                    "sharpens until P is one-hot, and the bound on each w_j then decided the direction (measured: "
-                    "two weights at the bound of 200 in every scenario). 100 (costs O(1): a candidate 0.01 dearer "
-                    "is 1/e as likely): on frames whose prediction is the argmin of known weights, β = 20 / 50 / "
-                    "100 / 200 recover them with cosine 0.80 / 0.94 / 0.99 / 0.997 (tests/weights)")
+        description=("'expected_distance': β: the solve is over the direction ŵ of w with Σw = β, "
+                    "P = softmax(−β ŵ·J) (docs/design.md §2: the magnitude of w is the softmax's inverse "
+                    "temperature). Left free, the loss falls as the softmax sharpens until P is one-hot and the "
+                    "bound on each w_j decides the direction. 100 (costs O(1): a candidate 0.01 dearer is 1/e as "
+                    "likely) recovers known weights from their argmin frames with cosine 0.99 (tests/weights)"))
     smoothing_time_s: float = Field(
         0.0, ge=0.0, le=60.0,
-        description="τ of a low-pass between the solutions and the planner (weight_low_pass.py): "
+        description=("τ of a low-pass between the solutions and the planner (weight_low_pass.py): "
                     "ŵ ← ŵ + (1 − e^(−Δt/τ))(ŵ_solved − ŵ); 0 (default): each solution as it comes (the paper: "
                     "'the planner always uses the latest weights'). A window's solution mostly sits on a face or "
-                    "vertex of the simplex and the next one elsewhere (1.33 of L1 change per second, offline). "
-                    "Measured in session 15 (docs/weights.md): τ = 2 s cuts that to 0.28 /s and selects better "
-                    "offline in all six scenarios (long_curve 91.0 → 95.4 %), but drove rougher in the closed loop "
-                    "on ramp, cross and rough on two terrain draws each — the planner's gain on the vehicle comes "
-                    "from weights that swing to a cost within a second of the terrain asking for it — so it is "
-                    "off by default")
+                    "vertex of the simplex and the next one elsewhere; the low-pass steadies them and selects better "
+                    "offline, but the planner's gain on the vehicle comes from weights that swing to a cost within a "
+                    "second of the terrain asking for it, so it is off by default (docs/weights.md)"))
     smoothing_confidence_scale: float = Field(
         0.0, ge=0.0, le=1e6,
-        description="S: with τ > 0, a solution counts in the low-pass for c·Δt, c = Σw / (Σw + S) — the confidence "
+        description=("S: with τ > 0, a solution counts in the low-pass for c·Δt, c = Σw / (Σw + S) — the confidence "
                     "its fitted scale says ('likelihood': a sharp fit, large Σw, moves the weights, a flat one "
-                    "hardly); 0 (default): c = 1. Measured in session 23 (docs/weights.md) with τ = 2 s, S = 200 on "
-                    "the six recorded runs: selection 98.9 / 96.3 / 92.5 / 93.8 / 78.8 / 73.7 % (base … rough; "
-                    "τ = 0: 99.4 / 87.1 / 86.2 / 87.1 / 77.0 / 70.3), the human's largest weight recovered with "
-                    "cosine ≥ 0.9 on ramp, cross and rough (long_curve's cosine 0.71 → 0.22); driven on three "
-                    "terrain draws, 18 drives: every goal, no safety stop, long_curve's deviation 0.36–0.66 → "
-                    "0.16–0.21 m, but rougher in 9 of the 12 drives judged by vertical acceleration (mean +9 %), "
-                    "as τ = 2 s alone was — so it is off")
+                    "hardly); 0 (default): c = 1"))
     smoothing_rise_time_s: float | None = Field(
         None, ge=0.0, le=60.0,
-        description="with τ > 0, the time constant of a weight the new solution raises (None, default: τ, as one "
+        description=("with τ > 0, the time constant of a weight the new solution raises (None, default: τ, as one "
                     "it lowers; 0: at once) — an attack / release envelope per weight, normalised to a direction: "
                     "the terrain's call for a cost (w_h at the foot of a climb) followed faster than the "
-                    "alternation between vertices. Measured in session 24 (docs/weights.md) with τ = 2 s, S = 200, "
-                    "τ_rise = 0.5 s: selection 98.9 / 94.4 / 91.1 / 92.2 / 82.5 / 72.5 % offline, recovery ≥ 0.9 "
-                    "on ramp and cross; driven on two terrain draws, every goal, but rougher in all 8 drives judged "
-                    "by vertical acceleration (mean +11 %) — so it is off")
+                    "alternation between vertices"))
     initial_weights: tuple[float, float, float, float] = Field(
         PAPER_WEIGHTS["base"], description="the first solve's start direction (w_h, w_r, w_Γ, w_s); later "
                                            "solves also start from the last solution (warm start)")

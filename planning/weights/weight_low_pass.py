@@ -13,8 +13,8 @@ or overfitting"; this carries the same idea across windows:
 
 Δt the time between the newest frames of this solution and the last (for the first solution: the span
 of its window), τ = WeightConfig.smoothing_time_s — 0 by default: each solution as it comes, the paper
-literally. Measured (docs/weights.md, session 15): τ = 2 s selects better offline but rides rougher on
-the vehicle on three of six scenarios, whose gain comes from weights that swing within a second.
+literally. A low-pass selects better offline but rides rougher on the vehicle, whose gain comes from weights
+that swing within a second (docs/weights.md).
 A convex combination of directions is a direction (sum 1, every component ≥ 0). It starts from the
 configured initial weights. Δt from the stamps, not a count of solves, so the onboard thread — which
 skips windows while a solve runs — and an inline replay give one time constant.

@@ -114,8 +114,7 @@ class WeightSolver:
         warm = self.warm_start
         start_value, _ = fun(warm)
         # One BLAS thread: L-BFGS-B's products are of 4 variables, and OpenBLAS's pool wakes and spins on
-        # them — measured on a busy 2-core machine: 3.7 ms p50 / 168 ms p99 per solve with the pool,
-        # 1.6 / 6.7 ms without (bench/bench_weights.py).
+        # them, which costs a busy machine far more than the products (bench/bench_weights.py).
         with _blas().limit(limits=1, user_api="blas"):
             best = self._minimise(fun, warm)
             if best[2] == 0:  # the warm start did not move (no gradient there): try the cold start too

@@ -1,6 +1,7 @@
 """The simulated human's decisions on their own channel, /ground_truth/human: the hidden weights in use,
 the terrain class under the vehicle, the lane chosen and its probability. Ground truth for evaluation
-(issue #7's weight recovery); dataset building and training never read this channel."""
+(how well the weight learner recovers the hidden weights: lab/evaluation/human_identifiability.py);
+dataset building and training never read this channel."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Configuration of the simulated human driver (docs/design.md §6, issue #6): its hidden preferences and habits.
+"""Configuration of the simulated human driver (docs/design.md §6): its hidden preferences and habits.
 
 The weights are hidden: the simulator uses them to drive, the recording keeps them only on a separate
 ground-truth channel, and nothing that learns reads them. Default: the paper's table of human-like

@@ -1,4 +1,4 @@
-"""The simulated human driving the vehicle in MANNED mode (docs/design.md §6, issue #6).
+"""The simulated human driving the vehicle in MANNED mode (docs/design.md §6).
 
 ``HumanDriver.step(truth, now_ns) -> (left, right)``: the track speeds the driver's controls ask for,
 every 10 ms cycle. Every ``decision_period_s`` it looks at the state of ``reaction_delay_s`` ago,
@@ -6,8 +6,9 @@ lays out its own lane paths (lane_paths.py), feels each on the true terrain (ter
 weighs the four feelings with its hidden weights for the terrain class under the vehicle, and picks
 one Boltzmann-rationally (boltzmann.py). Between decisions it follows the chosen path by pure pursuit
 with a slowly wandering yaw-rate error (tracking noise), at a speed that follows the terrain — slower
-uphill than downhill, and on rough ground (terrain_speed.py) — and it stops at the route's end. Each decision is kept in ``decisions``
-(the hidden weights among them: the ground truth a recording keeps on its own channel).
+uphill than downhill, and on rough ground (terrain_speed.py) — and it stops at the route's end. Each
+decision is kept in ``decisions`` (the hidden weights among them: the ground truth a recording keeps on
+its own channel).
 """
 
 from __future__ import annotations

@@ -2,7 +2,7 @@
 
 The four notions of paper §4.1 — height change, roughness, deviation from the route, smoothness —
 measured on the simulator's heightmap instead of the LiDAR maps, so the hidden weights have the
-meaning the weight learner gives its own (issue #7 compares the two):
+meaning the weight learner gives its own (lab/evaluation/human_identifiability.py compares the two):
 
 - height: mean |Δz / Δs| along the path (the magnitude of eq. 9's slope), z the true surface;
 - roughness: mean variance of z within the 0.5 m cell around each point (the map's M_r resolution),

@@ -1,5 +1,5 @@
 """The speed the simulated human holds on the path ahead: slower uphill, a little slower downhill, slower
-on rough ground (issue #6: "speed that follows the terrain (slower uphill and on rough ground)").
+on rough ground — a speed that follows the terrain, as a person's does.
 
 The grade is the signed rise over run along the path (Δz / Δs between its points, z the true surface),
 split into its climbing and descending parts, each averaged over the steps of the look-ahead:

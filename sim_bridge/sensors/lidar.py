@@ -1,10 +1,12 @@
 """A spinning multi-beam LiDAR (HDL-64-like) by pybullet ``rayTestBatch``.
 
-Model: beams at elevations evenly spaced over [lower_fov, upper_fov], azimuth steps over 360°,
-all rays cast at the scan time from the current pose (no motion skew within a revolution: at
-8 m/s a 0.1 s revolution moves the sensor 0.8 m, which a deskew step would remove on a real
-sensor). Range noise is Gaussian; returns beyond max range, below min range, off the terrain or
-lost at random (dropout) are "no return": NaN in the organised output, as real drivers report them.
+Model: beams at elevations evenly spaced over [lower_fov, upper_fov], azimuth steps over 360°.
+``scan`` casts all rays at the scan time from the current pose (no motion skew within a revolution:
+at 8 m/s a 0.1 s revolution moves the sensor 0.8 m, which a deskew step would remove on a real
+sensor); ``scan_rays`` casts one sector, so a caller that sweeps the sectors over the revolution
+(SimulatedVehicle's ``lidar_sweep``) gets a real scan's motion skew. Range noise is Gaussian; returns
+beyond max range, below min range, off the terrain or lost at random (dropout) are "no return": NaN in
+the organised output, as real drivers report them.
 
 Speed: each ray is first clipped to the height slab [z_min, z_max] of the terrain within range
 (from per-block bounds of the heightmap). No surface exists outside that slab, so the returns are

@@ -1,1 +1,1 @@
-"""The pybullet world: tiled heightfield terrain and the tracked vehicle."""
+"""The pybullet world: the terrain as triangle-mesh tiles, the tracked vehicle and its track drives."""

@@ -40,7 +40,7 @@ class PhysicsWorld:
         c.setPhysicsEngineParameter(fixedTimeStep=self.dt_s, numSolverIterations=config.physics.solver_iterations,
                                     numSubSteps=0, deterministicOverlappingPairs=1,
                                     # Pyramid (not cone) friction honours the wheels' anisotropic friction:
-                                    # with cone friction, skid-steer turns stick for seconds (measured).
+                                    # with cone friction, skid-steer turns stick for seconds.
                                     enableConeFriction=0)
         self.terrain_bodies = load_terrain(c, scenario.heightmap, config.physics.ground_friction,
                                            config.terrain.tile_samples)

@@ -1,11 +1,11 @@
 """Load a Heightmap into pybullet as a grid of triangle-mesh tiles.
 
-Measured here (64 × 1024 rays, 100 m, sensor 1.9 m above the `base` scenario): heightfield
-terrain 500–700 ms per scan, triangle-mesh tiles 80–95 ms — grazing rays walk hundreds of
-heightfield cells but few mesh BVH nodes. pybullet limits one mesh to 131,072 vertices, so the map
-is cut into tiles of ``tile_samples``² (default 257² = 65,536) that share their edge samples (no
-seams). Triangles split each cell along the diagonal from (i+1, j) to (i, j+1), as
-Heightmap.height_at does, so the surface the vehicle and the LiDAR touch is exactly that one.
+Meshes rather than a pybullet heightfield because of the LiDAR: its grazing rays walk hundreds of
+heightfield cells but few mesh BVH nodes, so a 64 × 1024-ray scan over 100 m costs several times
+less on meshes. pybullet limits one mesh to 131,072 vertices, so the map is cut into tiles of
+``tile_samples``² (default 257² = 65,536) that share their edge samples (no seams). Triangles split
+each cell along the diagonal from (i+1, j) to (i, j+1), as Heightmap.height_at does, so the surface
+the vehicle and the LiDAR touch is exactly that one.
 """
 
 from __future__ import annotations

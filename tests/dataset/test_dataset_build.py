@@ -95,7 +95,7 @@ def test_block_split_by_hand():
 def test_the_split_per_scenario_holds_out_blocks_of_every_scenario():
     # Four one-block runs alternating two scenarios (0, 1, 0, 1), one sample each at 5 s of a 10 s block,
     # every 2nd block held out (fraction 0.5). Counted over the collection, the held-out blocks are every
-    # other run — all of one scenario (the aliasing of session 12's split); counted per scenario, each of
+    # other run — all of one scenario (the aliasing of a collection-wide split); counted per scenario, each of
     # the two scenarios holds out one of its two blocks.
     t0 = np.full(4, 5e9).astype(np.int64)
     runs = np.arange(4)

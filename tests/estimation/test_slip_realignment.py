@@ -45,7 +45,7 @@ def test_a_vehicle_stopped_dead_with_its_tracks_turning_is_estimated_standing(fr
 
 
 def test_without_the_rule_the_estimate_runs_on_with_the_tracks(frame):
-    # gnss_speed_realign_after_s = 0 turns it off: the state of session 21's stuck climb (docs/estimation.md)
+    # gnss_speed_realign_after_s = 0 turns it off: the estimator before the rule (docs/estimation.md)
     outputs, truth = _drive(frame, (6.0, 0.0), SensorModel(belts_hold_from_s=6.0), gnss_speed_realign_after_s=0.0)
     assert outputs[-1].speed_realignments == 0
     assert _speed_errors(outputs, truth)[700:].min() > 4.0  # it still believes the belts' ~4.7 m/s

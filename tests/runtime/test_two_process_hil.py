@@ -25,7 +25,7 @@ GROUP = "239.74.163.2"
 # 10 periods (IMU 100 ms, VEHICLE_STATUS / ATTITUDE 200 ms, ESTOP 500 ms; the estimator's sensor
 # timeouts follow), as the vehicle's ECU allows 100 ms without a command. The default of 3 periods is
 # tested lockstep, where no host can stall it (test_hil_reliability.py: silent feedback stops in 70 ms).
-# The plan too: under 33–49 % steal (vmstat, session 22) a planner cycle took up to 240 ms and the newest
+# The plan too: under 33–49 % steal (vmstat) a planner cycle took up to 240 ms and the newest
 # plan reached 302–304 ms against the default 3 periods (300 ms), so the bench allows 10 (1 s).
 # Where even that profile cannot hold (the vehicle-sim below 0.7× real time, measured twice), the host
 # cannot run this test: it is skipped, saying how far behind real time it was and how much was stolen.
@@ -170,6 +170,6 @@ def test_a_frozen_controller_process_is_stopped_by_the_ecu_within_100_ms(tmp_pat
     # ECU has zeroed (as the VEHICLE_STATUS frames waiting in its socket say, once read): an ESTOP — zero at once,
     # enable off — not a soft stop's ramp from the 1.5 s-old setpoint. (A stop on a stale plan or an unhealthy
     # estimator alone once let a resumed controller drive on: its planner and estimator had caught up before its
-    # first cycle, CI after session 22.)
+    # first cycle.)
     stop = transitions[[i for i, t in enumerate(transitions) if "-> ENGAGED" in t][0] + 1]
     assert stop.startswith("ENGAGED -> ESTOP: ") and "vehicle fault COMMAND_TIMEOUT" in stop, (transitions, logs)

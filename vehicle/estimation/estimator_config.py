@@ -16,7 +16,8 @@ from foundation.config.strict_model import StrictModel
 from foundation.rates import NS_PER_S, STALE_AFTER_PERIODS, Rate, rate
 from foundation.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
 
-# The INS attitude message (CAN 0x220) is sent every 20 ms; the rate table has no entry for it yet.
+# The INS attitude message (CAN 0x220) is sent every 20 ms; the rate table (foundation/rates.py) has no
+# entry for it, so its rate is defined here.
 ATTITUDE_RATE = Rate("attitude", 50)
 
 
@@ -40,8 +41,8 @@ class EstimatorConfig(StrictModel):
     yaw_rate_noise_radps_per_sqrt_s: float = Field(0.5, gt=0.0, le=20.0, description="yaw acceleration")
     gyro_bias_walk_radps_per_sqrt_s: float = Field(1e-4, gt=0.0, le=0.1)
     track_slip_walk_per_sqrt_s: float = Field(
-        0.1, gt=0.0, le=1.0, description="change of the track slip fraction: climbing a 30 % ramp the belts go "
-                                          "from ~2 % to ~25 % slip within a second (measured in the simulator)")
+        0.1, gt=0.0, le=1.0, description="change of the track slip fraction: large enough to follow the belts "
+                                          "going from ~2 % to ~25 % slip within a second when climbing a 30 % ramp")
     track_slip_time_constant_s: float = Field(
         30.0, gt=0.1, le=3600.0, description="Gauss–Markov correlation time of the slip (stationary σ: walk·√(τ/2))")
 
@@ -60,7 +61,7 @@ class EstimatorConfig(StrictModel):
         description="1σ of the GNSS ground velocity as a measurement of v along the heading: receiver noise plus "
                     "side slip and the antenna mast swinging with roll/pitch rates (0.3 rad/s × 1.6 m ≈ 0.5 m/s "
                     "on rough ground, hence generous). It makes track slip observable: climbing a 30 % ramp "
-                    "the belts run ~25 % faster than the ground (measured), which odometry alone cannot see")
+                    "the belts run ~25 % faster than the ground, which odometry alone cannot see")
     gnss_antenna_body_m: tuple[float, float, float] = Field(
         (0.0, 0.0, 1.6), description="antenna phase centre in the body frame from the estimated reference point")
 
@@ -83,16 +84,16 @@ class EstimatorConfig(StrictModel):
                     "on rough ground dead-reckons it ahead), not a GNSS fault: they re-initialise sooner …")
     gnss_drift_reinit_after_s: float = Field(
         0.5, gt=0.0, le=60.0,
-        description="… after this long (before gnss_outage_s would declare the estimator degraded and stop the "
-                    "vehicle; measured on `rough`: a 0.7 m offset after a slip was rejected until the soft stop)")
+        description="… after this long, well before gnss_outage_s declares the estimator degraded and stops the "
+                    "vehicle: the sub-metre offset a slip leaves is otherwise rejected until the soft stop")
     gnss_speed_realign_after_s: float = Field(
         0.3, ge=0.0, le=60.0,
         description="re-align the speed to GNSS after GNSS velocities rejected this long (0: never): the ground "
                     "stopped or slowed the vehicle faster than the tracks (high-centred, dug in), and the odometry "
                     "it trusted dead-reckons on. The speed becomes the GNSS ground speed along the heading, the "
-                    "track slip the belts' excess over it, the position the fix (docs/estimation.md). Measured on "
-                    "the synthetic drive stopped dead from 5 m/s at 6 s: without it the estimate ran on at 4.7 m/s, "
-                    "18 m off by 10 s, unhealthy from 7.11 s; with it < 0.1 m from 6.61 s, healthy throughout")
+                    "track slip the belts' excess over it, the position the fix. Without it a vehicle stopped dead "
+                    "is estimated at the belts' speed and the estimate runs away until it is unhealthy "
+                    "(docs/estimation.md)")
     gnss_speed_realign_consistency_mps: float = Field(
         0.5, gt=0.0, le=20.0, description="... if the rejected velocities' innovations of that window agree within "
                                           "this (scattered ones — multipath, a failing receiver — stay rejected)")

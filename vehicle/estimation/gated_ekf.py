@@ -2,7 +2,7 @@
 
 Why an EKF and not a UKF: the only nonlinearities are the heading rotation of the velocity and of the
 antenna lever arm, both smooth over one 10 ms step and with small, analytic Jacobians; a UKF would
-push 2n + 1 = 13 sigma points through every one of ~250 predictions and updates per second for no
+push 2n + 1 = 15 sigma points through every one of ~250 predictions and updates per second for no
 measurable gain in accuracy, and its sigma-point mean of a wrapped yaw needs extra care. filterpy's
 EKF update is the Joseph form, which keeps P symmetric positive semi-definite under rounding.
 """
@@ -41,7 +41,7 @@ class GatedEkf:
 
     @property
     def x(self) -> np.ndarray:
-        """(6, 1) state column (the filter's own array: copy before keeping it)."""
+        """(7, 1) state column (the filter's own array: copy before keeping it)."""
         return self._ekf.x
 
     @property
@@ -85,7 +85,7 @@ class GatedEkf:
 
     def update(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, r: np.ndarray, gate: float,
                residual: Callable[[np.ndarray, np.ndarray], np.ndarray] = np.subtract) -> tuple[bool, float]:
-        """Gated update with measurement ``z`` (m, 1), prediction ``hx`` (m, 1), Jacobian ``h`` (m, 6).
+        """Gated update with measurement ``z`` (m, 1), prediction ``hx`` (m, 1), Jacobian ``h`` (m, 7).
 
         Returns (applied, NIS). Not applied when NIS > ``gate`` (pass ``inf`` for no gate), when NIS is
         not finite, or when the update would make the state non-finite (then the state is unchanged)."""

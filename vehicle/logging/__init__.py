@@ -1,4 +1,5 @@
-"""Onboard runtime logging: kill-safe, size-rotated MCAP capture and the `offroad log` command."""
+"""Onboard runtime logging: kill-safe, size-rotated MCAP capture, its ``[logging]`` configuration and the CAN
+channels; `offroad log` (offroad/commands/log.py) reads and exports the files."""
 
 from vehicle.logging.log_config import LoggingConfig
 from vehicle.logging.runtime_log import RuntimeLog, RuntimeLogStats, log_file_name

@@ -1,9 +1,10 @@
 """The 10 Hz planner slot of the control loop, behind one small interface.
 
-A ``Planner`` (planning/planner.py) turns the latest ego estimate and maps into a ``TimedTrajectory``. The slot runs it either inline every 10th control cycle
-(deterministic: lockstep tests, log replay) or on its own thread (the onboard process: a slow plan
-never delays a 100 Hz cycle). Either way the loop reads ``latest()`` — the newest plan and when it was
-made — and the safety gate judges its age: a planner that stalls makes the plan stale, never the loop.
+A ``Planner`` (planning/planner.py) turns the latest ego estimate and maps into a ``TimedTrajectory``.
+The slot runs it either inline every 10th control cycle (deterministic: lockstep tests, log replay) or
+on its own thread (the onboard process: a slow plan never delays a 100 Hz cycle). Either way the loop
+reads ``latest()`` — the newest plan and when it was made — and the safety gate judges its age: a
+planner that stalls makes the plan stale, never the loop.
 """
 
 from __future__ import annotations

@@ -23,9 +23,9 @@ GIL_SWITCH_INTERVAL_S = 0.001
 
 def use_realtime_switch_interval() -> None:
     """The 100 Hz loop shares the interpreter with the receive, planner and log threads: hand the GIL
-    over every 1 ms instead of CPython's 5 ms, so a busy thread delays a cycle by at most ~1 ms
-    (in the two-process HIL test this took the runs lost to stale inputs from 2 in 11 to 0 in 6) — and
-    keep BLAS to one thread (``limit_blas_threads``): the real-time process setup, in one call."""
+    over every 1 ms instead of CPython's 5 ms, so a busy thread delays a cycle by at most ~1 ms and the
+    feedback frames stay well inside their input timeouts (30 ms for the IMU) — and keep BLAS to one thread
+    (``limit_blas_threads``): the real-time process setup, in one call."""
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     limit_blas_threads()
 
@@ -33,11 +33,9 @@ def use_realtime_switch_interval() -> None:
 def limit_blas_threads(threads: int = 1):
     """The estimator's 7 × 7 products in one BLAS thread: OpenBLAS's pool of one thread per core wakes
     and spins for products this small, and on a 2-core machine whose other core runs the planner and
-    the log writer that cost the loop more than the products themselves (controller CPU per cycle,
-    loaded machine: 1.75 ms with the pool, 1.08 ms without). The planning cycle more so: the lockstep
-    drive's maps → command step took 22.1 / 66.3 ms p50 / p99 with the pool (its threads' CPU time as
-    much again as the cycle's own thread, the log writer's zstd thread wanting the same core) and
-    17.1 / 32.2 ms without (session 16, ``base``, 60 s).
+    the log writer that costs the loop more than the products themselves. The planning cycle suffers
+    more: the pool's threads compete with the log writer's zstd thread for the same core and lengthen
+    the maps → command step's tail (the timings are in docs/journal.md).
     torch keeps its own intra-op threads. Returns threadpoolctl's limiter (process-wide; a context
     manager, or ``restore_original_limits()`` undoes it)."""
     from threadpoolctl import threadpool_limits

@@ -53,7 +53,8 @@ class RouteConfig(StrictModel):
 class PlannerConfig(StrictModel):
     kind: Literal["primitives", "route"] = Field(
         "primitives", description="primitives: the primitive planner (paper §4.3, on the perception maps when a "
-                                  "LiDAR source is configured, flat layers otherwise); route: the stand-in route planner")
+                                  "LiDAR source is configured, flat layers otherwise); route: the route planner "
+                                  "alone (planning/route/reference_planner.py), for runs without the primitive library")
     vehicle: Literal["tracked", "wheeled"] = Field(
         "tracked", description="vehicle model of the primitive library; the runtime commands track speeds, so "
                                "only a tracked library can drive it (a wheeled one is refused at start)")
@@ -72,8 +73,9 @@ class PlannerConfig(StrictModel):
         "auto", description="adaptive: the paper's planner — the CNN-LSTM's prediction on the maps, the weights "
                            "learned from it (eq. 21, own thread) and used by the primitive planner; fixed: "
                            "`weights` always; auto (default): adaptive where the planner gets maps ([lidar] source), "
-                           "fixed otherwise (adaptive without maps is refused at start). Auto since the adaptive planner "
-                           "drives every scenario to its goal (`offroad eval closedloop`, docs/RESULTS.md)")
+                           "fixed otherwise (adaptive without maps is refused at start). Auto is the default because "
+                           "the adaptive planner drives every scenario to its goal (`offroad eval closedloop`, "
+                           "docs/RESULTS.md)")
     model: Path | None = Field(
         None, description="the CNN-LSTM: a model .pt (torch) or an exported ONNX directory (onnxruntime); "
                           "default: the shipped model's ONNX export")

@@ -1,4 +1,5 @@
-"""The safety gate: the last stage before the track-speed command (docs/design.md §3), a small explicit state machine.
+"""The safety gate: the last stage before the track-speed command (docs/design.md §3), a small explicit state
+machine.
 
 ``SafetyGate(limits, cycle_s).step(GateInputs, now_ns) -> GateOutput``, once per control cycle.
 
@@ -24,7 +25,8 @@ Transitions, evaluated in this order each cycle:
 4. ENGAGED -> SOFT_STOP on a stale plan, invalid inputs, an unhealthy or degraded estimator, leaving
    UNMANNED, a non-finite request, the INS roll / pitch beyond ``max_roll_deg`` / ``max_pitch_deg``
    (or not known) — a tip-over guard on what the vehicle measures, behind the planner's roll limit on
-   what the map shows (on long_curve the map-based limit alone let the vehicle reach 33° of roll) — or
+   what the map shows (the map can understate a slope, so the map-based limit alone does not bound the
+   roll the vehicle reaches) — or
    ``immobilised``: the tracks drive and the vehicle has not moved for seconds (high-centred, dug in).
 5. SOFT_STOP -> DISENGAGED when both tracks are at zero. A soft stop is never cancelled: after any stop
    only a new rising edge in DISENGAGED engages again (no automatic re-engage).

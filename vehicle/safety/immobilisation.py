@@ -2,17 +2,16 @@
 
 A tracked vehicle that is high-centred on a crest or dug into sand keeps its tracks turning at the
 commanded speed while the hull stands still: the track odometry (VEHICLE_STATUS) reads 1.5 m/s, GNSS
-reads 0. Measured in the closed loop (docs/weights.md, session 20): on `cross` the vehicle stood wedged
-in the rough centre for 38 s with both tracks at 1.4–1.9 m/s, then turned on the spot for 60 s with the
-tracks at ±0.3 m/s and the heading fixed, until the drive's time limit — nothing stopped it. Spinning
-tracks dig a stuck vehicle in further and heat the drive; the safe answer is to stop and tell the
-operator.
+reads 0. No other check sees it — the plan stays fresh and the estimate healthy — so without this
+monitor a wedged vehicle keeps driving its tracks, or turns on the spot with its heading fixed, for as
+long as the drive lasts (docs/weights.md has such a closed-loop drive on `cross`). Spinning tracks dig a
+stuck vehicle in further and heat the drive; the safe answer is to stop and tell the operator.
 
 ``ImmobilisationMonitor.step(...) -> ImmobilisationStatus`` compares, each control cycle, the motion
 the measured track speeds drive with the motion the vehicle makes:
 
 - forward: v_t = (v_l + v_r) / 2 against the GNSS ground speed |v_g| (the estimator's speed fuses the
-  track odometry, so it reads the slipping tracks: 0.2–0.4 m/s in the measurement above);
+  track odometry, so it follows the slipping tracks part of the way and reads a stuck vehicle as moving);
 - turning: the track yaw rate ω_t = (v_r − v_l) / gauge against the estimator's yaw rate (gyro).
 
 A component is *driven* when its track speed — |v_t|, or |v_r − v_l| / 2 — is at least

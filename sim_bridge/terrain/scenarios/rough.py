@@ -7,10 +7,10 @@ roughness-averse driver can stay smooth at the price of deviation.
 The texture is rough ground a tracked vehicle can still drive (`ROUGH_AMPLITUDE_M` standard deviation,
 wavelengths `TEXTURE_WAVELENGTHS_M`): local slopes ~19° median / 36° p95, height differences over 2 m
 (the scale of the track's contact) 0.22 m p95 — below the vehicle's 0.35 m ground clearance, and a
-mean cell variance of ~0.5 of the cost scale (J_r 0.01 m²), so a roughness-averse driver feels it. The
-first version (0.18 m over 0.25–1.5 m: 38° median slopes, 0.5 m steps over 2 m) was a boulder field:
-the simulated vehicle beached on it under both planners (`tests/terrain/test_scenarios.py` now checks
-these figures against the vehicle's geometry).
+mean cell variance of ~0.5 of the cost scale (J_r 0.01 m²), so a roughness-averse driver feels it.
+Rougher texture (0.18 m over 0.25–1.5 m: 38° median slopes, 0.5 m steps over 2 m) is a boulder field
+the simulated vehicle beaches on under either planner; `tests/terrain/test_scenarios.py` checks these
+figures against the vehicle's geometry.
 """
 
 from __future__ import annotations

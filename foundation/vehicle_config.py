@@ -9,7 +9,7 @@ from __future__ import annotations
 import pydantic
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 # Absolute limits in code (docs/design.md §4): a file may lower, never raise, these.
 ABSOLUTE_MAX_SPEED_MPS = 12.0

@@ -11,7 +11,7 @@ import argparse
 import importlib
 import sys
 
-from foundation.config.errors import ConfigError
+from foundation.config import ConfigError
 from offroad.commands import COMMANDS, GROUPS
 
 # The library -> the extra that brings it (pyproject.toml [project.optional-dependencies]).

@@ -11,7 +11,7 @@ from __future__ import annotations
 import pydantic
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 
 class GridConfig(StrictModel):

@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from planning.route.localisation import earliest_nearest
 
 

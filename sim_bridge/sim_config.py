@@ -5,7 +5,7 @@ from __future__ import annotations
 import pydantic
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from foundation.vehicle_config import VehicleConfig
 from perception.map_config import MapConfig
 

@@ -19,9 +19,8 @@ from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap.recorder import McapRecorder
 from foundation.rates import NS_PER_S, rate
 from perception import map_channels
-from perception.ego_state import MapInputError, lidar_mount
+from perception.ego_state import EgoState, MapInputError, SensorMount, lidar_mount
 from perception.map_builder import MapBuilder, MapInputs
-from sim_bridge.perception_inputs import ego_from_truth
 from sim_bridge.recording import channels
 from sim_bridge.route_follower import FollowerConfig, Pose2D, RouteFollower
 from sim_bridge.sensors.gnss import Gnss
@@ -168,3 +167,13 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         maps_wall_ms_median=float(np.median(map_ms)) if map_ms else None, map_rejections=map_rejections,
         message_counts=counts,
     )
+
+
+def ego_from_truth(lidar_origin_world: np.ndarray, body_to_world: np.ndarray, velocity_world_mps: np.ndarray,
+                   mount: SensorMount) -> EgoState:
+    """Footprint = LiDAR origin minus the mount offset; velocity rotated into the map frame (yaw only)."""
+    yaw = float(np.arctan2(body_to_world[1, 0], body_to_world[0, 0]))
+    c, s = np.cos(yaw), np.sin(yaw)
+    vx, vy = velocity_world_mps[0], velocity_world_mps[1]
+    return EgoState.from_rotation(lidar_origin_world - body_to_world @ mount.translation_m, body_to_world,
+                                  np.array([c * vx + s * vy, -s * vx + c * vy]))

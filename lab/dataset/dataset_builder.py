@@ -23,9 +23,8 @@ import numpy as np
 from tqdm import tqdm
 
 from lab.dataset.cluster_labels import ClusterLabeler
-from lab.dataset.dataset_config import DatasetConfig
+from lab.dataset.dataset_config import DatasetConfig, DatasetError
 from lab.dataset.ego_frame import track_window, world_to_ego
-from lab.dataset.errors import DatasetError
 from lab.dataset.run_logs import RunLogs
 from lab.dataset.run_reader import MAP_CHANNELS, read_run
 from lab.dataset.time_split import TRAIN, VALIDATION, block_split

@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 
 class DatasetConfig(StrictModel):
@@ -32,3 +32,7 @@ class DatasetConfig(StrictModel):
                     "the simulated human never stops before its goal (and a stop at the goal ends the log, so "
                     "those futures run beyond it), so a standing future is the vehicle stuck — tracks spinning "
                     "on a crest or a climb — not driving to learn from; 0 keeps them (drivers who wait)")
+
+
+class DatasetError(ValueError):
+    """A log or dataset that cannot be used: missing, not MCAP, cut off, a channel missing or malformed."""

@@ -8,8 +8,7 @@ from pathlib import Path
 import numpy as np
 
 from lab.dataset.dataset_builder import FORMAT
-from lab.dataset.dataset_config import DatasetConfig
-from lab.dataset.errors import DatasetError
+from lab.dataset.dataset_config import DatasetConfig, DatasetError
 from lab.dataset.time_split import TRAIN, VALIDATION
 
 SAMPLE_ARRAYS = ("run", "frame", "split", "t0_ns", "future_xy", "label_xy", "label_fit_m", "history_xy", "speed_mps",

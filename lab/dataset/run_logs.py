@@ -13,7 +13,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-from lab.dataset.errors import DatasetError
+from lab.dataset.dataset_config import DatasetError
 
 _INDEXED = re.compile(r"^(?P<stem>.+)_(?P<index>\d{3})\.mcap$")
 _STAMP = re.compile(r"_\d{8}T\d{6}$")

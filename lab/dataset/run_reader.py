@@ -19,7 +19,7 @@ import numpy as np
 from foxglove_schemas_protobuf.Grid_pb2 import Grid
 
 from foundation.mcap.log_scan import scan_log
-from lab.dataset.errors import DatasetError
+from lab.dataset.dataset_config import DatasetError
 from perception.map_channels import MAP_INFO, MAPS, paired_map_records
 
 ESTIMATOR = "/estimator/state"

@@ -103,7 +103,7 @@ def _flag(command: str, name: str) -> str | None:
 def collection_configs(collection: Path) -> tuple[object, object]:
     """(SimConfig, HumanConfig) a collection was driven with: the files its collection.json names
     (``sim_config`` / ``human_config``, or the command's --config / --human), else the defaults."""
-    from foundation.config.load import load_config
+    from foundation.config import load_config
     from sim_bridge.human.human_config import HumanConfig
     from sim_bridge.sim_config import SimConfig
 

@@ -33,7 +33,7 @@ def results_page(parts: dict[str, str], verdicts: list[str], runs, args, page: P
         lines += [f"The runs: `{command} --out {args.logs}`.", ""]
     lines += [f"Runs (MANNED, the simulated human driving; each replayed with the adaptive planner): {runs_line}.", "",
               f"Measured with {library_versions_line()} (other releases drive other paths: "
-              "lab/evaluation/library_versions.py; `pip install -c constraints.txt -e .` installs these).", ""]
+              "lab/evaluation/library_versions.py; `pip install -c constraints.txt -e '.[test]'` installs these).", ""]
     prediction = Path(args.prediction) / "prediction.md" if getattr(args, "prediction", None) else None
     if prediction is not None and prediction.exists():
         lines += ["## Human-like trajectory prediction (paper §5.2)", "", prediction.read_text().strip(), ""]

@@ -15,8 +15,7 @@ from pathlib import Path
 
 from pydantic import Field
 
-from foundation.config.load import load_config
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel, load_config
 
 RECIPE_FILE = Path(__file__).parent / "configs" / "results.toml"
 RESULTS_DIR = Path(__file__).resolve().parents[2] / "docs" / "results"

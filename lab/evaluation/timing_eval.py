@@ -52,7 +52,7 @@ def timing_report(stage_ms: dict[str, list[float]], out: Path, scenario: str, se
 
 def run_timing(scenario: str, seconds: float, sim_config_path: Path | None, learner=None) -> dict[str, list[float]]:
     """The adaptive closed loop's per-stage times; ``learner``: its WeightConfig (None: the onboard one)."""
-    from foundation.config.load import load_config
+    from foundation.config import load_config
     from lab.harness.demo_runner import run_demo
     from sim_bridge.scenario_source import load_scenario
     from sim_bridge.sim_config import SimConfig

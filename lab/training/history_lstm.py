@@ -12,7 +12,7 @@ import torch
 from pydantic import Field
 from torch import nn
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 
 class HistoryLstmConfig(StrictModel):

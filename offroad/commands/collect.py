@@ -25,7 +25,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
-from foundation.config.load import load_config
+from foundation.config import load_config
 from lab.harness.demo_runner import run_demo
 from sim_bridge.human.human_config import HumanConfig
 from sim_bridge.human.human_driver import HumanDriver

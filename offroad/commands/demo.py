@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from foundation.config.load import load_config
+from foundation.config import load_config
 from lab.harness.demo_runner import demo_config, run_demo
 from planning.weights.weight_config import WeightConfig
 from sim_bridge.scenario_source import load_scenario

@@ -38,7 +38,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def _prediction(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from foundation.config.load import load_config
+    from foundation.config import load_config
     from lab.dataset.dataset_files import DatasetFiles
     from lab.evaluation.prediction_eval import check_targets, evaluate_methods, markdown, table_rows, write_csv
     from lab.evaluation.prediction_figure import pick_sample, prediction_figure

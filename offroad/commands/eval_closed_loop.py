@@ -48,7 +48,7 @@ def _choices(text: str, every: list[str], what: str) -> list[str]:
 
 def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> tuple[str, list[str]]:
     """Drive as the options say and write the report into ``out``: (Markdown, verdicts)."""
-    from foundation.config.load import load_config
+    from foundation.config import load_config
     from lab.evaluation.closed_loop_eval import all_planners, closed_loop_report, run_closed_loop
     from planning.paper_weights import PAPER_WEIGHTS
     from planning.weights.weight_config import WeightConfig

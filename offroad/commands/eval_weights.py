@@ -70,7 +70,7 @@ def add_weight_parsers(sub) -> None:
 
 
 def run_timing_command(args: argparse.Namespace) -> int:
-    from foundation.config.load import load_config
+    from foundation.config import load_config
     from lab.evaluation.timing_eval import run_timing, timing_report
     from planning.weights.weight_config import WeightConfig
 
@@ -104,7 +104,7 @@ def run_weight_command(args: argparse.Namespace) -> int:
                          cost_source=getattr(args, "learner_costs", "maps"))
     if not runs:
         raise ValueError(f"{args.logs}: the collection holds no run")
-    from foundation.config.load import load_config
+    from foundation.config import load_config
     from lab.evaluation.replay_cache import relearn
     from planning.weights.weight_config import WeightConfig
 

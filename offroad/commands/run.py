@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from can_dbc.database import load_database
-from foundation.config.load import load_config
+from foundation.config import load_config
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap.run_context import write_run_context
 from perception.ego_state import lidar_mount

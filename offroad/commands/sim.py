@@ -5,7 +5,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from foundation.config.load import load_config
+from foundation.config import load_config
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import SimConfig
 from sim_bridge.sim_runner import run_sim

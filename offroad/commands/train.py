@@ -27,7 +27,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def train_config_from(args: argparse.Namespace, channels: list[str]):
-    from foundation.config.load import load_config
+    from foundation.config import load_config
     from lab.training.train_config import TrainConfig
 
     config = load_config(args.config, TrainConfig) if args.config else TrainConfig()

@@ -21,7 +21,7 @@ import numpy as np
 
 from can_dbc.database import load_database
 from can_dbc.values import DriveMode
-from foundation.config.load import load_config
+from foundation.config import load_config
 from foundation.realtime.rate_keeper import RateKeeper
 from sim_bridge.lidar_packets.encoder import encode_scan
 from sim_bridge.scenario_source import load_scenario

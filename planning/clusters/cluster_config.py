@@ -7,7 +7,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 
 class ClusterConfig(StrictModel):

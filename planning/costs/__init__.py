@@ -4,8 +4,13 @@ One module per cost; ``cost_matrix`` evaluates all four on a map stack and norma
 the weights of eq. 15 compare like with like; ``total_cost`` is f = w·J with w/Σw.
 """
 
-from planning.costs.cost_config import CostConfig, DeviationCostConfig, HeightCostConfig, NormalisationConfig
-from planning.costs.cost_errors import CostInputError
+from planning.costs.cost_config import (
+                                        CostConfig,
+                                        CostInputError,
+                                        DeviationCostConfig,
+                                        HeightCostConfig,
+                                        NormalisationConfig,
+)
 from planning.costs.cost_matrix import (
                                         COST_NAMES,
                                         CostLayers,

@@ -10,7 +10,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 
 class HeightCostConfig(StrictModel):
@@ -86,3 +86,9 @@ class CostConfig(StrictModel):
     height: HeightCostConfig = HeightCostConfig()
     deviation: DeviationCostConfig = DeviationCostConfig()
     normalisation: NormalisationConfig = NormalisationConfig()
+
+
+class CostInputError(ValueError):
+    """A malformed input to the costs: candidate arrays of the wrong shape, a non-finite map layer, a
+    route that is no polyline, weights that are negative, non-finite or all zero. Raised before any
+    cost is computed; non-finite *candidate* values are not errors but rejected rows (see CostReport)."""

@@ -26,8 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from perception.grid_geometry import GridGeometry
-from planning.costs.cost_config import CostConfig
-from planning.costs.cost_errors import CostInputError
+from planning.costs.cost_config import CostConfig, CostInputError
 from planning.costs.deviation_cost import deviation_cost_at
 from planning.costs.height_cost import height_cost_from_chords
 from planning.costs.normalisation import normalise

@@ -25,8 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from perception.grid_geometry import GridGeometry
-from planning.costs.cost_config import CostConfig
-from planning.costs.cost_errors import CostInputError
+from planning.costs.cost_config import CostConfig, CostInputError
 from planning.costs.equidistant import equidistant_points
 from planning.costs.height_cost import chord_lengths
 from planning.costs.map_sampling import BilinearSampler

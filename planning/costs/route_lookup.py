@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from planning.costs.cost_errors import CostInputError
+from planning.costs.cost_config import CostInputError
 
 CORNER_RAD = np.deg2rad(10.0)  # a vertex turning more than this is a corner of the route, kept exactly
 

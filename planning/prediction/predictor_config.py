@@ -7,7 +7,7 @@ from typing import Literal
 import pydantic
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 # what a slope channel carries (cnn_lstm.grid_slope): |∇z|, or the signed rise along the ego's heading
 SlopeForm = Literal["magnitude", "forward"]

@@ -13,7 +13,7 @@ from typing import Literal
 import pydantic
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from foundation.vehicle_config import VehicleGeometry, VehicleLimits
 
 VehicleName = Literal["tracked", "wheeled"]

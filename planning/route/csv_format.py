@@ -11,8 +11,7 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
-from planning.route.errors import RouteFileError
-from planning.route.route_points import RoutePoints
+from planning.route.route_checks import RouteFileError, RoutePoints
 
 LATITUDE_NAMES = ("lat", "latitude", "lat_deg", "latitude_deg")
 LONGITUDE_NAMES = ("lon", "long", "lng", "longitude", "lon_deg", "longitude_deg")

@@ -14,9 +14,8 @@ from pathlib import Path
 import gpxpy
 import gpxpy.gpx
 
-from planning.route.errors import RouteFileError
 from planning.route.global_route import GlobalRoute
-from planning.route.route_points import RoutePoints
+from planning.route.route_checks import RouteFileError, RoutePoints
 
 
 def read_gpx_points(path: Path) -> RoutePoints:

@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from planning.planner import PlannerInputs
 from planning.route.localisation import earliest_nearest
 from planning.route.resample import resample_route

@@ -11,6 +11,8 @@ route that far away belongs to another frame).
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
 from pyproj import Geod
@@ -74,3 +76,32 @@ def check_near_origin(latitude_deg: np.ndarray, longitude_deg: np.ndarray, origi
         raise RoutePointError(k, f"{float(np.asarray(d)[k]) / 1000:.1f} km from the local frame's origin "
                                  f"({origin_lat_deg}, {origin_lon_deg}), more than max_origin_distance_m = "
                                  f"{max_origin_distance_m:g} m")
+
+
+class RouteFileError(ValueError):
+    """A route file cannot be used. The message names the file and, where it applies, the line (CSV) or
+    the point (GPX: "route point 3", 1-based). ``path`` and ``line`` (None where no line applies) are kept."""
+
+    def __init__(self, path: str | Path, message: str, line: int | None = None):
+        self.path = str(path)
+        self.line = line
+        where = f"{self.path}, line {line}" if line is not None else self.path
+        super().__init__(f"{where}: {message}")
+
+
+@dataclass
+class RoutePoints:
+    name: str
+    latitude_deg: list[float] = field(default_factory=list)
+    longitude_deg: list[float] = field(default_factory=list)
+    labels: list[str] = field(default_factory=list)  # "line 7", "route point 3", … (1-based)
+    lines: list[int | None] = field(default_factory=list)  # file line of the point; None for GPX
+
+    def append(self, latitude_deg: float, longitude_deg: float, label: str, line: int | None = None) -> None:
+        self.latitude_deg.append(latitude_deg)
+        self.longitude_deg.append(longitude_deg)
+        self.labels.append(label)
+        self.lines.append(line)
+
+    def __len__(self) -> int:
+        return len(self.latitude_deg)

@@ -14,10 +14,9 @@ from pathlib import Path
 
 from foundation.geo.local_utm import LocalUtmFrame
 from planning.route.csv_format import read_csv_points
-from planning.route.errors import RouteFileError
 from planning.route.global_route import DEFAULT_MAX_ORIGIN_DISTANCE_M, DEFAULT_MAX_SEGMENT_M, GlobalRoute
 from planning.route.gpx_format import read_gpx_points, write_gpx
-from planning.route.route_checks import RoutePointError
+from planning.route.route_checks import RouteFileError, RoutePointError
 
 READERS = {".gpx": read_gpx_points, ".csv": read_csv_points}
 

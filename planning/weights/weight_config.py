@@ -6,7 +6,7 @@ from typing import Literal
 
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from planning.paper_weights import PAPER_WEIGHTS
 
 

@@ -9,9 +9,9 @@ from __future__ import annotations
 
 from pydantic import Field, field_validator
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from planning.paper_weights import PAPER_WEIGHTS
-from sim_bridge.terrain.terrain_class import TerrainClass
+from sim_bridge.terrain.scenario import TerrainClass
 
 CLASS_NAMES = tuple(c.name.lower() for c in TerrainClass)
 

@@ -22,10 +22,9 @@ from scipy import ndimage
 
 from foundation.geo.local_utm import LocalUtmFrame
 from sim_bridge.terrain.heightmap import Heightmap
-from sim_bridge.terrain.scenario import Scenario, StartPose, start_on_route
+from sim_bridge.terrain.scenario import Scenario, StartPose, TerrainClass, start_on_route
 from sim_bridge.terrain.scenarios.build import DESERT_ORIGIN_LAT_DEG, DESERT_ORIGIN_LON_DEG
 from sim_bridge.terrain.shapes import densify, smooth
-from sim_bridge.terrain.terrain_class import TerrainClass
 
 DEM_SUFFIXES = (".npz", ".npy", ".asc")
 RAMP_SLOPE = 0.15

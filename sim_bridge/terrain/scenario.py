@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from enum import IntEnum
 
 import numpy as np
 
 from sim_bridge.terrain.heightmap import Heightmap
-from sim_bridge.terrain.terrain_class import TerrainClass
 
 
 @dataclass(frozen=True)
@@ -72,3 +72,12 @@ def start_on_route(route_xy_m: np.ndarray) -> StartPose:
     """Start at the route's first point, facing its second."""
     (x0, y0), (x1, y1) = route_xy_m[0], route_xy_m[1]
     return StartPose(float(x0), float(y0), math.atan2(y1 - y0, x1 - x0))
+
+
+class TerrainClass(IntEnum):
+    BASE = 0        # flat track / firm sand
+    RAMP = 1        # steep natural slope
+    CROSS = 2       # unstructured intersection
+    LONG_CURVE = 3  # raised road bed and its embankments
+    UNDULATE = 4    # dune waves
+    ROUGH = 5       # high-frequency roughness

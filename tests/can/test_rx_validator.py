@@ -4,8 +4,7 @@ import can
 import pytest
 
 from can_dbc.packer import CanPacker
-from vehicle.can_io.rx_reason import RxReason
-from vehicle.can_io.rx_validator import MAX_UNKNOWN_ID_KEYS, OTHER_UNKNOWN_ID_KEY, RxValidator
+from vehicle.can_io.rx_validator import MAX_UNKNOWN_ID_KEYS, OTHER_UNKNOWN_ID_KEY, RxReason, RxValidator
 
 MS = 1_000_000
 STATUS = {"DRIVE_MODE": 1, "VEHICLE_FAULTS": 0, "LEFT_SPEED_MEAS": 1.5, "RIGHT_SPEED_MEAS": -1.5}

@@ -9,8 +9,8 @@ import shutil
 import numpy as np
 import pytest
 
+from lab.dataset.dataset_config import DatasetError
 from lab.dataset.dataset_files import DatasetFiles
-from lab.dataset.errors import DatasetError
 from lab.dataset.run_logs import discover_runs
 from lab.dataset.run_reader import MAP_CHANNELS, read_run
 from lab.dataset.time_split import TRAIN, VALIDATION, block_split

@@ -8,8 +8,15 @@ import shutil
 
 import pytest
 
-from lab.evaluation.results_recipe import (TRAINING_FILE, CollectionRecipe, collection_step, data_statements,
-                                           load_recipe, shared_with_training, training_seeds)
+from lab.evaluation.results_recipe import (
+    TRAINING_FILE,
+    CollectionRecipe,
+    collection_step,
+    data_statements,
+    load_recipe,
+    shared_with_training,
+    training_seeds,
+)
 from offroad.commands.collect import run_seeds
 from offroad.main import main
 

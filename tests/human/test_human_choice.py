@@ -9,7 +9,7 @@ from sim_bridge.human.boltzmann import boltzmann_choice, choice_probabilities
 from sim_bridge.human.human_config import HumanConfig
 from sim_bridge.human.lane_paths import RouteFrame, lane_paths
 from sim_bridge.human.terrain_feel import SCALES, TerrainFeel
-from sim_bridge.terrain.terrain_class import TerrainClass
+from sim_bridge.terrain.scenario import TerrainClass
 
 STRAIGHT = RouteFrame.of(np.array([[0.0, 0.0], [200.0, 0.0]]))
 

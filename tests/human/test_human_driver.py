@@ -10,7 +10,7 @@ from sim_bridge.human.human_driver import HumanDriver
 from sim_bridge.sim_config import SimConfig, TerrainConfig
 from sim_bridge.simulated_vehicle import SimulatedVehicle
 from sim_bridge.terrain.registry import make_scenario
-from sim_bridge.terrain.terrain_class import TerrainClass
+from sim_bridge.terrain.scenario import TerrainClass
 
 EXTENT_M = 100.0
 

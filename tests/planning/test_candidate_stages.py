@@ -5,8 +5,20 @@ from __future__ import annotations
 
 import numpy as np
 
-from planning.candidate_stages import (CONTINUITY_COST_PER_MPS, STAGES, StageContext, corridor, drivable, goal,
-                                       keep_moving, least_cost, prefer, progress, run_stages, stop)
+from planning.candidate_stages import (
+    CONTINUITY_COST_PER_MPS,
+    STAGES,
+    StageContext,
+    corridor,
+    drivable,
+    goal,
+    keep_moving,
+    least_cost,
+    prefer,
+    progress,
+    run_stages,
+    stop,
+)
 from planning.costs.prepared_candidates import PreparedCandidates
 from tests.costs.conftest import Batch, grid, stack
 

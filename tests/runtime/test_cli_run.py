@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from foundation.config.load import load_config
+from foundation.config import load_config
 from offroad.main import main
 from vehicle.runtime.runtime_config import RuntimeConfig
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from sim_bridge.terrain.registry import SCENARIO_NAMES, UnknownScenarioError, make_scenario
-from sim_bridge.terrain.terrain_class import TerrainClass
+from sim_bridge.terrain.scenario import TerrainClass
 
 
 def test_all_six_exist_with_issue_geometry(builtin_scenarios):

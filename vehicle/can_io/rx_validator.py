@@ -14,8 +14,10 @@ Every rejection is counted in ``rejections``; nothing here raises on bad frames.
 
 from __future__ import annotations
 
+import enum
 from collections import Counter
 from collections.abc import Iterable
+from dataclasses import dataclass, field
 
 import can
 from cantools.database.can import Database
@@ -23,7 +25,6 @@ from cantools.database.can import Database
 from can_dbc.database import cycle_time_ns
 from can_dbc.e2e import counter_step
 from can_dbc.parser import CanParser
-from vehicle.can_io.rx_reason import RxReason, RxResult
 
 # Distinct unknown ids kept as separate rejection keys; beyond this they share one key, so a
 # flood of random ids cannot grow the counter without bound in a long-running process.
@@ -119,3 +120,28 @@ class RxValidator:
             return OTHER_UNKNOWN_ID_KEY
         self._unknown_keys.add(key)
         return key
+
+
+class RxReason(enum.Enum):
+    """Why a frame was rejected (``OK`` when accepted). The first five mirror ``can_dbc.parser.RejectReason``."""
+
+    OK = "ok"
+    UNKNOWN_ID = "unknown_id"
+    BAD_LENGTH = "bad_length"
+    BAD_CRC = "bad_crc"
+    DECODE_ERROR = "decode_error"
+    NOT_EXPECTED = "not_expected"  # a DBC message this receiver does not listen to (e.g. our own commands)
+    REPEATED_COUNTER = "repeated_counter"  # same counter as the previous frame: a stuck sender
+    SKIPPED_COUNTER = "skipped_counter"  # counter not previous + 1: frames lost or out of order
+
+
+@dataclass(frozen=True, slots=True)
+class RxResult:
+    """One frame's verdict. ``name`` is None only for ``UNKNOWN_ID``; ``signals`` is empty and
+    ``counter`` None unless the frame passed the CRC (``counter`` is set for counter rejections too)."""
+
+    ok: bool
+    name: str | None
+    signals: dict = field(default_factory=dict)
+    reason: RxReason = RxReason.OK
+    counter: int | None = None

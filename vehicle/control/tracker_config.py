@@ -17,7 +17,7 @@ from __future__ import annotations
 
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from foundation.rates import NS_PER_S, rate
 
 

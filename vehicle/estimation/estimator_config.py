@@ -12,7 +12,7 @@ import math
 import pydantic
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from foundation.rates import NS_PER_S, STALE_AFTER_PERIODS, Rate, rate
 from foundation.vehicle_config import ABSOLUTE_MAX_SPEED_MPS
 

@@ -1,13 +1,86 @@
-"""What arrived since the last control cycle, handed to ``StateEstimator.step``."""
+"""The estimator's inputs as the CAN decoders hand them over: IMU samples (docs/design.md §4: body frame x
+forward, y left, z up), the INS attitude, the track speeds, the GNSS fix — and ``EstimatorInputs``, what
+arrived since the last control cycle, handed to ``StateEstimator.step``."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from enum import IntEnum
 
-from vehicle.estimation.attitude_sample import AttitudeSample
-from vehicle.estimation.gnss_fix import GnssFix
-from vehicle.estimation.imu_sample import ImuSample
-from vehicle.estimation.track_speeds import TrackSpeeds
+import numpy as np
+
+
+@dataclass(frozen=True)
+class AttitudeSample:
+    """Body roll, pitch, yaw (ZYX: R_world_body = Rz(yaw) Ry(pitch) Rx(roll)), radians.
+
+    Yaw is counter-clockwise from east (REP-103); positive pitch is nose down (rotation about body +y).
+    Unchecked here; the estimator rejects and counts non-finite or out-of-range values.
+    """
+
+    stamp_ns: int
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+
+
+@dataclass(frozen=True)
+class ImuSample:
+    """Angular rate and specific force in the body frame at ``stamp_ns``.
+
+    ``accel_mps2`` is the specific force f = Rᵀ(a − g): a vehicle at rest reads about +9.81 m/s² on z.
+    Values are not checked here (a decoder must never crash on a bad frame); the estimator checks them
+    and counts a bad sample as a rejected input.
+    """
+
+    stamp_ns: int
+    gyro_radps: np.ndarray  # (3,)
+    accel_mps2: np.ndarray  # (3,)
+
+
+@dataclass(frozen=True)
+class TrackSpeeds:
+    """Left and right track speeds, m/s, positive forward. These are belt speeds: on slip they differ
+    from the ground speed, which is why the estimator weights them less in turns."""
+
+    stamp_ns: int
+    left_mps: float
+    right_mps: float
+
+
+class FixType(IntEnum):
+    """NMEA GGA fix quality. Values 3 (PPS), 6 (dead reckoning), 7 (manual) and 8 (simulation) exist in
+    the standard but are never a position measurement; the estimator treats them as no fix."""
+
+    NO_FIX = 0
+    GPS = 1
+    DGPS = 2
+    PPS = 3
+    RTK_FIXED = 4
+    RTK_FLOAT = 5
+    DEAD_RECKONING = 6
+    MANUAL = 7
+    SIMULATION = 8
+
+
+@dataclass(frozen=True)
+class GnssFix:
+    """WGS84 position of the antenna with the receiver's own quality figures.
+
+    ``horizontal_std_m`` is the receiver's 1σ horizontal accuracy; without a fix (``fix_type`` 0) the
+    position fields may be NaN. Unchecked here; the estimator rejects and counts malformed fixes.
+    """
+
+    stamp_ns: int
+    latitude_deg: float
+    longitude_deg: float
+    altitude_m: float
+    horizontal_std_m: float
+    fix_type: int
+    satellites: int
+    hdop: float
+    velocity_east_mps: float = float("nan")  # the receiver's horizontal velocity (NaN: not reported)
+    velocity_north_mps: float = float("nan")
 
 
 @dataclass(frozen=True)

@@ -43,12 +43,10 @@ import numpy as np
 from scipy.stats import chi2
 
 from foundation.rates import NS_PER_S
-from vehicle.estimation.attitude_sample import AttitudeSample
 from vehicle.estimation.estimator_config import EstimatorConfig
-from vehicle.estimation.estimator_inputs import EstimatorInputs
+from vehicle.estimation.estimator_inputs import AttitudeSample, EstimatorInputs, GnssFix, TrackSpeeds
 from vehicle.estimation.estimator_output import EstimatorOutput
 from vehicle.estimation.gated_ekf import GatedEkf
-from vehicle.estimation.gnss_fix import GnssFix
 from vehicle.estimation.measurements import (
     H_GYRO,
     H_YAW,
@@ -61,7 +59,6 @@ from vehicle.estimation.measurements import (
 )
 from vehicle.estimation.motion_model import DIM, SLIP, YAW, B, V, W, X, Y, process_noise_density, wrap_angle
 from vehicle.estimation.rejection_streak import RejectionStreak
-from vehicle.estimation.track_speeds import TrackSpeeds
 from vehicle.estimation.validation import attitude_problem, gnss_problem, gnss_usable, imu_problem, odometry_problem
 
 MAX_GAP_S = 2.0

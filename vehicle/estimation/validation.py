@@ -10,11 +10,8 @@ import math
 
 import numpy as np
 
-from vehicle.estimation.attitude_sample import AttitudeSample
 from vehicle.estimation.estimator_config import EstimatorConfig
-from vehicle.estimation.gnss_fix import GnssFix
-from vehicle.estimation.imu_sample import ImuSample
-from vehicle.estimation.track_speeds import TrackSpeeds
+from vehicle.estimation.estimator_inputs import AttitudeSample, GnssFix, ImuSample, TrackSpeeds
 
 
 def _finite(value) -> bool:

@@ -1,7 +1,7 @@
 """The onboard process's configuration: one TOML file per deployment (docs/design.md §4), validated at start.
 
 Every section is optional except the route; an error names the key and the allowed range
-(foundation.config.load). Example (`deploy/config.example.toml`):
+(foundation.config). Example (`deploy/config.example.toml`):
 
     [can]
     interface = "socketcan"
@@ -20,7 +20,7 @@ from typing import Literal
 import pydantic
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 from foundation.rates import STALE_AFTER_PERIODS, rate
 from foundation.vehicle_config import VehicleConfig
 from perception.map_config import MapConfig
@@ -29,9 +29,9 @@ from planning.weights.weight_config import WeightConfig
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
 from vehicle.estimation.estimator_config import sensor_timeouts_s
-from vehicle.logging.log_config import LoggingConfig
+from vehicle.logging.runtime_log import LoggingConfig
 from vehicle.safety.immobilisation import ImmobilisationConfig
-from vehicle.service.service_config import ServiceConfig
+from vehicle.service.notifier import ServiceConfig
 
 
 class CanConfig(StrictModel):

@@ -31,7 +31,7 @@ from dataclasses import dataclass
 
 from pydantic import Field
 
-from foundation.config.strict_model import StrictModel
+from foundation.config import StrictModel
 
 
 class ImmobilisationConfig(StrictModel):

@@ -21,6 +21,9 @@ import time
 from collections.abc import Callable
 
 import sdnotify
+from pydantic import Field
+
+from foundation.config import StrictModel
 
 NS_PER_US = 1_000
 
@@ -151,3 +154,14 @@ class ServiceNotifier:
             self.send_errors += 1
             self.last_error = f"sd_notify {state.split('=')[0]}: {exc}"
             return False
+
+
+class ServiceConfig(StrictModel):
+    stall_limit_s: float = Field(
+        0.5, gt=0.0, le=10.0,
+        description="control loop silent for longer than this: watchdog pings stop so systemd restarts us "
+                    "(0.5 s = 50 missed 100 Hz cycles; systemd kills after this + WatchdogSec/2 + WatchdogSec)")
+
+    @property
+    def stall_limit_ns(self) -> int:
+        return round(self.stall_limit_s * 1e9)

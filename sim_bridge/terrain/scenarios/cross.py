@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim_bridge.terrain.scenario import Scenario
+from sim_bridge.terrain.scenario import Scenario, TerrainClass
 from sim_bridge.terrain.scenarios.build import finish
 from sim_bridge.terrain.scenarios.grid import ScenarioGrid
 from sim_bridge.terrain.shapes import arc, polyline_distance, smooth, smoothstep
-from sim_bridge.terrain.terrain_class import TerrainClass
 
 TRACK_HALF_WIDTH_M = 3.0
 TURN_RADIUS_M = 15.0

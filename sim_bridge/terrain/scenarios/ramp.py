@@ -10,11 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim_bridge.terrain.scenario import Scenario
+from sim_bridge.terrain.scenario import Scenario, TerrainClass
 from sim_bridge.terrain.scenarios.build import finish
 from sim_bridge.terrain.scenarios.grid import ScenarioGrid
 from sim_bridge.terrain.shapes import smoothstep
-from sim_bridge.terrain.terrain_class import TerrainClass
 
 RAMP_RISE_M = 5.0
 STEEP_LENGTH_M = 25.0

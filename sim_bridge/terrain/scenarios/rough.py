@@ -17,11 +17,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim_bridge.terrain.scenario import Scenario
+from sim_bridge.terrain.scenario import Scenario, TerrainClass
 from sim_bridge.terrain.scenarios.build import finish
 from sim_bridge.terrain.scenarios.grid import ScenarioGrid
 from sim_bridge.terrain.shapes import polyline_distance, smoothstep
-from sim_bridge.terrain.terrain_class import TerrainClass
 
 ROUGH_AMPLITUDE_M = 0.08
 TEXTURE_WAVELENGTHS_M = (0.4, 2.0)  # 0.4 m: two cells of the 0.2 m heightmap (its Nyquist limit)

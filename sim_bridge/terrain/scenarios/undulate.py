@@ -9,11 +9,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim_bridge.terrain.scenario import Scenario
+from sim_bridge.terrain.scenario import Scenario, TerrainClass
 from sim_bridge.terrain.scenarios.build import finish
 from sim_bridge.terrain.scenarios.grid import ScenarioGrid
 from sim_bridge.terrain.shapes import smoothstep
-from sim_bridge.terrain.terrain_class import TerrainClass
 
 WAVELENGTH_M = 24.0
 ROUTE_AMPLITUDE_M = 1.2

@@ -1,4 +1,6 @@
-"""Load a TOML file into a pydantic model, turning validation errors into messages that name the key.
+"""Typed, validated configuration (docs/design.md §4): every section a ``StrictModel`` (unknown keys are
+errors, values immutable), read from TOML by ``load_config``, which turns validation errors into messages
+that name the key.
 
 Every problem is reported at once, one line each, as ``section.key: what is wrong (allowed: range)``,
 so a user fixes a file in one pass instead of one error per start.
@@ -13,9 +15,15 @@ from typing import Any, TypeVar
 import annotated_types
 import pydantic
 
-from foundation.config.errors import ConfigError
-
 ModelT = TypeVar("ModelT", bound=pydantic.BaseModel)
+
+
+class ConfigError(ValueError):
+    """A configuration file or value is invalid. The message names the file, the key and the allowed range."""
+
+
+class StrictModel(pydantic.BaseModel):
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True)
 
 
 def load_config(path: str | Path, model: type[ModelT]) -> ModelT:

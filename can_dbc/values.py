@@ -21,6 +21,16 @@ class EstopSource(IntEnum):
     ECU = 3
 
 
+class OperatorRequest(IntEnum):
+    """``OPERATOR_REQUEST.REQUEST``: the button an operator holds (NONE: none). The controller acts on a
+    change to one of the other three; ``offroad ctl`` makes the same requests over the control socket."""
+
+    NONE = 0
+    ENGAGE = 1
+    DISENGAGE = 2
+    RESET_ESTOP = 3
+
+
 class Enable(IntEnum):
     """``TRACK_SPEED_CMD.ENABLE``."""
 
@@ -72,6 +82,7 @@ class VehicleFault(IntFlag):
 # (message, signal) -> enum, for checks and for code that walks the DBC.
 SIGNAL_ENUMS: Mapping[tuple[str, str], type[IntEnum]] = MappingProxyType({
     ("ESTOP", "ESTOP_SOURCE"): EstopSource,
+    ("OPERATOR_REQUEST", "REQUEST"): OperatorRequest,
     ("TRACK_SPEED_CMD", "ENABLE"): Enable,
     ("CONTROLLER_HEARTBEAT", "GATE_STATE"): GateState,
     ("VEHICLE_STATUS", "DRIVE_MODE"): DriveMode,

@@ -66,7 +66,7 @@ def main(argv: list[str] | None = None) -> int:
             raise
         print(f"offroad {command}: error: {message}", file=sys.stderr)
         return 2
-    except (ConfigError, ValueError, FileNotFoundError) as exc:
+    except (ConfigError, ValueError, OSError) as exc:  # a file, a port, a device: named by the message
         print(f"offroad {command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:

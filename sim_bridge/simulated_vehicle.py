@@ -5,6 +5,12 @@ ECU's current track targets and returns the frames the ECU sends at ``now_ns``; 
 hands it a frame off the bus. Sensors sample on their own rates (IMU 100 Hz, attitude 50 Hz, odometry
 50 Hz, GNSS 10 Hz, LiDAR 10 Hz when enabled) on the simulation clock, so a lockstep test and the
 real-time ``offroad vehicle-sim`` process see the same vehicle.
+
+The drive mode is the ECU's (``mode``, reported as VEHICLE_STATUS.DRIVE_MODE): MANNED, the person's
+controls (``driver_targets``) drive; UNMANNED, the controller's commands. ``mode_schedule`` is the
+driver's mode switch flipped on the simulation clock: (from_ns, DriveMode) pairs, each applied at the
+first ``step`` at or after its time — a run handed over mid-drive (e.g. MANNED -> UNMANNED -> MANNED for
+the dataset's manned-only tests). Empty by default: the mode stays the one it was built with.
 """
 
 from __future__ import annotations
@@ -32,10 +38,12 @@ ATTITUDE_NOISE_RAD = 0.002
 
 class SimulatedVehicle:
     def __init__(self, scenario: Scenario, config: SimConfig, db, mode: DriveMode = DriveMode.UNMANNED,
-                 lidar_config: LidarConfig | None = None, lidar_sweep: bool = False):
+                 lidar_config: LidarConfig | None = None, lidar_sweep: bool = False,
+                 mode_schedule: tuple[tuple[int, DriveMode], ...] = ()):
         """``lidar_sweep``: cast the revolution sector by sector, one per 10 ms cycle from that cycle's
         pose (a spinning sensor's motion skew; the cost spread so the loop stays real-time), instead of
-        all rays at the revolution's start."""
+        all rays at the revolution's start. ``mode_schedule``: (from_ns, DriveMode) switches of the drive
+        mode during the run (the module docstring)."""
         self.scenario, self.config = scenario, config
         self.world = PhysicsWorld(scenario, config)
         self.frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
@@ -59,6 +67,17 @@ class SimulatedVehicle:
         self._sweep_stamp_ns = 0
         self.applied_targets: tuple[float, float] = (0.0, 0.0)
         self.driver_targets: tuple[float, float] | None = None  # MANNED: the person's controls (sim_bridge/human)
+        self.mode_schedule: list[tuple[int, DriveMode]] = sorted(
+            (int(t), DriveMode(m)) for t, m in mode_schedule)  # pending switches, the next first
+
+    @property
+    def mode(self) -> DriveMode:
+        """The drive mode the ECU is in (and reports, unless the e-stop is active)."""
+        return self.ecu.state.mode
+
+    @mode.setter
+    def mode(self, mode: DriveMode) -> None:
+        self.ecu.set_mode(mode)
 
     def receive(self, msg, now_ns: int) -> None:
         self.ecu.receive(msg, now_ns)
@@ -71,6 +90,8 @@ class SimulatedVehicle:
 
     def step(self, now_ns: int) -> list:
         """Sense at ``now_ns``, send the due frames, then drive the physics to ``now_ns + 10 ms``."""
+        while self.mode_schedule and self.mode_schedule[0][0] <= now_ns:
+            self.mode = self.mode_schedule.pop(0)[1]
         truth = self.truth()
         rot = self.rotation(truth)
         imu = self.imu.measure(rot, truth.velocity_mps, truth.angular_velocity_radps, now_ns)

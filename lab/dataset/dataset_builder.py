@@ -7,6 +7,12 @@ track (the LSTM-only baseline's input), the ego's speed and yaw rate, and the la
 to the closest trajectory of the behaviour cluster Γ(S_i) (cluster_labels.py). Train / validation by
 blocks of time (time_split.py).
 
+Only MANNED driving (drive_mode.py): a sample whose span — its oldest map stack or ego-history point to
+its last future point — touches UNMANNED or ESTOP time, time of unknown mode, or comes within
+``mode_change_margin_s`` of a mode change is dropped and counted (``unmanned``, ``mode_unknown``,
+``mode_change_margin``); each run's seconds per mode go into the manifest. A run that records no
+DRIVE_MODE at all is refused by name: who drove it cannot be told.
+
 On disk (DS/): ``frames/<run>.npy`` (N, 4, ny, nx) float16 per run (the four maps, MAP_CHANNELS),
 ``samples.npz`` (per sample: run, frame index of the newest stack, split, t0, future, label, fit error,
 history, speed, yaw rate, block) and ``manifest.json`` (configuration, channels, map size, counts per
@@ -24,6 +30,16 @@ from tqdm import tqdm
 
 from lab.dataset.cluster_labels import ClusterLabeler
 from lab.dataset.dataset_config import DatasetConfig, DatasetError
+from lab.dataset.drive_mode import (
+    DECODED_STATUS,
+    MARGIN_DROP,
+    MODE_NAMES,
+    RAW_RX,
+    UNKNOWN,
+    UNKNOWN_DROP,
+    UNMANNED_DROP,
+    status_hold_ns,
+)
 from lab.dataset.ego_frame import track_window, world_to_ego
 from lab.dataset.run_logs import RunLogs
 from lab.dataset.run_reader import MAP_CHANNELS, read_run
@@ -53,14 +69,21 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
     out = Path(out)
     (out / "frames").mkdir(parents=True, exist_ok=True)
     c = _Collected()
-    dropped = {"maps_missing_or_gap": 0, "future_beyond_track": 0, "history_beyond_track": 0, "standing": 0,
-               "no_cluster": 0}
+    dropped = {"maps_missing_or_gap": 0, "future_beyond_track": 0, "history_beyond_track": 0, UNMANNED_DROP: 0,
+               UNKNOWN_DROP: 0, MARGIN_DROP: 0, "standing": 0, "no_cluster": 0}
+    mode_s = dict.fromkeys((*MODE_NAMES, UNKNOWN), 0.0)
+    hold_ns = status_hold_ns()
+    margin_ns = int(round(config.mode_change_margin_s * 1e9))
     sources, run_start, shape, cell, origin = [], [], None, None, None
     step_ns = int(round(config.step_s * 1e9))
     future_offsets = np.arange(1, config.horizon_steps + 1, dtype=np.int64) * step_ns
     past_offsets = -np.arange(config.ego_history_steps - 1, -1, -1, dtype=np.int64) * step_ns
     for r, run in enumerate(tqdm(runs, desc="dataset", unit="run", disable=not progress)):
         rec = read_run(run.files)
+        if rec.mode_source is None:
+            raise DatasetError(f"{run.files[0]}: no DRIVE_MODE — neither channel {DECODED_STATUS} nor VEHICLE_STATUS "
+                               f"frames on {RAW_RX}; a dataset keeps only MANNED driving and cannot tell who drove "
+                               f"this run")
         if shape is None:
             shape, cell, origin = rec.frames.shape[2:], rec.cell_m, rec.origin_m
         elif rec.frames.shape[2:] != shape or rec.cell_m != cell:
@@ -70,6 +93,11 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
         run_start.append(int(rec.frame_stamp_ns[0]))
         kept = 0
         gaps = np.diff(rec.frame_stamp_ns) > config.max_map_gap_s * 1e9
+        # who drove: each frame's span, from its oldest stack or ego-history point to its last future point
+        timeline = rec.mode_timeline(hold_ns)
+        oldest = rec.frame_stamp_ns[np.maximum(np.arange(len(rec.frame_stamp_ns)) - config.history_steps + 1, 0)]
+        not_manned = timeline.judge(np.minimum(oldest, rec.frame_stamp_ns + past_offsets[0]),
+                                    rec.frame_stamp_ns + future_offsets[-1], margin_ns)
         for i in range(len(rec.frame_stamp_ns)):
             lo = i - config.history_steps + 1
             if lo < 0 or gaps[lo:i].any():
@@ -83,6 +111,9 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
             past = track_window(rec.track_stamp_ns, rec.track, t0 + past_offsets)
             if past is None:
                 dropped["history_beyond_track"] += 1
+                continue
+            if not_manned[i]:
+                dropped[str(not_manned[i])] += 1
                 continue
             pose = rec.frame_pose[i]
             future_xy = world_to_ego(future[:, :2], pose)
@@ -104,8 +135,12 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
             c.speed.append(now[3])
             c.yaw_rate.append(now[4])
             kept += 1
+        seconds = timeline.seconds()
+        for k, v in seconds.items():
+            mode_s[k] += v
         sources.append({"run": run.name, "scenario": run.scenario, "files": [str(f) for f in run.files],
-                        "frames": int(len(rec.frame_stamp_ns)), "samples": kept})
+                        "frames": int(len(rec.frame_stamp_ns)), "samples": kept, "mode_s": seconds,
+                        "mode_source": rec.mode_source})
     if not c.run:
         raise DatasetError(f"no sample in {len(runs)} run(s): every frame lacked T = {config.history_steps} "
                            f"consecutive map stacks or {config.horizon_steps * config.step_s:.1f} s of future "
@@ -148,7 +183,8 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
     manifest = {"format": FORMAT, "config": config.model_dump(mode="json"), "channels": list(MAP_CHANNELS),
                 "map_shape": [int(s) for s in shape], "cell_m": cell,
                 "map_origin_m": list(origin), "samples": counts, "per_scenario": per_scenario,
-                "dropped": dropped, "label_fit_m": {"p50": float(np.median(fit)), "p95": float(np.percentile(fit, 95)),
+                "dropped": dropped, "mode_s": {k: round(v, 3) for k, v in mode_s.items()},
+                "label_fit_m": {"p50": float(np.median(fit)), "p95": float(np.percentile(fit, 95)),
                                                     "max": float(fit.max())},
                 "runs": sources}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1))

@@ -32,6 +32,13 @@ class DatasetConfig(StrictModel):
                     "the simulated human never stops before its goal (and a stop at the goal ends the log, so "
                     "those futures run beyond it), so a standing future is the vehicle stuck — tracks spinning "
                     "on a crest or a climb — not driving to learn from; 0 keeps them (drivers who wait)")
+    mode_change_margin_s: float = Field(
+        2.0, ge=0.0, le=60.0,
+        description="only MANNED driving is learned from: a sample whose span (its T map stacks and ego history "
+                    "before, its future after) touches UNMANNED, ESTOP or unknown-mode time is dropped, and so is "
+                    "one that comes within this many seconds of a mode change (a handover — the person reaching "
+                    "for the switch, the vehicle slowing — is not steady driving); the log's own start and end are "
+                    "no mode change (lab/dataset/drive_mode.py); 0: no margin")
 
 
 class DatasetError(ValueError):

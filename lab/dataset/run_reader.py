@@ -6,13 +6,18 @@ the maps were built in — paired with its Grid by log time: the two are written
 /estimator/state (JSON, 100 Hz: the fused GNSS/IMU/odometry pose, the paper's "GNSS/IMU"). A file that
 is not MCAP, that breaks off, or that lacks one of them, or a Grid without one of the four layers, is a
 DatasetError naming the file and the channel.
+
+Who drove (drive_mode.py): VEHICLE_STATUS.DRIVE_MODE from /can/decoded/VEHICLE_STATUS, or, where the
+run has none, from the raw frames on /can/rx; ``mode_source`` says which, None where the run has
+neither — reading such a run is no error here (the recorded-future evaluation reads any log), the
+dataset builder refuses it.
 """
 
 from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +25,7 @@ from foxglove_schemas_protobuf.Grid_pb2 import Grid
 
 from foundation.mcap.log_scan import scan_log
 from lab.dataset.dataset_config import DatasetError
+from lab.dataset.drive_mode import DECODED_STATUS, RAW_RX, ModeTimeline, RawStatusReader, decoded_status_mode
 from perception.map_channels import MAP_INFO, MAPS, paired_map_records
 
 ESTIMATOR = "/estimator/state"
@@ -41,13 +47,25 @@ class RunRecording:
     origin_m: tuple[float, float]  # the grid's corner (x_min, y_min) in the ego frame of its stack
     track_stamp_ns: np.ndarray  # (M,) int64
     track: np.ndarray  # (M, 5) x, y, yaw (unwrapped), speed, yaw rate
+    status_stamp_ns: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # (S,) valid VEHICLE_STATUS
+    status_mode: tuple[str, ...] = ()  # (S,) its DRIVE_MODE name (drive_mode.MODE_NAMES, or "unknown")
+    mode_source: str | None = None  # the channel DRIVE_MODE was read from; None: the run records none
+
+    def mode_timeline(self, hold_ns: int) -> ModeTimeline:
+        """The run's drive modes from its first to its last recorded instant (maps, track, status)."""
+        stamps = [a[[0, -1]] for a in (self.frame_stamp_ns, self.track_stamp_ns, self.status_stamp_ns) if len(a)]
+        both = np.concatenate(stamps)  # frames are never empty (read_run refuses a run without maps)
+        return ModeTimeline.from_status(self.status_stamp_ns, self.status_mode, hold_ns,
+                                        (int(both.min()), int(both.max())))
 
 
 def read_run(files) -> RunRecording:
     grids: dict[int, Grid] = {}
     infos: dict[int, dict] = {}
     track_t, track = [], []
+    status_t, status_m = [], []
     cell, origin = None, None
+    raw_files = []
     for path in map(Path, files):
         def on_message(channel, message, path=path):
             try:
@@ -55,6 +73,10 @@ def read_run(files) -> RunRecording:
                     grids[message.log_time] = Grid.FromString(message.data)
                 elif channel.topic == MAP_INFO:
                     infos[message.log_time] = json.loads(message.data)
+                elif channel.topic == DECODED_STATUS:
+                    t, mode = decoded_status_mode(message.data)
+                    status_t.append(t)
+                    status_m.append(mode)
                 else:
                     s = json.loads(message.data)
                     if s.get("initialised") and s.get("healthy"):
@@ -64,17 +86,26 @@ def read_run(files) -> RunRecording:
                 raise DatasetError(f"{path}: channel {channel.topic}: a message does not decode "
                                    f"({type(exc).__name__}: {exc})") from exc
 
-        try:
-            scan = scan_log(path, on_message, topics=REQUIRED_CHANNELS)
-        except (OSError, ValueError) as exc:
-            if isinstance(exc, DatasetError):
-                raise
-            raise DatasetError(f"{path}: not a readable MCAP log ({exc})") from exc
-        if scan.truncated:
-            raise DatasetError(f"{path}: the log breaks off ({scan.truncated}); it cannot be read to its end")
+        scan = _scan(path, on_message, REQUIRED_CHANNELS + (DECODED_STATUS,))
         missing = [c for c in REQUIRED_CHANNELS if c not in scan.channels]
         if missing:
             raise DatasetError(f"{path}: no channel {', '.join(missing)} (a dataset needs {', '.join(REQUIRED_CHANNELS)})")
+        if RAW_RX in scan.channels:
+            raw_files.append(path)
+    source = DECODED_STATUS if status_t else None
+    if not status_t and raw_files:  # no decoded status: the raw frames, checked as the controller checks them
+        raw = RawStatusReader()
+        for path in raw_files:
+            def on_frame(channel, message, path=path):
+                try:
+                    raw.add(message.data)
+                except Exception as exc:  # noqa: BLE001 - named with its channel
+                    raise DatasetError(f"{path}: channel {channel.topic}: a message does not decode "
+                                       f"({type(exc).__name__}: {exc})") from exc
+
+            _scan(path, on_frame, (RAW_RX,))
+        status_t, status_m = raw.stamps, raw.modes
+        source = RAW_RX if raw.stamps else None
     stamps, frames, poses = [], [], []
     for info, layers, grid in paired_map_records(grids, infos, MAP_CHANNELS, DatasetError, files[0]):
         if cell is None:
@@ -96,4 +127,17 @@ def read_run(files) -> RunRecording:
     if len(a):
         a[:, 2] = np.unwrap(a[:, 2])
     return RunRecording(np.asarray(stamps, dtype=np.int64), np.stack(frames).astype(np.float32),
-                        np.asarray(poses, dtype=np.float64), cell, origin, t, a)
+                        np.asarray(poses, dtype=np.float64), cell, origin, t, a,
+                        np.asarray(status_t, dtype=np.int64), tuple(status_m), source)
+
+
+def _scan(path: Path, on_message, topics):
+    try:
+        scan = scan_log(path, on_message, topics=topics)
+    except (OSError, ValueError) as exc:
+        if isinstance(exc, DatasetError):
+            raise
+        raise DatasetError(f"{path}: not a readable MCAP log ({exc})") from exc
+    if scan.truncated:
+        raise DatasetError(f"{path}: the log breaks off ({scan.truncated}); it cannot be read to its end")
+    return scan

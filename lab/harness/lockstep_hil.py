@@ -48,6 +48,7 @@ class LockstepHil:
         self.control_cycle_ms: deque[float] = deque(maxlen=1_000_000)
         self.sent_by_controller: list[can.Message] = []
         self.keep_sent = False
+        self.nodes: list = []  # other nodes on the bus (an operator panel): each ``step(now_ns) -> frames``
 
     def step(self) -> None:
         now = self.now_ns
@@ -55,6 +56,9 @@ class LockstepHil:
             if self.feedback_filter is not None:
                 msg = self.feedback_filter(msg, now)
             if msg is not None:
+                self.vehicle_bus.send(msg)
+        for node in self.nodes:
+            for msg in node.step(now):
                 self.vehicle_bus.send(msg)
         if not self.controller_frozen:
             frames = drain(self.controller_bus)

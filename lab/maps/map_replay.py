@@ -1,6 +1,9 @@
 """Replay one recorded frame through the map builder: scan + ego + route from an MCAP log -> MapStack.
 
-Reads frame N (the N-th /lidar/points message, from 0), the /perception/map_info written with it
+Reads frame N (the N-th /lidar/points message, from 0 — or, in a log with raw LiDAR packets on
+/lidar/packets and no /lidar/points, the N-th revolution decoded from them with the configuration
+and calibration recorded on /lidar/config, vehicle/pointcloud/packet_channel.py),
+the /perception/map_info written with it
 (ego state, sensor mount), the route on /route and the run's map configuration (the onboard run
 context /perception/map_config of `offroad demo` / `collect` / `run` logs, else the metadata of
 `offroad sim` logs, else the defaults), and
@@ -11,6 +14,7 @@ replay gives exactly what was recorded.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterator
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -26,8 +30,12 @@ from perception.map_builder import MapBuilder, MapInputs
 from perception.map_channels import CONFIG_METADATA, MAP_INFO, MAPS, ego_from_info
 from perception.map_config import MapConfig
 from perception.map_stack import MapStack
+from vehicle.pointcloud.lidar_config import packet_decoder
+from vehicle.pointcloud.packet_channel import PACKETS, PacketLogError, read_lidar_config, read_packets
+from vehicle.pointcloud.source import PointCloudFrame
 
 LIDAR, ROUTE = "/lidar/points", "/route"
+SCAN_MATCH_NS = 50_000_000  # a decoded revolution's map_info: the same scan stamp, else the nearest within this
 
 
 class RecordingError(ValueError):
@@ -65,8 +73,10 @@ def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
                 raise RecordingError(f"{path}: MCAP file has no summary (was the recording cut short?)")
             counts = {summary.channels[c].topic: n for c, n in summary.statistics.channel_message_counts.items()}
             n_frames = counts.get(LIDAR, 0)
+            if not n_frames and counts.get(PACKETS):
+                return _replay_from_packets(path, frame, reader, counts)
             if not n_frames:
-                raise RecordingError(f"{path}: no LiDAR scans on {LIDAR}")
+                raise RecordingError(f"{path}: no LiDAR scans on {LIDAR} (and no raw packets on {PACKETS})")
             if not 0 <= frame < n_frames:
                 raise RecordingError(f"{path}: frame {frame} out of range: the file holds {n_frames} scans "
                                      f"(frames 0–{n_frames - 1})")
@@ -110,5 +120,64 @@ def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
         raise RecordingError(f"{path}: no {MAP_INFO} for scan {frame} (stamp {scan_ns})")
     ego, mount = ego_from_info(info)
     stack = MapBuilder(config, mount).step(MapInputs(cloud, ego, route), info["stamp_ns"])
+    grid = grids.get(info["stamp_ns"])
+    return ReplayedFrame(frame, n_frames, stack, route, grid_layers(grid) if grid is not None else None)
+
+
+def decoded_frames(path: str | Path) -> Iterator[PointCloudFrame]:
+    """The revolutions of the raw packets on /lidar/packets, decoded with the recorded configuration and
+    calibration, in order; each stamped against the receive time of the packet that completed it (the
+    clock the onboard consumer polled with)."""
+    try:
+        config, calibration = read_lidar_config(path)
+        decoder = packet_decoder(config, calibration)
+        for receive_ns, payload in read_packets(path):
+            decoder.add_packet(payload)
+            for revolution in decoder.pop_revolutions():
+                yield revolution.to_frame(receive_ns)
+    except PacketLogError as exc:
+        raise RecordingError(str(exc)) from None
+
+
+def _replay_from_packets(path: Path, frame: int, reader, counts: dict) -> ReplayedFrame:
+    for topic in (MAP_INFO, ROUTE):
+        if not counts.get(topic):
+            raise RecordingError(f"{path}: no {topic} channel (record with [recording] maps = true)")
+    config, context, route = MapConfig(), None, None
+    for record in reader.iter_metadata():
+        if record.name == CONFIG_METADATA:
+            config = MapConfig.model_validate(json.loads(record.metadata["json"]))
+    infos: dict[int, dict] = {}
+    grids: dict[int, Grid] = {}
+    for _, channel, message in reader.iter_messages(topics=[MAP_INFO, ROUTE, MAPS, MAP_CONFIG]):
+        if channel.topic == ROUTE:
+            r = json.loads(message.data)
+            route = np.column_stack([r["x_m"], r["y_m"]])
+        elif channel.topic == MAP_INFO:
+            info = json.loads(message.data)
+            infos[info["scan_stamp_ns"]] = info
+        elif channel.topic == MAPS:
+            grids[message.log_time] = Grid.FromString(message.data)
+        elif channel.topic == MAP_CONFIG:
+            context = MapConfig.model_validate(json.loads(message.data))
+    config = context if context is not None else config
+    chosen, n_frames = None, 0
+    for k, decoded in enumerate(decoded_frames(path)):  # every revolution: the count is part of the answer
+        if k == frame:
+            chosen = decoded
+        n_frames = k + 1
+    if not n_frames:
+        raise RecordingError(f"{path}: the packets on {PACKETS} hold no complete revolution")
+    if chosen is None:
+        raise RecordingError(f"{path}: frame {frame} out of range: the packets hold {n_frames} revolutions "
+                             f"(frames 0–{n_frames - 1})")
+    info = infos.get(chosen.stamp_ns)
+    if info is None and infos:
+        nearest = min(infos, key=lambda s: abs(s - chosen.stamp_ns))
+        info = infos[nearest] if abs(nearest - chosen.stamp_ns) <= SCAN_MATCH_NS else None
+    if info is None:
+        raise RecordingError(f"{path}: no {MAP_INFO} for decoded revolution {frame} (stamp {chosen.stamp_ns})")
+    ego, mount = ego_from_info(info)
+    stack = MapBuilder(config, mount).step(MapInputs(chosen.points_sensor, ego, route), info["stamp_ns"])
     grid = grids.get(info["stamp_ns"])
     return ReplayedFrame(frame, n_frames, stack, route, grid_layers(grid) if grid is not None else None)

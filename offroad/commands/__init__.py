@@ -12,6 +12,10 @@ GROUPS = (VEHICLE, SIMULATOR, DATA, EVALUATION)
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "run": (VEHICLE, "offroad.commands.run",
             "the onboard controller: CAN I/O, estimator, planner, safety gate, 100 Hz loop"),
+    "can-setup": (VEHICLE, "offroad.commands.can_setup",
+                  "bring the configured CAN link up at its bitrate (the unit's ExecStartPre, as root)"),
+    "ctl": (VEHICLE, "offroad.commands.ctl",
+            "talk to a running `offroad run`: status, engage, disengage, reset (its control socket)"),
     "log": (VEHICLE, "offroad.commands.log",
             "inspect a runtime MCAP log (info) or export its CAN frames (candump, asc)"),
     "demo": (SIMULATOR, "offroad.commands.demo",

@@ -1,7 +1,8 @@
 """`offroad dataset build LOGS... --out DS [--history T] [--block-s S] [--validation-fraction F] [--held-out]
-[--seed N] [--min-future-distance M]`:
-training samples from MANNED driving logs (lab/dataset/dataset_builder.py); `offroad dataset info DS`
-prints a built dataset's manifest counts."""
+[--seed N] [--min-future-distance M] [--mode-change-margin S]`:
+training samples from MANNED driving logs (lab/dataset/dataset_builder.py: only the time the vehicle
+reported MANNED, away from every mode change); `offroad dataset info DS` prints a built dataset's manifest
+counts — what was dropped and why, and the seconds of each drive mode."""
 
 from __future__ import annotations
 
@@ -29,6 +30,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--min-future-distance", type=float, default=1.0, metavar="M",
                    help="drop samples whose 6 s future stays within M metres of its start: the vehicle stuck "
                         "(default 1; 0 keeps them)")
+    b.add_argument("--mode-change-margin", type=float, default=2.0, metavar="S",
+                   help="only MANNED time is used; also drop samples within S seconds of a drive-mode change "
+                        "(default 2; 0: no margin)")
     b.add_argument("--no-progress", action="store_true")
     i = sub.add_parser("info", help="a built dataset's counts", description="a built dataset's counts")
     i.add_argument("dataset", type=Path)
@@ -39,7 +43,10 @@ def run(args: argparse.Namespace) -> int:
         from lab.dataset.dataset_files import DatasetFiles
 
         m = DatasetFiles(args.dataset).manifest
-        print(json.dumps({k: m[k] for k in ("samples", "per_scenario", "dropped", "label_fit_m", "map_shape")}, indent=1))
+        info = {k: m[k] for k in ("samples", "per_scenario", "dropped", "mode_s", "label_fit_m", "map_shape") if k in m}
+        if "mode_s" in m:  # seconds of each drive mode per run (a dataset built before the manned-only rule has none)
+            info["mode_s_per_run"] = {r["run"]: r["mode_s"] for r in m["runs"] if "mode_s" in r}
+        print(json.dumps(info, indent=1))
         return 0
     from lab.dataset.cluster_labels import ClusterLabeler
     from lab.dataset.dataset_builder import build_dataset
@@ -52,7 +59,7 @@ def run(args: argparse.Namespace) -> int:
     config = DatasetConfig(history_steps=args.history, block_s=args.block_s,
                            validation_fraction=args.validation_fraction, held_out=args.held_out,
                            seed=args.seed, min_future_distance_m=args.min_future_distance,
-                           split_by=args.split_by)
+                           split_by=args.split_by, mode_change_margin_s=args.mode_change_margin)
     runs = discover_runs(args.logs, SCENARIO_NAMES)
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
@@ -60,5 +67,6 @@ def run(args: argparse.Namespace) -> int:
                              progress=not args.no_progress)
     s = manifest["samples"]
     print(f"offroad dataset: {s['train']} train + {s['validation']} validation samples from {len(runs)} runs in "
-          f"{args.out}; label fit {manifest['label_fit_m']['p50']:.2f} m p50; dropped {manifest['dropped']}")
+          f"{args.out}; label fit {manifest['label_fit_m']['p50']:.2f} m p50; dropped {manifest['dropped']}; "
+          f"seconds per drive mode {manifest['mode_s']}")
     return 0

@@ -1,5 +1,7 @@
 """`offroad maps RUN.mcap --frame N --out maps.png`: replay one recorded scan through the map builder
-and render its five maps side by side (with route, guide point and ego)."""
+and render its five maps side by side (with route, guide point and ego). A log with raw LiDAR
+packets (`[lidar] record_packets = true`) and no point clouds: the scan is decoded from the packets
+with the configuration and calibration recorded in the log (lab/maps/map_replay.py)."""
 
 from __future__ import annotations
 
@@ -14,8 +16,8 @@ from perception.map_channels import GRID_FIELDS
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("recording", type=Path, help="an MCAP log written by `offroad sim`")
-    p.add_argument("--frame", type=int, default=0, help="LiDAR scan index from 0 (default 0)")
+    p.add_argument("recording", type=Path, help="an MCAP log: `offroad sim`'s, or a run log with raw LiDAR packets")
+    p.add_argument("--frame", type=int, default=0, help="LiDAR scan (or decoded revolution) index from 0 (default 0)")
     p.add_argument("--out", type=Path, default=Path("maps.png"), help="PNG to write (default maps.png)")
 
 

@@ -64,24 +64,30 @@ def run(args: argparse.Namespace) -> int:
                      flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)
     write_run_context(log, route.xy_m, cfg.maps, time.monotonic_ns(), route.name or str(cfg.route.file))  # replay
     notifier = ServiceNotifier(cfg.service.stall_limit_ns)
-    source = planner = controller = None
+    source = planner = controller = control = nmea = None
     try:
         if cfg.lidar.source == "udp":
-            from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
-            from vehicle.pointcloud.udp_source import UdpPointCloudSource
+            from vehicle.pointcloud.lidar_config import point_cloud_source
             from vehicle.runtime.perception_planner import PerceptionPlanner
 
-            lid = cfg.lidar
-            source = UdpPointCloudSource(lid.port, lid.host, calibration=Hdl64Calibration.evenly_spaced(
-                lid.upper_fov_deg, lid.lower_fov_deg, lid.azimuth_steps))
+            source = point_cloud_source(cfg.lidar, log)  # the sensor's model, calibration and return mode
             if isinstance(inner_planner, HumanLikePlanner):
                 inner_planner.log = log
             planner = PerceptionPlanner(inner_planner, source,
                                         MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log)
         if args.engage_when_ready:
             cfg = cfg.model_copy(update={"safety": cfg.safety.model_copy(update={"engage_when_ready": True})})
+        if cfg.nmea is not None:  # GNSS from an NMEA receiver (serial or UDP) in place of the CAN GNSS frames
+            from vehicle.gnss.factory import open_nmea_source
+
+            nmea = open_nmea_source(cfg.nmea, frame)
         controller = build_controller(cfg, db, route.xy_m, frame, log=log,
-                                      planner=planner if planner is not None else inner_planner)
+                                      planner=planner if planner is not None else inner_planner, nmea=nmea)
+        if cfg.control.socket is not None:  # offroad ctl: engage, disengage, reset, status
+            from vehicle.service.control_socket import ControlServer
+
+            control = ControlServer(cfg.control.socket, controller.operator_requests, controller.status,
+                                    mode=cfg.control.socket_mode, answer_timeout_s=cfg.control.answer_timeout_s)
         transmitter = CanTransmitter(bus, allowed_ids_for_sender(db))
         stop = threading.Event()
         for sig in (signal.SIGTERM, signal.SIGINT):
@@ -96,6 +102,10 @@ def run(args: argparse.Namespace) -> int:
                     "LEFT_SPEED_CMD": 0.0, "RIGHT_SPEED_CMD": 0.0, "ENABLE": 0}))
         notifier.stopping()
     finally:
+        if control is not None:
+            control.close()
+        if nmea is not None:
+            nmea.close()
         if controller is not None:
             controller.planner.close()
         if source is not None:

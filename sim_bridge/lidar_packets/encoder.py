@@ -35,6 +35,7 @@ from vehicle.pointcloud.hdl64_packet import (
     rotational_position_from_azimuth_rad,
     timestamp_us_of_hour,
 )
+from vehicle.pointcloud.laser_calibration import LaserCalibration
 
 DEFAULT_INTENSITY = 100
 
@@ -45,14 +46,25 @@ def packets_per_scan(azimuth_steps: int) -> int:
 
 
 def encode_scan(scan: LidarScan, config: LidarConfig, stamp_ns: int,
-                intensity: np.ndarray | None = None) -> list[bytes]:
+                intensity: np.ndarray | None = None, calibration: LaserCalibration | None = None) -> list[bytes]:
     """The scan's packets in firing order, each a 1206-byte UDP payload.
+
+    ``calibration``: None = the HDL-64E with the config's evenly spaced lasers (below); a
+    ``LaserCalibration`` = that model's packets for a scan cast by ``CalibratedLidar`` with the same
+    calibration (rows = rings), see sim_bridge/lidar_packets/calibrated.py.
 
     ``stamp_ns``: the sensor-clock time written into every packet (usually ``scan.stamp_ns``).
     ``intensity``: optional (64, N) uint8 image; None = ``DEFAULT_INTENSITY`` for every return.
     Raises ValueError for a scan the format cannot carry (not 64 beams, shape not the config's, a
     range below one 2 mm unit or beyond 131.07 m, a negative stamp), naming the value."""
     n = config.azimuth_steps
+    if calibration is not None:
+        from sim_bridge.lidar_packets.calibrated import encode_calibrated
+
+        if np.shape(scan.ranges_m) != (calibration.n_lasers, n):
+            raise ValueError(f"scan.ranges_m has shape {np.shape(scan.ranges_m)}, the {calibration.model} "
+                             f"calibration and LidarConfig say ({calibration.n_lasers}, {n})")
+        return encode_calibrated(scan.ranges_m, calibration, stamp_ns, intensity)
     if config.beams != LASERS:
         raise ValueError(f"the HDL-64E format carries exactly {LASERS} beams; LidarConfig.beams = {config.beams}")
     if config.max_range_m > MAX_DISTANCE_M:

@@ -1,4 +1,5 @@
-"""Sends a scan's HDL-64E packets as UDP datagrams, as the sensor does (to port 2368 by default).
+"""Sends a scan's Velodyne packets (HDL-64E, or a given calibration's model) as UDP datagrams, as the
+sensor does (to port 2368 by default).
 
 Two modes:
 - paced (``revolution_period_s`` given, e.g. 0.1 at 10 Hz): packets spread evenly over the period,
@@ -19,6 +20,7 @@ from sim_bridge.lidar_packets.encoder import encode_scan
 from sim_bridge.sensors.lidar import LidarScan
 from sim_bridge.sim_config import LidarConfig
 from vehicle.pointcloud.hdl64_packet import DEFAULT_PORT
+from vehicle.pointcloud.laser_calibration import LaserCalibration
 
 
 class LidarUdpSender:
@@ -46,9 +48,10 @@ class LidarUdpSender:
             self.packets_sent += 1
         return sent
 
-    def send_scan(self, scan: LidarScan, config: LidarConfig) -> int:
-        """Encode ``scan`` (stamped with ``scan.stamp_ns``) and send it; returns bytes sent."""
-        return self.send(encode_scan(scan, config, scan.stamp_ns))
+    def send_scan(self, scan: LidarScan, config: LidarConfig, calibration: LaserCalibration | None = None) -> int:
+        """Encode ``scan`` (stamped with ``scan.stamp_ns``; ``calibration``: see ``encode_scan``) and send it;
+        returns bytes sent."""
+        return self.send(encode_scan(scan, config, scan.stamp_ns, calibration=calibration))
 
     def close(self) -> None:
         self._socket.close()

@@ -16,7 +16,7 @@ def test_worst_case_frame_bits():
 def test_bus_load_of_the_protocol(db):
     loads = {m.name: m for m in message_loads(db)}
     assert loads["TRACK_SPEED_CMD"].frames_per_s == 100.0 and loads["GNSS_STATUS"].frames_per_s == 10.0
-    # frames/s: ESTOP 20 + CMD 100 + HB 20 + STATUS 50 + IMU 100 + 100 + ATT 50 + GNSS 4 × 10 = 480;
-    # 480 × 135 bits = 64 800 bit/s; / 500 000 = 12.96 %.
-    assert sum(m.frames_per_s for m in loads.values()) == 480.0
-    assert bus_load_fraction(db) == pytest.approx(0.1296)
+    # frames/s: ESTOP 20 + OPERATOR_REQUEST 10 + CMD 100 + HB 20 + STATUS 50 + IMU 100 + 100 + ATT 50
+    # + GNSS 4 × 10 = 490; 490 × 135 bits = 66 150 bit/s; / 500 000 = 13.23 %.
+    assert sum(m.frames_per_s for m in loads.values()) == 490.0
+    assert bus_load_fraction(db) == pytest.approx(0.1323)

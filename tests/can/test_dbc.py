@@ -9,6 +9,7 @@ from can_dbc.values import SIGNAL_ENUMS
 # (id, name, sender, cycle ms) straight from the contract table.
 MESSAGES = [
     (0x080, "ESTOP", "ESTOP_UNIT", 50),
+    (0x088, "OPERATOR_REQUEST", "OPERATOR_PANEL", 100),
     (0x100, "TRACK_SPEED_CMD", "CONTROLLER", 10),
     (0x101, "CONTROLLER_HEARTBEAT", "CONTROLLER", 50),
     (0x200, "VEHICLE_STATUS", "VEHICLE_ECU", 20),
@@ -25,6 +26,7 @@ MESSAGES = [
 SIGNALS = [
     ("ESTOP", "ESTOP_ACTIVE", 0, 1, False, 1, 0, None),
     ("ESTOP", "ESTOP_SOURCE", 1, 3, False, 1, 0, None),
+    ("OPERATOR_REQUEST", "REQUEST", 0, 2, False, 1, 0, None),
     ("TRACK_SPEED_CMD", "LEFT_SPEED_CMD", 0, 16, True, 0.001, 0, "m/s"),
     ("TRACK_SPEED_CMD", "RIGHT_SPEED_CMD", 16, 16, True, 0.001, 0, "m/s"),
     ("TRACK_SPEED_CMD", "ENABLE", 32, 1, False, 1, 0, None),
@@ -59,6 +61,7 @@ SIGNALS = [
 # Value tables of the contract.
 CHOICES = {
     ("ESTOP", "ESTOP_SOURCE"): {0: "NONE", 1: "REMOTE", 2: "BUTTON", 3: "ECU"},
+    ("OPERATOR_REQUEST", "REQUEST"): {0: "NONE", 1: "ENGAGE", 2: "DISENGAGE", 3: "RESET_ESTOP"},
     ("TRACK_SPEED_CMD", "ENABLE"): {0: "INACTIVE", 1: "ACTIVE"},
     ("CONTROLLER_HEARTBEAT", "GATE_STATE"): {0: "DISENGAGED", 1: "ENGAGED", 2: "SOFT_STOP", 3: "ESTOP"},
     ("VEHICLE_STATUS", "DRIVE_MODE"): {0: "MANNED", 1: "UNMANNED", 2: "ESTOP"},
@@ -127,7 +130,7 @@ def test_only_the_listed_signals_have_value_tables(db):
 
 
 def test_nodes_and_bus_speed(db):
-    assert [n.name for n in db.nodes] == ["CONTROLLER", "VEHICLE_ECU", "ESTOP_UNIT"]
+    assert [n.name for n in db.nodes] == ["CONTROLLER", "VEHICLE_ECU", "ESTOP_UNIT", "OPERATOR_PANEL"]
     assert bus_baudrate_bps(db) == 500_000
 
 

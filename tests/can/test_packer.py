@@ -7,11 +7,12 @@ import pytest
 from can_dbc.e2e import crc_ok
 from can_dbc.packer import CanPacker
 from can_dbc.parser import CanParser, RejectReason
-from can_dbc.values import DriveMode, FixType, GateState, VehicleFault
+from can_dbc.values import DriveMode, FixType, GateState, OperatorRequest, VehicleFault
 
 # Representative values with the raw field they must produce (raw = round((value − offset) / scale)).
 ROUND_TRIPS = {
     "ESTOP": ({"ESTOP_ACTIVE": 1, "ESTOP_SOURCE": 2}, {"ESTOP_ACTIVE": 1, "ESTOP_SOURCE": 2}),
+    "OPERATOR_REQUEST": ({"REQUEST": int(OperatorRequest.RESET_ESTOP)}, {"REQUEST": 3}),
     "TRACK_SPEED_CMD": (
         {"LEFT_SPEED_CMD": 1.234, "RIGHT_SPEED_CMD": -2.5, "ENABLE": 1},
         {"LEFT_SPEED_CMD": 1234, "RIGHT_SPEED_CMD": -2500, "ENABLE": 1},  # 1.234 / 0.001, −2.5 / 0.001

@@ -18,8 +18,9 @@ def drain(bus: can.BusABC) -> list[can.Message]:
 def test_allowed_ids_from_the_dbc(db):
     assert allowed_ids_for_sender(db) == {0x100, 0x101}  # TRACK_SPEED_CMD, CONTROLLER_HEARTBEAT
     assert allowed_ids_for_sender(db, "ESTOP_UNIT") == {0x080}
+    assert allowed_ids_for_sender(db, "OPERATOR_PANEL") == {0x088}
     assert allowed_ids_for_sender(db, "VEHICLE_ECU") == {0x200, 0x210, 0x211, 0x220, 0x230, 0x231, 0x232, 0x233}
-    with pytest.raises(ValueError, match="unknown DBC node 'PLANNER'; nodes: CONTROLLER, ESTOP_UNIT, VEHICLE_ECU"):
+    with pytest.raises(ValueError, match="unknown DBC node 'PLANNER'; nodes: CONTROLLER, ESTOP_UNIT, OPERATOR_PANEL, VEHICLE_ECU"):
         allowed_ids_for_sender(db, "PLANNER")
 
 

@@ -283,10 +283,18 @@ def test_a_controller_that_resumes_after_a_freeze_zeroes_at_once(run_factory, fr
     else:  # none arrived: it knows from its own clock — 7.50 − 5.99 = 1.51 s since its last cycle > 100 ms
         assert reason == ("ENGAGED -> ESTOP: CAN bus lost; vehicle fault COMMAND_TIMEOUT (inferred: this cycle came "
                           "1510 ms after the last, the ECU's command timeout is 100 ms)"), reason
-    # That zero command is valid, so the ECU clears the fault, and its next VEHICLE_STATUS (20 ms cycle) says so:
-    # DISENGAGED within 3 cycles, and never engaged again without a new request.
-    assert all(row["state"] == "DISENGAGED" for row in after[3:])
+    # That zero command is valid, so the ECU clears the fault, and its next VEHICLE_STATUS (20 ms cycle) says so
+    # within 3 cycles: the ESTOP, entered while driving, holds until an operator resets it
+    assert all(row["state"] == "ESTOP" for row in after)
     assert max(max(row["left"], row["right"]) for row in after) == 0.0
+    cleared = [t for t, n, _ in r.controller.stats.events if n == "estop_reset_needed"]
+    assert len(cleared) == 1 and cleared[0] - resumed_ns <= 3 * 10_000_000
+    from can_dbc.values import OperatorRequest
+
+    ticket = r.controller.operator_requests.post(OperatorRequest.RESET_ESTOP)
+    r.run(0.5)
+    assert ticket.accepted and ticket.outcome == "e-stop reset: DISENGAGED"
+    assert r.trace[-1]["state"] == "DISENGAGED"  # and never engaged again without a new request
 
 
 def test_gnss_outage_of_5_s_dead_reckons_within_1_m_and_flags_degraded(run_factory):

@@ -137,9 +137,16 @@ def test_estop_is_zero_at_once_and_leaves_only_to_disengaged(override, fault):
     assert out.faults & fault
     held = drive_to(gate, 8.0, 8.0, 5, **override)
     assert all(o.state == GateState.ESTOP and (o.left_mps, o.right_mps) == (0.0, 0.0) for o in held)
+    # a reset while the cause holds is refused, naming it
+    out = gate.step(inputs(engage_request=True, estop_reset_request=True, **override), 0)
+    assert out.state == GateState.ESTOP and [n for n, _ in out.events] == ["estop_reset_refused"]
+    # entered while driving, the ESTOP holds after its cause clears, until an operator resets it
     out = gate.step(inputs(engage_request=True, requested_left_mps=8.0, requested_right_mps=8.0), 0)
-    assert out.state == GateState.DISENGAGED and not out.enable  # cleared: disengaged, not engaged
-    assert ("transition", "ESTOP -> DISENGAGED: e-stop cleared") in out.events
+    assert (out.state, out.enable) == (GateState.ESTOP, False) and [n for n, _ in out.events] == ["estop_reset_needed"]
+    assert drive_to(gate, 8.0, 8.0, 3)[-1].state == GateState.ESTOP  # said once, held
+    out = gate.step(inputs(engage_request=True, estop_reset_request=True), 0)
+    assert out.state == GateState.DISENGAGED and not out.enable  # reset: disengaged, not engaged
+    assert ("transition", "ESTOP -> DISENGAGED: e-stop cleared and reset by the operator") in out.events
     assert drive_to(gate, 8.0, 8.0, 3)[-1].state == GateState.DISENGAGED  # held button: no re-engage
 
 
@@ -194,8 +201,9 @@ def test_a_vehicle_fault_names_each_bit_and_a_rejected_command_crc_alone_does_no
         "ENGAGED -> ESTOP: vehicle fault COMMAND_TIMEOUT, OVERTEMP, undefined bits 0x40"]
     # once the ECU reports no fault (its timeout clears with the next valid command): DISENGAGED, and only a
     # new rising edge engages
-    out = gate.step(inputs(engage_request=True, vehicle_faults=0), 0)
-    assert out.state == GateState.DISENGAGED and ("transition", "ESTOP -> DISENGAGED: e-stop cleared") in out.events
+    out = gate.step(inputs(engage_request=True, vehicle_faults=0, estop_reset_request=True), 0)
+    assert out.state == GateState.DISENGAGED and (
+        "transition", "ESTOP -> DISENGAGED: e-stop cleared and reset by the operator") in out.events
     assert gate.step(inputs(engage_request=True), 0).state == GateState.DISENGAGED
     # COMMAND_CRC (8): one corrupted command the ECU rejected — it engages and drives on
     gate = engaged_gate()
@@ -203,3 +211,31 @@ def test_a_vehicle_fault_names_each_bit_and_a_rejected_command_crc_alone_does_no
     # a value outside the 8-bit signal is not a fault set to trust: every fault
     out = gate.step(inputs(engage_request=True, vehicle_faults=256), 0)
     assert [d for n, d in out.events if n == "transition"] == ["ENGAGED -> ESTOP: vehicle fault unknown (256)"]
+
+
+def test_an_estop_while_parked_clears_with_its_cause():
+    gate = SafetyGate(LIMITS, DT)
+    gate.step(inputs(), 0)
+    assert gate.step(inputs(estop_active=True), 0).state == GateState.ESTOP  # DISENGAGED -> ESTOP
+    out = gate.step(inputs(), 0)  # nothing was moving: no reset needed, and still no engage without a request
+    assert out.state == GateState.DISENGAGED and ("transition", "ESTOP -> DISENGAGED: e-stop cleared") in out.events
+
+
+def test_an_operator_disengage_soft_stops_and_a_new_request_engages_again():
+    gate = engaged_gate()
+    drive_to(gate, 4.0, 4.0, 400)
+    out = gate.step(inputs(engage_request=True, requested_left_mps=4.0, requested_right_mps=4.0,
+                           disengage_request=True), 0)
+    assert out.state == GateState.SOFT_STOP and ("transition", "ENGAGED -> SOFT_STOP: operator disengage") in out.events
+    assert out.enable and 0.0 < out.left_mps < 4.0  # the ramp down from 4 m/s, not a jump to zero
+    # ramping at most max_accel · dt per cycle: 4 m/s at 1.5 m/s² takes ≥ 4 / 0.015 ≈ 267 cycles of 10 ms
+    ramp = drive_to(gate, 4.0, 4.0, 600)
+    assert ramp[-1].state == GateState.DISENGAGED
+    assert sum(o.state == GateState.SOFT_STOP for o in ramp) >= 4.0 / (LIMITS.max_accel_mps2 * DT) - 2
+    # a disengage when not engaged is said to be ignored, and nothing changes
+    out = gate.step(inputs(disengage_request=True), 0)
+    assert out.state == GateState.DISENGAGED and out.events == [
+        ("operator_request_ignored", "disengage: the gate is DISENGAGED, not ENGAGED")]
+    # the cause was the operator, not a fault: a new request engages at once
+    gate.step(inputs(engage_request=False), 0)
+    assert gate.step(inputs(engage_request=True), 0).state == GateState.ENGAGED

@@ -29,12 +29,42 @@ def test_notify_watchdog_and_restart():
     assert ("Unit", "StartLimitBurst") in d  # a [Unit] option: in [Service] systemd would ignore it
 
 
-def test_can0_is_brought_up_at_500_kbit_before_start():
-    pre = _directives()[("Service", "ExecStartPre")]
-    assert "+/usr/sbin/ip link set can0 type can bitrate 500000 restart-ms 100" in pre
-    assert pre[-1] == "+/usr/sbin/ip link set can0 up"
+def test_the_can_link_is_brought_up_from_the_configuration_before_start():
+    # as root ('+'), with the same configuration file the service runs with: no bitrate or link in the unit
+    assert _directives()[("Service", "ExecStartPre")] == [
+        "+/opt/offroad-pilot/.venv/bin/offroad can-setup --config /etc/offroad-pilot/config.toml"]
     assert _directives()[("Service", "ExecStart")] == [
         "/opt/offroad-pilot/.venv/bin/offroad run --config /etc/offroad-pilot/config.toml"]
+    assert not any("bitrate" in v or "can0" in v for v in _directives()[("Service", "ExecStartPre")])
+
+
+def test_can_setup_commands_follow_the_configuration(tmp_path):
+    from offroad.main import main
+
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[can]\nchannel = "can1"\nbitrate = 250000\nrestart_ms = 200\n[route]\nfile = "r.gpx"\n')
+    import contextlib
+    import io
+
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(["can-setup", "--config", str(cfg), "--print", "--kind", "can"]) == 0
+    assert out.getvalue().splitlines() == [
+        "/usr/sbin/ip link set can1 down    # may fail: the link may be down already",
+        "/usr/sbin/ip link set can1 type can bitrate 250000 restart-ms 200",
+        "/usr/sbin/ip link set can1 up"]
+    out = io.StringIO()
+    with contextlib.redirect_stdout(out):
+        assert main(["can-setup", "--config", str(cfg), "--print", "--kind", "vcan"]) == 0
+    assert out.getvalue().splitlines() == ["/usr/sbin/ip link set can1 up"]  # vcan has no bitrate
+    bad = tmp_path / "bad.toml"
+    bad.write_text('[can]\nchannel = "can0; reboot"\n[route]\nfile = "r.gpx"\n')
+    assert main(["can-setup", "--config", str(bad), "--print"]) == 2  # refused by name, nothing run
+
+
+def test_the_control_socket_lives_in_the_units_runtime_directory():
+    d = _directives()
+    assert d[("Service", "RuntimeDirectory")] == ["offroad-pilot"] and d[("Service", "RuntimeDirectoryMode")] == ["0750"]
 
 
 def test_sandbox_leaves_can_and_the_log_directory_usable():

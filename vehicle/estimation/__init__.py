@@ -1,4 +1,5 @@
-"""State estimation (docs/design.md §3): GNSS, INS attitude, IMU and track odometry fused by an EKF (filterpy)."""
+"""State estimation (docs/design.md §3): GNSS (and a GNSS heading), INS attitude, IMU and track odometry fused by an
+EKF (filterpy)."""
 
 from vehicle.estimation.estimator_config import EstimatorConfig
 from vehicle.estimation.estimator_inputs import (
@@ -6,6 +7,7 @@ from vehicle.estimation.estimator_inputs import (
            EstimatorInputs,
            FixType,
            GnssFix,
+           HeadingSample,
            ImuSample,
            TrackSpeeds,
 )
@@ -13,4 +15,4 @@ from vehicle.estimation.estimator_output import EstimatorOutput
 from vehicle.estimation.state_estimator import StateEstimator
 
 __all__ = ["AttitudeSample", "EstimatorConfig", "EstimatorInputs", "EstimatorOutput", "FixType", "GnssFix",
-           "ImuSample", "StateEstimator", "TrackSpeeds"]
+           "HeadingSample", "ImuSample", "StateEstimator", "TrackSpeeds"]

@@ -8,6 +8,7 @@ leave out (side slip, time skew, skid-steer slip). Sensor timeouts derive from f
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import pydantic
 from pydantic import Field
@@ -30,6 +31,11 @@ def sensor_timeouts_s(periods: int = STALE_AFTER_PERIODS) -> dict[str, float]:
 
 
 _DEFAULT_TIMEOUTS_S = sensor_timeouts_s()
+# A GNSS heading (HDT / THS) comes with the receiver's epochs, at the GNSS rate of the rate table.
+_DEFAULT_HEADING_TIMEOUT_S = STALE_AFTER_PERIODS * rate("gnss").period_ns / NS_PER_S
+
+Sensor = Literal["imu", "attitude", "odometry", "gnss_heading"]
+HeadingSource = Literal["attitude", "gnss_heading", "course_over_ground"]
 
 
 class EstimatorConfig(StrictModel):
@@ -105,7 +111,30 @@ class EstimatorConfig(StrictModel):
     attitude_realign_after_s: float = Field(
         0.5, gt=0.0, le=60.0, description="re-align yaw to the INS after yaw rejections persisting this long")
     attitude_realign_consistency_rad: float = Field(
-        0.05, gt=0.0, le=3.2, description="... if the rejected yaws of that window agree within this angle")
+        0.05, gt=0.0, le=3.2, description="... if the rejected yaws of that window agree within this angle "
+                                          "(the same rule re-aligns yaw to a GNSS heading, HDT / THS)")
+
+    # --- the sensors a vehicle has, and where the first heading comes from ---
+    expected_sensors: tuple[Sensor, ...] = Field(
+        ("imu", "attitude", "odometry"),
+        description="the sensors besides GNSS position this vehicle has: each must be fresh for healthy, and "
+                    "only these are named in stale_sensors. A vehicle with an NMEA receiver and no INS leaves "
+                    "out \"attitude\" (its yaw comes from a GNSS heading or the course over ground); "
+                    "\"gnss_heading\" is a dual-antenna receiver's HDT / THS")
+    initial_heading_sources: tuple[HeadingSource, ...] = Field(
+        ("attitude", "gnss_heading", "course_over_ground"), min_length=1,
+        description="what may give the yaw that the first usable fix initialises with, in order of preference: "
+                    "an INS attitude, a GNSS true heading (HDT / THS) no older than max_sample_lag_s, the fix's "
+                    "course over ground at cog_min_speed_mps or faster (robot_localization's navsat rule). "
+                    "(\"attitude\",) waits for an INS alone")
+    cog_min_speed_mps: float = Field(
+        1.0, gt=0.0, le=20.0,
+        description="the course over ground is a heading only at this ground speed or faster: below it the "
+                    "direction of a small, noisy velocity says nothing of where the vehicle points")
+    gnss_heading_min_std_rad: float = Field(
+        0.002, gt=0.0, le=1.0, description="floor under a GNSS heading's own std_rad")
+    gnss_heading_timeout_s: float = Field(_DEFAULT_HEADING_TIMEOUT_S, gt=0.0, le=10.0,
+                                          description="a GNSS heading older than this is stale")
 
     # --- health ---
     gnss_outage_s: float = Field(1.0, gt=0.0, le=60.0, description="degraded once no fix was accepted this long")
@@ -136,6 +165,13 @@ class EstimatorConfig(StrictModel):
         bad = [t for t in v if t not in (1, 2, 4, 5)]
         if bad:
             raise ValueError(f"accepted_fix_types {bad} are not position fixes (allowed: 1, 2, 4, 5)")
+        return v
+
+    @pydantic.field_validator("expected_sensors", "initial_heading_sources")
+    @classmethod
+    def _no_repeats(cls, v: tuple[str, ...]) -> tuple[str, ...]:
+        if len(set(v)) != len(v):
+            raise ValueError(f"{list(v)} names an entry twice")
         return v
 
     @pydantic.field_validator("gnss_antenna_body_m")

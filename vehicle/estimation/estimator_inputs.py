@@ -1,9 +1,11 @@
-"""The estimator's inputs as the CAN decoders hand them over: IMU samples (docs/design.md §4: body frame x
-forward, y left, z up), the INS attitude, the track speeds, the GNSS fix — and ``EstimatorInputs``, what
-arrived since the last control cycle, handed to ``StateEstimator.step``."""
+"""The estimator's inputs as the decoders hand them over: IMU samples (docs/design.md §4: body frame x
+forward, y left, z up), the INS attitude, the track speeds, the GNSS fix (CAN or NMEA), a GNSS true heading
+(NMEA HDT / THS, already in the world frame) — and ``EstimatorInputs``, what arrived since the last control
+cycle, handed to ``StateEstimator.step``."""
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -82,6 +84,33 @@ class GnssFix:
     velocity_east_mps: float = float("nan")  # the receiver's horizontal velocity (NaN: not reported)
     velocity_north_mps: float = float("nan")
 
+    @property
+    def ground_speed_mps(self) -> float:
+        """|(velocity_east_mps, velocity_north_mps)|; NaN where the receiver reports no velocity."""
+        return math.hypot(float(self.velocity_east_mps), float(self.velocity_north_mps))
+
+    @property
+    def course_over_ground_rad(self) -> float:
+        """Direction of the ground velocity, counter-clockwise from east like the yaw (NaN: no velocity).
+        Meaningful only when moving: the estimator uses it as a heading above ``cog_min_speed_mps``."""
+        ve, vn = float(self.velocity_east_mps), float(self.velocity_north_mps)
+        if not (math.isfinite(ve) and math.isfinite(vn)) or (ve == 0.0 and vn == 0.0):
+            return float("nan")
+        return math.atan2(vn, ve)
+
+
+@dataclass(frozen=True)
+class HeadingSample:
+    """A GNSS true heading (dual-antenna receiver: NMEA HDT or THS) as a world-frame yaw: counter-clockwise
+    from the world frame's east, the meridian convergence already applied by the decoder (vehicle/gnss/).
+
+    ``std_rad`` is its 1σ. Unchecked here; the estimator rejects and counts non-finite or out-of-range
+    values."""
+
+    stamp_ns: int
+    yaw_rad: float
+    std_rad: float
+
 
 @dataclass(frozen=True)
 class EstimatorInputs:
@@ -92,3 +121,4 @@ class EstimatorInputs:
     attitude: AttitudeSample | None = None
     odometry: TrackSpeeds | None = None
     gnss: GnssFix | None = None
+    heading: HeadingSample | None = None

@@ -11,9 +11,13 @@ import numpy as np
 class EstimatorOutput:
     """The state predicted to ``stamp_ns`` (the cycle's ``now_ns``) with its health and counters.
 
-    Before initialisation (no good GNSS fix with an attitude yet) ``initialised`` and ``healthy`` are
+    Before initialisation (no good GNSS fix with a heading yet) ``initialised`` and ``healthy`` are
     False and the state fields are zeros with an all-NaN ``covariance`` and ``position_std_m`` = inf:
-    nothing downstream may use them. After it, every number is finite.
+    nothing downstream may use them; ``waiting_for`` says in plain words what the estimator waits for
+    ("waiting for: GNSS fix with ≥ 4 satellites; heading (INS attitude, GNSS heading HDT/THS, or course
+    over ground at ≥ 1.0 m/s)"), "" once initialised. After it, every number is finite and
+    ``initialised_from`` names the heading it started from ("attitude", "gnss_heading",
+    "course_over_ground").
 
     - ``degraded``: no GNSS fix accepted for ``gnss_outage_s`` (dead reckoning); clears on the next
       accepted fix.
@@ -25,6 +29,8 @@ class EstimatorOutput:
       out-of-range, stale or future-stamped samples (never used; ``last_rejection`` says why the latest
       one was); ``gnss_no_fix`` are well-formed epochs without a usable position.
     - ``last_gnss_nis``: NIS of the latest fix that reached the gate (None: none yet).
+    - ``heading_rejected`` / ``heading_realignments``: GNSS headings (HDT / THS) gated out, and yaw
+      re-aligned to them by the rule of the INS yaw.
     """
 
     stamp_ns: int
@@ -54,3 +60,7 @@ class EstimatorOutput:
     inputs_rejected: int
     last_rejection: str | None
     last_gnss_nis: float | None
+    heading_rejected: int = 0
+    heading_realignments: int = 0
+    initialised_from: str | None = None
+    waiting_for: str = ""

@@ -10,9 +10,16 @@ applied at the filter time, an older one or one stamped after ``now_ns + max_fut
 The output is the state predicted to ``now_ns`` without moving the filter, so a sample arriving one
 cycle late is still usable.
 
-Initialisation: the first usable GNSS fix with an attitude no older than ``max_sample_lag_s`` sets
-position (minus the tilted lever arm), yaw (INS), speed (latest track odometry, else 0). Until then
-the output says initialised=False, healthy=False.
+Initialisation: the first usable GNSS fix with a heading sets position (minus the tilted lever arm),
+yaw, speed and yaw rate (latest track odometry, else 0, or the fix's ground speed where the heading is
+a GNSS one). The heading is the first of ``initial_heading_sources`` at hand: an INS attitude no older
+than ``max_sample_lag_s`` than the fix (its yaw, with the INS's std), a GNSS true heading (HDT / THS)
+as old at most (its own std), the fix's course over ground once the ground speed is at least
+``cog_min_speed_mps`` (std atan(gnss_velocity_std_mps / speed); turned by π when the fresh odometry
+says the vehicle reverses). A vehicle with GNSS alone therefore starts once it moves. Until then the
+output says initialised=False, healthy=False and ``waiting_for`` names what is missing. After
+initialisation a GNSS heading is a gated yaw measurement like the INS yaw; the course over ground is
+not measured again on its own: the fix's ground velocity already updates speed and yaw.
 
 Rules that change the state other than by a Kalman update (each counted in the output):
 - GNSS re-initialisation: fixes rejected by the χ² gate without a break for ``gnss_reinit_after_s``,
@@ -44,7 +51,7 @@ from scipy.stats import chi2
 
 from foundation.rates import NS_PER_S
 from vehicle.estimation.estimator_config import EstimatorConfig
-from vehicle.estimation.estimator_inputs import AttitudeSample, EstimatorInputs, GnssFix, TrackSpeeds
+from vehicle.estimation.estimator_inputs import AttitudeSample, EstimatorInputs, GnssFix, HeadingSample, TrackSpeeds
 from vehicle.estimation.estimator_output import EstimatorOutput
 from vehicle.estimation.gated_ekf import GatedEkf
 from vehicle.estimation.measurements import (
@@ -59,11 +66,20 @@ from vehicle.estimation.measurements import (
 )
 from vehicle.estimation.motion_model import DIM, SLIP, YAW, B, V, W, X, Y, process_noise_density, wrap_angle
 from vehicle.estimation.rejection_streak import RejectionStreak
-from vehicle.estimation.validation import attitude_problem, gnss_problem, gnss_usable, imu_problem, odometry_problem
+from vehicle.estimation.validation import (
+    attitude_problem,
+    gnss_problem,
+    gnss_usable,
+    heading_problem,
+    imu_problem,
+    odometry_problem,
+)
+from vehicle.estimation.waiting_for import waiting_for
 
 MAX_GAP_S = 2.0
 MIN_SLIP, MAX_SLIP = -0.9, 9.0  # a re-estimated track slip is kept within: belts at 0.1 … 10 × the ground speed
-_KIND_ORDER = {"attitude": 0, "imu": 1, "odometry": 2, "gnss": 3}
+_KIND_ORDER = {"attitude": 0, "heading": 1, "imu": 2, "odometry": 3, "gnss": 4}
+REVERSING_MPS = -0.1  # odometry slower than this: the vehicle backs up, its course over ground points behind it
 
 
 @dataclass
@@ -78,6 +94,8 @@ class _Counters:
     attitude_realignments: int = 0
     speed_realignments: int = 0
     inputs_rejected: int = 0
+    heading_rejected: int = 0
+    heading_realignments: int = 0
 
 
 class StateEstimator:
@@ -108,17 +126,22 @@ class StateEstimator:
         self._last_gnss_nis: float | None = None
         self._drop_estimate()
         self._attitude: AttitudeSample | None = None
+        self._heading: HeadingSample | None = None
         self._odometry: TrackSpeeds | None = None
-        self._last_ns = {"imu": None, "attitude": None, "odometry": None}
+        self._last_fix: GnssFix | None = None  # the latest well-formed fix, usable or not (for waiting_for)
+        self._last_usable_fix_ns: int | None = None
+        self._last_ns = {"imu": None, "attitude": None, "odometry": None, "gnss_heading": None}
 
     def _drop_estimate(self) -> None:
         cfg = self.config
         self._initialised = False
+        self._initialised_from: str | None = None
         self._t_ns: int | None = None
         self._last_gnss_accepted_ns: int | None = None
         self._gnss_streak = RejectionStreak(cfg.gnss_reinit_after_s, cfg.gnss_reinit_consistency_m)
         self._gnss_drift_streak = RejectionStreak(cfg.gnss_drift_reinit_after_s, cfg.gnss_reinit_consistency_m)
         self._yaw_streak = RejectionStreak(cfg.attitude_realign_after_s, cfg.attitude_realign_consistency_rad)
+        self._heading_streak = RejectionStreak(cfg.attitude_realign_after_s, cfg.attitude_realign_consistency_rad)
         self._speed_streak = RejectionStreak(cfg.gnss_speed_realign_after_s, cfg.gnss_speed_realign_consistency_mps)
 
     # ------------------------------------------------------------------ step
@@ -135,6 +158,8 @@ class StateEstimator:
             self._collect(events, "odometry", inputs.odometry, odometry_problem(inputs.odometry, self.config))
         if inputs.gnss is not None:
             self._collect(events, "gnss", inputs.gnss, gnss_problem(inputs.gnss))
+        if inputs.heading is not None:
+            self._collect(events, "heading", inputs.heading, heading_problem(inputs.heading))
         events.sort(key=lambda e: (e[0], _KIND_ORDER[e[1]]))
         future_ns = now_ns + int(self.config.max_future_s * NS_PER_S)
         for stamp_ns, kind, sample, payload in events:
@@ -201,6 +226,28 @@ class StateEstimator:
             self._ekf.set(x, p)
             self._counters.attitude_realignments += 1
 
+    def _on_heading(self, stamp_ns: int, h: HeadingSample, _payload) -> None:
+        """A GNSS true heading: a gated yaw measurement, re-aligned by the INS yaw's rule."""
+        if self._heading is None or stamp_ns >= self._heading.stamp_ns:
+            self._heading = h
+        self._mark("gnss_heading", stamp_ns)
+        if not self._initialised or not self._advance(stamp_ns):
+            return
+        z = np.array([[wrap_angle(float(h.yaw_rad))]])
+        hx = np.array([[self._ekf.x[YAW, 0]]])
+        r = np.array([[max(float(h.std_rad), self.config.gnss_heading_min_std_rad) ** 2]])
+        applied, _ = self._ekf.update(z, hx, H_YAW, r, self._gate_1, residual=yaw_residual)
+        if applied:
+            self._heading_streak.accepted()
+            return
+        self._counters.heading_rejected += 1
+        if self._heading_streak.rejected(stamp_ns, yaw_residual(z, hx)):
+            x, p = self._ekf.x.copy(), self._ekf.P.copy()
+            x[YAW, 0] = z[0, 0]
+            _reset_block(p, (YAW,), r[0, 0])
+            self._ekf.set(x, p)
+            self._counters.heading_realignments += 1
+
     def _on_imu(self, stamp_ns: int, _sample, gyro: np.ndarray) -> None:
         self._mark("imu", stamp_ns)
         if not self._initialised or not self._advance(stamp_ns):
@@ -229,9 +276,13 @@ class StateEstimator:
 
     def _on_gnss(self, stamp_ns: int, g: GnssFix, _payload) -> None:
         cfg = self.config
+        if self._last_fix is None or stamp_ns >= self._last_fix.stamp_ns:
+            self._last_fix = g
         if not gnss_usable(g, cfg):
             self._counters.gnss_no_fix += 1
             return
+        self._last_usable_fix_ns = stamp_ns if self._last_usable_fix_ns is None else max(self._last_usable_fix_ns,
+                                                                                         stamp_ns)
         z = self._gnss_xy(g)
         if z is None:
             return
@@ -240,7 +291,7 @@ class StateEstimator:
         if self._initialised:
             self._advance(stamp_ns)  # may drop the estimate after a long gap: then this fix initialises
         if not self._initialised:
-            self._initialise(stamp_ns, z, std)
+            self._initialise(stamp_ns, z, std, g)
             return
         lever = antenna_offset_world(0.0, *self._tilt(), self._lever)
         hx, h = gnss_model(self._ekf.x, lever)
@@ -327,39 +378,77 @@ class StateEstimator:
             return None
         return np.array([[x], [y]])
 
-    def _initialise(self, stamp_ns: int, z: np.ndarray, std_m: float) -> None:
+    def _fresh(self, sample, stamp_ns: int) -> bool:
+        return sample is not None and abs(stamp_ns - sample.stamp_ns) <= int(self.config.max_sample_lag_s * NS_PER_S)
+
+    def _initial_heading(self, stamp_ns: int, g: GnssFix) -> tuple[str, float, float] | None:
+        """(source, yaw, yaw variance) of the first of ``initial_heading_sources`` at hand for the fix at
+        ``stamp_ns``, or None: wait."""
         cfg = self.config
-        lag_ns = int(cfg.max_sample_lag_s * NS_PER_S)
-        a = self._attitude
-        if a is None or abs(stamp_ns - a.stamp_ns) > lag_ns:
-            return  # wait for an attitude to go with a fix
-        yaw = wrap_angle(float(a.yaw_rad))
-        tilted = antenna_offset_world(0.0, a.roll_rad, a.pitch_rad, self._lever)
+        for source in cfg.initial_heading_sources:
+            if source == "attitude" and self._fresh(self._attitude, stamp_ns):
+                return source, wrap_angle(float(self._attitude.yaw_rad)), cfg.attitude_yaw_std_rad ** 2
+            if source == "gnss_heading" and self._fresh(self._heading, stamp_ns):
+                h = self._heading
+                return source, wrap_angle(float(h.yaw_rad)), max(float(h.std_rad), cfg.gnss_heading_min_std_rad) ** 2
+            if source == "course_over_ground":
+                speed, course = g.ground_speed_mps, g.course_over_ground_rad
+                if math.isfinite(speed) and math.isfinite(course) and speed >= cfg.cog_min_speed_mps:
+                    if self._fresh(self._odometry, stamp_ns) and \
+                            0.5 * (float(self._odometry.left_mps) + float(self._odometry.right_mps)) < REVERSING_MPS:
+                        course += math.pi
+                    return source, wrap_angle(course), math.atan2(cfg.gnss_velocity_std_mps, speed) ** 2
+        return None
+
+    def _initialise(self, stamp_ns: int, z: np.ndarray, std_m: float, g: GnssFix) -> None:
+        cfg = self.config
+        heading = self._initial_heading(stamp_ns, g)
+        if heading is None:
+            return  # wait for a heading to go with a fix (waiting_for says which)
+        source, yaw, yaw_var = heading
+        a = self._attitude if self._fresh(self._attitude, stamp_ns) else None
+        roll, pitch = (float(a.roll_rad), float(a.pitch_rad)) if a is not None else (0.0, 0.0)
+        tilted = antenna_offset_world(0.0, roll, pitch, self._lever)
         c, s = math.cos(yaw), math.sin(yaw)
         x0 = np.zeros((DIM, 1))
         x0[X, 0] = z[0, 0] - (c * tilted[0] - s * tilted[1])
         x0[Y, 0] = z[1, 0] - (s * tilted[0] + c * tilted[1])
         x0[YAW, 0] = yaw
+        speed_var = cfg.initial_speed_std_mps ** 2
         o = self._odometry
-        if o is not None and abs(stamp_ns - o.stamp_ns) <= lag_ns:
+        if self._fresh(o, stamp_ns):
             x0[V, 0], x0[W, 0] = odometry_speed_yaw_rate(float(o.left_mps), float(o.right_mps), self.track_gauge_m,
-                                                         a.roll_rad, a.pitch_rad)
-        p0 = np.diag([std_m ** 2, std_m ** 2, cfg.attitude_yaw_std_rad ** 2, cfg.initial_speed_std_mps ** 2,
+                                                         roll, pitch)
+        elif source != "attitude" and math.isfinite(g.ground_speed_mps):
+            x0[V, 0] = float(g.velocity_east_mps) * c + float(g.velocity_north_mps) * s  # along the heading
+            speed_var = cfg.gnss_velocity_std_mps ** 2
+        p0 = np.diag([std_m ** 2, std_m ** 2, yaw_var, speed_var,
                       cfg.initial_yaw_rate_std_radps ** 2, cfg.initial_gyro_bias_std_radps ** 2,
                       cfg.initial_track_slip_std ** 2])
         self._ekf.set(x0, p0)
         self._t_ns = stamp_ns
         self._initialised = True
+        self._initialised_from = source
         self._counters.gnss_accepted += 1
         self._last_gnss_accepted_ns = stamp_ns
 
     # ------------------------------------------------------------------ output
 
+    def waiting_for(self, now_ns: int) -> str:
+        """What initialisation waits for at ``now_ns``, in plain words ("" once initialised): see
+        waiting_for.py."""
+        if self._initialised:
+            return ""
+        return waiting_for(self.config, now_ns, last_fix=self._last_fix, last_usable_fix_ns=self._last_usable_fix_ns,
+                           attitude=self._attitude, heading=self._heading)
+
     def _output(self, now_ns: int) -> EstimatorOutput:
         cfg = self.config
         stale = tuple(k for k, timeout_s in (("imu", cfg.imu_timeout_s), ("attitude", cfg.attitude_timeout_s),
-                                             ("odometry", cfg.odometry_timeout_s))
-                      if self._last_ns[k] is None or now_ns - self._last_ns[k] > timeout_s * NS_PER_S)
+                                             ("odometry", cfg.odometry_timeout_s),
+                                             ("gnss_heading", cfg.gnss_heading_timeout_s))
+                      if k in cfg.expected_sensors
+                      and (self._last_ns[k] is None or now_ns - self._last_ns[k] > timeout_s * NS_PER_S))
         if self._initialised and now_ns - self._t_ns > MAX_GAP_S * NS_PER_S:
             self._drop_estimate()
         c = self._counters
@@ -369,12 +458,14 @@ class StateEstimator:
                       attitude_rejected=c.attitude_rejected, attitude_realignments=c.attitude_realignments,
                       speed_realignments=c.speed_realignments, gnss_velocity_rejected=c.gnss_velocity_rejected,
                       inputs_rejected=c.inputs_rejected, last_rejection=self._last_rejection,
-                      last_gnss_nis=self._last_gnss_nis)
+                      last_gnss_nis=self._last_gnss_nis, heading_rejected=c.heading_rejected,
+                      heading_realignments=c.heading_realignments)
         if not self._initialised:
             return EstimatorOutput(initialised=False, x_m=0.0, y_m=0.0, yaw_rad=0.0, speed_mps=0.0,
                                    yaw_rate_radps=0.0, velocity_xy_mps=np.zeros(2),
                                    covariance=np.full((DIM, DIM), np.nan), position_std_m=math.inf,
-                                   gyro_bias_radps=0.0, track_slip=0.0, degraded=False, healthy=False, **common)
+                                   gyro_bias_radps=0.0, track_slip=0.0, degraded=False, healthy=False,
+                                   waiting_for=self.waiting_for(now_ns), **common)
         x, p = self._ekf.predicted((now_ns - self._t_ns) / NS_PER_S)
         position_std_m = _worst_std(p[:2, :2])
         degraded = now_ns - self._last_gnss_accepted_ns > cfg.gnss_outage_s * NS_PER_S
@@ -384,7 +475,8 @@ class StateEstimator:
                                yaw_rate_radps=float(x[W, 0]),
                                velocity_xy_mps=np.array([v * math.cos(yaw), v * math.sin(yaw)]),
                                covariance=p.copy(), position_std_m=position_std_m,
-                               gyro_bias_radps=float(x[B, 0]), track_slip=float(x[SLIP, 0]), degraded=degraded, healthy=healthy, **common)
+                               gyro_bias_radps=float(x[B, 0]), track_slip=float(x[SLIP, 0]), degraded=degraded,
+                               healthy=healthy, initialised_from=self._initialised_from, **common)
 
 
 def _reset_block(p: np.ndarray, indices: tuple[int, ...], variance: float) -> None:

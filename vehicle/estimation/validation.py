@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from vehicle.estimation.estimator_config import EstimatorConfig
-from vehicle.estimation.estimator_inputs import AttitudeSample, GnssFix, ImuSample, TrackSpeeds
+from vehicle.estimation.estimator_inputs import AttitudeSample, GnssFix, HeadingSample, ImuSample, TrackSpeeds
 
 
 def _finite(value) -> bool:
@@ -68,6 +68,17 @@ def attitude_problem(s: AttitudeSample, cfg: EstimatorConfig) -> str | None:
         return f"attitude roll {s.roll_rad:.3f} / pitch {s.pitch_rad:.3f} rad exceeds ±{cfg.max_tilt_rad} rad"
     if abs(s.yaw_rad) > 4.0 * math.pi:
         return f"attitude yaw_rad {s.yaw_rad} is outside ±4π"
+    return None
+
+
+def heading_problem(s: HeadingSample) -> str | None:
+    """A GNSS heading: a finite yaw within ±4π and a finite, positive std below π."""
+    if (p := stamp_problem(s.stamp_ns)) is not None:
+        return f"gnss heading {p}"
+    if not (_finite(s.yaw_rad) and abs(s.yaw_rad) <= 4.0 * math.pi):
+        return f"gnss heading yaw_rad {s.yaw_rad!r} is not a finite number within ±4π"
+    if not (_finite(s.std_rad) and 0.0 < s.std_rad < math.pi):
+        return f"gnss heading std_rad {s.std_rad!r} is not in (0, π)"
     return None
 
 

@@ -1,10 +1,10 @@
-"""What the decoder must know about the sensor: the elevation of each laser and the organised grid.
+"""What the project's own HDL-64E decoder knows about the sensor: the elevation of each laser and the grid.
 
-A real HDL-64E ships a calibration file (db.xml) with, per laser, a vertical angle, a rotational
-correction, distance and offset corrections. Ours holds the vertical angle only (the simulator's
-LiDAR has no other error), and the number of azimuth columns of the organised output. Laser index =
-ring = row of the organised output; with a real db.xml whose lasers are not in elevation order, the
-rows would follow laser order, not elevation order.
+The vertical angle only (the simulator's LiDAR has no other error), and the number of azimuth
+columns of the organised output; laser index = ring = row. A real sensor's calibration file (an
+HDL-64E db.xml, a VLP's YAML, with rotational, distance and offset corrections and lasers in no
+elevation order) is a ``LaserCalibration`` decoded by ``VelodyneStreamDecoder`` instead
+(docs/lidar_packets.md "Models").
 """
 
 from __future__ import annotations

@@ -1,6 +1,10 @@
-"""HDL-64E data packets from a UDP socket -> ``PointCloudFrame``s (a real sensor's or the simulator's).
+"""Velodyne data packets from a UDP socket -> ``PointCloudFrame``s (a real sensor's or the simulator's).
 
-A receive thread (I/O needs one, docs/design.md §3) reads datagrams and feeds an ``Hdl64Decoder``; a
+A receive thread (I/O needs one, docs/design.md §3) reads datagrams and feeds a packet decoder (an
+``Hdl64Decoder`` from ``calibration``, or any decoder given, e.g. a ``VelodyneStreamDecoder``; built
+from a ``LidarConfig`` by ``lidar_config.point_cloud_source``); an optional ``on_packet(payload,
+receive_ns)`` sees every datagram first (the packet recorder; its exceptions are counted in
+``record_errors``, never raised); a
 completed revolution waits in a one-frame slot that ``poll`` empties (a newer one replaces it,
 counted as superseded). Nothing from the network can raise into the caller: malformed datagrams
 are counted and dropped by the decoder, socket errors are counted and the thread carries on.
@@ -13,6 +17,8 @@ from __future__ import annotations
 import dataclasses
 import socket
 import threading
+import time
+from collections.abc import Callable
 
 from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
 from vehicle.pointcloud.hdl64_decoder import Hdl64Decoder, Hdl64DecoderCounters, Hdl64Revolution
@@ -24,13 +30,21 @@ _POLL_INTERVAL_S = 0.05  # how often the receive thread checks for close()
 
 
 class UdpPointCloudSource(PointCloudSource):
-    """Listens on ``host:port`` (port 0: a free port, see ``.port``) for HDL-64E packets."""
+    """Listens on ``host:port`` (port 0: a free port, see ``.port``) for Velodyne data packets."""
 
-    def __init__(self, port: int, host: str = "127.0.0.1", *, calibration: Hdl64Calibration,
-                 min_column_fraction: float = 0.5, max_packet_gap_us: int = 20_000):
-        """``min_column_fraction``, ``max_packet_gap_us``: see ``Hdl64Decoder``. Raises OSError if the
-        address cannot be bound (in use, no such interface): at start-up, before anything moves."""
-        self._decoder = Hdl64Decoder(calibration, min_column_fraction, max_packet_gap_us)
+    def __init__(self, port: int, host: str = "127.0.0.1", *, calibration: Hdl64Calibration | None = None,
+                 min_column_fraction: float = 0.5, max_packet_gap_us: int = 20_000, decoder=None,
+                 on_packet: Callable[[bytes, int], object] | None = None,
+                 clock_ns: Callable[[], int] = time.monotonic_ns):
+        """Give ``calibration`` (an ``Hdl64Decoder`` is made with ``min_column_fraction``,
+        ``max_packet_gap_us``) or a ready ``decoder``. Raises OSError if the address cannot be bound
+        (in use, no such interface): at start-up, before anything moves."""
+        if (calibration is None) == (decoder is None):
+            raise ValueError("UdpPointCloudSource needs exactly one of calibration= or decoder=")
+        self._decoder = decoder if decoder is not None else Hdl64Decoder(calibration, min_column_fraction,
+                                                                         max_packet_gap_us)
+        self._on_packet, self._clock_ns = on_packet, clock_ns
+        self.record_errors = 0
         self._socket = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
         try:
             self._socket.setsockopt(socket.SOL_SOCKET, socket.SO_RCVBUF, RECEIVE_BUFFER_BYTES)
@@ -47,7 +61,7 @@ class UdpPointCloudSource(PointCloudSource):
         self._superseded = 0
         self._receive_errors = 0
         self._closed = threading.Event()
-        self._thread = threading.Thread(target=self._receive, name=f"hdl64-udp-{self.port}", daemon=True)
+        self._thread = threading.Thread(target=self._receive, name=f"lidar-udp-{self.port}", daemon=True)
         self._thread.start()
 
     def poll(self, now_ns: int) -> PointCloudFrame | None:
@@ -86,6 +100,11 @@ class UdpPointCloudSource(PointCloudSource):
                 self._receive_errors += 1
                 self._publish([])
                 continue
+            if self._on_packet is not None:
+                try:
+                    self._on_packet(payload, self._clock_ns())
+                except Exception:  # noqa: BLE001 - recording must never stop the receiving
+                    self.record_errors += 1
             decoder.add_packet(payload)
             self._publish(decoder.pop_revolutions())
 
@@ -104,7 +123,7 @@ class UdpPointCloudSource(PointCloudSource):
                 receive_errors=self._receive_errors)
 
     @property
-    def decoder_counters(self) -> Hdl64DecoderCounters:
+    def decoder_counters(self) -> Hdl64DecoderCounters:  # or VelodyneDecoderCounters
         """A snapshot of the decoder's detailed counters (rejections by reason, late firings)."""
         with self._lock:
             return self._counters

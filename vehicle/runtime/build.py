@@ -93,7 +93,9 @@ def shared_clusters(config: RuntimeConfig, route_xy_m):
 
 
 def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame, log=None, planner=None,
-                     threaded: bool | None = None) -> Controller:
+                     threaded: bool | None = None, nmea=None) -> Controller:
+    """The controller of ``config``. ``nmea``: an open NMEA source (``open_nmea_source``; the caller opens
+    it — at start-up, where a port that cannot be opened stops the service — and closes it)."""
     v = config.vehicle
     cycle_s = CYCLE_NS / 1e9
     p = config.planner
@@ -107,4 +109,4 @@ def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame
         ImmobilisationMonitor(config.safety.immobilisation, v.geometry.track_gauge_m),
         plan_stale_ns=plan_timeout_ns(config.safety.plan_timeout_periods), log=log,
         engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS,
-        input_timeout_periods=config.safety.input_timeout_periods)
+        input_timeout_periods=config.safety.input_timeout_periods, nmea=nmea)

@@ -3,6 +3,7 @@
     rx frames -> RxValidator (CRC, counter, timeout; rejections counted) -> feedback -> estimator
     estimator -> planner slot (10 Hz) -> tracker -> ruckig retimer -> safety gate -> TRACK_SPEED_CMD
     every cycle a fresh TRACK_SPEED_CMD (the gate's output, new counter), every 5th a heartbeat
+    operator requests (OPERATOR_REQUEST on CAN, the control socket) -> the gate, each answered
 
 ``Controller.step(frames, now_ns) -> list[can.Message]`` does no I/O of its own: the CAN bus, the
 clock and the log are the caller's (the real-time loop, a lockstep test, a log replay), so the same
@@ -13,24 +14,27 @@ from __future__ import annotations
 
 import math
 from collections import Counter
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import can
 
 from can_dbc.database import cycle_time_ns
 from can_dbc.packer import CanPacker
-from can_dbc.values import ECU_COMMAND_TIMEOUT_NS, VehicleFault
+from can_dbc.values import ECU_COMMAND_TIMEOUT_NS, OperatorRequest, VehicleFault
 from foundation.rates import STALE_AFTER_PERIODS
 from planning.planner import PlannerInputs
 from vehicle.can_io.rx_validator import RxValidator
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.control.trajectory_tracker import TrackerInputs, TrajectoryTracker
 from vehicle.estimation import StateEstimator
+from vehicle.gnss.estimator_feed import with_nmea
 from vehicle.runtime import log_records
 from vehicle.runtime.feedback import FEEDBACK_MESSAGES, REQUIRED_MESSAGES, FeedbackAssembler
+from vehicle.runtime.operator_requests import CAN_SOURCE, OperatorRequests, PanelEdges, RequestTicket, outcome_of
 from vehicle.runtime.planner_slot import PlannerSlot
 from vehicle.runtime.stop_details import stale_inputs_detail, stale_plan_detail, unhealthy_estimator_detail
 from vehicle.safety.gate import GateInputs, GateState, SafetyGate
+from vehicle.safety.gate_types import DriveMode, GateFault
 from vehicle.safety.immobilisation import ImmobilisationMonitor
 
 BUS_SILENCE_NS = 500_000_000  # nothing valid at all for 0.5 s: the bus is lost (ESTOP)
@@ -50,20 +54,25 @@ class Controller:
     def __init__(self, db, estimator: StateEstimator, planner_slot: PlannerSlot, tracker: TrajectoryTracker,
                  retimer: TrackSpeedRetimer, gate: SafetyGate, immobilisation: ImmobilisationMonitor,
                  plan_stale_ns: int, log=None, engage_when_ready: bool = False, cycle_ns: int = 10_000_000,
-                 input_timeout_periods: int = STALE_AFTER_PERIODS):
+                 input_timeout_periods: int = STALE_AFTER_PERIODS, nmea=None):
         """``input_timeout_periods``: a feedback message is stale once its last valid frame is older than
         this many of its DBC cycle times (``[safety] input_timeout_periods``). ``immobilisation`` judges the
-        measured track speeds against the GNSS ground speed and the yaw rate (``[safety.immobilisation]``)."""
+        measured track speeds against the GNSS ground speed and the yaw rate (``[safety.immobilisation]``).
+        ``nmea``: an NMEA receiver's source (vehicle/gnss/, ``[nmea]``) whose fixes and headings join the CAN
+        inputs each cycle; None: GNSS from the CAN frames alone."""
         self.db = db
         self.packer = CanPacker(db)
         self.rx = RxValidator(db, FEEDBACK_MESSAGES, timeout_cycles=input_timeout_periods)
         self.feedback = FeedbackAssembler()
+        self.nmea = nmea
         self.estimator, self.planner, self.tracker = estimator, planner_slot, tracker
         self.retimer, self.gate, self.immobilisation = retimer, gate, immobilisation
         self.plan_stale_ns = plan_stale_ns
         self.log = log
         self.engage_when_ready = engage_when_ready
-        self.engage_request = False  # an operator's request (held high while wanted)
+        self.engage_request = False  # an engage held high while wanted (lockstep tests and tools)
+        self.operator_requests = OperatorRequests()  # the control socket's requests (other threads post)
+        self._panel = PanelEdges()  # the operator panel's button changes (OPERATOR_REQUEST frames)
         self._auto_engage_used = False
         self._ready_since_ns: int | None = None
         self.cycle_ns = cycle_ns
@@ -77,6 +86,7 @@ class Controller:
 
     def step(self, frames: list[can.Message], now_ns: int) -> list[can.Message]:
         st = self.stats
+        tickets: list[RequestTicket] = []
         for msg in frames:
             st.frames_in += 1
             if self.log is not None:
@@ -86,10 +96,18 @@ class Controller:
                 continue
             self.last_valid_rx_ns = now_ns
             counter = result.counter
-            self.feedback.add(result.name, result.signals, counter, now_ns)
+            if result.name == "OPERATOR_REQUEST":
+                made = self._panel.step(result.signals["REQUEST"])
+                if made is not None:
+                    tickets.append(RequestTicket(made, CAN_SOURCE))
+            else:
+                self.feedback.add(result.name, result.signals, counter, now_ns)
             if self.log is not None:
                 self.log.write_decoded(result.name, result.signals, counter, now_ns)
-        est = self.estimator.step(self.feedback.take(), now_ns)
+        inputs = self.feedback.take()
+        if self.nmea is not None:
+            inputs = with_nmea(inputs, self.nmea.poll(now_ns))
+        est = self.estimator.step(inputs, now_ns)
         self.estimate = est
         if est.initialised:
             rep = self.feedback.report
@@ -120,11 +138,16 @@ class Controller:
                 and now_ns - self._ready_since_ns >= ENGAGE_SETTLE_NS):
             engage, self._auto_engage_used = True, True  # one rising edge per process start, never again
         vehicle_faults, fault_detail = self._vehicle_faults(report.vehicle_faults, now_ns)
+        tickets += self.operator_requests.take()
+        asked = {t.kind for t in tickets}
+        before = self.gate.state
         out = self.gate.step(GateInputs(
             drive_mode=report.drive_mode if report.drive_mode is not None else 0, inputs_valid=inputs_valid,
             estimator_healthy=bool(est.healthy), estimator_degraded=bool(est.degraded), plan_fresh=plan_fresh,
             estop_active=report.estop_active, bus_alive=bus_alive or self.last_valid_rx_ns is None,
-            engage_request=engage, requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
+            engage_request=engage or OperatorRequest.ENGAGE in asked,
+            disengage_request=OperatorRequest.DISENGAGE in asked, estop_reset_request=OperatorRequest.RESET_ESTOP in asked,
+            requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
             roll_rad=report.roll_rad, pitch_rad=report.pitch_rad,
             immobilised=stuck.immobilised, immobilised_detail=stuck.detail, vehicle_faults=vehicle_faults,
             inputs_detail="" if inputs_valid else stale_inputs_detail(self.rx, REQUIRED_MESSAGES, now_ns),
@@ -133,6 +156,8 @@ class Controller:
                 track.reason if track is not None and not track.ok else None, now_ns),
             estimator_detail=unhealthy_estimator_detail(est, self.estimator.config), vehicle_fault_detail=fault_detail),
             now_ns)
+        if tickets:
+            out = replace(out, events=self._answer(tickets, before, out))
         self.gate_output = out
         if out.state != GateState.ENGAGED:  # resume from what the gate actually sends
             self.retimer.reset(out.left_mps, out.right_mps)
@@ -154,6 +179,31 @@ class Controller:
             for msg in tx:
                 self.log.write_can_frame(msg, "tx", now_ns)
         return tx
+
+    def status(self) -> dict:
+        """What an operator asks before pressing a button (``offroad ctl status``): the gate's state and the
+        conditions that would refuse an engage now, the estimator, the drive mode, the last events. Read from
+        another thread: each field is one attribute read of the loop's last cycle."""
+        out, est = self.gate_output, self.estimate
+        faults = GateFault(out.faults) if out is not None else GateFault(0)
+        mode = self.feedback.report.drive_mode
+        return {"gate_state": self.gate.state.name, "faults": [f.name for f in GateFault if f & faults],
+                "drive_mode": DriveMode(mode).name if mode in (0, 1, 2) else None,
+                "estimator": None if est is None else {"initialised": bool(est.initialised),
+                                                       "healthy": bool(est.healthy), "degraded": bool(est.degraded)},
+                "cycles": self.stats.cycles, "plans": self.planner.plans,
+                "events": [{"t_ns": t, "name": n, "detail": d} for t, n, d in self.stats.events[-10:]]}
+
+    def _answer(self, tickets: list[RequestTicket], before: GateState, out) -> list[tuple[str, str]]:
+        """Resolve each request's ticket with what the gate did; the requests and their outcomes around the
+        gate's own events, for /safety/events."""
+        asked = [("operator_request", f"{t.kind.name} from {t.source}") for t in tickets]
+        answers = []
+        for t in tickets:
+            accepted, words = outcome_of(t, before, out)
+            t.resolve(accepted, words)
+            answers.append(("operator_request_" + ("accepted" if accepted else "refused"), f"{t.kind.name}: {words}"))
+        return asked + list(out.events) + answers
 
     def _vehicle_faults(self, reported: int, now_ns: int) -> tuple[int, str]:
         """The ECU's VEHICLE_FAULTS, with COMMAND_TIMEOUT added where this cycle came more than the ECU's

@@ -14,7 +14,7 @@ import numpy as np
 from vehicle.estimation import AttitudeSample, EstimatorInputs, GnssFix, ImuSample, TrackSpeeds
 
 FEEDBACK_MESSAGES = ("VEHICLE_STATUS", "IMU_RATES", "IMU_ACCEL", "ATTITUDE", "GNSS_LATITUDE", "GNSS_LONGITUDE",
-                     "GNSS_STATUS", "GNSS_VELOCITY", "ESTOP")
+                     "GNSS_STATUS", "GNSS_VELOCITY", "ESTOP", "OPERATOR_REQUEST")
 REQUIRED_MESSAGES = ("VEHICLE_STATUS", "IMU_RATES", "IMU_ACCEL", "ATTITUDE", "ESTOP")  # GNSS may drop out
 
 

@@ -29,7 +29,9 @@ from planning.weights.weight_config import WeightConfig
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
 from vehicle.estimation.estimator_config import sensor_timeouts_s
+from vehicle.gnss.nmea_config import NmeaConfig
 from vehicle.logging.runtime_log import LoggingConfig
+from vehicle.pointcloud.lidar_config import LidarConfig
 from vehicle.safety.immobilisation import ImmobilisationConfig
 from vehicle.service.notifier import ServiceConfig
 
@@ -37,7 +39,16 @@ from vehicle.service.notifier import ServiceConfig
 class CanConfig(StrictModel):
     interface: Literal["socketcan", "udp_multicast", "virtual"] = "socketcan"
     channel: str = Field("can0", min_length=1, max_length=64)
-    bitrate: int = Field(500_000, ge=10_000, le=1_000_000, description="set when the link is brought up (systemd)")
+    bitrate: int = Field(500_000, ge=10_000, le=1_000_000,
+                         description="set when the link is brought up (`offroad can-setup`, the unit's ExecStartPre)")
+    restart_ms: int = Field(100, ge=0, le=10_000, description="automatic bus-off recovery after this long (0: none)")
+
+    @pydantic.field_validator("channel")
+    @classmethod
+    def _an_interface_name(cls, channel: str) -> str:
+        if any(c.isspace() or c in "/;|&$`'\"" for c in channel):
+            raise ValueError(f"{channel!r} is not a network interface name")
+        return channel
 
 
 class RouteConfig(StrictModel):
@@ -80,17 +91,6 @@ class PlannerConfig(StrictModel):
         None, description="the CNN-LSTM: a model .pt (torch) or an exported ONNX directory (onnxruntime); "
                           "default: the shipped model's ONNX export")
     learner: WeightConfig = WeightConfig()
-
-
-class LidarSourceConfig(StrictModel):
-    """The LiDAR's UDP stream (Velodyne HDL-64E packets, docs/lidar_packets.md) and its calibration."""
-
-    source: Literal["none", "udp"] = "none"
-    host: str = "127.0.0.1"
-    port: int = Field(2368, ge=1, le=65535)
-    upper_fov_deg: float = Field(2.0, ge=-30.0, le=45.0)
-    lower_fov_deg: float = Field(-24.8, ge=-60.0, le=30.0)
-    azimuth_steps: int = Field(1024, ge=16, le=4096)
 
 
 def plan_timeout_ns(periods: int) -> int:
@@ -140,6 +140,26 @@ def _defaults_follow(data, periods_key: str, section: str, section_cls, defaults
     return data
 
 
+class ControlConfig(StrictModel):
+    """The running service's local control socket (``offroad ctl``, vehicle/service/control_socket.py)."""
+
+    socket: Path | None = Field(None, description="the Unix socket `offroad ctl` talks to (None: no socket); "
+                                                  "onboard /run/offroad-pilot/control.sock (the unit's "
+                                                  "RuntimeDirectory)")
+    socket_mode: int = Field(0o660, ge=0o600, le=0o770,
+                             description="the socket's permission bits: who may open it may engage the vehicle, "
+                                         "so never others (at most 0o770)")
+    answer_timeout_s: float = Field(2.0, gt=0.0, le=30.0,
+                                    description="how long a request waits for the control loop's answer")
+
+    @pydantic.field_validator("socket_mode")
+    @classmethod
+    def _owner_may_use_it(cls, mode: int) -> int:
+        if mode & 0o600 != 0o600:
+            raise ValueError(f"socket_mode {oct(mode)} must let the service's user read and write it (0o600)")
+        return mode
+
+
 class RuntimeConfig(StrictModel):
     """The whole file. ``[safety] input_timeout_periods`` other than 3 also sets the ``[estimator]``
     sensor timeouts the file leaves out to as many periods, so one key moves every staleness limit of
@@ -160,7 +180,10 @@ class RuntimeConfig(StrictModel):
     estimator: EstimatorConfig = EstimatorConfig()
     tracker: TrackerConfig = TrackerConfig()
     planner: PlannerConfig = PlannerConfig()
-    lidar: LidarSourceConfig = LidarSourceConfig()
+    lidar: LidarConfig = LidarConfig()
+    nmea: NmeaConfig | None = Field(None, description="GNSS from an NMEA 0183 receiver (serial or UDP) in place of "
+                                                     "the CAN GNSS frames (None: the CAN frames)")
+    control: ControlConfig = ControlConfig()
     maps: MapConfig = MapConfig()
     log: LoggingConfig = LoggingConfig()
     service: ServiceConfig = ServiceConfig()

@@ -38,7 +38,7 @@ def unhealthy_estimator_detail(est: EstimatorOutput, config: EstimatorConfig) ->
     if est.healthy:
         return ""
     if not est.initialised:
-        return "not initialised (no good GNSS fix with an attitude yet)"
+        return f"not initialised ({est.waiting_for or 'no good GNSS fix with a heading yet'})"
     parts = []
     if est.stale_sensors:
         parts.append("stale: " + ", ".join(est.stale_sensors))

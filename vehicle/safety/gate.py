@@ -17,7 +17,11 @@ Transitions, evaluated in this order each cycle:
    table), ``bus_alive`` not True, or a vehicle fault (``vehicle_faults`` ∩ STOPPING_VEHICLE_FAULTS: a
    drive, its temperature, the ECU's command timeout — the vehicle already brakes on its own, so the gate
    zeroes rather than ramping down from a setpoint the vehicle no longer follows).
-2. ESTOP -> DISENGAGED once none of 1. holds (the only way out of ESTOP).
+2. ESTOP -> DISENGAGED once none of 1. holds (the only way out of ESTOP) — for an ESTOP entered while
+   the vehicle was driving (ENGAGED or SOFT_STOP), only on an operator's ``estop_reset_request`` as well:
+   a stop at speed is looked at by a person before anything moves again. One entered while DISENGAGED
+   (the bus not up yet at start, an e-stop pressed while parked) clears with its cause; nothing moves
+   then without a new engage request anyway. A reset while a cause holds is refused, naming it.
 3. DISENGAGED -> ENGAGED on a *rising edge* of ``engage_request`` if the mode is UNMANNED, all inputs
    are valid, the estimator healthy and not degraded, the plan fresh and the request finite; otherwise
    the edge is refused with an ``engage_refused`` event naming every reason. The edge memory starts
@@ -28,8 +32,12 @@ Transitions, evaluated in this order each cycle:
    what the map shows (the map can understate a slope, so the map-based limit alone does not bound the
    roll the vehicle reaches) — or
    ``immobilised``: the tracks drive and the vehicle has not moved for seconds (high-centred, dug in).
-5. SOFT_STOP -> DISENGAGED when both tracks are at zero. A soft stop is never cancelled: after any stop
+5. ENGAGED -> SOFT_STOP on an operator's ``disengage_request``.
+6. SOFT_STOP -> DISENGAGED when both tracks are at zero. A soft stop is never cancelled: after any stop
    only a new rising edge in DISENGAGED engages again (no automatic re-engage).
+
+A request the state cannot act on (a disengage while not engaged, a reset outside ESTOP) is an
+``operator_request_ignored`` event saying why; nothing else changes.
 
 A NaN / inf / non-number request: the request is replaced by zero, a ``request_non_finite`` event and
 the REQUEST_NON_FINITE fault are raised, and an ENGAGED gate goes to SOFT_STOP. SOFT_STOP rather than
@@ -123,6 +131,8 @@ class SafetyGate:
         self._limiter = SetpointLimiter(limits, self.cycle_s)
         self._ramp = StopRamp(limits, self.cycle_s)
         self._engage_was_pressed = True
+        self._estop_latched = False  # entered while driving: leaves only on an operator's reset
+        self._waiting_for_reset = False  # the latched ESTOP's causes have cleared (said once)
         self.non_finite_requests = 0
         self.limited_requests = 0
         self.refused_engages = 0
@@ -198,11 +208,30 @@ class SafetyGate:
         rising_edge = pressed and not self._engage_was_pressed
         self._engage_was_pressed = pressed
 
+        reset = _is_true(inputs.estop_reset_request)
+        disengage = _is_true(inputs.disengage_request)
+        reset_handled = disengage_handled = False
         if estop_reasons:
             if self.state != GateState.ESTOP:
+                self._estop_latched = self.state in (GateState.ENGAGED, GateState.SOFT_STOP)
+                self._waiting_for_reset = False
                 self._go(GateState.ESTOP, "; ".join(estop_reasons), events)
+            elif reset:
+                reset_handled = True
+                events.append(("estop_reset_refused", "; ".join(estop_reasons)))
         elif self.state == GateState.ESTOP:
-            self._go(GateState.DISENGAGED, "e-stop cleared", events)
+            if not self._estop_latched:
+                self._go(GateState.DISENGAGED, "e-stop cleared", events)
+            elif reset:
+                reset_handled, self._estop_latched = True, False
+                self._go(GateState.DISENGAGED, "e-stop cleared and reset by the operator", events)
+            elif not self._waiting_for_reset:
+                self._waiting_for_reset = True
+                events.append(("estop_reset_needed", "the e-stop's cause has cleared; an operator reset leaves ESTOP"))
+        elif self.state == GateState.ENGAGED and disengage:
+            disengage_handled = True
+            self._ramp.start(self._limiter.setpoint, self._limiter.acceleration_mps2)
+            self._go(GateState.SOFT_STOP, "operator disengage", events)
         elif self.state == GateState.DISENGAGED and rising_edge:
             if stop_reasons:
                 self.refused_engages += 1
@@ -216,6 +245,12 @@ class SafetyGate:
         elif self.state == GateState.SOFT_STOP and rising_edge:
             self.refused_engages += 1
             events.append(("engage_refused", "soft stop in progress"))
+
+        if reset and not reset_handled:
+            events.append(("operator_request_ignored", f"e-stop reset: the gate is {self.state.name}, not a "
+                                                       f"latched ESTOP"))
+        if disengage and not disengage_handled:
+            events.append(("operator_request_ignored", f"disengage: the gate is {self.state.name}, not ENGAGED"))
 
         if self.state == GateState.ENGAGED:
             return self._drive(left, right, events, faults)

@@ -75,6 +75,8 @@ class GateInputs:
     estimator_detail: str = ""  # e.g. "stale: imu"
     immobilised_detail: str = ""  # e.g. "tracks at 1.45 / 1.88 m/s for 3.0 s, the vehicle moving 0.02 m/s …"
     vehicle_fault_detail: str = ""  # e.g. "inferred: this cycle came 1515 ms after the last, the ECU's …"
+    disengage_request: bool = False  # an operator's disengage, this cycle only (exactly True counts)
+    estop_reset_request: bool = False  # an operator's e-stop reset, this cycle only (exactly True counts)
 
 
 @dataclass(frozen=True)

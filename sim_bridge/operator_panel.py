@@ -1,0 +1,29 @@
+"""An operator panel on the bus, as the simulator plays it: the OPERATOR_REQUEST frame every 100 ms with
+the button the operator holds (``held``; NONE when none is), counter and CRC filled by the packer.
+
+A test or a HIL run presses a button by setting ``held`` and releases it by setting NONE; the controller
+acts on the change (vehicle/runtime/operator_requests.py).
+"""
+
+from __future__ import annotations
+
+import can
+
+from can_dbc.database import cycle_time_ns
+from can_dbc.packer import CanPacker
+from can_dbc.values import OperatorRequest
+
+
+class OperatorPanel:
+    def __init__(self, db) -> None:
+        self._packer = CanPacker(db)
+        self._period_ns = cycle_time_ns(db, "OPERATOR_REQUEST")
+        self._next_ns = 0
+        self.held = OperatorRequest.NONE
+
+    def step(self, now_ns: int) -> list[can.Message]:
+        """The frame due at ``now_ns`` (none between its 100 ms slots)."""
+        if now_ns < self._next_ns:
+            return []
+        self._next_ns = now_ns + self._period_ns
+        return [self._packer.pack("OPERATOR_REQUEST", {"REQUEST": int(self.held)}, timestamp_s=now_ns / 1e9)]

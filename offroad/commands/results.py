@@ -77,7 +77,8 @@ def run(args: argparse.Namespace) -> int:
     from offroad.main import build_parser
 
     argv = ["eval", "all", "--logs", str(evaluation), "--out", str(args.out), "--results", str(args.page),
-            "--prediction", str(prediction), "--jobs", str(args.jobs), "--no-progress", *extra]
+            "--prediction", str(prediction), "--jobs", str(args.jobs), "--cache", str(args.work / "replays"),
+            "--no-progress", *extra]
     print("offroad results:", shlex.join(["offroad", *argv]), flush=True)
     page_args = build_parser("eval").parse_args(argv)
     page_args.page_command = _command(args, extra)

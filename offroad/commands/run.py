@@ -67,7 +67,7 @@ def run(args: argparse.Namespace) -> int:
     source = planner = controller = control = nmea = None
     try:
         if cfg.lidar.source == "udp":
-            from vehicle.pointcloud.lidar_config import point_cloud_source
+            from vehicle.pointcloud.configured_source import point_cloud_source
             from vehicle.runtime.perception_planner import PerceptionPlanner
 
             source = point_cloud_source(cfg.lidar, log)  # the sensor's model, calibration and return mode

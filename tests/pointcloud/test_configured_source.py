@@ -9,9 +9,10 @@ import pydantic
 import pytest
 
 from sim_bridge.lidar_packets import encode_calibrated
+from vehicle.pointcloud.configured_source import point_cloud_source
 from vehicle.pointcloud.hdl64_decoder import PacketStatus
 from vehicle.pointcloud.laser_calibration import LaserCalibration
-from vehicle.pointcloud.lidar_config import LidarConfig, point_cloud_source
+from vehicle.pointcloud.lidar_config import LidarConfig
 from vehicle.pointcloud.udp_source import UdpPointCloudSource
 from vehicle.pointcloud.velodyne_stream import StreamStatus, VelodyneStreamDecoder
 

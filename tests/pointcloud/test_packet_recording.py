@@ -20,7 +20,8 @@ from perception.map_builder import MapBuilder, MapInputs
 from perception.map_config import MapConfig
 from sim_bridge.lidar_packets import encode_calibrated
 from vehicle.logging.runtime_log import RuntimeLog
-from vehicle.pointcloud.lidar_config import LidarConfig, lidar_calibration, point_cloud_source
+from vehicle.pointcloud.configured_source import point_cloud_source
+from vehicle.pointcloud.lidar_config import LidarConfig, lidar_calibration
 from vehicle.pointcloud.packet_channel import read_lidar_config, read_packets
 
 STEPS = 480

@@ -12,8 +12,6 @@ Two decoding paths (decision):
 
 from __future__ import annotations
 
-import time
-from collections.abc import Callable
 from pathlib import Path
 from typing import Literal
 
@@ -24,7 +22,6 @@ from foundation.config import StrictModel
 from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
 from vehicle.pointcloud.hdl64_decoder import Hdl64Decoder
 from vehicle.pointcloud.laser_calibration import LaserCalibration, load_calibration
-from vehicle.pointcloud.source import PointCloudSource
 from vehicle.pointcloud.velodyne_stream import VelodyneStreamDecoder
 
 
@@ -98,25 +95,3 @@ def packet_decoder(config: LidarConfig, calibration: LaserCalibration | None = N
     cal = calibration if calibration is not None else lidar_calibration(config)
     return VelodyneStreamDecoder(cal, config.azimuth_steps, config.return_mode, config.min_column_fraction,
                                  config.max_packet_gap_us)
-
-
-def point_cloud_source(config: LidarConfig, log=None,
-                       clock_ns: Callable[[], int] = time.monotonic_ns) -> PointCloudSource | None:
-    """The onboard source for ``config``: None for ``source = "none"``; for "udp" a bound, receiving
-    ``UdpPointCloudSource``. With ``record_packets`` and a ``log`` (vehicle.logging.RuntimeLog), the
-    configuration and calibration are written once now and every payload as it arrives, stamped with
-    ``clock_ns()`` (the log's clock). Raises at start-up, before anything moves: ``CalibrationError``
-    (bad file), ``OSError`` (address cannot be bound)."""
-    if config.source == "none":
-        return None
-    from vehicle.pointcloud.packet_channel import PacketRecorder
-    from vehicle.pointcloud.udp_source import UdpPointCloudSource
-
-    calibration = lidar_calibration(config)
-    decoder = packet_decoder(config, calibration)
-    recorder = None
-    if config.record_packets and log is not None:
-        recorder = PacketRecorder(log)
-        recorder.write_config(config, calibration, clock_ns())
-    return UdpPointCloudSource(config.port, config.host, decoder=decoder,
-                               on_packet=None if recorder is None else recorder.write_packet, clock_ns=clock_ns)

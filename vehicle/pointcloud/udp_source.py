@@ -2,7 +2,7 @@
 
 A receive thread (I/O needs one, docs/design.md §3) reads datagrams and feeds a packet decoder (an
 ``Hdl64Decoder`` from ``calibration``, or any decoder given, e.g. a ``VelodyneStreamDecoder``; built
-from a ``LidarConfig`` by ``lidar_config.point_cloud_source``); an optional ``on_packet(payload,
+from a ``LidarConfig`` by ``configured_source.point_cloud_source``); an optional ``on_packet(payload,
 receive_ns)`` sees every datagram first (the packet recorder; its exceptions are counted in
 ``record_errors``, never raised); a
 completed revolution waits in a one-frame slot that ``poll`` empties (a newer one replaces it,

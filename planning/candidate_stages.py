@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -55,9 +56,10 @@ class StageContext:
     end_offset_m: np.ndarray  # (m,) each candidate's end point's distance to the route
     corridor_m: float
 
-    @property
+    @cached_property
     def start_gap_mps(self) -> np.ndarray:
-        """(m,) |v(t = 0) − start speed| of each candidate (also the continuity cost's argument)."""
+        """(m,) |v(t = 0) − start speed| of each candidate (also the continuity cost's argument): computed
+        once per plan, read by the drivable stage and by the cost stage."""
         return np.abs(self.candidates.at_point("speed_mps", 0) - self.start_speed_mps)
 
 

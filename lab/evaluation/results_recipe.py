@@ -16,10 +16,10 @@ from pathlib import Path
 from pydantic import Field
 
 from foundation.config import StrictModel, load_config
+from lab.training.result_models import RESULT_MODELS_DIR
 
 RECIPE_FILE = Path(__file__).parent / "configs" / "results.toml"
-RESULTS_DIR = Path(__file__).resolve().parents[2] / "docs" / "results"
-TRAINING_FILE = RESULTS_DIR / "models" / "training.json"
+TRAINING_FILE = RESULT_MODELS_DIR / "training.json"
 
 
 class CollectionRecipe(StrictModel):

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Iterator
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -61,6 +61,42 @@ def cloud_points(message: PointCloud) -> np.ndarray:
     return np.stack([raw[:, offsets[a]:offsets[a] + 4].copy().view("<f4")[:, 0] for a in "xyz"], axis=1)
 
 
+@dataclass
+class _RunContext:
+    """What a run records beside its scans: the map grids by log time, the map info by scan stamp, the
+    route and the onboard builder's map configuration (where the run recorded it)."""
+
+    infos: dict = field(default_factory=dict)
+    grids: dict = field(default_factory=dict)
+    route: np.ndarray | None = None
+    config: MapConfig | None = None
+
+    def take(self, topic: str, message) -> None:
+        if topic == ROUTE:
+            r = json.loads(message.data)
+            self.route = np.column_stack([r["x_m"], r["y_m"]])
+        elif topic == MAP_INFO:
+            info = json.loads(message.data)
+            self.infos[info["scan_stamp_ns"]] = info
+        elif topic == MAPS:
+            self.grids[message.log_time] = Grid.FromString(message.data)
+        elif topic == MAP_CONFIG:
+            self.config = MapConfig.model_validate(json.loads(message.data))
+
+
+def _recorded_map_config(path: Path, reader, counts: dict) -> MapConfig:
+    """The map configuration the recording's metadata names (the defaults where none), after checking the
+    run recorded what a replay needs."""
+    for topic in (MAP_INFO, ROUTE):
+        if not counts.get(topic):
+            raise RecordingError(f"{path}: no {topic} channel (record with [recording] maps = true)")
+    config = MapConfig()
+    for record in reader.iter_metadata():
+        if record.name == CONFIG_METADATA:
+            config = MapConfig.model_validate(json.loads(record.metadata["json"]))
+    return config
+
+
 def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
     path = Path(path)
     if not path.exists():
@@ -80,18 +116,10 @@ def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
             if not 0 <= frame < n_frames:
                 raise RecordingError(f"{path}: frame {frame} out of range: the file holds {n_frames} scans "
                                      f"(frames 0–{n_frames - 1})")
-            for topic in (MAP_INFO, ROUTE):
-                if not counts.get(topic):
-                    raise RecordingError(f"{path}: no {topic} channel (record with [recording] maps = true)")
-            config = MapConfig()
-            for record in reader.iter_metadata():
-                if record.name == CONFIG_METADATA:
-                    config = MapConfig.model_validate(json.loads(record.metadata["json"]))
-            context = None  # the onboard builder's configuration, where the run recorded it
+            config = _recorded_map_config(path, reader, counts)
             wants_context = bool(counts.get(MAP_CONFIG))
-            cloud, route, scan_ns = None, None, None
-            infos: dict[int, dict] = {}
-            grids: dict[int, Grid] = {}
+            run = _RunContext()
+            cloud, scan_ns = None, None
             k = 0
             for _, channel, message in reader.iter_messages(topics=[LIDAR, MAP_INFO, ROUTE, MAPS, MAP_CONFIG]):
                 if channel.topic == LIDAR:
@@ -99,22 +127,16 @@ def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
                         pc = PointCloud.FromString(message.data)
                         cloud, scan_ns = cloud_points(pc), pc.timestamp.seconds * 1_000_000_000 + pc.timestamp.nanos
                     k += 1
-                elif channel.topic == ROUTE:
-                    r = json.loads(message.data)
-                    route = np.column_stack([r["x_m"], r["y_m"]])
-                elif channel.topic == MAP_INFO:
-                    info = json.loads(message.data)
-                    infos[info["scan_stamp_ns"]] = info
-                elif channel.topic == MAPS:
-                    grids[message.log_time] = Grid.FromString(message.data)
-                elif channel.topic == MAP_CONFIG:
-                    context = MapConfig.model_validate(json.loads(message.data))
-                if cloud is not None and scan_ns in infos and route is not None and (context is not None or not wants_context) and (
-                        infos[scan_ns]["stamp_ns"] in grids or k > frame + 1):
+                else:
+                    run.take(channel.topic, message)
+                if cloud is not None and scan_ns in run.infos and run.route is not None and (
+                        run.config is not None or not wants_context) and (
+                        run.infos[scan_ns]["stamp_ns"] in run.grids or k > frame + 1):
                     break
     except McapError as exc:
         raise RecordingError(f"{path}: not a readable MCAP file: {exc}") from None
-    config = context if context is not None else config
+    config = run.config if run.config is not None else config
+    infos, grids, route = run.infos, run.grids, run.route
     info = infos.get(scan_ns)
     if info is None:
         raise RecordingError(f"{path}: no {MAP_INFO} for scan {frame} (stamp {scan_ns})")
@@ -140,27 +162,12 @@ def decoded_frames(path: str | Path) -> Iterator[PointCloudFrame]:
 
 
 def _replay_from_packets(path: Path, frame: int, reader, counts: dict) -> ReplayedFrame:
-    for topic in (MAP_INFO, ROUTE):
-        if not counts.get(topic):
-            raise RecordingError(f"{path}: no {topic} channel (record with [recording] maps = true)")
-    config, context, route = MapConfig(), None, None
-    for record in reader.iter_metadata():
-        if record.name == CONFIG_METADATA:
-            config = MapConfig.model_validate(json.loads(record.metadata["json"]))
-    infos: dict[int, dict] = {}
-    grids: dict[int, Grid] = {}
+    config = _recorded_map_config(path, reader, counts)
+    run = _RunContext()
     for _, channel, message in reader.iter_messages(topics=[MAP_INFO, ROUTE, MAPS, MAP_CONFIG]):
-        if channel.topic == ROUTE:
-            r = json.loads(message.data)
-            route = np.column_stack([r["x_m"], r["y_m"]])
-        elif channel.topic == MAP_INFO:
-            info = json.loads(message.data)
-            infos[info["scan_stamp_ns"]] = info
-        elif channel.topic == MAPS:
-            grids[message.log_time] = Grid.FromString(message.data)
-        elif channel.topic == MAP_CONFIG:
-            context = MapConfig.model_validate(json.loads(message.data))
-    config = context if context is not None else config
+        run.take(channel.topic, message)
+    config = run.config if run.config is not None else config
+    infos, grids, route = run.infos, run.grids, run.route
     chosen, n_frames = None, 0
     for k, decoded in enumerate(decoded_frames(path)):  # every revolution: the count is part of the answer
         if k == frame:

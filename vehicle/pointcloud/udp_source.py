@@ -123,7 +123,7 @@ class UdpPointCloudSource(PointCloudSource):
                 receive_errors=self._receive_errors)
 
     @property
-    def decoder_counters(self) -> Hdl64DecoderCounters:  # or VelodyneDecoderCounters
+    def decoder_counters(self) -> Hdl64DecoderCounters:  # a VelodyneDecoderCounters for a calibrated stream
         """A snapshot of the decoder's detailed counters (rejections by reason, late firings)."""
         with self._lock:
             return self._counters

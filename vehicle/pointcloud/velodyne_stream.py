@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import velodyne_decoder as vd
 
-from vehicle.pointcloud.hdl64_decoder import Hdl64Revolution, PacketStatus
+from vehicle.pointcloud.hdl64_decoder import Hdl64DecoderCounters, Hdl64Revolution, PacketStatus
 from vehicle.pointcloud.hdl64_packet import (
     AZIMUTH_UNITS_PER_TURN,
     LOWER_BLOCK_ID,
@@ -65,20 +65,13 @@ class StreamStatus:
 
 
 @dataclass
-class VelodyneDecoderCounters:
-    packets: int = 0
-    malformed: int = 0
-    wrong_size: int = 0
-    bad_block_id: int = 0
-    bad_azimuth: int = 0
-    bad_timestamp: int = 0
+class VelodyneDecoderCounters(Hdl64DecoderCounters):
+    """The HDL-64E decoder's counts and the three rejections only a stream of any model can have
+    (``malformed`` counts them too)."""
+
     wrong_model: int = 0
     bad_factory: int = 0
     wrong_return_mode: int = 0
-    revolutions: int = 0
-    incomplete: int = 0
-    dropped: int = 0
-    late_firings: int = 0
 
 
 @dataclass

@@ -30,9 +30,9 @@ REQUESTS = {"engage": OperatorRequest.ENGAGE, "disengage": OperatorRequest.DISEN
 MAX_LINE_BYTES = 4096  # a request is a few dozen bytes: a longer line is refused, not buffered
 
 
-class ControlSocketError(ValueError):
-    """The socket cannot be served or reached; the message names the path and why (a ValueError: the CLI
-    reports it by name and exits 2)."""
+class ControlSocketError(OSError):
+    """The socket cannot be served or reached; the message names the path and why (the CLI reports an
+    OSError by its message and exits 2)."""
 
 
 class ControlServer:

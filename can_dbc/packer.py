@@ -1,9 +1,12 @@
 """``CanPacker``: signal values -> a protected ``can.Message`` (like opendbc's CANPacker).
 
-The packer owns the end-to-end fields: it fills ``COUNTER`` from its own rolling counter per
-message and ``CRC`` over the finished frame. Callers give only payload signals. Every value is
-checked against the DBC before anything is encoded, so a bad value never reaches the bus: it
-raises ``ValueError`` naming the message, the signal and the accepted range.
+The packer owns the end-to-end fields: it fills each message's alive counter from its own rolling
+counter (+1 modulo the counter field's width) and its checksum over the finished frame, as the message's
+``MessageProtection`` names them (can_dbc/protection.py; default: the built-in protocol's COUNTER and
+CRC-8 SAE J1850 ``CRC`` on every message). Callers give only payload signals. Every value is checked
+against the DBC before anything is encoded, so a bad value never reaches the bus: it raises
+``ValueError`` naming the message, the signal and the accepted range. 29-bit messages are sent as
+extended frames.
 """
 
 from __future__ import annotations
@@ -15,24 +18,40 @@ from collections.abc import Mapping
 import can
 from cantools.database.can import Database
 
-from can_dbc.e2e import (
-    COUNTER_MODULO,
-    COUNTER_SIGNAL,
-    CRC_BYTE,
-    CRC_SIGNAL,
-    E2E_SIGNALS,
-    frame_crc,
-    next_counter,
-)
+from can_dbc.protected_layout import protected_layout
+from can_dbc.protection import MessageProtection
 from can_dbc.signal_spec import MessageSpec, SignalSpec, message_spec
+
+BUILTIN_PROTECTION = MessageProtection()
+
+
+def message_specs(db: Database, protections: Mapping[str, MessageProtection] | None) -> dict[str, MessageSpec]:
+    """Every message's spec. ``protections``: per message name (a message not named has no counter and no
+    checksum); None: the built-in protocol's protection on every message."""
+    specs = {}
+    for m in db.messages:
+        protection = BUILTIN_PROTECTION if protections is None else protections.get(m.name, _NONE)
+        specs[m.name] = message_spec(m, protected_layout(m, protection))
+    return specs
+
+
+_NONE = MessageProtection(scheme="none", counter_signal=None, checksum_signal=None)
 
 
 class CanPacker:
     """Encodes messages of ``db``; one rolling counter per message name (first frame: 0)."""
 
-    def __init__(self, db: Database) -> None:
-        self._specs: dict[str, MessageSpec] = {m.name: message_spec(m) for m in db.messages}
+    def __init__(self, db: Database | None, protections: Mapping[str, MessageProtection] | None = None,
+                 specs: Mapping[str, MessageSpec] | None = None) -> None:
+        """``specs``: exactly these message specs instead of every message of ``db`` (a checked protocol's)."""
+        self._specs: dict[str, MessageSpec] = dict(specs) if specs is not None else message_specs(db, protections)
         self._counters: dict[str, int] = {}
+
+    def spec(self, name: str) -> MessageSpec:
+        spec = self._specs.get(name)
+        if spec is None:
+            raise ValueError(f"unknown CAN message {name!r}; known: {', '.join(sorted(self._specs))}")
+        return spec
 
     def pack(self, name: str, signals: Mapping[str, object], counter: int | None = None,
              timestamp_s: float | None = None) -> can.Message:
@@ -40,17 +59,17 @@ class CanPacker:
 
         Values are physical (scaled, SI units) numbers, or the value-table names of enumerated
         signals (``"ACTIVE"``; IntEnum members work too). ``counter=None`` takes the message's next
-        rolling value (+1 mod 16 per call); an explicit ``counter`` (0–15) is used instead and the
-        rolling counter continues from it (so GNSS_LATITUDE and GNSS_LONGITUDE of one fix can share
-        a value). ``timestamp_s=None`` leaves the message timestamp at 0.0 (the bus stamps it).
-        The counter advances only when the frame is built: a rejected call changes nothing.
+        rolling value (+1 mod the counter's range per call); an explicit ``counter`` is used instead and
+        the rolling counter continues from it (so GNSS_LATITUDE and GNSS_LONGITUDE of one fix can share
+        a value); a message without a counter ignores it. ``timestamp_s=None`` leaves the message
+        timestamp at 0.0 (the bus stamps it). The counter advances only when the frame is built: a
+        rejected call changes nothing.
         """
-        spec = self._specs.get(name)
-        if spec is None:
-            raise ValueError(f"unknown CAN message {name!r}; known: {', '.join(sorted(self._specs))}")
+        spec = self.spec(name)
+        layout = spec.layout
         if not isinstance(signals, Mapping):
             raise ValueError(f"{name}: signals must be a mapping of signal name to value, got {type(signals).__name__}")
-        e2e = E2E_SIGNALS.intersection(signals)
+        e2e = layout.e2e_names.intersection(signals)
         if e2e:
             raise ValueError(f"{name}: {', '.join(sorted(e2e))} are filled by the packer (use counter=)")
         unknown = set(signals) - spec.payload_names
@@ -60,30 +79,33 @@ class CanPacker:
         missing = spec.payload_names - set(signals)
         if missing:
             raise ValueError(f"{name}: missing signal(s) {', '.join(sorted(missing))}")
-        values: dict[str, int | float] = {s.name: _checked(name, s, signals[s.name]) for s in spec.payload}
-
-        if counter is None:
-            last = self._counters.get(name)
-            value = 0 if last is None else next_counter(last)
-        else:
-            if isinstance(counter, bool) or not isinstance(counter, numbers.Integral) \
-                    or not 0 <= counter < COUNTER_MODULO:
-                raise ValueError(f"{name}: counter must be an integer in [0, 15], got {counter!r}")
-            value = int(counter)
-        values[COUNTER_SIGNAL] = value
-        values[CRC_SIGNAL] = 0
+        values: dict[str, int | float] = {s.name: checked_value(name, s, signals[s.name]) for s in spec.payload}
+        for e2e_name in layout.e2e_names:
+            values[e2e_name] = 0
+        value = None
+        if layout.counter is not None:
+            modulo = layout.counter.modulo
+            if counter is None:
+                last = self._counters.get(name)
+                value = 0 if last is None else (last + 1) % modulo
+            else:
+                if isinstance(counter, bool) or not isinstance(counter, numbers.Integral) or not 0 <= counter < modulo:
+                    raise ValueError(f"{name}: counter must be an integer in [0, {modulo - 1}], got {counter!r}")
+                value = int(counter)
+            values[layout.counter.name] = value
         data = bytearray(spec.message.encode(values, scaling=True, padding=False, strict=False))
-        data[CRC_BYTE] = frame_crc(spec.frame_id, data)
-        self._counters[name] = value
-        return can.Message(arbitration_id=spec.frame_id, data=data, is_extended_id=False, dlc=spec.length,
+        layout.seal(spec.frame_id, data)
+        if value is not None:
+            self._counters[name] = value
+        return can.Message(arbitration_id=spec.frame_id, data=data, is_extended_id=spec.is_extended, dlc=spec.length,
                            timestamp=0.0 if timestamp_s is None else float(timestamp_s))
 
     def last_counter(self, name: str) -> int | None:
-        """The counter of the last frame packed for ``name``; None before the first."""
+        """The counter of the last frame packed for ``name``; None before the first (or without a counter)."""
         return self._counters.get(name)
 
 
-def _checked(message: str, spec: SignalSpec, value: object) -> int | float:
+def checked_value(message: str, spec: SignalSpec, value: object) -> int | float:
     """The value to encode, or ``ValueError`` naming message, signal and the accepted range."""
     where = f"{message}.{spec.name}"
     if spec.choices is not None:

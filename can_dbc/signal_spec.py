@@ -13,7 +13,7 @@ from functools import cached_property
 
 from cantools.database.can import Message, Signal
 
-from can_dbc.e2e import E2E_SIGNALS
+from can_dbc.protected_layout import ProtectedLayout
 
 # DBC min/max are decimal text; (max - offset) / scale lands within float noise of an integer.
 _RAW_BOUND_ROUNDING_DIGITS = 6
@@ -49,38 +49,62 @@ class SignalSpec:
 
 @dataclass(frozen=True)
 class MessageSpec:
-    """A message of the DBC with its payload signals (everything except COUNTER and CRC)."""
+    """A message of the DBC with its payload signals (everything but its counter and checksum) and where its
+    counter and checksum sit (``layout``)."""
 
     name: str
     frame_id: int
     length: int
     message: Message
     payload: tuple[SignalSpec, ...]
+    layout: ProtectedLayout
+
+    @property
+    def is_extended(self) -> bool:
+        return bool(self.message.is_extended_frame)
 
     @cached_property
     def payload_names(self) -> frozenset[str]:
         return frozenset(s.name for s in self.payload)
 
 
-def message_spec(message: Message) -> MessageSpec:
-    """Build the spec of one DBC message; ``ValueError`` if it lacks COUNTER/CRC or a signal lacks bounds."""
-    names = {s.name for s in message.signals}
-    missing = E2E_SIGNALS - names
-    if missing:
-        raise ValueError(f"DBC message {message.name} lacks the E2E signals {sorted(missing)}")
-    payload = tuple(_signal_spec(message.name, s) for s in message.signals if s.name not in E2E_SIGNALS)
-    return MessageSpec(message.name, message.frame_id, message.length, message, payload)
+def message_spec(message: Message, layout: ProtectedLayout) -> MessageSpec:
+    """Build the spec of one DBC message under its protection ``layout``; ``ValueError`` for a multiplexed
+    message (not supported) or a signal whose [min|max] leaves no raw value."""
+    if message.is_multiplexed():
+        raise ValueError(f"DBC message {message.name} is multiplexed; multiplexed messages are not supported")
+    payload = tuple(_signal_spec(message.name, s) for s in message.signals if s.name not in layout.e2e_names)
+    return MessageSpec(message.name, message.frame_id, message.length, message, payload, layout)
+
+
+def raw_bounds(s: Signal) -> tuple[int, int]:
+    """The raw integer range a signal's bits can hold (two's complement when signed)."""
+    if s.is_signed:
+        return -(1 << (s.length - 1)), (1 << (s.length - 1)) - 1
+    return 0, (1 << s.length) - 1
 
 
 def _signal_spec(message_name: str, s: Signal) -> SignalSpec:
-    if s.minimum is None or s.maximum is None:
-        raise ValueError(f"DBC signal {message_name}.{s.name} has no [min|max]")
+    """A DBC [min|max] of 0|0 (many public DBCs write it for "not given") or none at all means the whole raw range."""
     scale, offset = float(s.scale), float(s.offset)
-    raw_min = math.ceil(round((s.minimum - offset) / scale, _RAW_BOUND_ROUNDING_DIGITS))
-    raw_max = math.floor(round((s.maximum - offset) / scale, _RAW_BOUND_ROUNDING_DIGITS))
+    bit_lo, bit_hi = raw_bounds(s)
+    if s.is_float:
+        raise ValueError(f"DBC signal {message_name}.{s.name} is a float signal; not supported")
+    if s.minimum is None or s.maximum is None or (s.minimum == 0 and s.maximum == 0):
+        minimum, maximum = sorted((bit_lo * scale + offset, bit_hi * scale + offset))
+    else:
+        minimum, maximum = float(s.minimum), float(s.maximum)
+    raw_a = (minimum - offset) / scale
+    raw_b = (maximum - offset) / scale
+    raw_lo, raw_hi = sorted((raw_a, raw_b))
+    raw_min = max(bit_lo, math.ceil(round(raw_lo, _RAW_BOUND_ROUNDING_DIGITS)))
+    raw_max = min(bit_hi, math.floor(round(raw_hi, _RAW_BOUND_ROUNDING_DIGITS)))
+    if raw_min > raw_max:
+        raise ValueError(f"DBC signal {message_name}.{s.name}: its range [{_fmt(minimum)}, {_fmt(maximum)}] holds no "
+                         f"value of its {s.length} bits")
     choices = {int(k): str(v) for k, v in s.choices.items()} if s.choices else None
     return SignalSpec(
-        name=s.name, minimum=float(s.minimum), maximum=float(s.maximum), raw_min=raw_min, raw_max=raw_max,
+        name=s.name, minimum=float(minimum), maximum=float(maximum), raw_min=raw_min, raw_max=raw_max,
         is_integer=(scale == 1.0 and offset == 0.0), unit=s.unit or "", choices=choices, signal=s,
     )
 

@@ -7,9 +7,9 @@ in docs/can_protocol.md (a DBC value table cannot describe bit flags).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from enum import IntEnum, IntFlag
 from types import MappingProxyType
-from typing import Mapping
 
 
 class EstopSource(IntEnum):

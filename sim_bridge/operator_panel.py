@@ -9,15 +9,18 @@ from __future__ import annotations
 
 import can
 
-from can_dbc.database import cycle_time_ns
-from can_dbc.packer import CanPacker
+from can_dbc.signal_routes import ProtocolEncoder
 from can_dbc.values import OperatorRequest
+from can_dbc.vehicle_protocol import as_protocol
 
 
 class OperatorPanel:
+    """``db``: the vehicle's protocol (or the built-in DBC), whose map must carry OPERATOR_REQUEST."""
+
     def __init__(self, db) -> None:
-        self._packer = CanPacker(db)
-        self._period_ns = cycle_time_ns(db, "OPERATOR_REQUEST")
+        protocol = as_protocol(db)
+        self._encoder = ProtocolEncoder(protocol)
+        self._period_ns = protocol.cycle_time_ns("OPERATOR_REQUEST")
         self._next_ns = 0
         self.held = OperatorRequest.NONE
 
@@ -26,4 +29,4 @@ class OperatorPanel:
         if now_ns < self._next_ns:
             return []
         self._next_ns = now_ns + self._period_ns
-        return [self._packer.pack("OPERATOR_REQUEST", {"REQUEST": int(self.held)}, timestamp_s=now_ns / 1e9)]
+        return self._encoder.encode("OPERATOR_REQUEST", {"REQUEST": int(self.held)}, timestamp_s=now_ns / 1e9)

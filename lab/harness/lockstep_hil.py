@@ -38,7 +38,7 @@ class LockstepHil:
         self.controller, self.vehicle = controller, vehicle
         self.controller_bus = can.Bus(interface="virtual", channel=channel)
         self.vehicle_bus = can.Bus(interface="virtual", channel=channel)
-        self.transmitter = CanTransmitter(self.controller_bus, allowed_ids_for_sender(controller.db))
+        self.transmitter = CanTransmitter(self.controller_bus, allowed_ids_for_sender(controller.protocol))
         self.feedback_filter: Callable[[can.Message, int], can.Message | None] | None = None
         self.controller_frozen = False
         self.now_ns = 0
@@ -75,7 +75,7 @@ class LockstepHil:
             self.vehicle.receive(msg, now)
         self.now_ns += CONTROL_PERIOD_NS
 
-    def run(self, seconds: float, each: Callable[["LockstepHil"], None] | None = None) -> None:
+    def run(self, seconds: float, each: Callable[[LockstepHil], None] | None = None) -> None:
         for _ in range(int(round(seconds * 1e9 / CONTROL_PERIOD_NS))):
             self.step()
             if each is not None:

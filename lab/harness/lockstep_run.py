@@ -21,8 +21,10 @@ class Run:
     """Builds and owns the pair; ``trace`` records each cycle's gate state, command and truth."""
 
     def __init__(self, scenario="base", gnss: GnssConfig = GnssConfig(), planner=None,
-                 safety: SafetyConfig = SafetyConfig(engage_when_ready=True)):
-        self.db = load_database()
+                 safety: SafetyConfig = SafetyConfig(engage_when_ready=True), protocol=None, nmea=None):
+        """``protocol``: the vehicle's CAN protocol both sides speak (None: the built-in); ``nmea``: an NMEA
+        source for the controller's GNSS (vehicle/gnss/), None: the GNSS frames."""
+        self.db = protocol if protocol is not None else load_database()
         self.scenario = make_scenario(scenario, extent_m=EXTENT_M)
         self.sim_config = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), gnss=gnss)
         # The route planner unless one is given: these runs test the runtime (stops, timeouts, faults), and
@@ -32,7 +34,7 @@ class Run:
         frame = LocalUtmFrame(self.scenario.origin_lat_deg, self.scenario.origin_lon_deg)  # = the sim's frame
         self.vehicle = SimulatedVehicle(self.scenario, self.sim_config, self.db)
         self.controller = build_controller(self.config, self.db, self.scenario.route_xy_m, frame, planner=planner,
-                                           threaded=False)
+                                           threaded=False, nmea=nmea)
         self.hil = LockstepHil(self.controller, self.vehicle)
         self.trace: list[dict] = []
 

@@ -14,6 +14,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
             "the onboard controller: CAN I/O, estimator, planner, safety gate, 100 Hz loop"),
     "can-setup": (VEHICLE, "offroad.commands.can_setup",
                   "bring the configured CAN link up at its bitrate (the unit's ExecStartPre, as root)"),
+    "can-map": (VEHICLE, "offroad.commands.can_map",
+                "check the vehicle's DBC and signal map against the controller and print what goes where"),
     "ctl": (VEHICLE, "offroad.commands.ctl",
             "talk to a running `offroad run`: status, engage, disengage, reset (its control socket)"),
     "log": (VEHICLE, "offroad.commands.log",

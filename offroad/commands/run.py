@@ -18,7 +18,6 @@ from pathlib import Path
 
 import numpy as np
 
-from can_dbc.database import load_database
 from foundation.config import load_config
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap.run_context import write_run_context
@@ -29,7 +28,14 @@ from planning.route.route_file import load_route
 from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
 from vehicle.logging.runtime_log import RuntimeLog
-from vehicle.runtime.build import CYCLE_NS, adaptive_weights, build_controller, build_planner, human_like_planner
+from vehicle.runtime.build import (
+    CYCLE_NS,
+    adaptive_weights,
+    build_controller,
+    build_planner,
+    human_like_planner,
+    vehicle_protocol,
+)
 from vehicle.runtime.bus_spec import open_bus
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
@@ -47,7 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     use_realtime_switch_interval()
     cfg = load_config(args.config, RuntimeConfig)
-    db = load_database()
+    protocol = vehicle_protocol(cfg)  # the vehicle's DBC and signal map: refused here, before anything moves
     first = load_route(cfg.route.file, None, max_segment_m=cfg.route.max_point_gap_m)
     lat0 = cfg.route.origin_latitude_deg if cfg.route.origin_latitude_deg is not None else float(first.latitude_deg[0])
     lon0 = cfg.route.origin_longitude_deg if cfg.route.origin_longitude_deg is not None else float(first.longitude_deg[0])
@@ -81,14 +87,14 @@ def run(args: argparse.Namespace) -> int:
             from vehicle.gnss.factory import open_nmea_source
 
             nmea = open_nmea_source(cfg.nmea, frame)
-        controller = build_controller(cfg, db, route.xy_m, frame, log=log,
+        controller = build_controller(cfg, protocol, route.xy_m, frame, log=log,
                                       planner=planner if planner is not None else inner_planner, nmea=nmea)
         if cfg.control.socket is not None:  # offroad ctl: engage, disengage, reset, status
             from vehicle.service.control_socket import ControlServer
 
             control = ControlServer(cfg.control.socket, controller.operator_requests, controller.status,
                                     mode=cfg.control.socket_mode, answer_timeout_s=cfg.control.answer_timeout_s)
-        transmitter = CanTransmitter(bus, allowed_ids_for_sender(db))
+        transmitter = CanTransmitter(bus, allowed_ids_for_sender(protocol))
         stop = threading.Event()
         for sig in (signal.SIGTERM, signal.SIGINT):
             signal.signal(sig, lambda *_: stop.set())
@@ -98,8 +104,8 @@ def run(args: argparse.Namespace) -> int:
             stats = run_loop(controller, receiver, transmitter, CYCLE_NS, stop, notifier, log,
                              duration_s=args.duration)
             for _ in range(3):
-                transmitter.send(controller.packer.pack("TRACK_SPEED_CMD", {
-                    "LEFT_SPEED_CMD": 0.0, "RIGHT_SPEED_CMD": 0.0, "ENABLE": 0}))
+                for frame in controller.stop_frames():
+                    transmitter.send(frame)
         notifier.stopping()
     finally:
         if control is not None:

@@ -19,8 +19,8 @@ from pathlib import Path
 
 import numpy as np
 
-from can_dbc.database import load_database
 from can_dbc.values import DriveMode
+from can_dbc.vehicle_protocol import load_protocol
 from foundation.config import load_config
 from foundation.realtime.rate_keeper import RateKeeper
 from sim_bridge.lidar_packets.encoder import encode_scan
@@ -45,6 +45,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="azimuth steps of the streamed LiDAR (64 beams, swept one sector per 10 ms cycle; the "
                         "default 120 keeps simulator, controller and perception real-time on 2 cores)")
     p.add_argument("--summary", type=Path, help="write a JSON summary here on exit")
+    p.add_argument("--dbc", nargs="+", default=["builtin"], metavar="FILE",
+                   help="the vehicle's DBC file(s) to speak, as the controller's [can] dbc (default: builtin)")
+    p.add_argument("--signal-map", type=Path, help="the signal map of those DBC files, as the controller's "
+                                                  "[can] signal_map (needed with --dbc)")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -64,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
 
         lidar_cfg = config.lidar.model_copy(update={"azimuth_steps": args.lidar_steps})
         sender = LidarUdpSender("127.0.0.1", args.lidar_port)
-    db = load_database()
+    db = load_protocol(args.dbc, args.signal_map)  # the same DBC and map as the controller's [can]
     mode = DriveMode.UNMANNED if args.mode == "unmanned" else DriveMode.MANNED
     bus = open_bus(interface, channel)
     stop = threading.Event()

@@ -45,7 +45,7 @@ class CanReceiveThread:
         self.last_rx_ns: int | None = None
         self.last_error: str | None = None
 
-    def start(self) -> "CanReceiveThread":
+    def start(self) -> CanReceiveThread:
         """Start the daemon thread; ``RuntimeError`` if it was started before (threads are not restartable)."""
         if self._thread is not None:
             raise RuntimeError("CanReceiveThread already started")
@@ -77,7 +77,7 @@ class CanReceiveThread:
             self._queue.clear()
         return frames
 
-    def __enter__(self) -> "CanReceiveThread":
+    def __enter__(self) -> CanReceiveThread:
         return self.start()
 
     def __exit__(self, *exc: object) -> None:

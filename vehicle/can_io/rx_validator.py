@@ -1,15 +1,17 @@
 """``RxValidator``: end-to-end checks of the received streams and their freshness.
 
-On top of ``CanParser`` (id, length, CRC, value ranges) it checks each expected message's alive
-counter — a frame whose counter is not the previous one + 1 (mod 16) is rejected as
-``REPEATED_COUNTER`` or ``SKIPPED_COUNTER`` — and keeps the last valid frame of each stream with
-its receive time. The rejected frame's counter is remembered, so after a lost frame the stream
-resynchronises on the next in-sequence frame (one extra frame is dropped). The very first frame of
-a stream has nothing to compare with and is accepted.
+Frames are the vehicle's (its DBC, through the signal map: can_dbc/vehicle_protocol.py; the built-in
+protocol is the identity). On top of ``CanParser`` (id, length, checksum, value ranges) it checks each
+vehicle stream's alive counter, where the message has one — a frame whose counter is not the previous
+one + 1 (modulo the counter's range, 16 for 4 bits) is rejected as ``REPEATED_COUNTER`` or
+``SKIPPED_COUNTER`` — converts the frame into the controller messages it completes
+(can_dbc/signal_routes.py) and keeps the last of each with its receive time. The rejected frame's counter
+is remembered, so after a lost frame the stream resynchronises on the next in-sequence frame (one extra
+frame is dropped). The very first frame of a stream has nothing to compare with and is accepted.
 
-A message is *fresh* while its last valid frame is at most ``timeout_cycles`` × its DBC cycle time
-old (VEHICLE_STATUS at 20 ms, 3 cycles: fresh up to and including 60 ms, stale after).
-Every rejection is counted in ``rejections``; nothing here raises on bad frames.
+A controller message is *fresh* while its last valid frame is at most ``timeout_cycles`` × its cycle time
+on the vehicle old (VEHICLE_STATUS at 20 ms, 3 cycles: fresh up to and including 60 ms, stale after).
+Every rejection is counted in ``rejections`` (by vehicle message); nothing here raises on bad frames.
 """
 
 from __future__ import annotations
@@ -20,11 +22,10 @@ from collections.abc import Iterable
 from dataclasses import dataclass, field
 
 import can
-from cantools.database.can import Database
 
-from can_dbc.database import cycle_time_ns
-from can_dbc.e2e import counter_step
 from can_dbc.parser import CanParser
+from can_dbc.signal_routes import ReceiveRouter
+from can_dbc.vehicle_protocol import VehicleProtocol, as_protocol
 
 # Distinct unknown ids kept as separate rejection keys; beyond this they share one key, so a
 # flood of random ids cannot grow the counter without bound in a long-running process.
@@ -33,11 +34,13 @@ OTHER_UNKNOWN_ID_KEY = "other"
 
 
 class RxValidator:
-    """Validates frames of the messages ``names`` (DBC names) for one receiver."""
+    """Validates frames for the controller messages ``names`` for one receiver. ``protocol``: the vehicle's
+    (a ``VehicleProtocol``; the built-in DBC's ``Database`` stands for the built-in protocol)."""
 
-    def __init__(self, db: Database, names: Iterable[str], timeout_cycles: int = 3) -> None:
+    def __init__(self, protocol: VehicleProtocol, names: Iterable[str], timeout_cycles: int = 3) -> None:
+        protocol = as_protocol(protocol)
         names = tuple(names)
-        known = {m.name for m in db.messages}
+        known = protocol.provides
         unknown = sorted(set(names) - known)
         if unknown:
             raise ValueError(f"RxValidator: unknown CAN message(s) {', '.join(unknown)}; known: {', '.join(sorted(known))}")
@@ -45,9 +48,13 @@ class RxValidator:
             raise ValueError("RxValidator: names must list at least one message")
         if isinstance(timeout_cycles, bool) or not isinstance(timeout_cycles, int) or timeout_cycles < 1:
             raise ValueError(f"RxValidator: timeout_cycles must be an integer >= 1, got {timeout_cycles!r}")
-        self._parser = CanParser(db)
+        self.protocol = protocol
+        self._parser = CanParser(None, specs=protocol.vehicle_specs)
         self._names = frozenset(names)
-        self.timeout_ns: dict[str, int] = {n: timeout_cycles * cycle_time_ns(db, n) for n in self._names}
+        self.timeout_ns: dict[str, int] = {n: timeout_cycles * protocol.cycle_time_ns(n) for n in self._names}
+        stream_timeout = {v: timeout_cycles * ns for v, ns in protocol.cycle_ns.items()}
+        self._router = ReceiveRouter(protocol, self._names, stream_timeout)
+        self._streams = self._router.streams
         self._last_counter: dict[str, int] = {}
         self._latest: dict[str, tuple[dict, int]] = {}
         self.rejections: Counter[tuple[str, str]] = Counter()
@@ -62,25 +69,30 @@ class RxValidator:
     def accept(self, msg: can.Message, now_ns: int) -> RxResult:
         """Judge one frame received at ``now_ns`` (monotonic ns); a valid frame becomes the message's latest."""
         name = self._parser.message_name(msg)
-        if name is not None and name not in self._names:
+        if name is not None and name not in self._streams:
             return self._reject(name, RxResult(False, name, reason=RxReason.NOT_EXPECTED))
         decoded = self._parser.decode(msg)
         if not decoded.ok:
             key = decoded.name if decoded.name is not None else self._unknown_key(msg)
             return self._reject(key, RxResult(False, decoded.name, reason=RxReason[decoded.reason.name]))
-        assert decoded.name is not None and decoded.counter is not None  # ok implies both
+        assert decoded.name is not None  # ok implies a name
         name, counter = decoded.name, decoded.counter
-        last = self._last_counter.get(name)
-        self._last_counter[name] = counter
-        if last is not None:
-            step = counter_step(last, counter)
-            if step == 0:
-                return self._reject(name, RxResult(False, name, reason=RxReason.REPEATED_COUNTER, counter=counter))
-            if step != 1:
-                return self._reject(name, RxResult(False, name, reason=RxReason.SKIPPED_COUNTER, counter=counter))
-        self._latest[name] = (decoded.signals, now_ns)
-        self.accepted[name] += 1
-        return RxResult(True, name, decoded.signals, RxReason.OK, counter)
+        if counter is not None:
+            last = self._last_counter.get(name)
+            self._last_counter[name] = counter
+            if last is not None:
+                step = (counter - last) % self._parser.counter_modulo(name)
+                if step == 0:
+                    return self._reject(name, RxResult(False, name, reason=RxReason.REPEATED_COUNTER, counter=counter))
+                if step != 1:
+                    return self._reject(name, RxResult(False, name, reason=RxReason.SKIPPED_COUNTER, counter=counter))
+        messages = self._router.route(name, decoded.signals, counter, now_ns)
+        if messages is None:
+            return self._reject(name, RxResult(False, name, reason=RxReason.DECODE_ERROR))
+        for cname, signals in messages:
+            self._latest[cname] = (signals, now_ns)
+            self.accepted[cname] += 1
+        return RxResult(True, name, decoded.signals, RxReason.OK, counter, messages)
 
     def latest(self, name: str) -> tuple[dict, int] | None:
         """(signals, rx time ns) of ``name``'s last valid frame, however old; None before the first."""
@@ -137,11 +149,14 @@ class RxReason(enum.Enum):
 
 @dataclass(frozen=True, slots=True)
 class RxResult:
-    """One frame's verdict. ``name`` is None only for ``UNKNOWN_ID``; ``signals`` is empty and
-    ``counter`` None unless the frame passed the CRC (``counter`` is set for counter rejections too)."""
+    """One frame's verdict. ``name`` (the vehicle message) is None only for ``UNKNOWN_ID``; ``signals`` (the
+    vehicle's values) is empty and ``counter`` None unless the frame passed the checksum (``counter`` is set
+    for counter rejections too, None for a message without one). ``messages``: the controller messages the
+    frame completed, ((name, signals), ...) — under the built-in protocol the frame itself."""
 
     ok: bool
     name: str | None
     signals: dict = field(default_factory=dict)
     reason: RxReason = RxReason.OK
     counter: int | None = None
+    messages: tuple = ()

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from can_dbc.vehicle_protocol import VehicleProtocol, controller_limits_from, load_protocol
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.rates import rate
 from perception.grid_geometry import GridGeometry
@@ -16,6 +17,13 @@ from vehicle.safety.gate import SafetyGate
 from vehicle.safety.immobilisation import ImmobilisationMonitor
 
 CYCLE_NS = rate("control").period_ns
+
+
+def vehicle_protocol(config: RuntimeConfig) -> VehicleProtocol:
+    """The vehicle's CAN protocol of ``[can] dbc`` and ``[can] signal_map``, checked against the vehicle's
+    limits (the track speeds it sends and must see); ``ProtocolError`` naming what does not fit."""
+    return load_protocol(config.can.dbc, config.can.signal_map,
+                         controller_limits_from(config.vehicle.limits.max_track_speed_mps))
 
 
 def route_planner(config: RuntimeConfig, route_xy_m) -> RouteTrajectoryPlanner:
@@ -92,10 +100,11 @@ def shared_clusters(config: RuntimeConfig, route_xy_m):
     return build_planner(config, route_xy_m).clusters
 
 
-def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame, log=None, planner=None,
+def build_controller(config: RuntimeConfig, protocol, route_xy_m, frame: LocalUtmFrame, log=None, planner=None,
                      threaded: bool | None = None, nmea=None) -> Controller:
     """The controller of ``config``. ``nmea``: an open NMEA source (``open_nmea_source``; the caller opens
-    it — at start-up, where a port that cannot be opened stops the service — and closes it)."""
+    it — at start-up, where a port that cannot be opened stops the service — and closes it). ``protocol``:
+    the vehicle's (``vehicle_protocol(config)``), or the built-in DBC for the built-in protocol."""
     v = config.vehicle
     cycle_s = CYCLE_NS / 1e9
     p = config.planner
@@ -103,7 +112,7 @@ def build_controller(config: RuntimeConfig, db, route_xy_m, frame: LocalUtmFrame
         planner = build_planner(config, route_xy_m)
     slot = PlannerSlot(planner, rate("planner").period_ns, threaded=p.threaded if threaded is None else threaded)
     return Controller(
-        db, StateEstimator(config.estimator, frame, v.geometry.track_gauge_m), slot,
+        protocol, StateEstimator(config.estimator, frame, v.geometry.track_gauge_m), slot,
         TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits),
         TrackSpeedRetimer(v.limits, cycle_s), SafetyGate(v.limits, cycle_s),
         ImmobilisationMonitor(config.safety.immobilisation, v.geometry.track_gauge_m),

@@ -19,8 +19,9 @@ from dataclasses import dataclass, field, replace
 import can
 
 from can_dbc.database import cycle_time_ns
-from can_dbc.packer import CanPacker
+from can_dbc.signal_routes import ProtocolEncoder
 from can_dbc.values import ECU_COMMAND_TIMEOUT_NS, OperatorRequest, VehicleFault
+from can_dbc.vehicle_protocol import ProtocolError, as_protocol
 from foundation.rates import STALE_AFTER_PERIODS
 from planning.planner import PlannerInputs
 from vehicle.can_io.rx_validator import RxValidator
@@ -41,6 +42,23 @@ BUS_SILENCE_NS = 500_000_000  # nothing valid at all for 0.5 s: the bus is lost 
 ENGAGE_SETTLE_NS = 1_000_000_000  # auto-engage only after everything has been ready for 1 s
 
 
+def check_feedback_coverage(provided, nmea: bool) -> None:
+    """Refuse a protocol that leaves the gate or the estimator blind: every required feedback message and the
+    command must be mapped, and a GNSS fix must come from the map or from ``[nmea]``."""
+    need = {"TRACK_SPEED_CMD": "the track speed command is what the controller sends",
+            "VEHICLE_STATUS": "the gate needs the drive mode and the measured track speeds",
+            "ESTOP": "the gate needs the e-stop state",
+            "IMU_RATES": "the estimator needs the yaw rate", "IMU_ACCEL": "the estimator needs the IMU's accelerations",
+            "ATTITUDE": "the gate needs roll and pitch to stop on a slope beyond the limits (a vehicle without an INS "
+                        "needs one)"}
+    for name in (*REQUIRED_MESSAGES, "TRACK_SPEED_CMD"):
+        if name not in provided:
+            raise ProtocolError(f"the signal map gives no {name}: {need.get(name, 'the controller needs it')}")
+    if not nmea and not {"GNSS_LATITUDE", "GNSS_LONGITUDE"} <= set(provided):
+        raise ProtocolError("no GNSS fix: map GNSS_LATITUDE and GNSS_LONGITUDE onto the vehicle's messages, or set "
+                            "[nmea] for a receiver that speaks NMEA 0183")
+
+
 @dataclass
 class ControllerStats:
     cycles: int = 0
@@ -59,10 +77,15 @@ class Controller:
         this many of its DBC cycle times (``[safety] input_timeout_periods``). ``immobilisation`` judges the
         measured track speeds against the GNSS ground speed and the yaw rate (``[safety.immobilisation]``).
         ``nmea``: an NMEA receiver's source (vehicle/gnss/, ``[nmea]``) whose fixes and headings join the CAN
-        inputs each cycle; None: GNSS from the CAN frames alone."""
-        self.db = db
-        self.packer = CanPacker(db)
-        self.rx = RxValidator(db, FEEDBACK_MESSAGES, timeout_cycles=input_timeout_periods)
+        inputs each cycle; None: GNSS from the CAN frames alone. ``db``: the vehicle's protocol
+        (``VehicleProtocol``: its DBC through the signal map), or the built-in DBC for the built-in protocol;
+        a protocol that lacks a message the gate needs is refused here (``ProtocolError``)."""
+        self.protocol = protocol = as_protocol(db)
+        check_feedback_coverage(protocol.provides, nmea is not None)
+        self.encoder = ProtocolEncoder(protocol)
+        self.rx = RxValidator(protocol, [n for n in FEEDBACK_MESSAGES if n in protocol.provides],
+                              timeout_cycles=input_timeout_periods)
+        self._gnss_velocity = "GNSS_VELOCITY" in protocol.provides
         self.feedback = FeedbackAssembler()
         self.nmea = nmea
         self.estimator, self.planner, self.tracker = estimator, planner_slot, tracker
@@ -76,7 +99,8 @@ class Controller:
         self._auto_engage_used = False
         self._ready_since_ns: int | None = None
         self.cycle_ns = cycle_ns
-        self._heartbeat_every = max(1, cycle_time_ns(db, "CONTROLLER_HEARTBEAT") // cycle_ns)
+        self._heartbeat_every = max(1, cycle_time_ns(protocol.controller_db, "CONTROLLER_HEARTBEAT") // cycle_ns)
+        self._heartbeat = "CONTROLLER_HEARTBEAT" in protocol.provides
         self.stats = ControllerStats()
         self.last_valid_rx_ns: int | None = None
         self.loop_overruns = 0
@@ -96,14 +120,15 @@ class Controller:
                 continue
             self.last_valid_rx_ns = now_ns
             counter = result.counter
-            if result.name == "OPERATOR_REQUEST":
-                made = self._panel.step(result.signals["REQUEST"])
-                if made is not None:
-                    tickets.append(RequestTicket(made, CAN_SOURCE))
-            else:
-                self.feedback.add(result.name, result.signals, counter, now_ns)
-            if self.log is not None:
-                self.log.write_decoded(result.name, result.signals, counter, now_ns)
+            for name, signals in result.messages:
+                if name == "OPERATOR_REQUEST":
+                    made = self._panel.step(signals["REQUEST"])
+                    if made is not None:
+                        tickets.append(RequestTicket(made, CAN_SOURCE))
+                else:
+                    self.feedback.add(name, signals, counter, now_ns)
+                if self.log is not None:
+                    self.log.write_decoded(name, signals, counter, now_ns)
         inputs = self.feedback.take()
         if self.nmea is not None:
             inputs = with_nmea(inputs, self.nmea.poll(now_ns))
@@ -131,7 +156,7 @@ class Controller:
         status_fresh = self.rx.is_fresh("VEHICLE_STATUS", now_ns)  # stale track speeds judge nothing
         stuck = self.immobilisation.step(
             report.left_speed_mps if status_fresh else None, report.right_speed_mps if status_fresh else None,
-            report.gnss_ground_speed_mps if self.rx.is_fresh("GNSS_VELOCITY", now_ns) else None,
+            report.gnss_ground_speed_mps if self._gnss_velocity and self.rx.is_fresh("GNSS_VELOCITY", now_ns) else None,
             est.yaw_rate_radps if est.initialised else None, now_ns)
         self._ready_since_ns = (self._ready_since_ns if self._ready_since_ns is not None else now_ns) if ready else None
         if (self.engage_when_ready and not self._auto_engage_used and self._ready_since_ns is not None
@@ -165,13 +190,13 @@ class Controller:
         for name, detail in out.events:
             st.events.append((now_ns, name, detail))
             del st.events[:-1000]
-        tx = [self.packer.pack("TRACK_SPEED_CMD", {"LEFT_SPEED_CMD": _finite(out.left_mps),
-                                                   "RIGHT_SPEED_CMD": _finite(out.right_mps),
-                                                   "ENABLE": int(bool(out.enable))}, timestamp_s=now_ns / 1e9)]
-        if st.cycles % self._heartbeat_every == 0:
-            tx.append(self.packer.pack("CONTROLLER_HEARTBEAT", {
+        tx = self.encoder.encode("TRACK_SPEED_CMD", {"LEFT_SPEED_CMD": _finite(out.left_mps),
+                                                     "RIGHT_SPEED_CMD": _finite(out.right_mps),
+                                                     "ENABLE": int(bool(out.enable))}, timestamp_s=now_ns / 1e9)
+        if self._heartbeat and st.cycles % self._heartbeat_every == 0:
+            tx += self.encoder.encode("CONTROLLER_HEARTBEAT", {
                 "GATE_STATE": int(out.state), "FAULTS": int(out.faults) & 0xFFFF,
-                "LOOP_OVERRUNS": min(255, self.loop_overruns)}, timestamp_s=now_ns / 1e9))
+                "LOOP_OVERRUNS": min(255, self.loop_overruns)}, timestamp_s=now_ns / 1e9)
         st.cycles += 1
         st.frames_out += len(tx)
         if self.log is not None:
@@ -179,6 +204,11 @@ class Controller:
             for msg in tx:
                 self.log.write_can_frame(msg, "tx", now_ns)
         return tx
+
+    def stop_frames(self) -> list[can.Message]:
+        """An inactive command (ENABLE 0, zero speeds) in the vehicle's frames: sent on the way out, so the ECU
+        stops at once rather than after its command timeout."""
+        return self.encoder.encode("TRACK_SPEED_CMD", {"LEFT_SPEED_CMD": 0.0, "RIGHT_SPEED_CMD": 0.0, "ENABLE": 0})
 
     def status(self) -> dict:
         """What an operator asks before pressing a button (``offroad ctl status``): the gate's state and the

@@ -42,6 +42,17 @@ class CanConfig(StrictModel):
     bitrate: int = Field(500_000, ge=10_000, le=1_000_000,
                          description="set when the link is brought up (`offroad can-setup`, the unit's ExecStartPre)")
     restart_ms: int = Field(100, ge=0, le=10_000, description="automatic bus-off recovery after this long (0: none)")
+    dbc: tuple[str, ...] = Field(
+        ("builtin",), min_length=1, max_length=16,
+        description="the vehicle's DBC file(s); \"builtin\" is the packaged tracked_vehicle.dbc (docs/deploy.md)")
+    signal_map: Path | None = Field(
+        None, description="TOML from the controller's signals to the vehicle's (can_dbc/signal_map.py); None: the "
+                          "built-in map, valid with dbc = \"builtin\" only")
+
+    @pydantic.field_validator("dbc", mode="before")
+    @classmethod
+    def _one_or_more(cls, dbc):
+        return (dbc,) if isinstance(dbc, (str, Path)) else dbc
 
     @pydantic.field_validator("channel")
     @classmethod

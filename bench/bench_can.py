@@ -18,9 +18,8 @@ import time
 
 from can_dbc.bus_load import bus_load_fraction, message_loads
 from can_dbc.database import bus_baudrate_bps, load_database
-from can_dbc.packer import CanPacker
+from can_dbc.packer import CanPacker, message_specs
 from can_dbc.parser import CanParser
-from can_dbc.signal_spec import message_spec
 from vehicle.can_io.rx_validator import RxValidator
 
 LOAD_TARGET = 0.30
@@ -50,7 +49,7 @@ def main() -> None:
     args = ap.parse_args()
     rng = random.Random(args.seed)
     db = load_database()
-    specs = [message_spec(m) for m in db.messages]
+    specs = list(message_specs(db, None).values())
     work = [(sp.name, random_values(sp, rng)) for sp in (rng.choice(specs) for _ in range(args.frames))]
     packer, parser = CanPacker(db), CanParser(db)
     rx = RxValidator(db, [m.name for m in db.messages])
@@ -85,6 +84,8 @@ def main() -> None:
         print(f"{label:38s} {pct(s, 0.5):7.1f} {pct(s, 0.99):7.1f} {statistics.fmean(s) / 1000:7.1f}")
     print(f"ratio ours / cantools (p50): {pct(ours, 0.5) / pct(peer, 0.5):.2f}")
 
+    mapped_rows(args.frames, rng)
+
     baud = bus_baudrate_bps(db)
     print(f"\nbus load at {baud / 1000:.0f} kbit/s, worst-case stuffed frames")
     print(f"{'id':>6s} {'message':22s} {'frames/s':>9s} {'bits':>5s} {'bit/s':>8s} {'load %':>7s}")
@@ -96,6 +97,44 @@ def main() -> None:
     verdict = "OK" if total <= LOAD_TARGET else "OVER TARGET"
     print(f"{'':6s} {'total':22s} {frames:9.0f} {'':5s} {total * baud:8.0f} {100 * total:7.2f}  "
           f"(target <= {100 * LOAD_TARGET:.0f} %: {verdict})")
+
+
+def mapped_rows(frames: int, rng: random.Random) -> None:
+    """The same per frame through a vehicle's own protocol (opendbc's comma body DBC and its signal map,
+    tests/data/): the controller's TRACK_SPEED_CMD onto TORQUE_CMD (comma_body checksum) and read back on the
+    vehicle's side; the vehicle's VEHICLE_STATUS (MOTORS_DATA + VAR_VALUES) read by the controller's receiver."""
+    from pathlib import Path
+
+    from can_dbc.signal_routes import ProtocolEncoder
+    from can_dbc.vehicle_protocol import builtin_protocol, controller_limits_from, load_protocol
+
+    data = Path(__file__).resolve().parents[1] / "tests" / "data"
+    body = load_protocol([data / "third_party" / "opendbc" / "comma_body.dbc", "builtin"],
+                         data / "vehicle_protocols" / "comma_body.toml", controller_limits_from(30 / 3.6))
+    print(f"\nthrough the signal map, {frames} commands and statuses (µs per controller message)")
+    print(f"{'':38s} {'p50':>7s} {'p99':>7s} {'mean':>7s}")
+    clock = time.perf_counter_ns
+    for label, protocol in (("built-in (identity)", builtin_protocol()), ("comma body (mapped)", body)):
+        enc, vehicle = ProtocolEncoder(protocol), ProtocolEncoder(protocol, clip=True)
+        ecu_rx, rx = RxValidator(protocol, ["TRACK_SPEED_CMD"]), RxValidator(protocol, ["VEHICLE_STATUS"])
+        send, receive = [], []
+        for k in range(frames):
+            left, right = rng.uniform(-8, 8), rng.uniform(-8, 8)
+            t0 = clock()
+            for f in enc.encode("TRACK_SPEED_CMD", {"LEFT_SPEED_CMD": left, "RIGHT_SPEED_CMD": right, "ENABLE": 1}):
+                ecu_rx.accept(f, k * 10_000_000)
+            send.append(clock() - t0)
+            status = vehicle.encode("VEHICLE_STATUS", {"DRIVE_MODE": 1, "VEHICLE_FAULTS": 0, "LEFT_SPEED_MEAS": left,
+                                                       "RIGHT_SPEED_MEAS": right})
+            t0 = clock()
+            for f in status:
+                rx.accept(f, k * 10_000_000)
+            receive.append(clock() - t0)
+        if rx.rejections or ecu_rx.rejections:
+            raise SystemExit(f"{label}: rejections {dict(rx.rejections)} {dict(ecu_rx.rejections)}")
+        for what, s in (("command: encode + vehicle accept", send), ("status: controller accept", receive)):
+            name = f"{label} {what}"
+            print(f"{name:38s} {pct(s, 0.5):7.1f} {pct(s, 0.99):7.1f} {statistics.fmean(s) / 1000:7.1f}")
 
 
 if __name__ == "__main__":

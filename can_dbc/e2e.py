@@ -7,7 +7,7 @@ frame copied onto another id fails the check.
 
 from __future__ import annotations
 
-from crccheck.crc import Crc8SaeJ1850
+from can_dbc.crc8 import crc8_sae_j1850
 
 COUNTER_SIGNAL = "COUNTER"
 CRC_SIGNAL = "CRC"
@@ -21,7 +21,7 @@ MAX_STANDARD_ID = 0x7FF
 
 def crc8(data: bytes) -> int:
     """CRC-8 SAE J1850 (poly 0x1D, init 0xFF, xor-out 0xFF) of ``data``; check value of b"123456789" is 0x4B."""
-    return Crc8SaeJ1850.calc(data)
+    return crc8_sae_j1850(bytes(data))
 
 
 def frame_crc(arbitration_id: int, data: bytes) -> int:
@@ -33,7 +33,7 @@ def frame_crc(arbitration_id: int, data: bytes) -> int:
         raise ValueError(f"arbitration id {arbitration_id:#x} is not an 11-bit CAN id")
     if len(data) < CRC_BYTE:
         raise ValueError(f"frame data has {len(data)} bytes, the CRC covers bytes 0-6")
-    return Crc8SaeJ1850.calc(arbitration_id.to_bytes(2, "big") + bytes(data[:CRC_BYTE]))
+    return crc8_sae_j1850(arbitration_id.to_bytes(2, "big") + bytes(data[:CRC_BYTE]))
 
 
 def crc_ok(arbitration_id: int, data: bytes) -> bool:

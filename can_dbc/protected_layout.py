@@ -12,9 +12,11 @@ that does not fit the id bytes a CRC covers.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 from cantools.database.can import Message
 
+from can_dbc.crc8 import crc8_autosar, crc8_sae_j1850
 from can_dbc.protection import CHECKSUM_BITS, CRC_SCHEMES, MessageProtection, checksum
 
 MAX_STANDARD_ID = 0x7FF
@@ -22,7 +24,9 @@ MAX_STANDARD_ID = 0x7FF
 
 @dataclass(frozen=True)
 class BitField:
-    """One signal's bits in a frame: ``bits[i]`` = (byte, mask) of the value's bit i (LSB first)."""
+    """One signal's bits in a frame: ``bits[i]`` = (byte, mask) of the value's bit i (LSB first). A field whose
+    bits run upwards inside one byte (the usual counter nibble or checksum byte) is read and written with one
+    shift and mask (``packed``); any other layout bit by bit."""
 
     name: str
     bits: tuple[tuple[int, int], ...]
@@ -35,7 +39,19 @@ class BitField:
     def modulo(self) -> int:
         return 1 << len(self.bits)
 
+    @cached_property
+    def packed(self) -> tuple[int, int, int] | None:
+        """(byte, shift, mask) when the field is contiguous inside one byte, LSB lowest; else None."""
+        byte, first = self.bits[0]
+        shift = first.bit_length() - 1
+        if all(b == byte and m == 1 << (shift + i) for i, (b, m) in enumerate(self.bits)):
+            return byte, shift, (1 << len(self.bits)) - 1
+        return None
+
     def read(self, data: bytes) -> int:
+        packed = self.packed
+        if packed is not None:
+            return data[packed[0]] >> packed[1] & packed[2]
         value = 0
         for i, (byte, mask) in enumerate(self.bits):
             if data[byte] & mask:
@@ -43,6 +59,11 @@ class BitField:
         return value
 
     def write(self, data: bytearray, value: int) -> None:
+        packed = self.packed
+        if packed is not None:
+            byte, shift, mask = packed
+            data[byte] = (data[byte] & ~(mask << shift) & 0xFF) | ((value & mask) << shift)
+            return
         for i, (byte, mask) in enumerate(self.bits):
             if value >> i & 1:
                 data[byte] |= mask
@@ -72,7 +93,7 @@ class ProtectedLayout:
         if self.checksum is None:
             return
         self.checksum.write(data, 0)
-        self.checksum.write(data, checksum(self.protection, frame_id, bytes(data), self.checksum.byte_set))
+        self.checksum.write(data, self._compute(frame_id, data))
 
     def checksum_ok(self, frame_id: int, data: bytes) -> bool:
         """Whether the checksum field of ``data`` holds the checksum of the rest."""
@@ -81,7 +102,28 @@ class ProtectedLayout:
         received = self.checksum.read(data)
         cleared = bytearray(data)
         self.checksum.write(cleared, 0)
-        return checksum(self.protection, frame_id, bytes(cleared), self.checksum.byte_set) == received
+        return self._compute(frame_id, cleared) == received
+
+    @cached_property
+    def _crc(self):
+        """CRC schemes: (the crcmod function, id bytes, the covered bytes as a slice when contiguous, else a tuple)."""
+        if self.protection.scheme not in CRC_SCHEMES or self.checksum is None:
+            return None
+        covered = self.protection.covered_bytes
+        if covered is None:
+            covered = tuple(i for i in range(self.message.length) if i not in self.checksum.byte_set)
+        run = slice(covered[0], covered[-1] + 1) if covered and list(covered) == list(
+            range(covered[0], covered[-1] + 1)) else tuple(covered)
+        return (crc8_sae_j1850 if self.protection.scheme == "crc8_sae_j1850" else crc8_autosar,
+                self.protection.id_bytes, run)
+
+    def _compute(self, frame_id: int, cleared: bytearray) -> int:
+        crc = self._crc
+        if crc is None:
+            return checksum(self.protection, frame_id, bytes(cleared), self.checksum.byte_set)
+        crc8, id_bytes, run = crc
+        body = bytes(cleared[run]) if isinstance(run, slice) else bytes(cleared[i] for i in run)
+        return crc8(frame_id.to_bytes(id_bytes, "big") + body if id_bytes else body)
 
 
 def protected_layout(message: Message, protection: MessageProtection) -> ProtectedLayout:

@@ -24,9 +24,9 @@ from __future__ import annotations
 
 from typing import Literal
 
-from crccheck.crc import Crc8Autosar, Crc8SaeJ1850
 from pydantic import Field
 
+from can_dbc.crc8 import crc8_autosar, crc8_poly_d5, crc8_sae_j1850
 from foundation.config import StrictModel
 
 Scheme = Literal["none", "counter", "crc8_sae_j1850", "crc8_autosar", "comma_body", "toyota", "honda"]
@@ -63,7 +63,7 @@ def checksum(protection: MessageProtection, frame_id: int, data: bytes, checksum
             covered = tuple(i for i in range(len(data)) if i not in checksum_bytes)
         payload = frame_id.to_bytes(protection.id_bytes, "big") if protection.id_bytes else b""
         payload += bytes(data[i] for i in covered)
-        return (Crc8SaeJ1850 if scheme == "crc8_sae_j1850" else Crc8Autosar).calc(payload)
+        return (crc8_sae_j1850 if scheme == "crc8_sae_j1850" else crc8_autosar)(payload)
     if scheme == "comma_body":
         return _comma_body(data)
     if scheme == "toyota":
@@ -73,24 +73,8 @@ def checksum(protection: MessageProtection, frame_id: int, data: bytes, checksum
     raise ValueError(f"scheme {scheme!r} has no checksum")
 
 
-def _crc8_table(poly: int) -> tuple[int, ...]:
-    table = []
-    for i in range(256):
-        crc = i
-        for _ in range(8):
-            crc = ((crc << 1) ^ poly) & 0xFF if crc & 0x80 else (crc << 1) & 0xFF
-        table.append(crc)
-    return tuple(table)
-
-
-_BODY_TABLE = _crc8_table(0xD5)
-
-
 def _comma_body(data: bytes) -> int:
-    crc = 0xFF
-    for i in range(len(data) - 2, -1, -1):
-        crc = _BODY_TABLE[crc ^ data[i]]
-    return crc
+    return crc8_poly_d5(bytes(reversed(data[:-1])))
 
 
 def _toyota(frame_id: int, data: bytes) -> int:

@@ -47,7 +47,7 @@ class ProtocolChecker:
             lk.identity and lk.vehicle_message == m.name and lk.vehicle_signal == lk.controller_signal
             for m in mapped.values() for lk in m.links)
         return VehicleProtocol(self.controller_db, self.vehicle_db, mapped, protections, constants, cycles,
-                               self.sources, identity, dict(self.specs))
+                               self.sources, identity, dict(self.specs), self.map.model_dump(mode="json"))
 
     # -- vehicle messages -------------------------------------------------------------------------------
     def _used_vehicle_messages(self) -> list[str]:

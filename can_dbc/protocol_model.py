@@ -86,6 +86,7 @@ class VehicleProtocol:
     sources: tuple[str, ...] = ()  # the DBC files, for logs and the start summary
     identity: bool = False  # every link the identity onto the same-named message (the built-in protocol)
     vehicle_specs: Mapping[str, MessageSpec] = field(default_factory=dict)
+    signal_map: Mapping = field(default_factory=dict)  # the map as read (JSON-able), for the run's log
 
     @property
     def provides(self) -> frozenset[str]:

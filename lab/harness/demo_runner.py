@@ -40,6 +40,7 @@ from vehicle.logging.runtime_log import RuntimeLog
 from vehicle.pointcloud.inprocess_source import InProcessPointCloudSource
 from vehicle.pointcloud.source import PointCloudFrame
 from vehicle.runtime.build import adaptive_weights, build_controller, build_planner, human_like_planner
+from vehicle.runtime.log_records import write_can_protocol
 from vehicle.runtime.perception_planner import PerceptionPlanner
 from vehicle.runtime.realtime_loop import blas_threads, in_onboard_blas_setup
 from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig, SafetyConfig
@@ -160,6 +161,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
                                       threaded=False)
         hil = LockstepHil(controller, vehicle)
         write_run_context(log, scenario.route_xy_m, config.maps, hil.now_ns, scenario.name)  # for offroad replay
+        write_can_protocol(log, controller.protocol, hil.now_ns)
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []

@@ -37,6 +37,7 @@ from vehicle.runtime.build import (
     vehicle_protocol,
 )
 from vehicle.runtime.bus_spec import open_bus
+from vehicle.runtime.log_records import write_can_protocol
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
 from vehicle.service.notifier import ServiceNotifier
@@ -69,6 +70,7 @@ def run(args: argparse.Namespace) -> int:
     log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
                      flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)
     write_run_context(log, route.xy_m, cfg.maps, time.monotonic_ns(), route.name or str(cfg.route.file))  # replay
+    write_can_protocol(log, protocol, time.monotonic_ns())  # how to read the raw frames later
     notifier = ServiceNotifier(cfg.service.stall_limit_ns)
     source = planner = controller = control = nmea = None
     try:

@@ -1,13 +1,17 @@
 """What the controller records each cycle, besides the CAN frames: estimate, setpoints, gate, timing.
 
 Channels (JSON, own schemas): /estimator/state, /control/setpoints, /safety/state (every cycle),
-/safety/events (when they happen), /runtime/timing (from the real-time loop), and the estimate as a
-foxglove.PoseInFrame on /estimator/pose so Foxglove draws the vehicle.
+/safety/events (when they happen), /runtime/timing (from the real-time loop), the estimate as a
+foxglove.PoseInFrame on /estimator/pose so Foxglove draws the vehicle, and once at start /config/can_protocol:
+the vehicle's DBC files (their text and SHA-256) and signal map, so the raw frames of /can/rx and /can/tx can
+be decoded later without the vehicle's files.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
+from pathlib import Path
 
 import numpy as np
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
@@ -31,6 +35,11 @@ SAFETY_SCHEMA = {"title": "offroad.SafetyState", "type": "object", "properties":
     "stamp_ns": {"type": "integer"}, "state": {"type": "string"}, "faults": {"type": "integer"}}}
 EVENT_SCHEMA = {"title": "offroad.SafetyEvent", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "name": {"type": "string"}, "detail": {"type": "string"}}}
+PROTOCOL_SCHEMA = {"title": "offroad.CanProtocol", "type": "object", "properties": {
+    "stamp_ns": {"type": "integer"}, "identity": {"type": "boolean"},
+    "dbc": {"type": "array", "items": {"type": "object", "properties": {
+        "file": {"type": "string"}, "sha256": {"type": "string"}, "text": {"type": "string"}}}},
+    "signal_map": {"type": "object"}, "routes": {"type": "array", "items": {"type": "string"}}}}
 TIMING_SCHEMA = {"title": "offroad.LoopTiming", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "cycle_cpu_us": _NUM, "period_error_us": _NUM, "lagging": {"type": "boolean"},
     "overruns": {"type": "integer"}}}
@@ -89,3 +98,19 @@ def write_timing(log, now_ns: int, cycle_cpu_ns: int, period_error_ns: int, lagg
     log.write_json("/runtime/timing", TIMING_SCHEMA["title"], TIMING_SCHEMA, {
         "stamp_ns": now_ns, "cycle_cpu_us": cycle_cpu_ns / 1e3, "period_error_us": period_error_ns / 1e3,
         "lagging": bool(lagging), "overruns": int(overruns)}, now_ns)
+
+
+def write_can_protocol(log, protocol, now_ns: int) -> None:
+    """The vehicle's protocol on /config/can_protocol (once, at start): the built-in DBC by name, any other
+    file with its text and SHA-256, the signal map as read, one line per mapped message."""
+    files = []
+    for source in protocol.sources:
+        if source == "builtin":
+            files.append({"file": "builtin", "sha256": "", "text": ""})
+            continue
+        data = Path(source).read_bytes()
+        files.append({"file": source, "sha256": hashlib.sha256(data).hexdigest(),
+                      "text": data.decode("utf-8", errors="replace")})
+    log.write_json("/config/can_protocol", PROTOCOL_SCHEMA["title"], PROTOCOL_SCHEMA, {
+        "stamp_ns": int(now_ns), "identity": bool(protocol.identity), "dbc": files,
+        "signal_map": dict(protocol.signal_map), "routes": protocol.describe()}, now_ns)

@@ -118,6 +118,16 @@ class VehicleProtocol:
                     out.add((msg.frame_id, bool(msg.is_extended_frame)))
         return frozenset(out)
 
+    def received_frames(self) -> frozenset[tuple[int, bool]]:
+        """(id, extended) of the vehicle messages the controller reads: its receive filters."""
+        out = set()
+        for m in self.messages.values():
+            if not m.sent:
+                for v in m.sources:
+                    msg = self.vehicle_db.get_message_by_name(v)
+                    out.add((msg.frame_id, bool(msg.is_extended_frame)))
+        return frozenset(out)
+
     def describe(self) -> list[str]:
         """One line per mapped controller message, for the start summary and the log."""
         lines = []

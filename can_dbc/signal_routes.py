@@ -5,7 +5,8 @@ messages. Both hold one sender's or receiver's state; the ``VehicleProtocol`` th
 converts each onto its vehicle signal (value × factor + offset, or the enumeration's vehicle value),
 keeps them, and packs every vehicle message whose first feeding controller message this is — with the
 values the other feeding messages left last and the message's constants; it returns the frames (a
-controller message split over two vehicle messages gives two). Counters and checksums are the packer's.
+controller message split over two vehicle messages gives two, its trigger's last, so a receiver completes
+the message with this encode's parts). Counters and checksums are the packer's.
 
 ``ReceiveRouter.route(vehicle_message, signals, counter, now_ns)`` converts a validated vehicle frame back
 and emits each controller message whose trigger it is; a controller message that also takes signals from
@@ -65,7 +66,8 @@ class ProtocolEncoder:
             x = _on_grid(spec, x)
             self._latched[lk.vehicle_message][lk.vehicle_signal] = x
         frames = []
-        for v in m.sources:
+        # the trigger's frame last: a receiver joins the other parts it has just received (docs: signal_routes)
+        for v in sorted(m.sources, key=lambda v: v == m.trigger):
             if self._first_feeder.get(v) != name:
                 continue
             payload = {**p.constants.get(v, {}), **self._latched[v]}

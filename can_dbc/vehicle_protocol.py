@@ -19,6 +19,7 @@ from __future__ import annotations
 import functools
 import tomllib
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
@@ -86,8 +87,13 @@ def load_dbc_files(files: Sequence[str | Path]) -> Database:
     messages: list[Message] = []
     nodes, owner_of_name, owner_of_id = [], {}, {}
     for f in files:
-        label = str(f)
-        if label == BUILTIN:
+        label = str(f) if not isinstance(f, DbcText) else f.label
+        if isinstance(f, DbcText):
+            try:
+                db = cantools.database.load_string(f.text, database_format="dbc", strict=False)
+            except Exception as exc:  # noqa: BLE001 - as for a file
+                raise ProtocolError(f"[can] dbc: {label} (as recorded) is not a DBC cantools can read: {exc}") from None
+        elif label == BUILTIN:
             db = load_database()
         else:
             path = Path(f)
@@ -114,6 +120,28 @@ def load_dbc_files(files: Sequence[str | Path]) -> Database:
     return Database(messages=messages, nodes=nodes, buses=[], strict=False)
 
 
+@dataclass(frozen=True)
+class DbcText:
+    """A DBC file's text as a run's log recorded it (/config/can_protocol), under its original name."""
+
+    label: str
+    text: str
+
+
+def protocol_from_record(record: Mapping) -> VehicleProtocol:
+    """The protocol a run used, rebuilt from its /config/can_protocol record (vehicle/runtime/log_records.py):
+    the recorded DBC texts and signal map, without the vehicle's files; the same checks as at start, without
+    the vehicle's limits (the run's own checks had them)."""
+    if record.get("identity"):
+        return builtin_protocol()
+    files = [BUILTIN if d["file"] == BUILTIN else DbcText(d["file"], d["text"]) for d in record["dbc"]]
+    try:
+        signal_map = parse_config(dict(record["signal_map"]), SignalMap, source="the log's /config/can_protocol")
+    except ConfigError as exc:
+        raise ProtocolError(str(exc)) from None
+    return build_protocol(files, signal_map)
+
+
 def controller_limits_from(max_track_speed_mps: float) -> dict[tuple[str, str], tuple[float, float]]:
     """The ranges the controller sends and must be able to see, from the vehicle's limits: the track speed
     commands within ±max_track_speed, the measured track speeds at least that wide."""
@@ -130,7 +158,7 @@ def build_protocol(files: Sequence[str | Path], signal_map: SignalMap,
     controller_db = load_database()
     vehicle_db = load_dbc_files(files)
     return ProtocolChecker(controller_db, vehicle_db, signal_map, dict(limits or {}),
-                           tuple(str(f) for f in files)).build()
+                           tuple(f.label if isinstance(f, DbcText) else str(f) for f in files)).build()
 
 
 def as_protocol(protocol_or_db: VehicleProtocol | Database) -> VehicleProtocol:

@@ -19,6 +19,7 @@ import numpy as np
 
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.rates import NS_PER_S
+from sim_bridge.lidar_packets.calibrated import CalibratedLidar
 from sim_bridge.sensors.gnss import Gnss
 from sim_bridge.sensors.imu import Imu
 from sim_bridge.sensors.lidar import Lidar, LidarScan
@@ -39,11 +40,13 @@ ATTITUDE_NOISE_RAD = 0.002
 class SimulatedVehicle:
     def __init__(self, scenario: Scenario, config: SimConfig, db, mode: DriveMode = DriveMode.UNMANNED,
                  lidar_config: LidarConfig | None = None, lidar_sweep: bool = False,
-                 mode_schedule: tuple[tuple[int, DriveMode], ...] = ()):
+                 mode_schedule: tuple[tuple[int, DriveMode], ...] = (), lidar_calibration=None):
         """``lidar_sweep``: cast the revolution sector by sector, one per 10 ms cycle from that cycle's
         pose (a spinning sensor's motion skew; the cost spread so the loop stays real-time), instead of
         all rays at the revolution's start. ``mode_schedule``: (from_ns, DriveMode) switches of the drive
-        mode during the run (the module docstring)."""
+        mode during the run (the module docstring). ``lidar_calibration``: a vendor calibration
+        (``LaserCalibration``, vehicle/pointcloud/laser_calibration.py) whose lasers the LiDAR casts
+        (``CalibratedLidar``; ``lidar_config.beams`` must be its laser count), None: evenly spaced beams."""
         self.scenario, self.config = scenario, config
         self.world = PhysicsWorld(scenario, config)
         self.frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
@@ -53,8 +56,12 @@ class SimulatedVehicle:
         self.gnss = Gnss(config.gnss, self.frame, gnss_rng)
         self.odometer = TrackOdometer(config.odometry, odo_rng)
         self._att_rng = att_rng
-        self.lidar = (Lidar(self.world.client, lidar_config, lidar_rng, scenario.heightmap)
-                      if lidar_config is not None else None)
+        if lidar_config is not None and lidar_calibration is not None:
+            self.lidar = CalibratedLidar(self.world.client, lidar_config, lidar_calibration, lidar_rng,
+                                         scenario.heightmap)
+        else:
+            self.lidar = (Lidar(self.world.client, lidar_config, lidar_rng, scenario.heightmap)
+                          if lidar_config is not None else None)
         self.ecu = VehicleEcu(db, mode)
         self.estop_active = False
         self._dt_ns = int(round(config.physics.timestep_s * NS_PER_S))
@@ -62,6 +69,7 @@ class SimulatedVehicle:
             raise ValueError(f"physics.timestep_s {config.physics.timestep_s} does not divide the 10 ms control period")
         self._odometry = (0.0, 0.0)
         self.last_scan: LidarScan | None = None
+        self.last_gnss = None  # the newest GNSS measurement (GnssMeasurement), for an NMEA receiver's output
         self._sweep = lidar_sweep
         self._sweep_ranges: np.ndarray | None = None
         self._sweep_stamp_ns = 0
@@ -105,6 +113,7 @@ class SimulatedVehicle:
         if now_ns % GNSS_PERIOD_NS == 0:
             antenna = truth.position_m + rot @ np.array([0.0, 0.0, self.config.gnss.antenna_height_m])
             gnss = self.gnss.measure(antenna, truth.velocity_mps, now_ns, now_ns / NS_PER_S)
+            self.last_gnss = gnss
         if self.lidar is not None:
             self._sense_lidar(now_ns)
         frames = self.ecu.step(EcuInputs(self._odometry, imu, attitude, gnss, self.estop_active), now_ns)

@@ -94,7 +94,7 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
         kept = 0
         gaps = np.diff(rec.frame_stamp_ns) > config.max_map_gap_s * 1e9
         # who drove: each frame's span, from its oldest stack or ego-history point to its last future point
-        timeline = rec.mode_timeline(hold_ns)
+        timeline = rec.mode_timeline(rec.status_hold_ns or hold_ns)  # the run's own protocol's cycle
         oldest = rec.frame_stamp_ns[np.maximum(np.arange(len(rec.frame_stamp_ns)) - config.history_steps + 1, 0)]
         not_manned = timeline.judge(np.minimum(oldest, rec.frame_stamp_ns + past_offsets[0]),
                                     rec.frame_stamp_ns + future_offsets[-1], margin_ns)

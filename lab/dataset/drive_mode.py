@@ -59,13 +59,14 @@ def decoded_status_mode(payload: bytes) -> tuple[int, str]:
 
 
 class RawStatusReader:
-    """DRIVE_MODE from the raw /can/rx frames: each frame judged as the controller's receiver judges it."""
+    """DRIVE_MODE from the raw /can/rx frames: each frame judged as the controller's receiver judges it, through
+    the run's own protocol (``protocol``: rebuilt from the log's /config/can_protocol; None: the built-in)."""
 
-    def __init__(self):
-        from can_dbc.database import load_database
+    def __init__(self, protocol=None):
+        from can_dbc.vehicle_protocol import builtin_protocol
         from vehicle.can_io.rx_validator import RxValidator
 
-        self._rx = RxValidator(load_database(), [STATUS_MESSAGE])
+        self._rx = RxValidator(protocol if protocol is not None else builtin_protocol(), [STATUS_MESSAGE])
         self.stamps: list[int] = []
         self.modes: list[str] = []
 
@@ -75,15 +76,17 @@ class RawStatusReader:
         record = json.loads(payload)
         stamp = int(record["stamp_ns"])
         result = self._rx.accept(can_message_from_json(record, stamp / 1e9), stamp)
-        if result.ok and result.name == STATUS_MESSAGE:
-            self.stamps.append(stamp)
-            self.modes.append(mode_name(result.signals["DRIVE_MODE"]))
+        for name, signals in result.messages if result.ok else ():
+            if name == STATUS_MESSAGE:
+                self.stamps.append(stamp)
+                self.modes.append(mode_name(signals["DRIVE_MODE"]))
 
 
-def status_hold_ns() -> int:
-    from can_dbc.database import cycle_time_ns, load_database
+def status_hold_ns(protocol=None) -> int:
+    """How long a status holds: ``HOLD_CYCLES`` of VEHICLE_STATUS's cycle on the run's protocol (None: built-in)."""
+    from can_dbc.vehicle_protocol import builtin_protocol
 
-    return HOLD_CYCLES * cycle_time_ns(load_database(), STATUS_MESSAGE)
+    return HOLD_CYCLES * (protocol if protocol is not None else builtin_protocol()).cycle_time_ns(STATUS_MESSAGE)
 
 
 @dataclass(frozen=True)

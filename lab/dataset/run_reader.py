@@ -25,10 +25,19 @@ from foxglove_schemas_protobuf.Grid_pb2 import Grid
 
 from foundation.mcap.log_scan import scan_log
 from lab.dataset.dataset_config import DatasetError
-from lab.dataset.drive_mode import DECODED_STATUS, RAW_RX, ModeTimeline, RawStatusReader, decoded_status_mode
+from lab.dataset.drive_mode import (
+    DECODED_STATUS,
+    RAW_RX,
+    ModeTimeline,
+    RawStatusReader,
+    decoded_status_mode,
+    status_hold_ns,
+)
 from perception.map_channels import MAP_INFO, MAPS, paired_map_records
+from vehicle.runtime.log_records import PROTOCOL_TOPIC
 
 ESTIMATOR = "/estimator/state"
+CAN_PROTOCOL = PROTOCOL_TOPIC  # the run's CAN protocol, written once at start
 REQUIRED_CHANNELS = (MAPS, MAP_INFO, ESTIMATOR)
 # The paper's four input maps (§3.1): M_h elevation, M_r roughness, M_f the obstacles' artificial
 # potential field, M_u the ego momentum — the Grid fields they are recorded as.
@@ -50,6 +59,7 @@ class RunRecording:
     status_stamp_ns: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))  # (S,) valid VEHICLE_STATUS
     status_mode: tuple[str, ...] = ()  # (S,) its DRIVE_MODE name (drive_mode.MODE_NAMES, or "unknown")
     mode_source: str | None = None  # the channel DRIVE_MODE was read from; None: the run records none
+    status_hold_ns: int | None = None  # how long a status holds on the run's own protocol (None: the built-in's)
 
     def mode_timeline(self, hold_ns: int) -> ModeTimeline:
         """The run's drive modes from its first to its last recorded instant (maps, track, status)."""
@@ -66,6 +76,7 @@ def read_run(files) -> RunRecording:
     status_t, status_m = [], []
     cell, origin = None, None
     raw_files = []
+    protocols: list[dict] = []
     for path in map(Path, files):
         def on_message(channel, message, path=path):
             try:
@@ -77,6 +88,8 @@ def read_run(files) -> RunRecording:
                     t, mode = decoded_status_mode(message.data)
                     status_t.append(t)
                     status_m.append(mode)
+                elif channel.topic == CAN_PROTOCOL:
+                    protocols.append(json.loads(message.data))
                 else:
                     s = json.loads(message.data)
                     if s.get("initialised") and s.get("healthy"):
@@ -86,15 +99,16 @@ def read_run(files) -> RunRecording:
                 raise DatasetError(f"{path}: channel {channel.topic}: a message does not decode "
                                    f"({type(exc).__name__}: {exc})") from exc
 
-        scan = _scan(path, on_message, REQUIRED_CHANNELS + (DECODED_STATUS,))
+        scan = _scan(path, on_message, REQUIRED_CHANNELS + (DECODED_STATUS, CAN_PROTOCOL))
         missing = [c for c in REQUIRED_CHANNELS if c not in scan.channels]
         if missing:
             raise DatasetError(f"{path}: no channel {', '.join(missing)} (a dataset needs {', '.join(REQUIRED_CHANNELS)})")
         if RAW_RX in scan.channels:
             raw_files.append(path)
     source = DECODED_STATUS if status_t else None
+    protocol = _recorded_protocol(protocols, files[0])
     if not status_t and raw_files:  # no decoded status: the raw frames, checked as the controller checks them
-        raw = RawStatusReader()
+        raw = RawStatusReader(protocol)
         for path in raw_files:
             def on_frame(channel, message, path=path):
                 try:
@@ -128,7 +142,21 @@ def read_run(files) -> RunRecording:
         a[:, 2] = np.unwrap(a[:, 2])
     return RunRecording(np.asarray(stamps, dtype=np.int64), np.stack(frames).astype(np.float32),
                         np.asarray(poses, dtype=np.float64), cell, origin, t, a,
-                        np.asarray(status_t, dtype=np.int64), tuple(status_m), source)
+                        np.asarray(status_t, dtype=np.int64), tuple(status_m), source,
+                        status_hold_ns(protocol) if protocol is not None else None)
+
+
+def _recorded_protocol(records: list[dict], path):
+    """The CAN protocol the run recorded (/config/can_protocol), None where it records none (older runs: the
+    built-in); a record that no longer builds is named."""
+    if not records:
+        return None
+    from can_dbc.vehicle_protocol import ProtocolError, protocol_from_record
+
+    try:
+        return protocol_from_record(records[0])
+    except (ProtocolError, KeyError, TypeError) as exc:
+        raise DatasetError(f"{path}: channel {CAN_PROTOCOL}: the recorded CAN protocol does not build ({exc})") from exc
 
 
 def _scan(path: Path, on_message, topics):

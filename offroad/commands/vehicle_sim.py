@@ -3,7 +3,10 @@
 The pybullet vehicle behind its ECU, in real time on a CAN bus: it sends status, IMU, attitude, GNSS
 and the e-stop unit's frames at their DBC rates and follows TRACK_SPEED_CMD in UNMANNED mode, stopping
 on its own 100 ms after the commands stop. ``--write-route`` exports the scenario's route as GPX for
-`offroad run`; ``--lidar-port`` streams the LiDAR as HDL-64E packets over UDP to the controller.
+`offroad run`; ``--lidar-port`` streams the LiDAR as HDL-64E packets over UDP to the controller (with
+``--lidar-model`` and ``--lidar-calibration``: that sensor's packets, cast through its vendor calibration);
+``--nmea-port`` sends the GNSS as NMEA 0183 over UDP (for a controller with ``[nmea]``); ``--dbc`` and
+``--signal-map`` make it speak the vehicle's own protocol, as the controller's ``[can]`` does.
 SIGTERM / SIGINT end it; ``--summary`` writes what happened (distance, command timeouts and how fast
 the ECU zeroed its targets after the last command) as JSON.
 """
@@ -45,6 +48,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="azimuth steps of the streamed LiDAR (64 beams, swept one sector per 10 ms cycle; the "
                         "default 120 keeps simulator, controller and perception real-time on 2 cores)")
     p.add_argument("--summary", type=Path, help="write a JSON summary here on exit")
+    p.add_argument("--lidar-model", choices=("hdl64e", "vlp16", "vlp32c"),
+                   help="with --lidar-calibration: the sensor whose packets are sent (default: hdl64e)")
+    p.add_argument("--lidar-calibration", type=Path, metavar="FILE",
+                   help="the sensor's calibration (db.xml or velodyne-decoder YAML): its lasers are cast")
+    p.add_argument("--nmea-port", type=int, help="send the GNSS as NMEA 0183 epochs over UDP to 127.0.0.1:PORT")
     p.add_argument("--dbc", nargs="+", default=["builtin"], metavar="FILE",
                    help="the vehicle's DBC file(s) to speak, as the controller's [can] dbc (default: builtin)")
     p.add_argument("--signal-map", type=Path, help="the signal map of those DBC files, as the controller's "
@@ -62,12 +70,21 @@ def run(args: argparse.Namespace) -> int:
 
         frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
         write_gpx(GlobalRoute.from_local_xy(scenario.route_xy_m, frame, name=scenario.name), args.write_route)
-    lidar_cfg = sender = None
+    lidar_cfg = sender = calibration = nmea = None
     if args.lidar_port:
         from sim_bridge.lidar_packets.udp_sender import LidarUdpSender
 
         lidar_cfg = config.lidar.model_copy(update={"azimuth_steps": args.lidar_steps})
+        if args.lidar_calibration is not None or args.lidar_model not in (None, "hdl64e"):
+            from vehicle.pointcloud.laser_calibration import load_calibration
+
+            calibration = load_calibration(args.lidar_model or "hdl64e", args.lidar_calibration)
+            lidar_cfg = lidar_cfg.model_copy(update={"beams": calibration.n_lasers})
         sender = LidarUdpSender("127.0.0.1", args.lidar_port)
+    if args.nmea_port:
+        from sim_bridge.sensors.nmea_udp_sender import NmeaUdpSender
+
+        nmea = NmeaUdpSender("127.0.0.1", args.nmea_port)
     db = load_protocol(args.dbc, args.signal_map)  # the same DBC and map as the controller's [can]
     mode = DriveMode.UNMANNED if args.mode == "unmanned" else DriveMode.MANNED
     bus = open_bus(interface, channel)
@@ -75,12 +92,17 @@ def run(args: argparse.Namespace) -> int:
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())
     try:
-        with SimulatedVehicle(scenario, config, db, mode, lidar_cfg, lidar_sweep=True) as vehicle:
-            summary = _loop(vehicle, bus, sender, lidar_cfg, stop, args.duration)
+        with SimulatedVehicle(scenario, config, db, mode, lidar_cfg, lidar_sweep=True,
+                              lidar_calibration=calibration) as vehicle:
+            if nmea is not None:
+                nmea.bind(vehicle.frame)
+            summary = _loop(vehicle, bus, sender, lidar_cfg, stop, args.duration, calibration, nmea)
     finally:
         bus.shutdown()
         if sender is not None:
             sender.close()
+        if nmea is not None:
+            nmea.close()
     if args.summary:
         args.summary.write_text(json.dumps(summary, indent=1))
     print(f"offroad vehicle-sim: {summary['sim_s']:.1f} s in {summary['wall_s']:.1f} s "
@@ -90,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None, stop: threading.Event,
-          duration_s: float | None) -> dict:
+          duration_s: float | None, calibration=None, nmea=None) -> dict:
     rk = RateKeeper(CONTROL_PERIOD_NS)
     epoch_ns = time.monotonic_ns()  # LiDAR packet stamps in the host's monotonic time base
     now = 0
@@ -107,8 +129,12 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
             vehicle.receive(msg, now)
             received += 1
         if sender is not None and vehicle.last_scan is not None:  # a revolution completed this cycle
-            sender.send(encode_scan(vehicle.last_scan, lidar_cfg, epoch_ns + vehicle.last_scan.stamp_ns))
+            sender.send(encode_scan(vehicle.last_scan, lidar_cfg, epoch_ns + vehicle.last_scan.stamp_ns,
+                                    calibration=calibration))
             vehicle.last_scan = None
+        if nmea is not None and vehicle.last_gnss is not None:  # a GNSS epoch this cycle
+            nmea.send(vehicle.last_gnss)
+            vehicle.last_gnss = None
         xy = vehicle.truth().position_m[:2]
         distance += float(np.hypot(*(xy - last_xy)))
         last_xy = xy.copy()

@@ -356,8 +356,10 @@ def test_bad_dbc_files_are_refused_by_name(tmp_path):
 def test_a_protocol_without_what_the_gate_needs_is_refused_at_the_controller():
     from vehicle.runtime.controller import check_feedback_coverage
 
-    with pytest.raises(ProtocolError, match="gives no ATTITUDE: the gate needs roll and pitch"):
-        check_feedback_coverage({"VEHICLE_STATUS", "IMU_RATES", "IMU_ACCEL", "ESTOP", "TRACK_SPEED_CMD"}, nmea=True)
+    with pytest.raises(ProtocolError, match="gives no IMU_RATES: the estimator needs the yaw rate"):
+        check_feedback_coverage({"VEHICLE_STATUS", "IMU_ACCEL", "ESTOP", "TRACK_SPEED_CMD"}, nmea=True)
+    with pytest.raises(ProtocolError, match="gives no ESTOP: the gate needs the e-stop state"):
+        check_feedback_coverage({"VEHICLE_STATUS", "IMU_RATES", "IMU_ACCEL", "ATTITUDE", "TRACK_SPEED_CMD"}, nmea=True)
     with pytest.raises(ProtocolError, match="no GNSS fix: map GNSS_LATITUDE and GNSS_LONGITUDE"):
         check_feedback_coverage({"VEHICLE_STATUS", "IMU_RATES", "IMU_ACCEL", "ESTOP", "ATTITUDE", "TRACK_SPEED_CMD"},
                                 nmea=False)

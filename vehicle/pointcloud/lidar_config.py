@@ -44,7 +44,8 @@ class LidarConfig(StrictModel):
         "127.0.0.1", min_length=1, max_length=253, pattern=r"^[A-Za-z0-9.:\-]+$",
         description="address to bind: 127.0.0.1 hears only this computer (the simulator); a real sensor on "
                     "the vehicle network needs 0.0.0.0 or the address of the interface it is wired to")
-    port: int = Field(2368, ge=1, le=65535, description="UDP port of the data packets (Velodyne default 2368)")
+    port: int = Field(2368, ge=0, le=65535,
+                      description="UDP port of the data packets (Velodyne default 2368; 0: a free one, the source's .port)")
     azimuth_steps: int = Field(
         1024, ge=16, le=36000,
         description="columns of the organised frame over one revolution (HDL-64E at 10 Hz ≈ 2083 firings, "

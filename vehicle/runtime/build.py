@@ -2,14 +2,14 @@
 
 from __future__ import annotations
 
-from can_dbc.vehicle_protocol import VehicleProtocol, controller_limits_from, load_protocol
+from can_dbc.vehicle_protocol import VehicleProtocol, as_protocol, controller_limits_from, load_protocol
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.rates import rate
 from perception.grid_geometry import GridGeometry
 from planning.route.reference_planner import RoutePlannerConfig, RouteTrajectoryPlanner
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.control.trajectory_tracker import TrajectoryTracker
-from vehicle.estimation import StateEstimator
+from vehicle.estimation import EstimatorConfig, StateEstimator
 from vehicle.runtime.controller import Controller
 from vehicle.runtime.planner_slot import PlannerSlot
 from vehicle.runtime.runtime_config import RuntimeConfig, plan_timeout_ns
@@ -24,6 +24,13 @@ def vehicle_protocol(config: RuntimeConfig) -> VehicleProtocol:
     limits (the track speeds it sends and must see); ``ProtocolError`` naming what does not fit."""
     return load_protocol(config.can.dbc, config.can.signal_map,
                          controller_limits_from(config.vehicle.limits.max_track_speed_mps))
+
+
+def without_ins(estimator: EstimatorConfig) -> EstimatorConfig:
+    """``estimator`` for a vehicle without an INS attitude: not expected as a sensor, not a heading source."""
+    return estimator.model_copy(update={
+        "expected_sensors": tuple(s for s in estimator.expected_sensors if s != "attitude"),
+        "initial_heading_sources": tuple(s for s in estimator.initial_heading_sources if s != "attitude")})
 
 
 def route_planner(config: RuntimeConfig, route_xy_m) -> RouteTrajectoryPlanner:
@@ -110,12 +117,18 @@ def build_controller(config: RuntimeConfig, protocol, route_xy_m, frame: LocalUt
     p = config.planner
     if planner is None:
         planner = build_planner(config, route_xy_m)
+    imu_attitude, estimator_config = None, config.estimator
+    if "ATTITUDE" not in as_protocol(protocol).provides:  # no INS: roll and pitch from the IMU's AHRS, no INS
+        from vehicle.estimation.imu_attitude import ImuAttitude  # sensor to expect, the heading from GNSS
+
+        imu_attitude = ImuAttitude(config.imu_attitude, sample_rate_hz=1e9 / CYCLE_NS)
+        estimator_config = without_ins(estimator_config)
     slot = PlannerSlot(planner, rate("planner").period_ns, threaded=p.threaded if threaded is None else threaded)
     return Controller(
-        protocol, StateEstimator(config.estimator, frame, v.geometry.track_gauge_m), slot,
+        protocol, StateEstimator(estimator_config, frame, v.geometry.track_gauge_m), slot,
         TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits),
         TrackSpeedRetimer(v.limits, cycle_s), SafetyGate(v.limits, cycle_s),
         ImmobilisationMonitor(config.safety.immobilisation, v.geometry.track_gauge_m),
         plan_stale_ns=plan_timeout_ns(config.safety.plan_timeout_periods), log=log,
         engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS,
-        input_timeout_periods=config.safety.input_timeout_periods, nmea=nmea)
+        input_timeout_periods=config.safety.input_timeout_periods, nmea=nmea, imu_attitude=imu_attitude)

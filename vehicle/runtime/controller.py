@@ -42,16 +42,22 @@ BUS_SILENCE_NS = 500_000_000  # nothing valid at all for 0.5 s: the bus is lost 
 ENGAGE_SETTLE_NS = 1_000_000_000  # auto-engage only after everything has been ready for 1 s
 
 
+def required_feedback(provided) -> tuple[str, ...]:
+    """The feedback messages whose freshness the gate requires on this vehicle: REQUIRED_MESSAGES, less ATTITUDE
+    where the protocol has none (roll and pitch then come from the IMU: vehicle/estimation/imu_attitude.py)."""
+    return tuple(n for n in REQUIRED_MESSAGES if n != "ATTITUDE" or n in provided)
+
+
 def check_feedback_coverage(provided, nmea: bool) -> None:
     """Refuse a protocol that leaves the gate or the estimator blind: every required feedback message and the
-    command must be mapped, and a GNSS fix must come from the map or from ``[nmea]``."""
+    command must be mapped (ATTITUDE or else both IMU messages, for roll and pitch), and a GNSS fix must come
+    from the map or from ``[nmea]``."""
     need = {"TRACK_SPEED_CMD": "the track speed command is what the controller sends",
             "VEHICLE_STATUS": "the gate needs the drive mode and the measured track speeds",
             "ESTOP": "the gate needs the e-stop state",
             "IMU_RATES": "the estimator needs the yaw rate", "IMU_ACCEL": "the estimator needs the IMU's accelerations",
-            "ATTITUDE": "the gate needs roll and pitch to stop on a slope beyond the limits (a vehicle without an INS "
-                        "needs one)"}
-    for name in (*REQUIRED_MESSAGES, "TRACK_SPEED_CMD"):
+            "ATTITUDE": "the gate needs roll and pitch to stop on a slope beyond the limits"}
+    for name in (*required_feedback(provided), "TRACK_SPEED_CMD"):
         if name not in provided:
             raise ProtocolError(f"the signal map gives no {name}: {need.get(name, 'the controller needs it')}")
     if not nmea and not {"GNSS_LATITUDE", "GNSS_LONGITUDE"} <= set(provided):
@@ -72,21 +78,26 @@ class Controller:
     def __init__(self, db, estimator: StateEstimator, planner_slot: PlannerSlot, tracker: TrajectoryTracker,
                  retimer: TrackSpeedRetimer, gate: SafetyGate, immobilisation: ImmobilisationMonitor,
                  plan_stale_ns: int, log=None, engage_when_ready: bool = False, cycle_ns: int = 10_000_000,
-                 input_timeout_periods: int = STALE_AFTER_PERIODS, nmea=None):
+                 input_timeout_periods: int = STALE_AFTER_PERIODS, nmea=None, imu_attitude=None):
         """``input_timeout_periods``: a feedback message is stale once its last valid frame is older than
         this many of its DBC cycle times (``[safety] input_timeout_periods``). ``immobilisation`` judges the
         measured track speeds against the GNSS ground speed and the yaw rate (``[safety.immobilisation]``).
         ``nmea``: an NMEA receiver's source (vehicle/gnss/, ``[nmea]``) whose fixes and headings join the CAN
         inputs each cycle; None: GNSS from the CAN frames alone. ``db``: the vehicle's protocol
         (``VehicleProtocol``: its DBC through the signal map), or the built-in DBC for the built-in protocol;
-        a protocol that lacks a message the gate needs is refused here (``ProtocolError``)."""
+        a protocol that lacks a message the gate needs is refused here (``ProtocolError``). ``imu_attitude``: the
+        AHRS (``ImuAttitude``) that gives roll and pitch where the protocol has no ATTITUDE — required then."""
         self.protocol = protocol = as_protocol(db)
         check_feedback_coverage(protocol.provides, nmea is not None)
         self.encoder = ProtocolEncoder(protocol)
         self.rx = RxValidator(protocol, [n for n in FEEDBACK_MESSAGES if n in protocol.provides],
                               timeout_cycles=input_timeout_periods)
         self._gnss_velocity = "GNSS_VELOCITY" in protocol.provides
-        self.feedback = FeedbackAssembler()
+        self._required = required_feedback(protocol.provides)
+        if "ATTITUDE" not in protocol.provides and imu_attitude is None:
+            raise ProtocolError("the signal map gives no ATTITUDE: roll and pitch must come from the IMU's AHRS "
+                                "(build_controller makes one; pass imu_attitude=)")
+        self.feedback = FeedbackAssembler(imu_attitude if "ATTITUDE" not in protocol.provides else None)
         self.nmea = nmea
         self.estimator, self.planner, self.tracker = estimator, planner_slot, tracker
         self.retimer, self.gate, self.immobilisation = retimer, gate, immobilisation
@@ -149,7 +160,9 @@ class Controller:
             track, want = None, (0.0, 0.0)
         retimed = self.retimer.step(*want)
         report = self.feedback.report
-        inputs_valid = all(self.rx.is_fresh(name, now_ns) for name in REQUIRED_MESSAGES)
+        ahrs = self.feedback.imu_attitude
+        inputs_valid = all(self.rx.is_fresh(name, now_ns) for name in self._required) and (
+            ahrs is None or ahrs.settled)
         bus_alive = self.last_valid_rx_ns is not None and now_ns - self.last_valid_rx_ns <= BUS_SILENCE_NS
         ready = (inputs_valid and est.healthy and not est.degraded and plan_fresh and report.drive_mode == 1)
         engage = self.engage_request
@@ -175,7 +188,7 @@ class Controller:
             requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
             roll_rad=report.roll_rad, pitch_rad=report.pitch_rad,
             immobilised=stuck.immobilised, immobilised_detail=stuck.detail, vehicle_faults=vehicle_faults,
-            inputs_detail="" if inputs_valid else stale_inputs_detail(self.rx, REQUIRED_MESSAGES, now_ns),
+            inputs_detail="" if inputs_valid else stale_inputs_detail(self.rx, self._required, now_ns, ahrs),
             plan_detail="" if plan_fresh else stale_plan_detail(
                 latest[1] if latest is not None else None, self.plan_stale_ns,
                 track.reason if track is not None and not track.ok else None, now_ns),

@@ -2,7 +2,8 @@
 
 IMU_RATES and IMU_ACCEL of one 10 ms sample are joined (the accel frame completes the sample);
 GNSS_LATITUDE and GNSS_LONGITUDE are paired by their shared alive counter (docs/can_protocol.md) and
-completed with the latest GNSS_STATUS; a half fix (its partner lost or rejected) is never used.
+completed with the latest GNSS_STATUS; a half fix (its partner lost or rejected) is never used. A vehicle
+without ATTITUDE gets roll and pitch from its IMU samples (``imu_attitude``, vehicle/estimation/imu_attitude.py).
 """
 
 from __future__ import annotations
@@ -25,14 +26,16 @@ class VehicleReport:
     left_speed_mps: float = 0.0
     right_speed_mps: float = 0.0
     estop_active: bool = False
-    roll_rad: float = 0.0  # the INS attitude (ATTITUDE)
+    roll_rad: float = 0.0  # the INS attitude (ATTITUDE), or the IMU's AHRS where there is none
     pitch_rad: float = 0.0
     gnss_ground_speed_mps: float = float("nan")  # |(VEL_EAST, VEL_NORTH)| of the last GNSS_VELOCITY
 
 
 class FeedbackAssembler:
-    def __init__(self):
+    def __init__(self, imu_attitude=None):
+        """``imu_attitude``: an ``ImuAttitude`` for a protocol without ATTITUDE (None: roll and pitch from it)."""
         self.report = VehicleReport()
+        self.imu_attitude = imu_attitude
         self._gyro: tuple[int, np.ndarray] | None = None
         self._lat: tuple[int, dict] | None = None
         self._lon: tuple[int, dict] | None = None
@@ -52,8 +55,12 @@ class FeedbackAssembler:
             self._gyro = (rx_ns, np.array([signals["GYRO_X"], signals["GYRO_Y"], signals["GYRO_Z"]], dtype=float))
         elif name == "IMU_ACCEL" and self._gyro is not None:
             accel = np.array([signals["ACCEL_X"], signals["ACCEL_Y"], signals["ACCEL_Z"]], dtype=float)
-            self._imu.append(ImuSample(rx_ns, self._gyro[1], accel))
+            sample = ImuSample(rx_ns, self._gyro[1], accel)
+            self._imu.append(sample)
             self._gyro = None
+            if self.imu_attitude is not None:
+                self.imu_attitude.add(sample)
+                self.report.roll_rad, self.report.pitch_rad = self.imu_attitude.roll_rad, self.imu_attitude.pitch_rad
         elif name == "ATTITUDE":
             self._attitude = AttitudeSample(rx_ns, float(signals["ROLL"]), float(signals["PITCH"]), float(signals["YAW"]))
             self.report.roll_rad, self.report.pitch_rad = self._attitude.roll_rad, self._attitude.pitch_rad

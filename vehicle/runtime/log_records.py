@@ -35,6 +35,7 @@ SAFETY_SCHEMA = {"title": "offroad.SafetyState", "type": "object", "properties":
     "stamp_ns": {"type": "integer"}, "state": {"type": "string"}, "faults": {"type": "integer"}}}
 EVENT_SCHEMA = {"title": "offroad.SafetyEvent", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "name": {"type": "string"}, "detail": {"type": "string"}}}
+PROTOCOL_TOPIC = "/config/can_protocol"
 PROTOCOL_SCHEMA = {"title": "offroad.CanProtocol", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "identity": {"type": "boolean"},
     "dbc": {"type": "array", "items": {"type": "object", "properties": {
@@ -111,6 +112,6 @@ def write_can_protocol(log, protocol, now_ns: int) -> None:
         data = Path(source).read_bytes()
         files.append({"file": source, "sha256": hashlib.sha256(data).hexdigest(),
                       "text": data.decode("utf-8", errors="replace")})
-    log.write_json("/config/can_protocol", PROTOCOL_SCHEMA["title"], PROTOCOL_SCHEMA, {
+    log.write_json(PROTOCOL_TOPIC, PROTOCOL_SCHEMA["title"], PROTOCOL_SCHEMA, {
         "stamp_ns": int(now_ns), "identity": bool(protocol.identity), "dbc": files,
         "signal_map": dict(protocol.signal_map), "routes": protocol.describe()}, now_ns)

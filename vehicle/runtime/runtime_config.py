@@ -29,6 +29,7 @@ from planning.weights.weight_config import WeightConfig
 from vehicle.control.tracker_config import TrackerConfig
 from vehicle.estimation import EstimatorConfig
 from vehicle.estimation.estimator_config import sensor_timeouts_s
+from vehicle.estimation.imu_attitude_config import ImuAttitudeConfig
 from vehicle.gnss.nmea_config import NmeaConfig
 from vehicle.logging.runtime_log import LoggingConfig
 from vehicle.pointcloud.lidar_config import LidarConfig
@@ -42,6 +43,8 @@ class CanConfig(StrictModel):
     bitrate: int = Field(500_000, ge=10_000, le=1_000_000,
                          description="set when the link is brought up (`offroad can-setup`, the unit's ExecStartPre)")
     restart_ms: int = Field(100, ge=0, le=10_000, description="automatic bus-off recovery after this long (0: none)")
+    receive_filters: bool = Field(
+        True, description="the kernel passes only the vehicle messages the controller reads (SocketCAN filters)")
     dbc: tuple[str, ...] = Field(
         ("builtin",), min_length=1, max_length=16,
         description="the vehicle's DBC file(s); \"builtin\" is the packaged tracked_vehicle.dbc (docs/deploy.md)")
@@ -192,6 +195,8 @@ class RuntimeConfig(StrictModel):
     tracker: TrackerConfig = TrackerConfig()
     planner: PlannerConfig = PlannerConfig()
     lidar: LidarConfig = LidarConfig()
+    imu_attitude: ImuAttitudeConfig = Field(
+        ImuAttitudeConfig(), description="roll and pitch from the IMU where the vehicle sends no ATTITUDE")
     nmea: NmeaConfig | None = Field(None, description="GNSS from an NMEA 0183 receiver (serial or UDP) in place of "
                                                      "the CAN GNSS frames (None: the CAN frames)")
     control: ControlConfig = ControlConfig()

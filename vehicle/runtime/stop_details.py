@@ -15,10 +15,12 @@ from vehicle.estimation import EstimatorConfig, EstimatorOutput
 NS_PER_MS = 1_000_000
 
 
-def stale_inputs_detail(rx: RxValidator, names: Iterable[str], now_ns: int) -> str:
+def stale_inputs_detail(rx: RxValidator, names: Iterable[str], now_ns: int, imu_attitude=None) -> str:
     """Each of ``names`` that is not fresh at ``now_ns``: never received, stamped after now, or its age
-    and timeout in ms ("" where all are fresh)."""
+    and timeout in ms, and an IMU attitude still settling ("" where all are fresh)."""
     parts = []
+    if imu_attitude is not None and not imu_attitude.settled:
+        parts.append(f"attitude from the IMU settling ({imu_attitude.samples} samples)")
     for name in names:
         if rx.is_fresh(name, now_ns):
             continue

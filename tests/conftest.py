@@ -5,8 +5,13 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from lab.vcan.uml_guest import host_has_vcan
 from sim_bridge.terrain.heightmap import Heightmap
 from sim_bridge.terrain.scenario import Scenario, StartPose
+
+# The SocketCAN tier needs a kernel with vcan: inside the user-mode Linux guest tests/test_socketcan_guest.py
+# boots, or on a Linux host with vcan0. Elsewhere that host test runs it in the guest.
+collect_ignore = [] if host_has_vcan() else ["socketcan"]
 
 
 def plane_scenario(size_samples: int = 301, cell_m: float = 0.2, cross_slope_deg: float = 0.0,

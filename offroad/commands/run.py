@@ -65,7 +65,8 @@ def run(args: argparse.Namespace) -> int:
     inner_planner = build_planner(cfg, route.xy_m)
     if adaptive_weights(cfg, maps=cfg.lidar.source == "udp"):  # the model too: refused here, before the bus opens
         inner_planner = human_like_planner(cfg, inner_planner)
-    bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate)
+    bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate,
+                   receive=protocol.received_frames() if cfg.can.receive_filters else None)
     lc = cfg.log
     log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
                      flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)

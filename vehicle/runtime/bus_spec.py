@@ -24,9 +24,18 @@ def parse_bus_spec(spec: str) -> tuple[str, str]:
     return interface, channel
 
 
-def open_bus(interface: str, channel: str, bitrate: int = 500_000):
-    """Open the bus; errors name the interface and channel. udp_multicast gets its own echoes removed."""
+def receive_filters(frames) -> list[dict]:
+    """python-can ``can_filters`` that pass exactly ``frames`` ((id, extended) pairs): on SocketCAN the kernel
+    drops every other id before it reaches the process (error frames still arrive)."""
+    return [{"can_id": i, "can_mask": 0x1FFFFFFF if ext else 0x7FF, "extended": ext} for i, ext in sorted(frames)]
+
+
+def open_bus(interface: str, channel: str, bitrate: int = 500_000, receive: frozenset | None = None):
+    """Open the bus; errors name the interface and channel. udp_multicast gets its own echoes removed.
+    ``receive``: the (id, extended) frames to let through (``receive_filters``); None: every frame."""
     kwargs = {"bitrate": bitrate} if interface == "socketcan" else {}
+    if receive is not None:
+        kwargs["can_filters"] = receive_filters(receive)
     try:
         bus = can.Bus(interface=interface, channel=channel, **kwargs)
     except (can.CanError, OSError, ValueError, ImportError) as exc:

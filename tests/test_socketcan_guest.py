@@ -1,0 +1,25 @@
+"""The SocketCAN tier (tests/socketcan/) where this host's kernel has no CAN: run inside a user-mode Linux guest
+with vcan0 up (lab/vcan/uml_guest.py) and pass there. On a Linux host with vcan the tier runs directly instead;
+where neither is possible this test says why it cannot run."""
+
+import sys
+from pathlib import Path
+
+import pytest
+
+from lab.vcan.uml_guest import guest_unavailable, host_has_vcan, run_in_guest
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+def test_the_socketcan_tier_passes_inside_the_guest():
+    if host_has_vcan():
+        pytest.skip("this host has vcan0: tests/socketcan runs directly in this session")
+    reason = guest_unavailable()
+    if reason is not None:
+        pytest.skip(f"no SocketCAN here and no guest: {reason}")
+    result = run_in_guest([sys.executable, "-m", "pytest", "-q", "-p", "no:cacheprovider", "tests/socketcan"],
+                          cwd=REPO, timeout_s=900)
+    print(result.output)
+    assert result.ok, f"exit {result.returncode}\n{result.output[-4000:]}\n{result.boot_log[-2000:]}"
+    assert " passed" in result.output and " failed" not in result.output and " skipped" not in result.output

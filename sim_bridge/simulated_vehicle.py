@@ -27,7 +27,6 @@ from sim_bridge.sensors.track_odometry import TrackOdometer
 from sim_bridge.sim_config import LidarConfig, SimConfig
 from sim_bridge.terrain.scenario import Scenario
 from sim_bridge.vehicle_ecu import DriveMode, EcuInputs, VehicleEcu
-from sim_bridge.world.physics_world import PhysicsWorld
 
 CONTROL_PERIOD_NS = 10_000_000
 ATTITUDE_PERIOD_NS = 20_000_000
@@ -40,15 +39,29 @@ ATTITUDE_NOISE_RAD = 0.002
 class SimulatedVehicle:
     def __init__(self, scenario: Scenario, config: SimConfig, db, mode: DriveMode = DriveMode.UNMANNED,
                  lidar_config: LidarConfig | None = None, lidar_sweep: bool = False,
-                 mode_schedule: tuple[tuple[int, DriveMode], ...] = (), lidar_calibration=None):
+                 mode_schedule: tuple[tuple[int, DriveMode], ...] = (), lidar_calibration=None,
+                 world: str = "pybullet"):
         """``lidar_sweep``: cast the revolution sector by sector, one per 10 ms cycle from that cycle's
         pose (a spinning sensor's motion skew; the cost spread so the loop stays real-time), instead of
         all rays at the revolution's start. ``mode_schedule``: (from_ns, DriveMode) switches of the drive
         mode during the run (the module docstring). ``lidar_calibration``: a vendor calibration
         (``LaserCalibration``, vehicle/pointcloud/laser_calibration.py) whose lasers the LiDAR casts
-        (``CalibratedLidar``; ``lidar_config.beams`` must be its laser count), None: evenly spaced beams."""
+        (``CalibratedLidar``; ``lidar_config.beams`` must be its laser count), None: evenly spaced beams.
+        ``world``: "pybullet" (the physics) or "kinematic" (sim_bridge/world/kinematic_world.py: skid-steer
+        kinematics on the height map, no LiDAR — for a host where pybullet cannot keep real time)."""
         self.scenario, self.config = scenario, config
-        self.world = PhysicsWorld(scenario, config)
+        if world == "kinematic":
+            if lidar_config is not None:
+                raise ValueError("the kinematic world has no LiDAR: drop the LiDAR or use world = 'pybullet'")
+            from sim_bridge.world.kinematic_world import KinematicWorld
+
+            self.world = KinematicWorld(scenario, config)
+        elif world == "pybullet":
+            from sim_bridge.world.physics_world import PhysicsWorld
+
+            self.world = PhysicsWorld(scenario, config)
+        else:
+            raise ValueError(f"world {world!r}: expected 'pybullet' or 'kinematic'")
         self.frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
         seeds = np.random.SeedSequence([config.seed, scenario.seed, 7]).spawn(5)
         imu_rng, gnss_rng, odo_rng, att_rng, lidar_rng = (np.random.default_rng(s) for s in seeds)
@@ -94,7 +107,7 @@ class SimulatedVehicle:
         return self.world.vehicle.truth()
 
     def rotation(self, truth) -> np.ndarray:
-        return np.array(self.world.client.getMatrixFromQuaternion(truth.quaternion_xyzw.tolist())).reshape(3, 3)
+        return self.world.rotation(truth.quaternion_xyzw)
 
     def step(self, now_ns: int) -> list:
         """Sense at ``now_ns``, send the due frames, then drive the physics to ``now_ns + 10 ms``."""

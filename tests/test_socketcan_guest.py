@@ -23,3 +23,17 @@ def test_the_socketcan_tier_passes_inside_the_guest():
     print(result.output)
     assert result.ok, f"exit {result.returncode}\n{result.output[-4000:]}\n{result.boot_log[-2000:]}"
     assert " passed" in result.output and " failed" not in result.output and " skipped" not in result.output
+
+
+def test_offroad_vcan_guest_runs_a_command_with_vcan0_up(capsys):
+    from offroad.main import main
+
+    if host_has_vcan():
+        pytest.skip("this host has vcan0: no guest needed")
+    reason = guest_unavailable()
+    if reason is not None:
+        pytest.skip(f"no SocketCAN here and no guest: {reason}")
+    assert main(["vcan-guest", "--", "ip", "-details", "link", "show", "vcan0"]) == 0
+    out = capsys.readouterr().out
+    assert "vcan0" in out and "UP" in out and "vcan" in out.split("vcan0", 1)[1]  # `ip -details`: "vcan" kind
+    assert main(["vcan-guest", "--", "sh", "-c", "exit 3"]) == 3  # the command's own exit status

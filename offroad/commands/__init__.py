@@ -16,6 +16,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
                   "bring the configured CAN link up at its bitrate (the unit's ExecStartPre, as root)"),
     "can-map": (VEHICLE, "offroad.commands.can_map",
                 "check the vehicle's DBC and signal map against the controller and print what goes where"),
+    "vcan-guest": (VEHICLE, "offroad.commands.vcan_guest",
+                   "run a command in a user-mode Linux guest with SocketCAN and vcan0 up (a host without CAN)"),
     "ctl": (VEHICLE, "offroad.commands.ctl",
             "talk to a running `offroad run`: status, engage, disengage, reset (its control socket)"),
     "log": (VEHICLE, "offroad.commands.log",

@@ -52,6 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="with --lidar-calibration: the sensor whose packets are sent (default: hdl64e)")
     p.add_argument("--lidar-calibration", type=Path, metavar="FILE",
                    help="the sensor's calibration (db.xml or velodyne-decoder YAML): its lasers are cast")
+    p.add_argument("--world", choices=("pybullet", "kinematic"), default="pybullet",
+                   help="pybullet physics, or skid-steer kinematics on the height map (no LiDAR; for a host where "
+                        "pybullet cannot keep real time, such as the user-mode Linux guest)")
     p.add_argument("--nmea-port", type=int, help="send the GNSS as NMEA 0183 epochs over UDP to 127.0.0.1:PORT")
     p.add_argument("--dbc", nargs="+", default=["builtin"], metavar="FILE",
                    help="the vehicle's DBC file(s) to speak, as the controller's [can] dbc (default: builtin)")
@@ -93,7 +96,7 @@ def run(args: argparse.Namespace) -> int:
         signal.signal(sig, lambda *_: stop.set())
     try:
         with SimulatedVehicle(scenario, config, db, mode, lidar_cfg, lidar_sweep=True,
-                              lidar_calibration=calibration) as vehicle:
+                              lidar_calibration=calibration, world=args.world) as vehicle:
             if nmea is not None:
                 nmea.bind(vehicle.frame)
             summary = _loop(vehicle, bus, sender, lidar_cfg, stop, args.duration, calibration, nmea)

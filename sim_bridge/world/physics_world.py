@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numpy as np
 import pybullet
 from pybullet_utils.bullet_client import BulletClient
 
@@ -54,6 +55,10 @@ class PhysicsWorld:
     def step(self, left_mps: float, right_mps: float) -> None:
         self.vehicle.command(left_mps, right_mps, self.dt_s)
         self.client.stepSimulation()
+
+    def rotation(self, quaternion_xyzw: np.ndarray) -> np.ndarray:
+        """The body -> world rotation matrix of a chassis quaternion (pybullet's own conversion)."""
+        return np.array(self.client.getMatrixFromQuaternion(list(quaternion_xyzw))).reshape(3, 3)
 
     def close(self) -> None:
         try:

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import tempfile
-from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -28,23 +27,11 @@ from sim_bridge.sim_config import DriveConfig, PhysicsConfig
 from sim_bridge.terrain.scenario import StartPose
 from sim_bridge.world.terrain_body import TERRAIN_COLLISION_GROUP
 from sim_bridge.world.track_drive import TrackDrive
+from sim_bridge.world.tracked_vehicle_truth import VehicleTruth
 from sim_bridge.world.vehicle_urdf import SLIDER_MASS_KG, WHEEL_MASS_FRACTION, vehicle_urdf, wheel_centre_z
 
 VEHICLE_COLLISION_GROUP = 0x2
 GRAVITY_MPS2 = 9.81
-
-
-@dataclass(frozen=True)
-class VehicleTruth:
-    """Ground truth of the chassis (world frame), never shown to the vehicle's own software."""
-
-    position_m: np.ndarray  # (3,) chassis origin
-    quaternion_xyzw: np.ndarray  # (4,)
-    rpy_rad: np.ndarray  # (3,) roll, pitch, yaw
-    velocity_mps: np.ndarray  # (3,) world
-    angular_velocity_radps: np.ndarray  # (3,) world
-    track_speed_left_mps: float  # measured from the wheel spin
-    track_speed_right_mps: float
 
 
 class TrackedVehicle:

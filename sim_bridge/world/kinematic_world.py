@@ -7,7 +7,7 @@ tracks' mean speed along its heading and turns at their difference over the gaug
 terrain: a plane fitted by least squares to the triangulated surface under its two tracks (five points along each
 track's length) gives its height, pitch and roll — the tracks' contact averages the small bumps a single point
 would follow. Velocities and angular rates are the
-differences of successive poses, so the simulator's IMU, GNSS and odometry (sim_bridge/sensors/) measure it as
+differences of successive poses (taken once a control cycle, when the truth is read), so the simulator's IMU, GNSS and odometry (sim_bridge/sensors/) measure it as
 they measure the pybullet vehicle. ``KinematicWorld`` has the interface of ``PhysicsWorld`` that
 ``SimulatedVehicle`` uses (``vehicle.truth()``, ``step(left, right)``, ``rotation``, ``close``); it has no
 LiDAR.
@@ -49,12 +49,13 @@ class KinematicTracks:
         self._dt_s, self._lag_s = config.physics.timestep_s, config.drive.lag_s
         along = np.linspace(-self._half_length_m, self._half_length_m, 5)
         self._contact_body = (np.tile(along, 2), np.repeat([g.track_gauge_m / 2, -g.track_gauge_m / 2], 5))
-        self._contact_design = np.column_stack([np.ones(10), *self._contact_body])
+        self._contact_fit = np.linalg.pinv(np.column_stack([np.ones(10), *self._contact_body]))  # (3, 10) least squares
         s = scenario.start
         self.x_m, self.y_m, self.yaw_rad = float(s.x_m), float(s.y_m), float(s.yaw_rad)
         self.left_mps = self.right_mps = 0.0
         self._pose = self._terrain_pose()
         self._rates = (np.zeros(3), np.zeros(3))  # world velocity, world angular velocity
+        self._steps_since_pose = 0  # the terrain pose is taken when the truth is read, once a control cycle
 
     def command(self, left_mps: float, right_mps: float) -> None:
         dt = self._dt_s
@@ -65,12 +66,16 @@ class KinematicTracks:
         self.yaw_rad += (self.right_mps - self.left_mps) / self._gauge_m * dt
         self.x_m += v * math.cos(self.yaw_rad) * dt
         self.y_m += v * math.sin(self.yaw_rad) * dt
-        before, self._pose = self._pose, self._terrain_pose()
-        velocity = (self._pose[0] - before[0]) / dt
-        d_rpy = (self._pose[1] - before[1] + math.pi) % (2 * math.pi) - math.pi
-        self._rates = (velocity, d_rpy / dt)  # small-angle: the Euler rates stand for the body's rates
+        self._steps_since_pose += 1
 
     def truth(self) -> VehicleTruth:
+        if self._steps_since_pose:
+            elapsed = self._steps_since_pose * self._dt_s
+            before, self._pose = self._pose, self._terrain_pose()
+            velocity = (self._pose[0] - before[0]) / elapsed
+            d_rpy = (self._pose[1] - before[1] + math.pi) % (2 * math.pi) - math.pi
+            self._rates = (velocity, d_rpy / elapsed)  # small-angle: the Euler rates stand for the body's rates
+            self._steps_since_pose = 0
         position, rpy = self._pose
         velocity, rates = self._rates
         return VehicleTruth(position_m=position.copy(), quaternion_xyzw=quaternion_from_rpy(*rpy),
@@ -80,8 +85,8 @@ class KinematicTracks:
     def _terrain_pose(self) -> tuple[np.ndarray, np.ndarray]:
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
         bx, by = self._contact_body
-        h = np.nan_to_num(self._heightmap.height_at(self.x_m + bx * c - by * s, self.y_m + bx * s + by * c), nan=0.0)
-        (z0, dz_dx, dz_dy), *_ = np.linalg.lstsq(self._contact_design, h, rcond=None)  # z = z0 + a x_b + b y_b
+        h = self._heightmap.height_at(self.x_m + bx * c - by * s, self.y_m + bx * s + by * c)
+        z0, dz_dx, dz_dy = self._contact_fit @ np.where(np.isfinite(h), h, 0.0)  # z = z0 + a x_b + b y_b
         pitch = -math.atan(dz_dx)  # nose down positive (the body's y axis points left): rising ahead is negative
         roll = math.atan(dz_dy)  # left side up positive
         return np.array([self.x_m, self.y_m, z0 + self._rest_height_m]), np.array([roll, pitch, self.yaw_rad])

@@ -20,6 +20,7 @@ import threading
 import time
 from pathlib import Path
 
+import can
 import numpy as np
 
 from can_dbc.values import DriveMode
@@ -120,7 +121,7 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
     epoch_ns = time.monotonic_ns()  # LiDAR packet stamps in the host's monotonic time base
     now = 0
     start_xy = vehicle.truth().position_m[:2].copy()
-    distance, last_xy, sent, received = 0.0, start_xy.copy(), 0, 0
+    distance, last_xy, sent, received, bus_errors = 0.0, start_xy.copy(), 0, 0, 0
     while not stop.is_set() and (duration_s is None or now < duration_s * 1e9):
         for msg in vehicle.step(now):
             try:
@@ -128,9 +129,12 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
                 sent += 1
             except Exception:  # noqa: BLE001 — a full or lost bus is the controller's problem to detect
                 pass
-        while (msg := bus.recv(timeout=0.0)) is not None:
-            vehicle.receive(msg, now)
-            received += 1
+        try:
+            while (msg := bus.recv(timeout=0.0)) is not None:
+                vehicle.receive(msg, now)
+                received += 1
+        except can.CanError:  # the link went down: the ECU sees no commands, times out and stops the tracks
+            bus_errors += 1
         if sender is not None and vehicle.last_scan is not None:  # a revolution completed this cycle
             sender.send(encode_scan(vehicle.last_scan, lidar_cfg, epoch_ns + vehicle.last_scan.stamp_ns,
                                     calibration=calibration))
@@ -149,7 +153,7 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
             # < 1: the host could not keep the vehicle real-time (cycles over 10 ms; each resync after
             # 5 late periods drops the lag), so its frames came late — the controller sees stale inputs
             "real_time_factor": now / 1e9 / wall_s if wall_s > 0 else 1.0, "resyncs": rk.resyncs,
-            "distance_m": distance, "frames_sent": sent, "frames_received": received,
+            "distance_m": distance, "frames_sent": sent, "frames_received": received, "bus_errors": bus_errors,
             "command_timeouts": st.command_timeouts,
             "timeout_events_ms": [((z - c) / 1e6) for c, z in st.timeout_events],
             "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in vehicle.ecu.rejections.items()},

@@ -1,0 +1,95 @@
+"""HIL on SocketCAN: `offroad run` and `offroad vehicle-sim` as two processes on one vcan link, the controller with
+its production timeouts (3 periods), the vehicle the simulator's kinematic tracks (no pybullet, no LiDAR: the
+guest's memory-heavy work is 10–25× slower). Engaged, driven and stopped; candump captures the same traffic the
+controller's log recorded, frame for frame; the link going down mid-drive stops the vehicle within the ECU's
+command timeout, and what follows when it comes back up."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from collections import Counter
+from pathlib import Path
+
+import can
+
+from offroad.commands.log import export_can
+
+OFFROAD = str(Path(sys.executable).with_name("offroad"))
+
+
+def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "", rt: str = "rt") -> tuple[dict, dict, Path, str]:
+    """Both processes as the unit runs the controller: real-time scheduling (``chrt -f``; the unit's
+    CPUSchedulingPolicy), the controller above the vehicle — the guest has one CPU for both."""
+    (tmp_path / "run.toml").write_text(
+        f'[can]\ninterface = "socketcan"\nchannel = "{vcan}"\n[route]\nfile = "{tmp_path / "route.gpx"}"\n'
+        f'[log]\ndirectory = "{tmp_path / "logs"}"\nfsync = false\n[planner]\nkind = "route"\n'
+        '[lidar]\nsource = "none"\n')
+    script = f"""set -e
+cd {tmp_path}
+candump -L {vcan} > candump.log &
+DUMP=$!
+{rt and "chrt -f 30"} {OFFROAD} vehicle-sim --scenario base --world kinematic --bus socketcan:{vcan} --duration 600 \\
+    --write-route route.gpx --summary vs.json > vs.log 2>&1 &
+VS=$!
+for i in $(seq 300); do [ -f route.gpx ] && break; sleep 0.1; done
+{rt and "chrt -f 40"} {OFFROAD} run --config run.toml --duration {run_s} --engage-when-ready --summary run.json > run.log 2>&1 &
+RUN=$!
+{during}
+wait $RUN
+sleep 0.5
+kill -TERM $VS; wait $VS
+kill -INT $DUMP 2>/dev/null || true  # candump ends by itself where the link went down under it
+wait $DUMP || true
+"""
+    r = subprocess.run(["bash", "-c", script], capture_output=True, text=True, timeout=900)
+    logs = "".join(f"--- {n}\n{(tmp_path / n).read_text()[-3000:]}" for n in ("vs.log", "run.log")
+                   if (tmp_path / n).exists())
+    assert r.returncode == 0, f"{r.stderr}\n{logs}"
+    return (json.loads((tmp_path / "run.json").read_text()), json.loads((tmp_path / "vs.json").read_text()),
+            tmp_path / "candump.log", logs)
+
+
+def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan, tmp_path):
+    run, vs, capture, logs = _drive(tmp_path, vcan, 20.0)
+    transitions = [d for _, n, d in run["events"] if n == "transition"]
+    assert transitions[:1] == ["DISENGAGED -> ENGAGED: engage request"], (transitions, logs)
+    # measured in the guest (2026-12-24, an otherwise idle host): engaged 12–14 s of 20, 54–57 m driven, the
+    # vehicle at 0.64–0.75× real time (one guest CPU for both processes); a stop, where one came, was the
+    # gate's own for inputs 30 ms old against the production limit — so what is asserted is the drive and
+    # that any stop is the gate's, for stale inputs
+    assert all("inputs stale" in t or t.startswith("SOFT_STOP -> DISENGAGED") for t in transitions[1:]), transitions
+    assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}, logs  # every CRC and counter good
+    assert vs["distance_m"] > 20.0, (vs, logs)  # ≥ 5 s engaged at the planner's 0.8 m/s² to 5 m/s: ≥ 20 m
+    # on the way out three inactive commands: the vehicle's targets fall to zero, it comes to a stand
+    assert vs["command_timeouts"] >= 1  # the ECU's 100 ms timeout after the controller exited
+    exported = tmp_path / "export.log"
+    count, _ = export_can(run["log_files"][0], "candump", exported)
+    ours = Counter((m.arbitration_id, bytes(m.data)) for m in can.CanutilsLogReader(exported))
+    theirs = Counter((m.arbitration_id, bytes(m.data)) for m in can.CanutilsLogReader(capture))
+    # every frame the controller received or sent is on candump's capture, as often (candump saw more: the
+    # vehicle's frames before the controller opened its socket and after it closed)
+    assert sum(ours.values()) == count and not (ours - theirs), (list((ours - theirs).items())[:5], count)
+    sent = Counter(k for k in ours if k[0] in (0x100, 0x101))
+    assert sent  # the controller's own commands and heartbeats are among them
+    print(f"two-process HIL over {vcan}: {run['cycles']} cycles, states {run['states']}, cycle CPU p50 "
+          f"{run['cycle_cpu_us_p50']:.0f} µs, period error p99 {run['period_error_us_p99']:.0f} µs; vehicle "
+          f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m; {count} frames logged")
+
+
+def test_the_link_going_down_mid_drive_stops_the_vehicle(vcan, tmp_path):
+    # 12 s after the controller starts (engaged ~5 s by then), the link goes down for 1 s, then up again
+    during = f"sleep 12; ip link set down {vcan}; sleep 1; ip link set up {vcan}"
+    run, vs, _, logs = _drive(tmp_path, vcan, 20.0, during=during)
+    assert run["tx_bus_errors"] > 0, logs  # the controller's sends failed while it was down (ENETDOWN), counted
+    # the vehicle's ECU zeroed its targets on its own, 100 ms after the last valid command (its timeout,
+    # checked each 10 ms cycle: 100–110 ms, + the guest's scheduling)
+    first_timeout_ms = vs["timeout_events_ms"][0]
+    assert 100.0 <= first_timeout_ms <= 160.0, (vs["timeout_events_ms"], logs)
+    transitions = [d for _, n, d in run["events"] if n == "transition"]
+    # the gate saw its inputs go stale and stopped; with the link back it does not engage again by itself
+    assert any(t.startswith("ENGAGED -> SOFT_STOP: inputs stale") for t in transitions), transitions
+    assert sum(t.endswith("engage request") for t in transitions) == 1, transitions
+    print(f"link down: the ECU's targets zeroed {first_timeout_ms:.0f} ms after the last command; "
+          f"{run['tx_bus_errors']} sends failed; transitions {transitions}")

@@ -122,7 +122,8 @@ def test_a_port_in_use_is_refused_at_start_and_bad_settings_by_the_model():
         taken.bind(("127.0.0.1", 0))
         with pytest.raises(OSError):
             point_cloud_source(LidarConfig(source="udp", model="vlp32c", port=taken.getsockname()[1]))
-    for bad in ({"port": 0}, {"port": 65536}, {"model": "hdl32e"}, {"return_mode": "both"},
+    assert LidarConfig(port=0).port == 0  # a free port, the source's .port (tests, a HIL rig)
+    for bad in ({"port": -1}, {"port": 65536}, {"model": "hdl32e"}, {"return_mode": "both"},
                 {"calibration_file": "calib.json"}, {"azimuth_steps": 8}, {"host": "bad host"}):
         with pytest.raises(pydantic.ValidationError):
             LidarConfig(**bad)

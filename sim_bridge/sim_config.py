@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Literal
+
 import pydantic
 from pydantic import Field
 
@@ -45,7 +47,13 @@ class LidarConfig(StrictModel):
     min_range_m: float = Field(1.0, ge=0.0, le=10.0)
     range_noise_std_m: float = Field(0.02, ge=0.0, le=1.0)
     dropout_probability: float = Field(0.01, ge=0.0, le=1.0, description="returns lost at random")
-    threads: int = Field(2, ge=0, le=64, description="pybullet rayTestBatch threads (0 = all cores)")
+    caster: Literal["embree", "pybullet"] = Field(
+        "pybullet", description="what casts the rays: pybullet's rayTestBatch (the reference, and the default until "
+                                "the results are regenerated with the other), or Embree on the same terrain mesh "
+                                "(≥ 7× faster, the same returns to 1 mm but on tangent rays: bench/bench_lidar.py)",
+    )
+    threads: int = Field(2, ge=0, le=64, description="cores the caster uses (0 = all): pybullet rayTestBatch "
+                                                     "threads, or Embree processes (this one and forked helpers)")
 
     @pydantic.model_validator(mode="after")
     def _fov_order(self) -> "LidarConfig":

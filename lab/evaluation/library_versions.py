@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-NUMERICAL_LIBRARIES = ("numpy", "scipy", "pybullet", "casadi", "torch", "onnxruntime", "filterpy", "ruckig")
+NUMERICAL_LIBRARIES = ("numpy", "scipy", "pybullet", "embreex", "casadi", "torch", "onnxruntime", "filterpy", "ruckig")
 
 
 def library_versions(names: tuple[str, ...] = NUMERICAL_LIBRARIES) -> dict[str, str]:

@@ -1,4 +1,4 @@
-"""A spinning multi-beam LiDAR (HDL-64-like) by pybullet ``rayTestBatch``.
+"""A spinning multi-beam LiDAR (HDL-64-like), cast on the terrain by Embree or by pybullet.
 
 Model: beams at elevations evenly spaced over [lower_fov, upper_fov], azimuth steps over 360°.
 ``scan`` casts all rays at the scan time from the current pose (no motion skew within a revolution:
@@ -8,38 +8,47 @@ sensor); ``scan_rays`` casts one sector, so a caller that sweeps the sectors ove
 beyond max range, below min range, off the terrain or lost at random (dropout) are "no return": NaN in
 the organised output, as real drivers report them.
 
+Casters (``LidarConfig.caster``): "embree" (the default, sim_bridge/sensors/embree_caster.py) casts
+on an Embree scene of the same triangles pybullet's terrain holds, on ``LidarConfig.threads`` cores;
+"pybullet" (sim_bridge/sensors/bullet_caster.py) asks pybullet's ``rayTestBatch``, the reference.
+Both see the terrain only, never the vehicle, and return the same hits and misses and the same ranges
+to float32 rounding, but for the rare ray that only touches a crest (within µm) before entering the
+terrain, which pybullet's float32 world coordinates can count as the hit (tests/sim/test_embree_lidar.py).
+
 Speed: each ray is first clipped to the height slab [z_min, z_max] of the terrain within range
 (from per-block bounds of the heightmap). No surface exists outside that slab, so the returns are
 exactly those of the full ray, but rays that cannot hit anything (up into the sky) are never cast and
-grazing rays start and stop at the slab. pybullet's rayTestBatch costs ~0.6 µs per ray even for a
-ray that hits nothing and ~1.1 µs for one that hits (its result tuples), so skipping rays matters;
-a ray lost to dropout is not cast at all.
+grazing rays start and stop at the slab; a ray lost to dropout is not cast at all.
 
-Bracketing: Bullet's BVH walk follows a ray to its end even after the first hit, so a long grazing
-ray costs far more than the hit needs. Each ray is first cast from the slab entry only to a little
-past where the previous scan saw its return (plus twice the distance the sensor moved, plus a
-margin); only rays that find nothing there are cast again over the rest of their length. The
-closest hit on [t_near, t_b] is, when it exists, the closest hit on the whole ray, so the returns
-are exactly those of the full rays whatever the prediction — the prediction only changes the time.
+Bracketing: each ray is first cast from the slab entry only to a little past where the previous scan
+saw its return (plus twice the distance the sensor moved, plus a margin); only rays that find nothing
+there are cast again over the rest of their length. The closest hit on [t_near, t_b] is, when it
+exists, the closest hit on the whole ray, so the returns are exactly those of the full rays whatever
+the prediction — the prediction only changes the time. It matters most to pybullet, whose BVH walk
+follows a ray to its end even after the first hit; Embree prunes what lies beyond the closest hit
+found so far, so a bracket saves it only the nodes it would visit beyond it before finding that hit
+(a few per cent of its time).
 """
 
 from __future__ import annotations
 
-import operator
+import os
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from pybullet_utils.bullet_client import BulletClient
 
+from sim_bridge.sensors.bullet_caster import MAX_RAYS_PER_BATCH, BulletRayCaster
 from sim_bridge.sim_config import LidarConfig
 from sim_bridge.terrain.heightmap import Heightmap
-from sim_bridge.world.terrain_body import TERRAIN_COLLISION_GROUP
 
-_HIT_FRACTION = operator.itemgetter(2)
-MAX_RAYS_PER_BATCH = 16383  # pybullet's limit for one rayTestBatch call
+__all__ = ["MAX_RAYS_PER_BATCH", "HeightBounds", "Lidar", "LidarScan", "RayCaster", "make_caster"]
+
 BOUNDS_BLOCK_M = 10.0
 SLAB_MARGIN_M = 0.05
 BRACKET_MARGIN_M = 0.5
+BRACKET_ORIGINS = 64  # origins remembered for the brackets: a sweep recasts each ray every 10 casts
 
 
 class HeightBounds:
@@ -87,12 +96,38 @@ class LidarScan:
         return np.isfinite(self.points_sensor[:, 0])
 
 
+class RayCaster(Protocol):
+    def closest_hits(self, origin: np.ndarray, dirs: np.ndarray, t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
+        """Ray parameter t of each ray's first hit on origin + t · dirs, t in [t_from, t_to]; NaN where none.
+
+        ``origin`` (3,) world; ``dirs`` (3, m) unit directions, one row per axis."""
+
+
+def make_caster(name: str, client: BulletClient, heightmap: Heightmap, threads: int) -> RayCaster:
+    """The caster ``LidarConfig.caster`` names, on the terrain of ``client`` / ``heightmap``, using
+    ``threads`` cores (0: all)."""
+    cores = threads or os.cpu_count() or 1
+    if name == "embree":
+        # embreex is only needed by this caster (the simulator's extra)
+        from sim_bridge.sensors.embree_caster import EmbreeRayCaster
+        from sim_bridge.sensors.embree_scene import terrain_scene
+
+        return EmbreeRayCaster(terrain_scene(heightmap), cores if hasattr(os, "fork") else 1)
+    if name == "pybullet":
+        return BulletRayCaster(client, threads)
+    raise ValueError(f"unknown LiDAR caster {name!r} (embree, pybullet)")
+
+
 class Lidar:
+    """Array layout: the per-ray arithmetic runs on one contiguous row per axis ((3, n)), because
+    numpy broadcasts a (n, 3) array against a per-ray (n, 1) column or a (3,) vector several times
+    slower than it runs three length-n rows; only ``directions_sensor`` and the scan's points are (n, 3)."""
+
     def __init__(self, client: BulletClient, config: LidarConfig, rng: np.random.Generator, heightmap: Heightmap):
-        self._client = client
         self._bounds = HeightBounds(heightmap)
         self.config = config
         self._rng = rng
+        self.caster = make_caster(config.caster, client, heightmap, config.threads)
         elevation = np.deg2rad(np.linspace(config.upper_fov_deg, config.lower_fov_deg, config.beams))
         azimuth = np.linspace(0.0, 2 * np.pi, config.azimuth_steps, endpoint=False)
         el, az = np.meshgrid(elevation, azimuth, indexing="ij")
@@ -100,13 +135,25 @@ class Lidar:
             [np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], axis=-1
         ).reshape(-1, 3)
         self.ring = np.repeat(np.arange(config.beams, dtype=np.uint8), config.azimuth_steps)
-        self._previous_range: np.ndarray | None = None  # true range of each ray in the last scan (NaN: none)
-        self._previous_origin: np.ndarray | None = None
+        self._previous_range: np.ndarray | None = None  # true range of each ray when last cast (NaN: none)
+        self._previous_slot: np.ndarray | None = None  # (n,) row of _origins each ray was last cast from
+        self._origins: np.ndarray | None = None  # (BRACKET_ORIGINS, 3) origins of the last casts, a ring
+        self._casts = 0
         self.recast_rays = 0  # rays of the last scan that missed their bracket and were cast again
 
     @property
+    def directions_sensor(self) -> np.ndarray:
+        """(n, 3) unit ray directions in the sensor frame, ring-major (row = beam · azimuth_steps + column)."""
+        return self._directions
+
+    @directions_sensor.setter
+    def directions_sensor(self, directions: np.ndarray) -> None:
+        self._directions = np.ascontiguousarray(directions, dtype=np.float64)
+        self._rows = np.ascontiguousarray(self._directions.T)  # (3, n)
+
+    @property
     def rays_per_scan(self) -> int:
-        return len(self.directions_sensor)
+        return len(self._directions)
 
     def scan(self, origin_world: np.ndarray, rotation_world: np.ndarray, stamp_ns: int) -> LidarScan:
         """Cast every ray from ``origin_world`` with the sensor's rotation (sensor -> world)."""
@@ -126,60 +173,70 @@ class Lidar:
         cycle from that cycle's pose gives the motion skew of a real scan and spreads the cost."""
         cfg = self.config
         n_all = self.rays_per_scan
-        idx = np.arange(n_all) if rays is None else np.asarray(rays, dtype=np.intp)
-        dirs_world = self.directions_sensor[idx] @ rotation_world.T
-        n_rays = len(idx)
-        z_min, z_max = self._bounds.within(origin_world[0], origin_world[1], cfg.max_range_m)
-        t_near, t_far = _slab_interval(origin_world[2], dirs_world[:, 2], z_min - SLAB_MARGIN_M,
-                                       z_max + SLAB_MARGIN_M, cfg.max_range_m)
+        origin = np.asarray(origin_world, dtype=np.float64)
+        sel = slice(None) if rays is None else np.asarray(rays, dtype=np.intp)
+        dirs = np.einsum("ij,jn->in", np.asarray(rotation_world, dtype=np.float64), self._rows[:, sel])
+        n_rays = dirs.shape[1]
+        z_min, z_max = self._bounds.within(origin[0], origin[1], cfg.max_range_m)
+        t_near, t_far = _slab_interval(origin[2], dirs[2], z_min - SLAB_MARGIN_M, z_max + SLAB_MARGIN_M,
+                                       cfg.max_range_m)
         no_return = self._rng.random(n_rays) < cfg.dropout_probability  # lost rays need no casting
         cast = np.nonzero((t_far > t_near) & ~no_return)[0]
-        t_end = self._bracket_end(origin_world, idx, t_far)[cast]
         t_lo, t_hi = t_near[cast], t_far[cast]
-        fraction = self._cast(origin_world, dirs_world[cast], t_lo, t_end)
-        hit = fraction < 1.0  # pybullet reports a miss as hit fraction 1.0 (and object id -1)
-        t_hit = np.where(hit, t_lo + fraction * (t_end - t_lo), np.nan)
-        again = np.nonzero(~hit & (t_end < t_hi))[0]
+        t_end = self._bracket_end(origin, cast if rays is None else sel[cast], t_lo, t_hi)
+        dirs_cast = _columns(dirs, cast)
+        t_hit = self.caster.closest_hits(origin, dirs_cast, t_lo, t_end)
+        again = np.nonzero(np.isnan(t_hit) & (t_end < t_hi))[0]
         self.recast_rays = len(again)
         if len(again):
-            rest = self._cast(origin_world, dirs_world[cast[again]], t_end[again], t_hi[again])
-            found = rest < 1.0
-            t_hit[again[found]] = t_end[again[found]] + rest[found] * (t_hi[again[found]] - t_end[again[found]])
+            t_hit[again] = self.caster.closest_hits(origin, _columns(dirs_cast, again), t_end[again], t_hi[again])
         true_range = np.full(n_rays, np.nan)
         true_range[cast] = t_hit
-        if self._previous_range is None:
-            self._previous_range = np.full(n_all, np.nan)
-            self._previous_origin = np.full((n_all, 3), np.nan)
-        self._previous_range[idx] = true_range
-        self._previous_origin[idx] = origin_world
+        self._remember(origin, sel, true_range)
         ranges_sub = true_range + self._rng.normal(0.0, cfg.range_noise_std_m, n_rays)
         no_return |= ~np.isfinite(ranges_sub) | (ranges_sub < cfg.min_range_m) | (ranges_sub > cfg.max_range_m)
-        ranges = np.full(n_all, np.nan)
-        ranges[idx] = np.where(no_return, np.nan, ranges_sub)
-        points = (self.directions_sensor * ranges[:, None]).astype(np.float32)
+        if rays is None:
+            ranges = np.where(no_return, np.nan, ranges_sub)
+        else:
+            ranges = np.full(n_all, np.nan)
+            ranges[sel] = np.where(no_return, np.nan, ranges_sub)
+        points = np.empty((n_all, 3), dtype=np.float32)
+        for k in range(3):
+            np.multiply(self._rows[k], ranges, out=points[:, k], casting="same_kind")
         return LidarScan(stamp_ns, ranges.reshape(cfg.beams, cfg.azimuth_steps).astype(np.float32), points, self.ring)
 
-    def _bracket_end(self, origin: np.ndarray, idx: np.ndarray, t_far: np.ndarray) -> np.ndarray:
-        """Where the first cast of each ray stops: past its previous return, or the ray's end."""
+    def _bracket_end(self, origin: np.ndarray, ray_ids: np.ndarray, t_near: np.ndarray, t_far: np.ndarray) -> np.ndarray:
+        """Where the first cast of rays ``ray_ids`` stops, within [t_near, t_far]: past their previous
+        return, or their end.
+
+        A ray's previous origin is one of the last ``BRACKET_ORIGINS`` casts' (its slot); a ray not
+        cast for longer reads a newer origin's distance, which can only cost it a second cast."""
         if self._previous_range is None:
             return t_far
-        moved = np.linalg.norm(np.asarray(origin) - self._previous_origin[idx], axis=1)
-        guess = self._previous_range[idx] + (2.0 * moved + BRACKET_MARGIN_M)
-        return np.where(np.isfinite(guess), np.minimum(guess, t_far), t_far)
+        gap = self._origins - origin
+        pad = 2.0 * np.sqrt(np.einsum("ij,ij->i", gap, gap)) + BRACKET_MARGIN_M  # per slot
+        guess = self._previous_range[ray_ids] + pad[self._previous_slot[ray_ids]]
+        return np.fmax(np.fmin(guess, t_far), t_near)  # NaN guess (no previous return): the whole ray
 
-    def _cast(self, origin: np.ndarray, dirs: np.ndarray, t_from: np.ndarray, t_to: np.ndarray) -> np.ndarray:
-        """Hit fraction of each segment origin + dirs · [t_from, t_to] (1.0: no hit)."""
-        starts = origin + dirs * t_from[:, None]
-        ends = origin + dirs * t_to[:, None]
-        fraction = np.empty(len(dirs))
-        for s in range(0, len(dirs), MAX_RAYS_PER_BATCH):
-            results = self._client.rayTestBatch(
-                np.ascontiguousarray(starts[s:s + MAX_RAYS_PER_BATCH]),
-                np.ascontiguousarray(ends[s:s + MAX_RAYS_PER_BATCH]),
-                numThreads=self.config.threads, collisionFilterMask=TERRAIN_COLLISION_GROUP,
-            )
-            fraction[s:s + len(results)] = np.fromiter(map(_HIT_FRACTION, results), np.float64, len(results))
-        return fraction
+    def _remember(self, origin: np.ndarray, sel, true_range: np.ndarray) -> None:
+        """Keep this cast's true ranges and origin for the next cast's brackets."""
+        if self._previous_range is None:
+            self._previous_range = np.full(self.rays_per_scan, np.nan)
+            self._previous_slot = np.zeros(self.rays_per_scan, dtype=np.intp)
+            self._origins = np.full((BRACKET_ORIGINS, 3), np.nan)
+        slot = self._casts % BRACKET_ORIGINS
+        self._casts += 1
+        self._origins[slot] = origin
+        self._previous_range[sel] = true_range
+        self._previous_slot[sel] = slot
+
+
+def _columns(rows: np.ndarray, index: np.ndarray) -> np.ndarray:
+    """The columns ``index`` of (3, n) ``rows``, gathered row by row (contiguous output)."""
+    out = np.empty((3, len(index)))
+    for k in range(3):
+        np.take(rows[k], index, out=out[k])
+    return out
 
 
 def _slab_interval(z0: float, dz: np.ndarray, z_lo: float, z_hi: float, max_range: float) -> tuple[np.ndarray, np.ndarray]:
@@ -187,10 +244,12 @@ def _slab_interval(z0: float, dz: np.ndarray, z_lo: float, z_hi: float, max_rang
 
     Empty (t_far ≤ t_near) where the ray never enters the slab."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        t_lo = (z_lo - z0) / dz
-        t_hi = (z_hi - z0) / dz
+        inverse = 1.0 / dz
+        t_lo = (z_lo - z0) * inverse
+        t_hi = (z_hi - z0) * inverse
+    t_enter, t_exit = np.minimum(t_lo, t_hi), np.maximum(t_lo, t_hi)
     flat = dz == 0.0
-    inside = z_lo <= z0 <= z_hi
-    t_enter = np.where(flat, 0.0 if inside else np.inf, np.minimum(t_lo, t_hi))
-    t_exit = np.where(flat, np.inf if inside else -np.inf, np.maximum(t_lo, t_hi))
-    return np.maximum(t_enter, 0.0), np.minimum(t_exit, max_range)
+    if flat.any():  # level rays: inside the slab over their whole length, or never
+        inside = z_lo <= z0 <= z_hi
+        t_enter[flat], t_exit[flat] = (0.0, np.inf) if inside else (np.inf, -np.inf)
+    return np.maximum(t_enter, 0.0, out=t_enter), np.minimum(t_exit, max_range, out=t_exit)

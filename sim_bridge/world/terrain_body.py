@@ -31,6 +31,15 @@ def tile_mesh(heights: np.ndarray, x0_m: float, y0_m: float, cell_m: float) -> t
     return vertices, indices
 
 
+def terrain_mesh(heightmap: Heightmap) -> tuple[np.ndarray, np.ndarray]:
+    """Vertices (N, 3) and triangles (M, 3) of the whole map: the triangles of every tile ``load_terrain``
+    creates (tiles share their edge samples and split each cell the same way), for a ray caster that
+    sees the terrain pybullet holds without going through pybullet."""
+    vertices, indices = tile_mesh(heightmap.heights_m.astype(np.float64), heightmap.origin_x_m,
+                                  heightmap.origin_y_m, heightmap.cell_m)
+    return vertices, indices.reshape(-1, 3)
+
+
 def load_terrain(client: BulletClient, heightmap: Heightmap, lateral_friction: float = 0.8,
                  tile_samples: int = DEFAULT_TILE_SAMPLES) -> list[int]:
     """Create static mesh bodies covering ``heightmap``; returns their body ids."""

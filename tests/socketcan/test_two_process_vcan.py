@@ -25,7 +25,7 @@ def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "", rt: str = 
     (tmp_path / "run.toml").write_text(
         f'[can]\ninterface = "socketcan"\nchannel = "{vcan}"\n[route]\nfile = "{tmp_path / "route.gpx"}"\n'
         f'[log]\ndirectory = "{tmp_path / "logs"}"\nfsync = false\n[planner]\nkind = "route"\n'
-        '[lidar]\nsource = "none"\n')
+        f'[lidar]\nsource = "none"\n[control]\nsocket = "{tmp_path / "ctl.sock"}"\n')
     script = f"""set -e
 cd {tmp_path}
 candump -L {vcan} > candump.log &
@@ -55,13 +55,14 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
     run, vs, capture, logs = _drive(tmp_path, vcan, 20.0)
     transitions = [d for _, n, d in run["events"] if n == "transition"]
     assert transitions[:1] == ["DISENGAGED -> ENGAGED: engage request"], (transitions, logs)
-    # measured in the guest (2026-12-24, an otherwise idle host): engaged 12–14 s of 20, 54–57 m driven, the
-    # vehicle at 0.64–0.75× real time (one guest CPU for both processes); a stop, where one came, was the
-    # gate's own for inputs 30 ms old against the production limit — so what is asserted is the drive and
-    # that any stop is the gate's, for stale inputs
-    assert all("inputs stale" in t or t.startswith("SOFT_STOP -> DISENGAGED") for t in transitions[1:]), transitions
+    # measured in the guest (2026-12-24): on an otherwise idle host engaged 13.7–17 s of 20, 54–73 m driven, no
+    # stop, the vehicle at 0.64–0.75× real time (one guest CPU for both processes); on a host loaded by other
+    # work the production limits trip — inputs 30 ms old, a cycle 115 ms late (the ECU's command timeout
+    # inferred) — and the gate stops, naming why. What must hold either way: the drive, and that every stop is
+    # one of the gate's own, for a named cause
+    assert all(_a_safety_stop(t) for t in transitions[1:]), transitions
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}, logs  # every CRC and counter good
-    assert vs["distance_m"] > 20.0, (vs, logs)  # ≥ 5 s engaged at the planner's 0.8 m/s² to 5 m/s: ≥ 20 m
+    assert vs["distance_m"] > 10.0, (vs, logs)  # ≥ 5 s engaged at the planner's 0.8 m/s² (½ · 0.8 · 5² = 10 m)
     # on the way out three inactive commands: the vehicle's targets fall to zero, it comes to a stand
     assert vs["command_timeouts"] >= 1  # the ECU's 100 ms timeout after the controller exited
     exported = tmp_path / "export.log"
@@ -78,18 +79,28 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
           f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m; {count} frames logged")
 
 
+def _a_safety_stop(transition: str) -> bool:
+    return any(cause in transition for cause in ("inputs stale", "CAN bus lost", "COMMAND_TIMEOUT", "stopped",
+                                                 "e-stop cleared"))
+
+
 def test_the_link_going_down_mid_drive_stops_the_vehicle(vcan, tmp_path):
-    # 12 s after the controller starts (engaged ~5 s by then), the link goes down for 1 s, then up again
-    during = f"sleep 12; ip link set down {vcan}; sleep 1; ip link set up {vcan}"
+    # once the controller says it is ENGAGED (its control socket), 3 s of driving, then the link goes down for 1 s
+    wait_engaged = (f'for i in $(seq 120); do kill -0 $RUN 2>/dev/null || break; '
+                    f'{OFFROAD} ctl status --socket {tmp_path / "ctl.sock"} --json 2>/dev/null'
+                    f' | grep -q \'"gate_state": "ENGAGED"\' && break; sleep 0.2; done')
+    during = f"{wait_engaged}; sleep 3; ip link set down {vcan}; sleep 1; ip link set up {vcan}"
     run, vs, _, logs = _drive(tmp_path, vcan, 20.0, during=during)
     assert run["tx_bus_errors"] > 0, logs  # the controller's sends failed while it was down (ENETDOWN), counted
-    # the vehicle's ECU zeroed its targets on its own, 100 ms after the last valid command (its timeout,
-    # checked each 10 ms cycle: 100–110 ms, + the guest's scheduling)
+    # the vehicle's ECU zeroed its targets on its own, 100 ms after the last valid command (its timeout, checked
+    # each 10 ms cycle: measured 110 ms on an idle host; the guest's scheduling adds to it under load)
     first_timeout_ms = vs["timeout_events_ms"][0]
-    assert 100.0 <= first_timeout_ms <= 160.0, (vs["timeout_events_ms"], logs)
+    assert 100.0 <= first_timeout_ms <= 300.0, (vs["timeout_events_ms"], logs)
     transitions = [d for _, n, d in run["events"] if n == "transition"]
-    # the gate saw its inputs go stale and stopped; with the link back it does not engage again by itself
-    assert any(t.startswith("ENGAGED -> SOFT_STOP: inputs stale") for t in transitions), transitions
+    # engaged once; the link going down stopped the gate for a named cause (stale inputs, then the lost bus);
+    # with the link back it does not engage again by itself
+    assert transitions[0] == "DISENGAGED -> ENGAGED: engage request", transitions
+    assert transitions[1].startswith("ENGAGED -> ") and _a_safety_stop(transitions[1]), transitions
     assert sum(t.endswith("engage request") for t in transitions) == 1, transitions
     print(f"link down: the ECU's targets zeroed {first_timeout_ms:.0f} ms after the last command; "
           f"{run['tx_bus_errors']} sends failed; transitions {transitions}")

@@ -1,4 +1,5 @@
-"""End-to-end protection of every frame (docs/can_protocol.md): alive counter and CRC-8 SAE J1850.
+"""The built-in protocol's end-to-end layout written out directly (docs/can_protocol.md): alive counter and CRC-8
+SAE J1850 — the reference the tests hold the general protection code (can_dbc/protected_layout.py) to.
 
 Layout (all messages, DLC 8): ``COUNTER`` is the low nibble of byte 6 (bits 48–51), ``CRC`` is
 byte 7. The CRC covers the 11-bit id as two bytes big-endian followed by payload bytes 0–6, so a

@@ -19,9 +19,6 @@ from cantools.database.can import Message
 from can_dbc.crc8 import crc8_autosar, crc8_sae_j1850
 from can_dbc.protection import CHECKSUM_BITS, CRC_SCHEMES, MessageProtection, checksum
 
-MAX_STANDARD_ID = 0x7FF
-
-
 @dataclass(frozen=True)
 class BitField:
     """One signal's bits in a frame: ``bits[i]`` = (byte, mask) of the value's bit i (LSB first). A field whose

@@ -44,6 +44,11 @@ class ProtocolEncoder:
         self._latched: dict[str, dict[str, float]] = {v: {} for v in protocol.vehicle_specs}
         self._first_feeder = {v: protocol.feeding(v)[0].name for v in protocol.vehicle_specs if protocol.feeding(v)}
         self._single_feeder = {v for v in protocol.vehicle_specs if len(protocol.feeding(v)) == 1}
+        # per controller message, the vehicle messages it sends, the trigger's last: a receiver joins the other
+        # parts it has just received (computed once: encode runs every 10 ms)
+        self._send_order = {name: tuple(v for v in sorted(m.sources, key=lambda v, t=m.trigger: v == t)
+                                        if self._first_feeder.get(v) == name)
+                            for name, m in protocol.messages.items()}
         self.incomplete: Counter[str] = Counter()  # vehicle message -> encodes that lacked another feeder's values
 
     def encode(self, name: str, signals: Mapping[str, object], counter: int | None = None,
@@ -66,10 +71,7 @@ class ProtocolEncoder:
             x = _on_grid(spec, x)
             self._latched[lk.vehicle_message][lk.vehicle_signal] = x
         frames = []
-        # the trigger's frame last: a receiver joins the other parts it has just received (docs: signal_routes)
-        for v in sorted(m.sources, key=lambda v: v == m.trigger):
-            if self._first_feeder.get(v) != name:
-                continue
+        for v in self._send_order[name]:
             payload = {**p.constants.get(v, {}), **self._latched[v]}
             if self._clip and len(payload) != len(p.vehicle_specs[v].payload):
                 payload = {**{s.name: _rest_value(s) for s in p.vehicle_specs[v].payload}, **payload}

@@ -83,7 +83,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
     args = ap.parse_args()
-    use_realtime_switch_interval()  # as `offroad run` does: 1 ms GIL hand-over, one BLAS thread
+    use_realtime_switch_interval()  # as `offroad run` does: 0.2 ms GIL hand-over, one BLAS thread
     frames, run = record_feedback(args.seconds + 2.0)
     run.close()
     print(f"{len(frames)} feedback frames recorded ({len(frames) / (args.seconds + 2.0):.0f}/s)")

@@ -57,17 +57,21 @@ GOAL_REACHED_M = 1.5  # … once within this of the goal (the library's creeps f
 PIVOT_GOAL_START_RAD = float(np.deg2rad(10.0))  # … where it faces farther than this from it (the last metres'
 # forward arcs, |κ| ≤ 0.1 /m, reach ~0.3 m sideways over 2.5 m: the nose must face the goal)
 PIVOT_ROLL_STEP_RAD = float(np.deg2rad(10.0))  # the turn's headings checked against the roll limit
+# The planner's behaviour clusters: segments from every 0.1 s of a primitive, with their start point (the
+# configuration whose farthest-point orders ship with the package: planning/clusters/segment_orders.py).
+PLANNER_CLUSTERS = ClusterConfig(start_step_s=0.1, include_start_point=True)
 
 
 class PrimitivePlanner:
     def __init__(self, library, route_xy_m, weights=PAPER_WEIGHTS["base"], cost_config: CostConfig = CostConfig(),
-                 cluster_config: ClusterConfig = ClusterConfig(start_step_s=0.1, include_start_point=True),
+                 cluster_config: ClusterConfig = PLANNER_CLUSTERS,
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
                  corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0,
                  track_gauge_m: float = 2.0, cost_every_candidate: bool = False, stitch: bool = True,
-                 pivot_turns: bool = True):
+                 pivot_turns: bool = True, cache_dir=None):
         """``clusters``: warmed-up clusters of this library and configuration to share between planners
-        (building all bins takes seconds); None builds them. ``track_gauge_m``: where the roll limit
+        (building all bins takes seconds); None builds them, their farthest-point orders from the shipped
+        files or ``cache_dir`` where they are there (and into ``cache_dir`` where not: segment_orders.py). ``track_gauge_m``: where the roll limit
         samples M_h under the two tracks (the vehicle's geometry). ``cost_every_candidate``: compute the four
         costs of all m candidates, not only the filters' survivors (same choice; for analysis, ``last.costs``).
         ``stitch``: start from the previous plan where the vehicle follows it (onboard); False: every plan
@@ -85,7 +89,7 @@ class PrimitivePlanner:
         self.cost_config = cost_config
         if clusters is None:
             clusters = BehaviourClusters(library, cluster_config)
-            clusters.warm_up()
+            clusters.warm_up(cache_dir)
         self.clusters = clusters
         geometry = GridGeometry.from_config(grid)
         self.candidates = PreparedClusterCache(self.clusters, geometry, cost_config, track_gauge_m=track_gauge_m)

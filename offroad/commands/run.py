@@ -21,6 +21,7 @@ import numpy as np
 from foundation.config import load_config
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap.run_context import write_run_context
+from foundation.realtime.process_clock import process_age_s
 from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
 from planning.human_like_planner import HumanLikePlanner
@@ -61,7 +62,7 @@ def run(args: argparse.Namespace) -> int:
     frame = LocalUtmFrame(lat0, lon0)
     route = load_route(cfg.route.file, frame, max_segment_m=cfg.route.max_point_gap_m)
     # The planner first: a bad [planner] (library missing, for another vehicle) fails here, before the bus
-    # is opened or anything is sent; its behaviour clusters take seconds to build, before READY.
+    # is opened or anything is sent; its behaviour clusters are built here (~1 s, their orders read from a file).
     inner_planner = build_planner(cfg, route.xy_m)
     if adaptive_weights(cfg, maps=cfg.lidar.source == "udp"):  # the model too: refused here, before the bus opens
         inner_planner = human_like_planner(cfg, inner_planner)
@@ -103,6 +104,7 @@ def run(args: argparse.Namespace) -> int:
             signal.signal(sig, lambda *_: stop.set())
         with CanReceiveThread(bus) as receiver:
             notifier.ready()
+            ready_s, ready_ns = process_age_s(), time.monotonic_ns()
             notifier.status(f"running: route {route.name or cfg.route.file} ({route.length_m:.0f} m)")
             stats = run_loop(controller, receiver, transmitter, CYCLE_NS, stop, notifier, log,
                              duration_s=args.duration)
@@ -135,6 +137,9 @@ def run(args: argparse.Namespace) -> int:
         "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
         "maps_built": planner.maps_built if planner is not None else 0, "plans": controller.planner.plans,
         "lidar": dataclasses.asdict(source.stats) if source is not None else None,
+        # seconds from the process's start to READY and to the first cycle's frames sent (bench/bench_start.py)
+        "ready_s": ready_s, "first_cycle_s": None if ready_s is None or stats.first_cycle_ns is None
+        else ready_s + (stats.first_cycle_ns - ready_ns) / 1e9,
     }
     if args.summary:
         args.summary.write_text(json.dumps(summary, indent=1))

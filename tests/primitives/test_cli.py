@@ -31,3 +31,13 @@ def test_bad_worker_count_is_named_before_building():
     args = _parser().parse_args(["build", "--vehicle", "tracked", "--workers", "0"])
     with pytest.raises(ValueError, match="--workers must be ≥ 1, got 0"):
         cli_primitives.run(args)
+
+
+def test_segments_arguments_and_a_library_of_ones_own_needs_somewhere_to_go(monkeypatch):
+    args = _parser().parse_args(["segments", "--vehicle", "tracked"])
+    assert (args.primitives_command, args.vehicle, args.library, args.out) == ("segments", "tracked", None, None)
+    monkeypatch.delenv("OFFROAD_CACHE_DIR", raising=False)
+    monkeypatch.delenv("CACHE_DIRECTORY", raising=False)
+    own = _parser().parse_args(["segments", "--vehicle", "tracked", "--library", "mine.npz"])
+    with pytest.raises(ValueError, match="--out: where to write the orders"):
+        cli_primitives.run(own)

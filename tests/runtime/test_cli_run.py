@@ -85,3 +85,14 @@ def test_a_wheeled_planner_cannot_drive_the_tracked_runtime(tmp_path, capsys):
     assert main(["run", "--config", str(_with_planner(tmp_path, 'vehicle = "wheeled"\n')), "--duration", "1"]) == 2
     err = capsys.readouterr().err
     assert "vehicle = 'wheeled'" in err and "track speeds" in err
+
+
+def test_the_summary_says_how_long_the_start_took(tmp_path):
+    import json
+
+    f = _with_planner(tmp_path, 'kind = "route"\n')
+    summary = tmp_path / "summary.json"
+    assert main(["run", "--config", str(f), "--duration", "0.3", "--summary", str(summary)]) == 0
+    s = json.loads(summary.read_text())
+    # from the process's start (this test process: pytest's own start counts too) to READY, then the first cycle
+    assert s["cycles"] > 0 and 0.0 < s["ready_s"] <= s["first_cycle_s"] < s["ready_s"] + 0.3

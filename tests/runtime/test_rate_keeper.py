@@ -53,3 +53,17 @@ def test_a_long_stall_resyncs_instead_of_bursting():
 def test_period_must_be_positive():
     with pytest.raises(ValueError, match="period must be > 0 ns, got 0"):
         RateKeeper(0)
+
+
+def test_the_process_age_counts_from_the_process_start():
+    import subprocess
+    import sys
+
+    from foundation.realtime.process_clock import process_age_s
+
+    age = process_age_s()
+    assert age is not None and age > 0.0  # this test process started before this line
+    out = subprocess.run([sys.executable, "-c", "import time; time.sleep(0.3); "
+                          "from foundation.realtime.process_clock import process_age_s; print(process_age_s())"],
+                         capture_output=True, text=True, check=True).stdout
+    assert 0.3 <= float(out) < 5.0  # the sleep and the interpreter's start, to the 10 ms clock tick

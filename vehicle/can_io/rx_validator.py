@@ -111,8 +111,11 @@ class RxValidator:
         False before the first frame, and for an rx time in the future of ``now_ns`` (a clock mix-up
         must not read as fresh).
         """
-        age = self.age_ns(name, now_ns)
-        return age is not None and 0 <= age <= self.timeout_ns[name]
+        entry = self._latest.get(name)  # (read at 100 Hz for every required message: one lookup, not three)
+        if entry is None:
+            self._check_name(name)
+            return False
+        return 0 <= now_ns - entry[1] <= self.timeout_ns[name]
 
     def _check_name(self, name: str) -> None:
         if name not in self._names:

@@ -110,11 +110,23 @@ class PlanGeometry:
                          v[k] + w * (v[k + 1] - v[k]), (yaw[k + 1] - yaw[k]) / dt)
 
     def time_of_nearest_point(self, x_m: float, y_m: float) -> float:
-        """Trajectory time (relative to the stamp) of the point nearest to (x, y) on the polyline."""
+        """Trajectory time (relative to the stamp) of the point nearest to (x, y) on the polyline. The same
+        arithmetic as clip((dx·sx + dy·sy) / |s|², 0, 1) and |u·s − d|², in place on ~60-point arrays (every
+        10 ms: no temporaries, no np.clip wrapper)."""
+        sx, sy = self._sx, self._sy
         dx, dy = x_m - self._x0, y_m - self._y0
-        u = np.clip((dx * self._sx + dy * self._sy) * self._inv_length2, 0.0, 1.0)
-        ex, ey = u * self._sx - dx, u * self._sy - dy
-        k = int(np.argmin(ex * ex + ey * ey))
+        u = dx * sx
+        u += dy * sy
+        u *= self._inv_length2
+        np.maximum(u, 0.0, out=u)
+        np.minimum(u, 1.0, out=u)
+        ex, ey = u * sx, u * sy
+        ex -= dx
+        ey -= dy
+        ex *= ex
+        ey *= ey
+        ex += ey
+        k = int(ex.argmin())
         return float(self._t[k] + u[k] * (self._t[k + 1] - self._t[k]))
 
 

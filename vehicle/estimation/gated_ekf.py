@@ -56,7 +56,7 @@ class GatedEkf:
         """Propagate by ``dt_s`` (≤ 0: nothing), in sub-steps no longer than ``max_step_s``."""
         if dt_s <= 0.0:
             return
-        n = int(np.ceil(dt_s / self._max_step_s))
+        n = math.ceil(dt_s / self._max_step_s)
         h = dt_s / n
         if h != self._q_step_s:  # most steps are one 10 ms IMU period: build Q once for it
             self._q_step_s, self._q_step = h, np.diag(self._q * h)
@@ -65,23 +65,38 @@ class GatedEkf:
             self._ekf.predict(u=h)
 
     def predicted(self, dt_s: float) -> tuple[np.ndarray, np.ndarray]:
-        """(x, P) after ``dt_s`` without changing the filter (the output at ``now_ns``)."""
-        x, p = self._ekf.x.copy(), self._ekf.P.copy()
-        self.predict(dt_s)
-        out = self._ekf.x, self._ekf.P
-        self._ekf.x, self._ekf.P = x, p
-        return out
+        """(x, P) after ``dt_s`` without changing the filter (the output at ``now_ns``): filterpy's prediction
+        P = F P Fᵀ + Q on our motion model, the same sub-steps as ``predict``, computed aside — no copies of
+        the filter's state saved and restored, no priors kept. Read-only: for ``dt_s`` ≤ 0 they are the
+        filter's own arrays."""
+        x, p = self._ekf.x, self._ekf.P
+        if dt_s <= 0.0:
+            return x, p
+        n = math.ceil(dt_s / self._max_step_s)
+        h = dt_s / n
+        if h != self._q_step_s:
+            self._q_step_s, self._q_step = h, np.diag(self._q * h)
+        tau = self._ekf.slip_time_constant_s
+        for _ in range(n):
+            x, f = propagate(x, h, tau)
+            p = np.dot(f, p).dot(f.T) + self._q_step
+        return x, p
 
     def nis(self, y: np.ndarray, h: np.ndarray, r: np.ndarray) -> float:
         """Normalised innovation squared yᵀ S⁻¹ y, S = H P Hᵀ + R (inf if S is singular)."""
         s = h @ self._ekf.P @ h.T + r
         if s.shape == (1, 1):  # a scalar measurement (gyro, yaw, …): y² / S without a solve
             v = float(s[0, 0])
-            return float(y[0, 0]) ** 2 / v if v > 0.0 else float("inf")
+            return float(y[0, 0]) ** 2 / v if v > 0.0 else math.inf
+        if s.shape == (2, 2):  # odometry, GNSS position and velocity: S⁻¹ in closed form, not a LAPACK solve
+            (a, b), (c, d) = s.tolist()
+            y0, y1 = y[0, 0], y[1, 0]
+            det = a * d - b * c
+            return float((d * y0 * y0 - (b + c) * y0 * y1 + a * y1 * y1) / det) if det != 0.0 else math.inf
         try:
             return float((y.T @ np.linalg.solve(s, y))[0, 0])
         except np.linalg.LinAlgError:
-            return float("inf")
+            return math.inf
 
     def update(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, r: np.ndarray, gate: float,
                residual: Callable[[np.ndarray, np.ndarray], np.ndarray] = np.subtract) -> tuple[bool, float]:
@@ -90,16 +105,18 @@ class GatedEkf:
         Returns (applied, NIS). Not applied when NIS > ``gate`` (pass ``inf`` for no gate), when NIS is
         not finite, or when the update would make the state non-finite (then the state is unchanged)."""
         nis = self.nis(residual(z, hx), h, r)
-        if not np.isfinite(nis) or nis > gate:
+        if not math.isfinite(nis) or nis > gate:
             return False, nis
-        x0, p0 = self._ekf.x.copy(), self._ekf.P.copy()
-        self._ekf.update(z, HJacobian=lambda _s: h, Hx=lambda _s: hx, R=r, residual=residual)
-        p = self._ekf.P
-        # One sum per array: a NaN or ±inf anywhere makes it non-finite (an overflow to inf counts too,
-        # which a usable state never reaches); ~10 µs cheaper per update than element-wise isfinite.
-        if not (math.isfinite(float(self._ekf.x.sum())) and math.isfinite(float(p.sum()))
-                and float(p.diagonal().min()) > 0.0):
-            self._ekf.x, self._ekf.P = x0, p0
+        ekf = self._ekf
+        x0, p0 = ekf.x, ekf.P  # filterpy's update binds new x and P arrays: the old ones are the way back
+        ekf.update(z, HJacobian=lambda _s: h, Hx=lambda _s: hx, R=r, residual=residual)
+        p = ekf.P
+        # One sum over both arrays: a NaN or ±inf anywhere makes it non-finite (an overflow to inf counts
+        # too, which a usable state never reaches); on Python floats, far cheaper than element-wise isfinite
+        # or numpy's reductions on arrays this small. The diagonal of the flat 7 × 7: every 8th value.
+        values = p.ravel().tolist()
+        if not (math.isfinite(sum(ekf.x.ravel().tolist()) + sum(values)) and min(values[::DIM + 1]) > 0.0):
+            ekf.x, ekf.P = x0, p0
             return False, nis
         p += p.T
         p *= 0.5

@@ -25,6 +25,7 @@ from vehicle.estimation.estimator_config import EstimatorConfig
 
 X, Y, YAW, V, W, B, SLIP = range(7)
 DIM = 7
+_EYE = np.eye(DIM)
 STATE_NAMES = ("x_m", "y_m", "yaw_rad", "speed_mps", "yaw_rate_radps", "gyro_bias_radps", "track_slip")
 
 
@@ -42,17 +43,15 @@ def process_noise_density(cfg: EstimatorConfig) -> np.ndarray:
 
 
 def propagate(s: np.ndarray, dt_s: float, slip_time_constant_s: float) -> tuple[np.ndarray, np.ndarray]:
-    """(s after dt_s, Jacobian F = ∂s'/∂s). ``s`` is a (7, 1) column as filterpy keeps it."""
+    """(s after dt_s, Jacobian F = ∂s'/∂s). ``s`` is a (7, 1) column as filterpy keeps it. The arithmetic is
+    on Python floats (the same IEEE operations as on numpy's scalars, a third cheaper at 100 Hz)."""
     decay = math.exp(-dt_s / slip_time_constant_s)
-    yaw, v, w = s[YAW, 0], s[V, 0], s[W, 0]
+    x, y, yaw, v, w, b, slip = s.ravel().tolist()
     mid = yaw + 0.5 * w * dt_s
     c, sn = math.cos(mid), math.sin(mid)
-    out = s.copy()
-    out[X, 0] += v * c * dt_s
-    out[Y, 0] += v * sn * dt_s
-    out[YAW, 0] = wrap_angle(yaw + w * dt_s)
-    out[SLIP, 0] *= decay
-    f = np.eye(DIM)
+    out = np.array([x + v * c * dt_s, y + v * sn * dt_s, wrap_angle(yaw + w * dt_s), v, w, b,
+                    slip * decay]).reshape(DIM, 1)
+    f = _EYE.copy()  # a copy of one identity: cheaper than building np.eye every 10 ms step
     f[X, YAW], f[X, V], f[X, W] = -v * sn * dt_s, c * dt_s, -v * sn * 0.5 * dt_s * dt_s
     f[Y, YAW], f[Y, V], f[Y, W] = v * c * dt_s, sn * dt_s, v * c * 0.5 * dt_s * dt_s
     f[YAW, W] = dt_s

@@ -110,6 +110,16 @@ class StateEstimator:
         self._gate_1 = float(chi2.ppf(config.gate_probability, 1))
         self._gate_2 = float(chi2.ppf(config.gate_probability, 2))
         self._lever = np.array(config.gnss_antenna_body_m, dtype=np.float64)
+        # what every cycle reads of the (frozen) configuration, worked out once: the constant measurement
+        # noises, the time limits in ns, the expected sensors' timeouts
+        self._r_gyro = np.array([[config.gyro_noise_std_radps ** 2]])
+        self._r_attitude_yaw = np.array([[config.attitude_yaw_std_rad ** 2]])
+        self._max_lag_ns = int(config.max_sample_lag_s * NS_PER_S)
+        self._max_future_ns = int(config.max_future_s * NS_PER_S)
+        self._timeouts_ns = tuple((k, timeout_s * NS_PER_S) for k, timeout_s in (
+            ("imu", config.imu_timeout_s), ("attitude", config.attitude_timeout_s),
+            ("odometry", config.odometry_timeout_s), ("gnss_heading", config.gnss_heading_timeout_s))
+            if k in config.expected_sensors)
         self.reset()
 
     @property
@@ -160,16 +170,17 @@ class StateEstimator:
             self._collect(events, "gnss", inputs.gnss, gnss_problem(inputs.gnss))
         if inputs.heading is not None:
             self._collect(events, "heading", inputs.heading, heading_problem(inputs.heading))
-        events.sort(key=lambda e: (e[0], _KIND_ORDER[e[1]]))
-        future_ns = now_ns + int(self.config.max_future_s * NS_PER_S)
+        if len(events) > 1:
+            events.sort(key=_event_order)
+        future_ns = now_ns + self._max_future_ns
         for stamp_ns, kind, sample, payload in events:
             if stamp_ns > future_ns:
                 self._reject(f"{kind} stamped {(stamp_ns - now_ns) / NS_PER_S:.3f} s after now")
                 continue
-            if self._initialised and stamp_ns < self._t_ns - int(self.config.max_sample_lag_s * NS_PER_S):
+            if self._initialised and stamp_ns < self._t_ns - self._max_lag_ns:
                 self._reject(f"{kind} stamped {(self._t_ns - stamp_ns) / NS_PER_S:.3f} s before the filter time")
                 continue
-            getattr(self, f"_on_{kind}")(int(stamp_ns), sample, payload)
+            _HANDLERS[kind](self, int(stamp_ns), sample, payload)
         return self._output(int(now_ns))
 
     def _collect(self, events: list, kind: str, sample, problem: str | None, payload=None) -> None:
@@ -213,7 +224,7 @@ class StateEstimator:
             return
         z = np.array([[wrap_angle(float(a.yaw_rad))]])
         hx = np.array([[self._ekf.x[YAW, 0]]])
-        r = np.array([[self.config.attitude_yaw_std_rad ** 2]])
+        r = self._r_attitude_yaw
         applied, _ = self._ekf.update(z, hx, H_YAW, r, self._gate_1, residual=yaw_residual)
         if applied:
             self._yaw_streak.accepted()
@@ -253,8 +264,7 @@ class StateEstimator:
         if not self._initialised or not self._advance(stamp_ns):
             return
         z = np.array([[gyro_yaw_rate(gyro, *self._tilt())]])
-        r = np.array([[self.config.gyro_noise_std_radps ** 2]])
-        self._ekf.update(z, H_GYRO @ self._ekf.x, H_GYRO, r, math.inf)
+        self._ekf.update(z, H_GYRO @ self._ekf.x, H_GYRO, self._r_gyro, math.inf)
 
     def _on_odometry(self, stamp_ns: int, o: TrackSpeeds, _payload) -> None:
         if self._odometry is None or stamp_ns >= self._odometry.stamp_ns:
@@ -268,7 +278,7 @@ class StateEstimator:
         difference = abs(float(o.right_mps) - float(o.left_mps))
         speed_std = cfg.odometry_speed_std_mps + cfg.odometry_speed_slip_std_per_mps * difference
         yaw_rate_std = cfg.odometry_yaw_rate_std_radps + cfg.odometry_yaw_rate_slip_fraction * abs(yaw_rate)
-        r = np.diag([speed_std ** 2, yaw_rate_std ** 2])
+        r = np.array([[speed_std ** 2, 0.0], [0.0, yaw_rate_std ** 2]])  # np.diag's matrix, built directly
         hx, h = odometry_model(self._ekf.x)
         applied, _ = self._ekf.update(np.array([[speed], [yaw_rate]]), hx, h, r, self._gate_2)
         if not applied:
@@ -379,7 +389,7 @@ class StateEstimator:
         return np.array([[x], [y]])
 
     def _fresh(self, sample, stamp_ns: int) -> bool:
-        return sample is not None and abs(stamp_ns - sample.stamp_ns) <= int(self.config.max_sample_lag_s * NS_PER_S)
+        return sample is not None and abs(stamp_ns - sample.stamp_ns) <= self._max_lag_ns
 
     def _initial_heading(self, stamp_ns: int, g: GnssFix) -> tuple[str, float, float] | None:
         """(source, yaw, yaw variance) of the first of ``initial_heading_sources`` at hand for the fix at
@@ -444,11 +454,8 @@ class StateEstimator:
 
     def _output(self, now_ns: int) -> EstimatorOutput:
         cfg = self.config
-        stale = tuple(k for k, timeout_s in (("imu", cfg.imu_timeout_s), ("attitude", cfg.attitude_timeout_s),
-                                             ("odometry", cfg.odometry_timeout_s),
-                                             ("gnss_heading", cfg.gnss_heading_timeout_s))
-                      if k in cfg.expected_sensors
-                      and (self._last_ns[k] is None or now_ns - self._last_ns[k] > timeout_s * NS_PER_S))
+        last = self._last_ns
+        stale = tuple(k for k, timeout_ns in self._timeouts_ns if last[k] is None or now_ns - last[k] > timeout_ns)
         if self._initialised and now_ns - self._t_ns > MAX_GAP_S * NS_PER_S:
             self._drop_estimate()
         c = self._counters
@@ -467,16 +474,26 @@ class StateEstimator:
                                    gyro_bias_radps=0.0, track_slip=0.0, degraded=False, healthy=False,
                                    waiting_for=self.waiting_for(now_ns), **common)
         x, p = self._ekf.predicted((now_ns - self._t_ns) / NS_PER_S)
-        position_std_m = _worst_std(p[:2, :2])
+        p00, p01, p10, p11 = p[:2, :2].ravel().tolist()  # Python floats: the same values, cheaper arithmetic
+        position_std_m = _worst_std(((p00, p01), (p10, p11)))
         degraded = now_ns - self._last_gnss_accepted_ns > cfg.gnss_outage_s * NS_PER_S
         healthy = not degraded and not stale and position_std_m <= cfg.max_position_std_m
-        yaw, v = float(x[YAW, 0]), float(x[V, 0])
-        return EstimatorOutput(initialised=True, x_m=float(x[X, 0]), y_m=float(x[Y, 0]), yaw_rad=yaw, speed_mps=v,
-                               yaw_rate_radps=float(x[W, 0]),
+        s = x.ravel().tolist()
+        yaw, v = s[YAW], s[V]
+        return EstimatorOutput(initialised=True, x_m=s[X], y_m=s[Y], yaw_rad=yaw, speed_mps=v, yaw_rate_radps=s[W],
                                velocity_xy_mps=np.array([v * math.cos(yaw), v * math.sin(yaw)]),
                                covariance=p.copy(), position_std_m=position_std_m,
-                               gyro_bias_radps=float(x[B, 0]), track_slip=float(x[SLIP, 0]), degraded=degraded,
+                               gyro_bias_radps=s[B], track_slip=s[SLIP], degraded=degraded,
                                healthy=healthy, initialised_from=self._initialised_from, **common)
+
+
+def _event_order(event: tuple) -> tuple[int, int]:
+    """A cycle's samples by stamp, at equal stamps attitude, heading, IMU, odometry, GNSS."""
+    return event[0], _KIND_ORDER[event[1]]
+
+
+_HANDLERS = {"attitude": StateEstimator._on_attitude, "heading": StateEstimator._on_heading,
+             "imu": StateEstimator._on_imu, "odometry": StateEstimator._on_odometry, "gnss": StateEstimator._on_gnss}
 
 
 def _reset_block(p: np.ndarray, indices: tuple[int, ...], variance: float) -> None:
@@ -487,8 +504,8 @@ def _reset_block(p: np.ndarray, indices: tuple[int, ...], variance: float) -> No
         p[i, i] = variance
 
 
-def _worst_std(p_xy: np.ndarray) -> float:
-    """√ of the largest eigenvalue of a 2 × 2 covariance (closed form)."""
-    a, b, d = p_xy[0, 0], p_xy[0, 1], p_xy[1, 1]
+def _worst_std(p_xy) -> float:
+    """√ of the largest eigenvalue of a 2 × 2 covariance (closed form); ``p_xy`` indexable as [i][j]."""
+    a, b, d = p_xy[0][0], p_xy[0][1], p_xy[1][1]
     half_trace = 0.5 * (a + d)
     return math.sqrt(max(half_trace + math.sqrt(max(0.25 * (a - d) ** 2 + b * b, 0.0)), 0.0))

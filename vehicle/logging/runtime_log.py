@@ -51,6 +51,9 @@ from vehicle.logging.can_channels import (
     decoded_topic,
 )
 from vehicle.logging.log_file import LogFile
+from vehicle.logging.mailbox import Batch as _Batch
+from vehicle.logging.mailbox import Deferred as _Deferred
+from vehicle.logging.record_batch import RecordBatch
 
 MIB = 1024 * 1024
 KIB = 1024
@@ -78,12 +81,6 @@ class RuntimeLogStats:
     last_error: str | None        # the latest rejection or I/O error, in words
     queued: int                   # waiting for the writer thread
     files: tuple[Path, ...]       # every file opened, in order
-
-
-@dataclass(frozen=True)
-class _Deferred:
-    make: Callable[[], Any]       # builds the payload on the writer thread
-    message_type: type | None     # None: a JSON mapping; else the protobuf class it must be
 
 
 @dataclass(frozen=True)
@@ -126,6 +123,9 @@ class RuntimeLog:
         self._session = time.strftime("%Y%m%dT%H%M%S", time.gmtime(wall_clock_ns() // 1_000_000_000))
         self._mailbox: deque = deque()
         self._queue_size = queue_size
+        # records put in the mailbox (callers, under _lock) and taken out (the writer thread only): a batch
+        # is one mailbox entry of many records, and the queue bound counts records
+        self._records_in = self._records_out = 0
         self._writer_period_s = writer_period_s
         self._stop = threading.Event()
         self._topics: dict[str, _Topic] = {}
@@ -226,6 +226,12 @@ class RuntimeLog:
         return self._enqueue_deferred(topic, "protobuf", type_name, message_type, _Deferred(make_message, message_type),
                                       log_ns)
 
+    def batch(self) -> RecordBatch:
+        """A batch of records (the control cycle's frames, decoded messages and records) with this log's
+        ``write_*`` methods, queued as one mailbox entry by its ``send()``: the checks, topics and sequence
+        numbers at each write, every payload built and serialised on the writer thread (record_batch.py)."""
+        return RecordBatch(self)
+
     def _enqueue_deferred(self, topic: str, encoding: str, schema_name: str, schema: Any, deferred: "_Deferred",
                           log_ns: int) -> bool:
         if not callable(deferred.make):
@@ -241,7 +247,7 @@ class RuntimeLog:
         return RuntimeLogStats(accepted=accepted, written=self._written, dropped_queue_full=dropped,
                                rejected=sum(rejections.values()), rejections=rejections, lost_io=self._lost_io,
                                io_errors=self._io_errors, last_error=self._last_error,
-                               queued=len(self._mailbox), files=tuple(self._files))
+                               queued=self._records_in - self._records_out, files=tuple(self._files))
 
     @property
     def files(self) -> tuple[Path, ...]:
@@ -294,13 +300,30 @@ class RuntimeLog:
     def _enqueue(self, item: tuple) -> bool:
         with self._lock:  # uncontended but for stats(): the check, append and count are one step
             if not self._closed:
-                if len(self._mailbox) >= self._queue_size:
+                if self._records_in - self._records_out >= self._queue_size:
                     self._dropped += 1
                     return False
                 self._mailbox.append(item)
+                self._records_in += 1
                 self._accepted += 1
                 return True
         return self._reject("closed", f"topic {item[0]!r}: write after close()")
+
+    def _enqueue_batch(self, items: list) -> bool:
+        """Queue ``items`` (mailbox items) as one entry; all or none (a full queue drops them all, counted)."""
+        n = len(items)
+        if n == 0:
+            return True
+        with self._lock:
+            if not self._closed:
+                if self._records_in - self._records_out + n > self._queue_size:
+                    self._dropped += n
+                    return False
+                self._mailbox.append(_Batch(items))
+                self._records_in += n
+                self._accepted += n
+                return True
+        return self._reject("closed", f"a batch of {n} records ({items[0][0]!r} …): write after close()")
 
     def _reject(self, reason: str, text: str) -> bool:
         with self._lock:
@@ -320,7 +343,14 @@ class RuntimeLog:
     def _drain(self) -> None:
         box = self._mailbox
         while box:
-            self._write(box.popleft())
+            item = box.popleft()
+            if type(item) is _Batch:
+                for record in item.items:
+                    self._write(record)
+                self._records_out += len(item.items)
+            else:
+                self._write(item)
+                self._records_out += 1
 
     def _write(self, item: tuple) -> None:
         topic, info, payload, log_ns, sequence = item
@@ -360,9 +390,13 @@ class RuntimeLog:
 
     def _serialise_deferred(self, topic: str, d: "_Deferred") -> bytes | None:
         try:
-            value = d.make()
+            value = d.make(*d.args)
             if d.message_type is None:
                 return orjson.dumps(value, option=orjson.OPT_SERIALIZE_NUMPY)
+            if d.message_type is bytes:
+                if not isinstance(value, bytes):
+                    raise TypeError(f"built a {type(value).__name__}, not the serialised bytes")
+                return value
             if not isinstance(value, d.message_type):
                 raise TypeError(f"built a {type(value).__name__}, the channel carries {d.message_type.__name__}")
             return value.SerializeToString()

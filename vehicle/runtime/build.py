@@ -45,7 +45,9 @@ def route_planner(config: RuntimeConfig, route_xy_m) -> RouteTrajectoryPlanner:
 def build_planner(config: RuntimeConfig, route_xy_m, clusters=None):
     """The 10 Hz planner of ``[planner]``. A primitive library that is missing, unreadable, for another
     vehicle or for a wheeled vehicle raises here (LibraryError / ValueError naming the file and key),
-    before anything is sent. ``clusters``: warmed-up behaviour clusters to share (demo --all)."""
+    before anything is sent. ``clusters``: warmed-up behaviour clusters to share (demo --all). The clusters'
+    farthest-point orders come from the files shipped for the shipped library, else from the cache directory
+    (``OFFROAD_CACHE_DIR`` or systemd's ``CACHE_DIRECTORY``), where a library's first start writes them."""
     p = config.planner
     if p.kind == "route":
         return route_planner(config, route_xy_m)
@@ -54,6 +56,7 @@ def build_planner(config: RuntimeConfig, route_xy_m, clusters=None):
                          f"library's primitives cannot be driven by it (use vehicle = 'tracked')")
     if sum(p.weights) <= 0 or min(p.weights) < 0:
         raise ValueError(f"[planner] weights {p.weights}: need 4 values ≥ 0 with a positive sum")
+    from planning.clusters.segment_orders import cache_directory
     from planning.primitive_planner import PrimitivePlanner
     from planning.primitives.library import PrimitiveLibrary, default_library_path
 
@@ -62,7 +65,7 @@ def build_planner(config: RuntimeConfig, route_xy_m, clusters=None):
     return PrimitivePlanner(library, route_xy_m, weights=p.weights, grid=config.maps.grid,
                             reference_config=route_planner(config, route_xy_m).config, corridor_m=p.corridor_m,
                             max_roll_deg=p.max_roll_deg, track_gauge_m=config.vehicle.geometry.track_gauge_m,
-                            clusters=clusters)
+                            clusters=clusters, cache_dir=cache_directory())
 
 
 def adaptive_weights(config: RuntimeConfig, maps: bool) -> bool:

@@ -120,12 +120,24 @@ class Controller:
         self._last_step_ns: int | None = None
 
     def step(self, frames: list[can.Message], now_ns: int) -> list[can.Message]:
+        """One cycle: ``frames`` received since the last, at ``now_ns``; the frames to send. Its log records
+        (the frames, the decoded messages, estimate, setpoints, gate) go to the log as one batch, built on
+        the log's writer thread (vehicle/logging/record_batch.py) — sent even when the cycle fails."""
+        if self.log is None:
+            return self._step(frames, now_ns, None)
+        batch = self.log.batch()
+        try:
+            return self._step(frames, now_ns, batch)
+        finally:
+            batch.send()
+
+    def _step(self, frames: list[can.Message], now_ns: int, log) -> list[can.Message]:
         st = self.stats
         tickets: list[RequestTicket] = []
         for msg in frames:
             st.frames_in += 1
-            if self.log is not None:
-                self.log.write_can_frame(msg, "rx", now_ns)
+            if log is not None:
+                log.write_can_frame(msg, "rx", now_ns)
             result = self.rx.accept(msg, now_ns)
             if not result.ok:
                 continue
@@ -138,8 +150,8 @@ class Controller:
                         tickets.append(RequestTicket(made, CAN_SOURCE))
                 else:
                     self.feedback.add(name, signals, counter, now_ns)
-                if self.log is not None:
-                    self.log.write_decoded(name, signals, counter, now_ns)
+                if log is not None:
+                    log.write_decoded(name, signals, counter, now_ns)
         inputs = self.feedback.take()
         if self.nmea is not None:
             inputs = with_nmea(inputs, self.nmea.poll(now_ns))
@@ -212,10 +224,10 @@ class Controller:
                 "LOOP_OVERRUNS": min(255, self.loop_overruns)}, timestamp_s=now_ns / 1e9)
         st.cycles += 1
         st.frames_out += len(tx)
-        if self.log is not None:
-            log_records.write_cycle(self.log, now_ns, est, out, want, retimed, track)
+        if log is not None:
+            log_records.write_cycle(log, now_ns, est, out, want, retimed, track)
             for msg in tx:
-                self.log.write_can_frame(msg, "tx", now_ns)
+                log.write_can_frame(msg, "tx", now_ns)
         return tx
 
     def stop_frames(self) -> list[can.Message]:

@@ -79,7 +79,8 @@ def setpoint_record(now_ns: int, gate_out, wanted, retimed, track) -> dict:
 def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None:
     """The cycle's records, built and serialised on the log's writer thread from the cycle's frozen
     outputs (EstimatorOutput, GateOutput, RetimerOutput, TrackerOutput; ``wanted`` a tuple), so the
-    100 Hz loop only queues them. Safety events are rare and written at once."""
+    100 Hz loop only queues them. Safety events are rare and serialised at once. ``log``: a RuntimeLog or
+    one of its batches (the controller's cycle: ``RuntimeLog.batch``)."""
     log.write_json_deferred("/estimator/state", ESTIMATOR_SCHEMA["title"], ESTIMATOR_SCHEMA,
                             lambda: estimator_record(now_ns, est), now_ns)
     if est.initialised:
@@ -96,9 +97,11 @@ def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None
 
 
 def write_timing(log, now_ns: int, cycle_cpu_ns: int, period_error_ns: int, lagging: bool, overruns: int) -> None:
-    log.write_json("/runtime/timing", TIMING_SCHEMA["title"], TIMING_SCHEMA, {
+    """The loop's timing of the cycle at ``now_ns``, built on the log's writer thread (numbers only)."""
+    lagging, overruns = bool(lagging), int(overruns)
+    log.write_json_deferred("/runtime/timing", TIMING_SCHEMA["title"], TIMING_SCHEMA, lambda: {
         "stamp_ns": now_ns, "cycle_cpu_us": cycle_cpu_ns / 1e3, "period_error_us": period_error_ns / 1e3,
-        "lagging": bool(lagging), "overruns": int(overruns)}, now_ns)
+        "lagging": lagging, "overruns": overruns}, now_ns)
 
 
 def write_can_protocol(log, protocol, now_ns: int) -> None:

@@ -18,14 +18,16 @@ from dataclasses import dataclass, field
 from foundation.realtime.rate_keeper import RateKeeper
 from vehicle.runtime import log_records
 
-GIL_SWITCH_INTERVAL_S = 0.001
+GIL_SWITCH_INTERVAL_S = 0.0002
 
 
 def use_realtime_switch_interval() -> None:
     """The 100 Hz loop shares the interpreter with the receive, planner and log threads: hand the GIL
-    over every 1 ms instead of CPython's 5 ms, so a busy thread delays a cycle by at most ~1 ms and the
-    feedback frames stay well inside their input timeouts (30 ms for the IMU) — and keep BLAS to one thread
-    (``limit_blas_threads``): the real-time process setup, in one call."""
+    over every 0.2 ms instead of CPython's 5 ms, so a thread that holds it when the loop wakes delays the
+    cycle by at most ~0.2 ms — the loop's period error p99 follows the interval: ~1.0 / 0.6 / 0.25 ms at
+    1 / 0.5 / 0.2 ms (bench/bench_control_loop.py under the unit's SCHED_RR, 2026-12-24), at the same CPU
+    per cycle — and the feedback frames stay well inside their input timeouts (30 ms for the IMU); and keep
+    BLAS to one thread (``limit_blas_threads``): the real-time process setup, in one call."""
     sys.setswitchinterval(GIL_SWITCH_INTERVAL_S)
     limit_blas_threads()
 
@@ -69,6 +71,7 @@ class LoopStats:
     overruns: int = 0
     cpu_ns: list[int] = field(default_factory=list)
     period_errors_ns: list[int] = field(default_factory=list)
+    first_cycle_ns: int | None = None  # the clock when the first cycle's frames were sent (start-up timing)
 
 
 def run_loop(controller, receiver, transmitter, period_ns: int, stop: threading.Event, notifier=None, log=None,
@@ -82,6 +85,8 @@ def run_loop(controller, receiver, transmitter, period_ns: int, stop: threading.
         for msg in controller.step(receiver.drain(), now):
             transmitter.send(msg)
         cpu = time.thread_time_ns() - t_cpu
+        if stats.first_cycle_ns is None:
+            stats.first_cycle_ns = clock()
         if notifier is not None:
             notifier.loop_alive(now)
         lagging = rk.keep_time()

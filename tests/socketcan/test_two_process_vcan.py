@@ -87,22 +87,36 @@ def _a_safety_stop(transition: str) -> bool:
 
 
 def test_the_link_going_down_mid_drive_stops_the_vehicle(vcan, tmp_path):
-    # once the controller says it is ENGAGED (its control socket), 3 s of driving, then the link goes down for 1 s
-    wait_engaged = (f'for i in $(seq 120); do kill -0 $RUN 2>/dev/null || break; '
-                    f'{OFFROAD} ctl status --socket {tmp_path / "ctl.sock"} --json 2>/dev/null'
-                    f' | grep -q \'"gate_state": "ENGAGED"\' && break; sleep 0.2; done')
-    during = f"{wait_engaged}; sleep 3; ip link set down {vcan}; sleep 1; ip link set up {vcan}"
+    # 0.5 s after the controller first says ENGAGED (its control socket), the link goes down for 1 s
+    fault = tmp_path / "fault.json"
+    during = (f"{sys.executable} -I {Path(__file__).with_name('link_fault.py')} --socket {tmp_path / 'ctl.sock'} "
+              f"--pid $RUN --link {vcan} --report {fault} --delay-s 0.5 --down-s 1.0")
     run, vs, _, logs = _drive(tmp_path, vcan, 20.0, during=during)
+    seen = json.loads(fault.read_text())
+    assert seen["engaged_seen"] and seen["alive_at_down"], (seen, logs)
     assert run["tx_bus_errors"] > 0, logs  # the controller's sends failed while it was down (ENETDOWN), counted
     # the vehicle's ECU zeroed its targets on its own, 100 ms after the last valid command (its timeout, checked
-    # each 10 ms cycle: measured 110 ms on an idle host; the guest's scheduling adds to it under load)
+    # each 10 ms cycle: measured 110 ms on an idle host; the guest's scheduling adds to it under load). It
+    # holds in any gate state: the controller sends a command every cycle, engaged or not
     first_timeout_ms = vs["timeout_events_ms"][0]
     assert 100.0 <= first_timeout_ms <= 300.0, (vs["timeout_events_ms"], logs)
-    transitions = [d for _, n, d in run["events"] if n == "transition"]
-    # engaged once; the link going down stopped the gate for a named cause (stale inputs, then the lost bus);
-    # with the link back it does not engage again by itself
+    stops = [(t, d) for t, n, d in run["events"] if n == "transition"]
+    transitions = [d for _, d in stops]
+    # engaged once; left for a named cause; with the link back it does not engage again by itself
     assert transitions[0] == "DISENGAGED -> ENGAGED: engage request", transitions
     assert transitions[1].startswith("ENGAGED -> ") and _a_safety_stop(transitions[1]), transitions
     assert sum(t.endswith("engage request") for t in transitions) == 1, transitions
+    left_at_ns = stops[1][0]
+    if seen["state_before_down"] == "ENGAGED":
+        # engaged when the link went down (some time while `ip` ran: 435 ms measured from its start in the
+        # guest, process start included): the gate stops on the lost link — inputs stale after 3 periods
+        # (30 ms) or the bus lost — and within 300 ms of the link being down for sure, allowing the guest's
+        # scheduling under a loaded host
+        assert seen["down_ns"] <= left_at_ns <= seen["down_done_ns"] + 300e6, (stops, seen)
+    else:
+        # a host loaded by other work tripped a production limit first (see the test above): a stop of its own
+        assert left_at_ns < seen["down_ns"], (stops, seen)
     print(f"link down: the ECU's targets zeroed {first_timeout_ms:.0f} ms after the last command; "
-          f"{run['tx_bus_errors']} sends failed; transitions {transitions}")
+          f"{run['tx_bus_errors']} sends failed; gate {seen['state_before_down']} at the edge, "
+          f"left ENGAGED {(left_at_ns - seen['down_ns']) / 1e6:+.0f} ms from it (`ip` took "
+          f"{(seen['down_done_ns'] - seen['down_ns']) / 1e6:.0f} ms); transitions {transitions}")

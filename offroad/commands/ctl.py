@@ -3,7 +3,8 @@
 
 ``engage`` engages only with every precondition met and says which failed otherwise; ``disengage`` soft-stops
 to a standstill; ``reset`` leaves an ESTOP entered while driving, once its cause has cleared; ``status`` prints
-the gate's state, the conditions that would refuse an engage now, and the last events. Exit status 0 when
+the gate's state, the conditions that would refuse an engage now, the last events, and each thread's
+scheduling. Exit status 0 when
 the request was carried out, 1 when the gate refused it, 2 when no service answered.
 """
 
@@ -51,4 +52,8 @@ def run(args: argparse.Namespace) -> int:
               f"faults {', '.join(status.get('faults') or []) or 'none'}")
         for e in status.get("events", [])[-5:] if args.request == "status" else []:
             print(f"  {e['t_ns'] / 1e9:10.2f} s  {e['name']}: {e['detail']}")
+        if args.request == "status" and status.get("threads"):
+            print("threads: " + ", ".join(f"{t['role']} {t['policy']} {t['priority']}"
+                                          + (f" (refused: {t['refused']})" if t.get("refused") else "")
+                                          for t in status["threads"]))
     return 0 if answer.get("ok") else 1

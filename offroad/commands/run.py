@@ -21,7 +21,9 @@ import numpy as np
 from foundation.config import load_config
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap.run_context import write_run_context
+from foundation.realtime.memory_lock import lock_process_memory, locked_bytes
 from foundation.realtime.process_clock import process_age_s
+from foundation.realtime.thread_scheduling import SchedulingPlan, ThreadRole, configure, enter_thread
 from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
 from planning.human_like_planner import HumanLikePlanner
@@ -38,6 +40,7 @@ from vehicle.runtime.build import (
     vehicle_protocol,
 )
 from vehicle.runtime.bus_spec import open_bus
+from vehicle.runtime import log_records
 from vehicle.runtime.log_records import write_can_protocol
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
@@ -55,6 +58,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 def run(args: argparse.Namespace) -> int:
     use_realtime_switch_interval()
     cfg = load_config(args.config, RuntimeConfig)
+    rt = cfg.realtime  # per-thread real-time scheduling and the memory lock: refused here, naming the limit
+    scheduling = configure(SchedulingPlan(rt.policy, rt.control_priority, rt.receive_priority,
+                                           rt.background_priority))
+    scheduling.check()
+    locked = lock_process_memory() if rt.lock_memory else None
     protocol = vehicle_protocol(cfg)  # the vehicle's DBC and signal map: refused here, before anything moves
     first = load_route(cfg.route.file, None, max_segment_m=cfg.route.max_point_gap_m)
     lat0 = cfg.route.origin_latitude_deg if cfg.route.origin_latitude_deg is not None else float(first.latitude_deg[0])
@@ -96,12 +104,19 @@ def run(args: argparse.Namespace) -> int:
         if cfg.control.socket is not None:  # offroad ctl: engage, disengage, reset, status
             from vehicle.service.control_socket import ControlServer
 
-            control = ControlServer(cfg.control.socket, controller.operator_requests, controller.status,
+            status = controller.status
+            control = ControlServer(cfg.control.socket, controller.operator_requests,
+                                    lambda: {**status(), "threads": scheduling.grants()},
                                     mode=cfg.control.socket_mode, answer_timeout_s=cfg.control.answer_timeout_s)
         transmitter = CanTransmitter(bus, allowed_ids_for_sender(protocol))
         stop = threading.Event()
         for sig in (signal.SIGTERM, signal.SIGINT):
             signal.signal(sig, lambda *_: stop.set())
+        enter_thread(ThreadRole.CONTROL)  # this thread runs the loop; threads it starts take their own roles
+        print(f"offroad run: real-time {rt.policy}" + (f" (control {rt.control_priority}, CAN receive "
+              f"{rt.receive_priority}, every other thread "
+              f"{f'SCHED_RR {rt.background_priority}' if rt.background_priority else 'SCHED_OTHER'})" if rt.policy != "none" else "") +
+              (f"; memory locked ({locked})" if locked else ""), flush=True)
         with CanReceiveThread(bus) as receiver:
             notifier.ready()
             ready_s, ready_ns = process_age_s(), time.monotonic_ns()
@@ -112,6 +127,8 @@ def run(args: argparse.Namespace) -> int:
                 for frame in controller.stop_frames():
                     transmitter.send(frame)
         notifier.stopping()
+        threads = scheduling.grants()
+        log_records.write_threads(log, time.monotonic_ns(), threads)  # what each thread ran under
     finally:
         if control is not None:
             control.close()
@@ -134,6 +151,7 @@ def run(args: argparse.Namespace) -> int:
         "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in controller.rx.rejections.items()},
         "tx_refused": transmitter.refused, "tx_bus_errors": transmitter.bus_errors,
         "events": [(t, n, d) for t, n, d in controller.stats.events[-50:]],
+        "threads": threads, "locked_bytes": locked_bytes() if locked else None,
         "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
         "maps_built": planner.maps_built if planner is not None else 0, "plans": controller.planner.plans,
         "lidar": dataclasses.asdict(source.stats) if source is not None else None,

@@ -21,6 +21,7 @@ from collections import deque
 from dataclasses import replace
 
 from foundation.realtime.thread_priority import lower_current_thread_priority
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
 from planning.weights.weight_config import WeightConfig
 from planning.weights.weight_frame import WeightFrame
 from planning.weights.weight_low_pass import WeightLowPass
@@ -101,6 +102,7 @@ class WeightLearner:
         return sol
 
     def _run(self) -> None:
+        enter_thread(ThreadRole.LEARNER)  # its scheduling under [realtime]
         lower_current_thread_priority()  # a background solve: the control loop comes first
         while True:
             with self._lock:

@@ -73,4 +73,12 @@ def test_sandbox_leaves_can_and_the_log_directory_usable():
     assert "AF_CAN" in d[("Service", "RestrictAddressFamilies")][0].split()
     assert d[("Service", "LogsDirectory")] == ["offroad-pilot"]  # /var/log/offroad-pilot, owned by the user
     assert "/var/log/offroad-pilot" in d[("Service", "ReadWritePaths")][0].split()
-    assert d[("Service", "CPUSchedulingPolicy")] == ["rr"]
+
+
+
+def test_the_unit_grants_real_time_limits_and_sets_no_policy_of_its_own():
+    # the code sets each thread's policy ([realtime]); a unit policy would put every thread at the loop's
+    d = _directives()
+    assert ("Service", "CPUSchedulingPolicy") not in d and ("Service", "CPUSchedulingPriority") not in d
+    assert d[("Service", "LimitRTPRIO")] == ["50"]  # ≥ the example config's receive priority 45
+    assert d[("Service", "LimitMEMLOCK")] == ["infinity"]  # [realtime] lock_memory = true (mlockall)

@@ -19,22 +19,24 @@ from offroad.commands.log import export_can
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 
 
-def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "", rt: str = "rt") -> tuple[dict, dict, Path, str]:
-    """Both processes as the unit runs the controller: real-time scheduling (``chrt -f``; the unit's
-    CPUSchedulingPolicy), the controller above the vehicle — the guest has one CPU for both."""
+def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "", vehicle_sched: str = "") -> tuple[dict, dict, Path, str]:
+    """The controller as the unit runs it: ``[realtime] policy = "fifo"`` — its control loop and CAN receive
+    thread real time, every other thread SCHED_OTHER — and its memory locked. The vehicle runs as
+    ``vehicle_sched`` says (a ``chrt`` prefix; none: SCHED_OTHER) — the guest has one CPU for both."""
     (tmp_path / "run.toml").write_text(
         f'[can]\ninterface = "socketcan"\nchannel = "{vcan}"\n[route]\nfile = "{tmp_path / "route.gpx"}"\n'
         f'[log]\ndirectory = "{tmp_path / "logs"}"\nfsync = false\n[planner]\nkind = "route"\n'
-        f'[lidar]\nsource = "none"\n[control]\nsocket = "{tmp_path / "ctl.sock"}"\n')
+        f'[lidar]\nsource = "none"\n[control]\nsocket = "{tmp_path / "ctl.sock"}"\n'
+        f'[realtime]\npolicy = "fifo"\nlock_memory = true\nbackground_priority = 5\n')
     script = f"""set -e
 cd {tmp_path}
 candump -L {vcan} > candump.log &
 DUMP=$!
-{rt and "chrt -f 30"} {OFFROAD} vehicle-sim --scenario base --world kinematic --bus socketcan:{vcan} --duration 600 \\
+{vehicle_sched} {OFFROAD} vehicle-sim --scenario base --world kinematic --bus socketcan:{vcan} --duration 600 \\
     --write-route route.gpx --summary vs.json > vs.log 2>&1 &
 VS=$!
 for i in $(seq 300); do [ -f route.gpx ] && break; sleep 0.1; done
-{rt and "chrt -f 40"} {OFFROAD} run --config run.toml --duration {run_s} --engage-when-ready --summary run.json > run.log 2>&1 &
+{OFFROAD} run --config run.toml --duration {run_s} --engage-when-ready --summary run.json > run.log 2>&1 &
 RUN=$!
 {during}
 wait $RUN
@@ -76,6 +78,11 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
     assert sum(ours.values()) == count and not (ours - theirs), (list((ours - theirs).items())[:5], count)
     sent = Counter(k for k in ours if k[0] in (0x100, 0x101))
     assert sent  # the controller's own commands and heartbeats are among them
+    # each thread ran under its role's scheduling ([realtime] policy = "fifo", background_priority = 5)
+    granted = {(g["role"], g["policy"], g["priority"]) for g in run["threads"]}
+    assert {("control", "fifo", 40), ("can-receive", "fifo", 45), ("log-writer", "rr", 5), ("planner", "rr", 5),
+            ("service", "rr", 5)} <= granted, run["threads"]
+    assert run["locked_bytes"] > 0  # lock_memory = true: mlockall held
     print(f"two-process HIL over {vcan}: {run['cycles']} cycles, states {run['states']}, cycle CPU p50 "
           f"{run['cycle_cpu_us_p50']:.0f} µs, period error p99 {run['period_error_us_p99']:.0f} µs; vehicle "
           f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m; {count} frames logged")

@@ -16,6 +16,8 @@ from collections.abc import Callable
 
 import can
 
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
+
 RECV_TIMEOUT_S = 0.05
 ERROR_BACKOFF_S = 0.01
 
@@ -84,6 +86,7 @@ class CanReceiveThread:
         self.stop()
 
     def _run(self) -> None:
+        enter_thread(ThreadRole.CAN_RECEIVE)  # its scheduling under [realtime]
         while not self._stop.is_set():
             try:
                 msg = self._bus.recv(timeout=RECV_TIMEOUT_S)

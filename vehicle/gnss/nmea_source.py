@@ -17,6 +17,7 @@ import time
 from collections.abc import Callable
 from typing import Protocol
 
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
 from vehicle.gnss.nmea_decoder import NmeaBatch, NmeaDecoder
 from vehicle.gnss.nmea_stats import NmeaStats
 
@@ -72,6 +73,7 @@ class NmeaSource:
         self.close()
 
     def _receive(self) -> None:
+        enter_thread(ThreadRole.SENSOR_RECEIVE)  # its scheduling under [realtime]
         while not self._closed.is_set():
             try:
                 data = self.transport.read()

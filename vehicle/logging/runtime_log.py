@@ -39,6 +39,7 @@ from mcap.writer import CompressionType
 from pydantic import Field
 
 from foundation.config import StrictModel
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
 from vehicle.logging.can_channels import (
     CAN_FRAME_SCHEMA,
     CAN_FRAME_SCHEMA_NAME,
@@ -333,6 +334,7 @@ class RuntimeLog:
 
     # ------------------------------------------------------------------ the writer thread
     def _run(self) -> None:
+        enter_thread(ThreadRole.LOG_WRITER)  # its scheduling under [realtime]
         period_s = min(self._flush_period_s, self._writer_period_s)
         while not self._stop.wait(period_s):
             self._drain()

@@ -20,6 +20,7 @@ import threading
 import time
 from collections.abc import Callable
 
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
 from vehicle.pointcloud.hdl64_calibration import Hdl64Calibration
 from vehicle.pointcloud.hdl64_decoder import Hdl64Decoder, Hdl64DecoderCounters, Hdl64Revolution
 from vehicle.pointcloud.hdl64_packet import PACKET_SIZE
@@ -88,6 +89,7 @@ class UdpPointCloudSource(PointCloudSource):
             self._latest = None
 
     def _receive(self) -> None:
+        enter_thread(ThreadRole.SENSOR_RECEIVE)  # its scheduling under [realtime]
         decoder = self._decoder
         while not self._closed.is_set():
             try:

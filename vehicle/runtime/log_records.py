@@ -4,7 +4,8 @@ Channels (JSON, own schemas): /estimator/state, /control/setpoints, /safety/stat
 /safety/events (when they happen), /runtime/timing (from the real-time loop), the estimate as a
 foxglove.PoseInFrame on /estimator/pose so Foxglove draws the vehicle, and once at start /config/can_protocol:
 the vehicle's DBC files (their text and SHA-256) and signal map, so the raw frames of /can/rx and /can/tx can
-be decoded later without the vehicle's files.
+be decoded later without the vehicle's files; at the end /runtime/threads: each thread's role and the
+scheduling the kernel gave it (foundation/realtime/thread_scheduling.py).
 """
 
 from __future__ import annotations
@@ -94,6 +95,19 @@ def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None
     for name, detail in gate_out.events:
         log.write_json("/safety/events", EVENT_SCHEMA["title"], EVENT_SCHEMA,
                        {"stamp_ns": now_ns, "name": str(name), "detail": str(detail)}, now_ns)
+
+THREADS_TOPIC = "/runtime/threads"
+THREADS_SCHEMA = {"title": "offroad.ThreadScheduling", "type": "object", "properties": {
+    "stamp_ns": {"type": "integer"}, "threads": {"type": "array", "items": {"type": "object", "properties": {
+        "role": {"type": "string"}, "thread": {"type": "string"}, "tid": {"type": "integer"},
+        "policy": {"type": "string"}, "priority": {"type": "integer"},
+        "refused": {"type": ["string", "null"]}}}}}}
+
+
+def write_threads(log, now_ns: int, threads: list[dict]) -> None:
+    """Every thread that took a role, with the policy and priority it ran under (once, as the run ends)."""
+    log.write_json(THREADS_TOPIC, THREADS_SCHEMA["title"], THREADS_SCHEMA,
+                   {"stamp_ns": int(now_ns), "threads": threads}, now_ns)
 
 
 def write_timing(log, now_ns: int, cycle_cpu_ns: int, period_error_ns: int, lagging: bool, overruns: int) -> None:

@@ -13,6 +13,7 @@ import threading
 import time
 from collections.abc import Callable
 
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
 from planning.planner import Planner, PlannerInputs
 from planning.timed_trajectory import TimedTrajectory
 
@@ -68,6 +69,7 @@ class PlannerSlot:
         self.plans += 1
 
     def _run(self) -> None:
+        enter_thread(ThreadRole.PLANNER)  # its scheduling under [realtime]
         next_ns = self._clock()
         while not self._stop.is_set():
             with self._lock:

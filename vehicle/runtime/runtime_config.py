@@ -174,6 +174,32 @@ class ControlConfig(StrictModel):
         return mode
 
 
+class RealtimeConfig(StrictModel):
+    """Real-time scheduling set per thread by the code (foundation/realtime/thread_scheduling.py) and the
+    memory lock. A policy or a lock the process may not take refuses the start, naming the limit."""
+
+    policy: Literal["none", "fifo", "rr"] = Field(
+        "none", description="the control loop's and the CAN receive thread's policy; every other thread "
+                            "SCHED_OTHER (none: nothing changed, a bench or a desktop)")
+    control_priority: int = Field(40, ge=1, le=99, description="the 100 Hz loop's real-time priority")
+    receive_priority: int = Field(45, ge=1, le=99,
+                                  description="the CAN receive thread's: above the loop, so each frame is "
+                                              "stamped as it arrives")
+    background_priority: int = Field(
+        5, ge=0, le=98, description="every other thread's: 0 SCHED_OTHER; 1 and above SCHED_RR at this priority, "
+                                    "below the loop's and above every ordinary process")
+    lock_memory: bool = Field(False, description="mlockall(MCL_CURRENT | MCL_FUTURE | MCL_ONFAULT): no page "
+                                                 "the process has touched is swapped out")
+
+
+    @pydantic.model_validator(mode="after")
+    def _loop_above_the_background(self):
+        if self.background_priority and self.background_priority >= min(self.control_priority, self.receive_priority):
+            raise ValueError(f"background_priority {self.background_priority} must be below control_priority "
+                             f"{self.control_priority} and receive_priority {self.receive_priority}")
+        return self
+
+
 class RuntimeConfig(StrictModel):
     """The whole file. ``[safety] input_timeout_periods`` other than 3 also sets the ``[estimator]``
     sensor timeouts the file leaves out to as many periods, so one key moves every staleness limit of
@@ -204,3 +230,4 @@ class RuntimeConfig(StrictModel):
     log: LoggingConfig = LoggingConfig()
     service: ServiceConfig = ServiceConfig()
     safety: SafetyConfig = SafetyConfig()
+    realtime: RealtimeConfig = RealtimeConfig()

@@ -23,6 +23,7 @@ from collections.abc import Callable
 from pathlib import Path
 
 from can_dbc.values import OperatorRequest
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
 from vehicle.runtime.operator_requests import SOCKET_SOURCE, OperatorRequests
 
 REQUESTS = {"engage": OperatorRequest.ENGAGE, "disengage": OperatorRequest.DISENGAGE,
@@ -77,6 +78,7 @@ class ControlServer:
         self.close()
 
     def _serve(self) -> None:
+        enter_thread(ThreadRole.SERVICE)  # its scheduling under [realtime]
         while not self._stop.is_set():
             try:
                 conn, _ = self._sock.accept()

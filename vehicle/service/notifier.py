@@ -24,6 +24,7 @@ import sdnotify
 from pydantic import Field
 
 from foundation.config import StrictModel
+from foundation.realtime.thread_scheduling import ThreadRole, enter_thread
 
 NS_PER_US = 1_000
 
@@ -139,6 +140,7 @@ class ServiceNotifier:
 
     # ---------------------------------------------------------------- internals
     def _watchdog(self) -> None:
+        enter_thread(ThreadRole.SERVICE)  # its scheduling under [realtime]
         interval_s = self.watchdog_interval_ns / 1e9
         while not self._stop.wait(interval_s):
             self.tick(self._clock_ns())

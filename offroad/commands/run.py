@@ -31,6 +31,7 @@ from planning.route.route_file import load_route
 from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.can_io.transmitter import CanTransmitter, allowed_ids_for_sender
 from vehicle.logging.runtime_log import RuntimeLog
+from vehicle.runtime import log_records
 from vehicle.runtime.build import (
     CYCLE_NS,
     adaptive_weights,
@@ -40,7 +41,6 @@ from vehicle.runtime.build import (
     vehicle_protocol,
 )
 from vehicle.runtime.bus_spec import open_bus
-from vehicle.runtime import log_records
 from vehicle.runtime.log_records import write_can_protocol
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
@@ -113,11 +113,16 @@ def run(args: argparse.Namespace) -> int:
         for sig in (signal.SIGTERM, signal.SIGINT):
             signal.signal(sig, lambda *_: stop.set())
         enter_thread(ThreadRole.CONTROL)  # this thread runs the loop; threads it starts take their own roles
-        print(f"offroad run: real-time {rt.policy}" + (f" (control {rt.control_priority}, CAN receive "
-              f"{rt.receive_priority}, every other thread "
-              f"{f'SCHED_RR {rt.background_priority}' if rt.background_priority else 'SCHED_OTHER'})" if rt.policy != "none" else "") +
-              (f"; memory locked ({locked})" if locked else ""), flush=True)
+        print(f"offroad run: {_scheduling_words(rt)}" + (f"; memory locked ({locked})" if locked else ""),
+              flush=True)
         with CanReceiveThread(bus) as receiver:
+            # the watchdog vouches for every critical thread: a dead or stuck one stops the pings (a restart)
+            svc = cfg.service
+            notifier.watch("can-receive", lambda: receiver.progress_ns, svc.deadline_ns("can-receive"))
+            notifier.watch("log-writer", lambda: log.progress_ns, svc.deadline_ns("log-writer"))
+            slot = controller.planner
+            if slot.threaded:
+                notifier.watch("planner", lambda: slot.progress_ns, svc.deadline_ns("planner"))
             notifier.ready()
             ready_s, ready_ns = process_age_s(), time.monotonic_ns()
             notifier.status(f"running: route {route.name or cfg.route.file} ({route.length_m:.0f} m)")
@@ -152,6 +157,8 @@ def run(args: argparse.Namespace) -> int:
         "tx_refused": transmitter.refused, "tx_bus_errors": transmitter.bus_errors,
         "events": [(t, n, d) for t, n, d in controller.stats.events[-50:]],
         "threads": threads, "locked_bytes": locked_bytes() if locked else None,
+        "watchdog": {"watched": ["control", *notifier.watched], "pings": notifier.pings_sent,
+                     "stalls": notifier.stalls},
         "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
         "maps_built": planner.maps_built if planner is not None else 0, "plans": controller.planner.plans,
         "lidar": dataclasses.asdict(source.stats) if source is not None else None,
@@ -165,3 +172,11 @@ def run(args: argparse.Namespace) -> int:
           f"{sum(controller.rx.rejections.values())} rx rejections, log {', '.join(summary['log_files'])}")
     return 0
 
+
+def _scheduling_words(rt) -> str:
+    """What the journal's first line says of [realtime]."""
+    if rt.policy == "none":
+        return "real-time none"
+    rest = f"SCHED_RR {rt.background_priority}" if rt.background_priority else "SCHED_OTHER"
+    return (f"real-time {rt.policy} (control {rt.control_priority}, CAN receive {rt.receive_priority}, "
+            f"every other thread {rest})")

@@ -43,7 +43,8 @@ def test_each_role_gets_its_priority_under_a_plan():
     assert len(others) == 5 and all(plan.priority(r) == 5 and plan.os_policy(r) == os.SCHED_RR for r in others)
     assert plan.os_policy(ThreadRole.CONTROL) == os.SCHED_FIFO
     sched_other = SchedulingPlan("rr", background_priority=0)
-    assert sched_other.priority(ThreadRole.LOG_WRITER) is None and sched_other.os_policy(ThreadRole.CONTROL) == os.SCHED_RR
+    assert sched_other.priority(ThreadRole.LOG_WRITER) is None
+    assert sched_other.os_policy(ThreadRole.CONTROL) == os.SCHED_RR
     assert SchedulingPlan("none").priority(ThreadRole.CONTROL) is None  # none: nothing is changed
 
 

@@ -5,8 +5,8 @@ watch, not one ``offroad ctl`` start per poll — in the guest a start costs mor
 lasts). It asks the control socket for the gate's state every ``--poll-s``; ``--delay-s`` after the first
 ENGAGED it sets the link down for ``--down-s``, then up again, and writes what it saw as JSON: whether the
 gate engaged, its state at the last answer before the link went down, whether the controller was still
-running (and that last answer whole), and the CLOCK_MONOTONIC times (the controller's own event clock) of both edges — the down edge bracketed by the start and the
-end of the ``ip`` command.
+running (and that last answer whole), and the CLOCK_MONOTONIC times (the controller's own event clock)
+of both edges — the down edge bracketed by the start and the end of the ``ip`` command.
 
     python link_fault.py --socket ctl.sock --pid PID --link vcant1 --report fault.json
 """

@@ -19,7 +19,8 @@ from offroad.commands.log import export_can
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 
 
-def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "", vehicle_sched: str = "") -> tuple[dict, dict, Path, str]:
+def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "",
+           vehicle_sched: str = "") -> tuple[dict, dict, Path, str]:
     """The controller as the unit runs it: ``[realtime] policy = "fifo"`` — its control loop and CAN receive
     thread real time, every other thread SCHED_OTHER — and its memory locked. The vehicle runs as
     ``vehicle_sched`` says (a ``chrt`` prefix; none: SCHED_OTHER) — the guest has one CPU for both."""

@@ -42,6 +42,7 @@ class CanReceiveThread:
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.received = 0
+        self.progress_ns: int | None = None  # the last turn of the thread's loop (the watchdog's, notifier.watch)
         self.dropped = 0
         self.errors = 0
         self.last_rx_ns: int | None = None
@@ -88,6 +89,7 @@ class CanReceiveThread:
     def _run(self) -> None:
         enter_thread(ThreadRole.CAN_RECEIVE)  # its scheduling under [realtime]
         while not self._stop.is_set():
+            self.progress_ns = self._clock_ns()
             try:
                 msg = self._bus.recv(timeout=RECV_TIMEOUT_S)
             except can.CanError as exc:

@@ -145,6 +145,7 @@ class RuntimeLog:
         self._chunk_started: float | None = None
         self._retry_at = 0.0
         self._file: LogFile | None = self._open_next_file()   # raises at start: bad directory, permissions
+        self.progress_ns: int | None = None  # the writer's last turn, monotonic ns (the watchdog's, notifier.watch)
         self._thread = threading.Thread(target=self._run, name="runtime-log-writer", daemon=True)
         self._thread.start()
 
@@ -336,9 +337,11 @@ class RuntimeLog:
     def _run(self) -> None:
         enter_thread(ThreadRole.LOG_WRITER)  # its scheduling under [realtime]
         period_s = min(self._flush_period_s, self._writer_period_s)
+        self.progress_ns = time.monotonic_ns()
         while not self._stop.wait(period_s):
             self._drain()
             self._flush_if_old()
+            self.progress_ns = time.monotonic_ns()  # a turn done, the chunk's compression and fsync included
         self._drain()  # everything accepted before close() (no write is accepted after it)
         self._finish_file()
 

@@ -33,6 +33,7 @@ class PlannerSlot:
         self.failures = 0
         self.last_duration_ns = 0
         self.last_error: str | None = None  # the last exception a plan raised (counted in failures)
+        self.progress_ns: int | None = None  # the thread's last turn, a plan included (the watchdog's)
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         if threaded:
@@ -72,6 +73,7 @@ class PlannerSlot:
         enter_thread(ThreadRole.PLANNER)  # its scheduling under [realtime]
         next_ns = self._clock()
         while not self._stop.is_set():
+            self.progress_ns = self._clock()
             with self._lock:
                 inputs = self._inputs
             if inputs is not None:

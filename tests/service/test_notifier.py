@@ -10,22 +10,9 @@ import pytest
 
 from vehicle.service.notifier import ServiceNotifier
 
-WATCHDOG_USEC = 200_000      # → pings every 100 ms
 INTERVAL_S = 0.1
 STALL_NS = 300_000_000       # 0.3 s
 SLACK_S = 0.15               # thread wake-up and scheduling on a loaded 2-core machine
-
-
-@pytest.fixture
-def notify_socket(tmp_path, monkeypatch):
-    path = tmp_path / "notify.sock"
-    sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
-    sock.bind(str(path))
-    monkeypatch.setenv("NOTIFY_SOCKET", str(path))
-    monkeypatch.setenv("WATCHDOG_USEC", str(WATCHDOG_USEC))
-    monkeypatch.delenv("WATCHDOG_PID", raising=False)
-    yield sock
-    sock.close()
 
 
 def _drain(sock, seconds: float) -> list[tuple[float, str]]:

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import os
-import socket
 import subprocess
 import sys
 import threading
@@ -16,25 +15,11 @@ import time
 from pathlib import Path
 
 import can
-import pytest
 
 from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.service.notifier import ServiceConfig, ServiceNotifier
 
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
-WATCHDOG_USEC = 200_000  # pings every 100 ms
-
-
-@pytest.fixture
-def notify_socket(tmp_path, monkeypatch):
-    path = tmp_path / "notify.sock"
-    sock = socket.socket(socket.AF_UNIX, socket.SOCK_DGRAM)
-    sock.bind(str(path))
-    monkeypatch.setenv("NOTIFY_SOCKET", str(path))
-    monkeypatch.setenv("WATCHDOG_USEC", str(WATCHDOG_USEC))
-    monkeypatch.delenv("WATCHDOG_PID", raising=False)
-    yield sock
-    sock.close()
 
 
 def _drain(sock, seconds: float) -> list[str]:

@@ -20,6 +20,8 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
                    "run a command in a user-mode Linux guest with SocketCAN and vcan0 up (a host without CAN)"),
     "ctl": (VEHICLE, "offroad.commands.ctl",
             "talk to a running `offroad run`: status, engage, disengage, reset (its control socket)"),
+    "service-report": (VEHICLE, "offroad.commands.service_report",
+                       "record why the service failed: systemd's result, the newest log's state (OnFailure=)"),
     "log": (VEHICLE, "offroad.commands.log",
             "inspect a runtime MCAP log (info) or export its CAN frames (candump, asc)"),
     "demo": (SIMULATOR, "offroad.commands.demo",

@@ -49,7 +49,7 @@ def _run_info(args: argparse.Namespace) -> int:
 def format_info(scan: LogScan) -> str:
     """The text `offroad log info` prints."""
     lines = [f"file:      {scan.path}", f"size:      {scan.size_bytes} bytes", f"library:   {scan.library or '-'}",
-             f"state:     {_state(scan)}", f"messages:  {scan.message_count}"]
+             f"state:     {state_words(scan)}", f"messages:  {scan.message_count}"]
     if scan.start_ns is not None:
         lines += [f"start:     {_time(scan, scan.start_ns)}", f"end:       {_time(scan, scan.end_ns)}",
                   f"duration:  {scan.duration_s:.3f} s"]
@@ -66,7 +66,8 @@ def format_info(scan: LogScan) -> str:
     return "\n".join(lines)
 
 
-def _state(scan: LogScan) -> str:
+def state_words(scan: LogScan) -> str:
+    """Whether the file was closed, ends between records, or was cut short, in words."""
     if scan.truncated:
         return f"truncated: the writer stopped mid-write; read up to the last complete record ({scan.truncated})"
     if scan.has_summary:

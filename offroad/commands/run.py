@@ -44,6 +44,7 @@ from vehicle.runtime.bus_spec import open_bus
 from vehicle.runtime.log_records import write_can_protocol
 from vehicle.runtime.realtime_loop import run_loop, use_realtime_switch_interval
 from vehicle.runtime.runtime_config import RuntimeConfig
+from vehicle.service.can_link import check_unit_channel
 from vehicle.service.notifier import ServiceNotifier
 
 
@@ -53,11 +54,14 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--engage-when-ready", action="store_true",
                    help="request engagement once, the first time everything has been ready for 1 s (HIL)")
     p.add_argument("--summary", type=Path, help="write a JSON summary of the run here on exit")
+    p.add_argument("--channel", help="the CAN link the unit was started for (offroad-pilot@CHANNEL): refused "
+                                     "unless it is [can] channel")
 
 
 def run(args: argparse.Namespace) -> int:
     use_realtime_switch_interval()
     cfg = load_config(args.config, RuntimeConfig)
+    check_unit_channel(cfg.can.channel, args.channel, str(args.config))
     rt = cfg.realtime  # per-thread real-time scheduling and the memory lock: refused here, naming the limit
     scheduling = configure(SchedulingPlan(rt.policy, rt.control_priority, rt.receive_priority,
                                            rt.background_priority))

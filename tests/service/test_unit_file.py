@@ -1,15 +1,22 @@
-"""deploy/offroad-pilot.service holds the directives the controller and docs/design.md §5 rely on."""
+"""deploy/offroad-pilot@.service (the instance: the CAN link) and its OnFailure= hook hold the directives the
+controller and docs/design.md §5 rely on, and systemd itself accepts them (``systemd-analyze verify``)."""
 
 from __future__ import annotations
 
+import shutil
+import subprocess
+import sys
 from pathlib import Path
 
-UNIT = Path(__file__).resolve().parents[2] / "deploy" / "offroad-pilot.service"
+DEPLOY = Path(__file__).resolve().parents[2] / "deploy"
+UNIT = DEPLOY / "offroad-pilot@.service"
+HOOK = DEPLOY / "offroad-pilot-failed@.service"
+OFFROAD = str(Path(sys.executable).with_name("offroad"))
 
 
-def _directives() -> dict[tuple[str, str], list[str]]:
+def _directives(unit: Path = UNIT) -> dict[tuple[str, str], list[str]]:
     section, out = "", {}
-    for raw in UNIT.read_text().splitlines():
+    for raw in unit.read_text().splitlines():
         line = raw.strip()
         if not line or line.startswith("#"):
             continue
@@ -31,10 +38,11 @@ def test_notify_watchdog_and_restart():
 
 def test_the_can_link_is_brought_up_from_the_configuration_before_start():
     # as root ('+'), with the same configuration file the service runs with: no bitrate or link in the unit
+    # --channel %i: the instance's link must be the configuration's (refused otherwise, see below)
     assert _directives()[("Service", "ExecStartPre")] == [
-        "+/opt/offroad-pilot/.venv/bin/offroad can-setup --config /etc/offroad-pilot/config.toml"]
+        "+/opt/offroad-pilot/.venv/bin/offroad can-setup --config /etc/offroad-pilot/config.toml --channel %i"]
     assert _directives()[("Service", "ExecStart")] == [
-        "/opt/offroad-pilot/.venv/bin/offroad run --config /etc/offroad-pilot/config.toml"]
+        "/opt/offroad-pilot/.venv/bin/offroad run --config /etc/offroad-pilot/config.toml --channel %i"]
     assert not any("bitrate" in v or "can0" in v for v in _directives()[("Service", "ExecStartPre")])
 
 
@@ -82,3 +90,40 @@ def test_the_unit_grants_real_time_limits_and_sets_no_policy_of_its_own():
     assert ("Service", "CPUSchedulingPolicy") not in d and ("Service", "CPUSchedulingPriority") not in d
     assert d[("Service", "LimitRTPRIO")] == ["50"]  # ≥ the example config's receive priority 45
     assert d[("Service", "LimitMEMLOCK")] == ["infinity"]  # [realtime] lock_memory = true (mlockall)
+
+
+def test_bound_to_its_adapter_and_started_again_when_it_returns():
+    d = _directives()
+    # stops when the adapter's network device goes away; WantedBy= the device: started when it appears
+    assert d[("Unit", "BindsTo")] == d[("Unit", "After")] == ["sys-subsystem-net-devices-%i.device"]
+    assert d[("Install", "WantedBy")] == ["sys-subsystem-net-devices-%i.device"]
+    assert d[("Unit", "OnFailure")] == ["offroad-pilot-failed@%n.service"]
+
+
+def test_the_failure_hook_reports_with_the_services_configuration():
+    d = _directives(HOOK)
+    assert d[("Service", "Type")] == ["oneshot"] and d[("Service", "User")] == ["offroad"]
+    assert d[("Service", "ExecStart")] == [
+        "/opt/offroad-pilot/.venv/bin/offroad service-report --unit %i --config /etc/offroad-pilot/config.toml "
+        "--out /var/lib/offroad-pilot/failures"]
+
+
+def test_systemd_accepts_both_units_instantiated(tmp_path):
+    # systemd-analyze verify loads each unit as systemd would and prints every unknown key, bad value or missing
+    # executable; the install paths point at this checkout's offroad, so silence means all of it is valid
+    analyze = shutil.which("systemd-analyze")
+    assert analyze, "systemd-analyze (systemd) is needed to verify the units"
+    for unit, instance in ((UNIT, "offroad-pilot@can0.service"),
+                           (HOOK, "offroad-pilot-failed@offroad-pilot@can0.service.service")):
+        (tmp_path / unit.name).write_text(unit.read_text().replace("/opt/offroad-pilot/.venv/bin/offroad", OFFROAD))
+        r = subprocess.run([analyze, "verify", str(tmp_path / instance)], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 0 and not (r.stdout + r.stderr).strip(), (instance, r.stdout, r.stderr)
+
+
+def test_a_unit_for_another_link_than_the_configured_one_is_refused(tmp_path):
+    cfg = tmp_path / "c.toml"
+    cfg.write_text('[can]\nchannel = "can0"\n[route]\nfile = "r.gpx"\n')
+    for command in (["can-setup", "--config", str(cfg), "--print"], ["run", "--config", str(cfg)]):
+        r = subprocess.run([OFFROAD, *command, "--channel", "can1"], capture_output=True, text=True, timeout=120)
+        assert r.returncode == 2 and "Traceback" not in r.stderr, r.stderr
+        assert "the unit is for CAN link 'can1' (offroad-pilot@can1)" in r.stderr and "channel = 'can0'" in r.stderr

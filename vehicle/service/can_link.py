@@ -44,3 +44,12 @@ def bring_up(channel: str, bitrate: int, restart_ms: int, kind: str) -> list[str
             raise OSError(f"`{' '.join(argv)}` failed: {result.stderr.strip() or result.returncode}")
         done.append(" ".join(argv))
     return done
+
+
+def check_unit_channel(configured: str, instance: str | None, config: str) -> None:
+    """The unit ``offroad-pilot@CHANNEL`` is bound to its instance's network device; the controller must open
+    that link. ValueError naming both where the configuration's ``[can] channel`` is another (None: no
+    instance given, nothing to check)."""
+    if instance is not None and instance != configured:
+        raise ValueError(f"the unit is for CAN link {instance!r} (offroad-pilot@{instance}) but {config} says "
+                         f"[can] channel = {configured!r}: enable offroad-pilot@{configured}, or change the channel")

@@ -34,6 +34,9 @@ def test_notify_watchdog_and_restart():
     assert d[("Service", "WatchdogSec")] == ["2"]  # ServiceConfig.stall_limit_s = 0.5 s is below it
     assert d[("Service", "Restart")] == ["on-failure"] and d[("Service", "RestartSec")] == ["1"]
     assert ("Unit", "StartLimitBurst") in d  # a [Unit] option: in [Service] systemd would ignore it
+    # start to READY: 4.4 s at most as shipped, 11.7 s with a library's orders computed, on a loaded machine
+    # (bench/bench_start.py); the timeout holds the slowest 2.5 times: 30 s ≥ 2.5 × 11.7 = 29.3 s
+    assert d[("Service", "TimeoutStartSec")] == ["30"]
 
 
 def test_the_can_link_is_brought_up_from_the_configuration_before_start():

@@ -67,9 +67,10 @@ class VehicleEcu:
         self._timeout_ns = command_timeout_ns
         self._periodic = {name: protocol.cycle_time_ns(name) for name in PERIODIC if name in protocol.provides}
         status = protocol.messages.get("VEHICLE_STATUS")
-        # a vehicle whose drive mode has no ESTOP value reports its mode as it was (its ESTOP message says the rest)
-        self._says_estop = status is None or all(lk.can_send(DriveMode.ESTOP) for lk in status.links
-                                                 if lk.controller_signal == "DRIVE_MODE")
+        # a vehicle whose drive mode has no ESTOP value reports its mode as it was (its ESTOP message says the
+        # rest); False as well for an e-stop radio that only the controller hears (its ESTOP frame the one path)
+        self.estop_in_drive_mode = status is None or all(lk.can_send(DriveMode.ESTOP) for lk in status.links
+                                                         if lk.controller_signal == "DRIVE_MODE")
         self._next_due: dict[str, int] = {}
         self._gnss_counter = 0
 
@@ -145,7 +146,7 @@ class VehicleEcu:
         self.targets(now_ns)  # timeout bookkeeping even when no frame is due
         st = self.state
         out = []
-        mode = DriveMode.ESTOP if inputs.estop_active and self._says_estop else st.mode
+        mode = DriveMode.ESTOP if inputs.estop_active and self.estop_in_drive_mode else st.mode
         if self._due("ESTOP", now_ns):
             out.extend(self._pack("ESTOP", {"ESTOP_ACTIVE": int(inputs.estop_active),
                                             "ESTOP_SOURCE": int(EstopSource.BUTTON if inputs.estop_active else EstopSource.NONE)}, now_ns))

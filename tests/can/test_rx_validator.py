@@ -33,26 +33,75 @@ def test_in_sequence_frames_are_accepted_through_the_rollover(rx, packer):
     assert rx.accepted["VEHICLE_STATUS"] == 20 and sum(rx.rejections.values()) == 0
 
 
-def test_repeated_counter_is_rejected_and_counted(rx, packer):
-    assert rx.accept(status(packer, counter=4), 0).ok
-    r = rx.accept(status(packer, counter=4, left=2.0), 20 * MS)
+def test_a_repeated_frame_is_rejected_and_counted(rx, packer):
+    first = status(packer, counter=4)
+    assert rx.accept(first, 0).ok
+    r = rx.accept(first, 20 * MS)  # the same frame again: a duplicate, or a sender stuck on it
     assert (r.ok, r.reason, r.signals, r.counter) == (False, RxReason.REPEATED_COUNTER, {}, 4)
     assert rx.rejections[("VEHICLE_STATUS", "REPEATED_COUNTER")] == 1
-    assert rx.latest("VEHICLE_STATUS")[0]["LEFT_SPEED_MEAS"] == pytest.approx(1.5)  # the stuck frame's 2.0 never got in
+    assert rx.integrity_faults() == {}  # one duplicate is no second sender
 
 
-def test_skipped_counter_is_rejected_and_the_stream_resyncs(rx, packer):
+def test_the_same_counter_with_other_bytes_is_a_second_sender_latched_until_cleared(rx, packer):
     assert rx.accept(status(packer, counter=4), 0).ok
-    r = rx.accept(status(packer, counter=6, left=2.0), 40 * MS)  # 5 was lost
+    r = rx.accept(status(packer, counter=4, left=2.0), 20 * MS)
+    assert (r.ok, r.reason, r.counter) == (False, RxReason.TWO_SENDERS, 4)
+    assert rx.latest("VEHICLE_STATUS")[0]["LEFT_SPEED_MEAS"] == pytest.approx(1.5)  # the 2.0 never got in
+    assert rx.integrity_faults() == {"VEHICLE_STATUS": "VEHICLE_STATUS: counter 4 with other bytes than the last "
+                                     "frame's — a second sender on its id, or the sender restarted"}
+    assert rx.accept(status(packer, counter=5), 40 * MS).ok  # in sequence again: accepted, the fault stays
+    assert "VEHICLE_STATUS" in rx.integrity_faults()
+    rx.clear_integrity()  # an operator's e-stop reset
+    assert rx.integrity_faults() == {}
+
+
+def test_lost_frames_cost_themselves_alone(rx, packer):
+    assert rx.accept(status(packer, counter=4), 0).ok
+    r = rx.accept(status(packer, counter=6, left=2.0), 40 * MS)  # 5 was lost: step 2 ≤ max_delta 3
+    assert r.ok and r.signals["LEFT_SPEED_MEAS"] == pytest.approx(2.0)
+    assert rx.accept(status(packer, counter=9, left=3.0), 100 * MS).ok  # 7 and 8 lost: step 3
+    assert rx.lost_frames["VEHICLE_STATUS"] == 1 + 2 and sum(rx.rejections.values()) == 0
+
+
+def test_a_skip_beyond_max_delta_is_rejected_and_the_stream_resyncs(rx, packer):
+    assert rx.accept(status(packer, counter=4), 0).ok
+    # step 4 > 3 one cycle later: a sender skipping counters (4 lost frames would have taken 80 ms, beyond the
+    # 60 ms timeout, after which the stream starts again — see below)
+    r = rx.accept(status(packer, counter=8, left=2.0), 20 * MS)
     assert (r.ok, r.reason) == (False, RxReason.SKIPPED_COUNTER)
-    r = rx.accept(status(packer, counter=7, left=3.0), 60 * MS)  # 6 + 1: in sequence with the rejected one
+    r = rx.accept(status(packer, counter=9, left=3.0), 40 * MS)  # 8 + 1: in sequence with the rejected one
     assert r.ok and r.signals["LEFT_SPEED_MEAS"] == pytest.approx(3.0)
     assert rx.rejections[("VEHICLE_STATUS", "SKIPPED_COUNTER")] == 1 and rx.accepted["VEHICLE_STATUS"] == 2
 
 
-def test_out_of_order_frame_is_rejected(rx, packer):
+def test_after_a_silence_beyond_the_timeout_the_stream_starts_again(rx, packer):
+    assert rx.accept(status(packer, counter=7), 0).ok
+    # 61 ms later (timeout 60 ms): the counter may have wrapped any number of times; 6 is no second sender
+    assert rx.accept(status(packer, counter=6), 61 * MS).ok
+    assert rx.integrity_faults() == {} and sum(rx.rejections.values()) == 0
+    assert rx.accept(status(packer, counter=6, left=2.0), 81 * MS).reason is RxReason.TWO_SENDERS  # 20 ms on: judged
+
+
+def test_a_counter_going_back_is_a_second_sender(rx, packer):
     assert rx.accept(status(packer, counter=5), 0).ok
-    assert rx.accept(status(packer, counter=4), 1 * MS).reason is RxReason.SKIPPED_COUNTER  # step (4 − 5) mod 16 = 15
+    r = rx.accept(status(packer, counter=4), 1 * MS)  # step (4 − 5) mod 16 = 15: one behind
+    assert r.reason is RxReason.TWO_SENDERS
+    assert rx.integrity_faults()["VEHICLE_STATUS"].startswith("VEHICLE_STATUS: counter went back from 5 to 4")
+
+
+def test_a_sustained_rejection_rate_is_a_fault_while_it_lasts(rx, packer):
+    now = 0
+    for i in range(50):  # every 4th frame corrupt: 12 or 13 of 50 ≥ 10
+        frame = status(packer)
+        if i % 4 == 0:
+            frame.data[0] ^= 0x01
+        rx.accept(frame, now)
+        now += 20 * MS
+    assert rx.integrity_faults()["VEHICLE_STATUS"] == "VEHICLE_STATUS: 13 of its last 50 frames rejected"
+    for _ in range(50):  # 50 clean frames push them out of the window
+        rx.accept(status(packer), now)
+        now += 20 * MS
+    assert rx.integrity_faults() == {}
 
 
 def test_bad_crc_is_rejected_counted_and_not_latest(rx, packer):
@@ -64,10 +113,8 @@ def test_bad_crc_is_rejected_counted_and_not_latest(rx, packer):
     assert rx.rejections[("VEHICLE_STATUS", "BAD_CRC")] == 1
     assert rx.latest("VEHICLE_STATUS") == ({"DRIVE_MODE": 1, "VEHICLE_FAULTS": 0, "LEFT_SPEED_MEAS": pytest.approx(1.5),
                                             "RIGHT_SPEED_MEAS": pytest.approx(-1.5)}, 0)
-    # The corrupt frame did not move the counter: the next packed frame (counter 2) is a skip of 0 -> 2 ...
-    assert rx.accept(status(packer), 40 * MS).reason is RxReason.SKIPPED_COUNTER
-    # ... and the one after (3) is in sequence again.
-    assert rx.accept(status(packer), 60 * MS).ok
+    # The corrupt frame did not move the counter: the next packed frame (counter 2) is 0 -> 2, one frame lost
+    assert rx.accept(status(packer), 40 * MS).ok and rx.lost_frames["VEHICLE_STATUS"] == 1
 
 
 def test_timeout_after_three_cycles(rx, packer):
@@ -90,7 +137,7 @@ def test_timeouts_follow_each_cycle_time(db):
 def test_rejected_frames_do_not_refresh(rx, packer):
     rx.accept(status(packer, counter=0), 0)
     for i in range(1, 5):  # a stuck sender repeating counter 0 every 20 ms
-        assert rx.accept(status(packer, counter=0), i * 20 * MS).reason is RxReason.REPEATED_COUNTER
+        assert rx.accept(status(packer, counter=0), i * 20 * MS).reason is RxReason.REPEATED_COUNTER  # same bytes
     assert not rx.is_fresh("VEHICLE_STATUS", 80 * MS)  # last valid frame at 0: 80 ms > 60 ms
 
 

@@ -120,7 +120,7 @@ def test_vehicle_status_joins_two_vehicle_messages_while_both_are_fresh(body):
     assert rx.accept(later, 62 * MS).messages == () and rx._router.incomplete["VEHICLE_STATUS"] == 2
 
 
-def test_a_bad_body_checksum_or_a_skipped_counter_is_rejected(body):
+def test_a_bad_body_checksum_or_a_skipped_counter_is_rejected_and_lost_frames_counted(body):
     vehicle = ProtocolEncoder(body, clip=True)
     status = {"DRIVE_MODE": 1, "VEHICLE_FAULTS": 0, "LEFT_SPEED_MEAS": 0.5, "RIGHT_SPEED_MEAS": 0.5}
     motors = [next(f for f in vehicle.encode("VEHICLE_STATUS", status) if f.arbitration_id == 0x201)
@@ -130,7 +130,11 @@ def test_a_bad_body_checksum_or_a_skipped_counter_is_rejected(body):
     flipped = can.Message(arbitration_id=0x201, data=bytes([motors[1].data[0] ^ 0x01]) + bytes(motors[1].data[1:]),
                           is_extended_id=False)
     assert rx.accept(flipped, 20 * MS).reason is RxReason.BAD_CRC
-    assert rx.accept(motors[3], 40 * MS).reason is RxReason.SKIPPED_COUNTER  # counter 0 → 3: two frames lost
+    assert rx.accept(motors[3], 40 * MS).ok  # counter 0 → 3: two frames lost (≤ max_delta 3), counted
+    assert rx.lost_frames["MOTORS_DATA"] == 2
+    motors += [next(f for f in vehicle.encode("VEHICLE_STATUS", status) if f.arbitration_id == 0x201)
+               for _ in range(5)]
+    assert rx.accept(motors[8], 60 * MS).reason is RxReason.SKIPPED_COUNTER  # counter 3 → 8: step 5 > 3
     # a DRIVE_MODE the map has no name for: ENABLE_MOTORS is 1 bit, both values named — an unnamed FAULT is fine
     assert dict(rx.rejections) == {("MOTORS_DATA", "BAD_CRC"): 1, ("MOTORS_DATA", "SKIPPED_COUNTER"): 1}
 

@@ -53,9 +53,11 @@ def test_corrupted_repeated_and_skipped_feedback_is_rejected_counted_never_used(
         if name is None or now_ns < 2_000_000_000:
             return msg
         seen["n"] += 1
-        if name == "VEHICLE_STATUS" and seen["n"] % 7 == 0:  # 9.999 m/s left track, CRC left stale
+        if name == "VEHICLE_STATUS" and seen["n"] % 7 == 0:  # the left track's speed ± 16.384 m/s, CRC left stale
+            # one bit of the speed's high byte: a burst of ≤ 8 bits, which CRC-8 always detects (a stale CRC
+            # over a 16-bit change of the speed passes 1 time in 256; 2 of 43 such frames did in one run)
             data = bytearray(msg.data)
-            data[2:4] = (9999).to_bytes(2, "little")
+            data[3] ^= 0x40
             injected["bad_crc"] += 1
             return type(msg)(arbitration_id=msg.arbitration_id, data=bytes(data), is_extended_id=False,
                              timestamp=msg.timestamp)
@@ -76,8 +78,10 @@ def test_corrupted_repeated_and_skipped_feedback_is_rejected_counted_never_used(
     assert injected["bad_crc"] > 10 and injected["repeated"] > 10 and injected["dropped"] > 10
     assert rej[("VEHICLE_STATUS", "BAD_CRC")] == injected["bad_crc"]
     assert rej[("IMU_RATES", "REPEATED_COUNTER")] == injected["repeated"]
-    assert rej[("ATTITUDE", "SKIPPED_COUNTER")] == injected["dropped"]  # one per lost frame, then resync
-    assert max(speeds) < 6.0  # the forged 9.999 m/s never reached the controller (cruise is 5 m/s)
+    # a lost frame costs itself alone: counted, the next one accepted (step 2 ≤ max_delta 3)
+    assert rej[("ATTITUDE", "SKIPPED_COUNTER")] == 0 and r.controller.rx.lost_frames["ATTITUDE"] == injected["dropped"]
+    assert r.controller.rx.integrity_faults() == {}  # 1 in 7, 11 or 13 rejected: under 10 of 50
+    assert max(speeds) < 6.0  # the corrupted ≥ 11 m/s never reached the controller (cruise is 5 m/s)
     assert sum(row["state"] == "ENGAGED" for row in r.trace) > 0.85 * len(r.trace)  # single losses: no stop
 
 
@@ -265,11 +269,14 @@ def test_a_controller_that_resumes_after_a_freeze_zeroes_at_once(run_factory, fr
     r.run(6.0)  # the controller's last cycle before the freeze at 5.99 s
     v0 = r.trace[-1]["left"]
     assert r.trace[-1]["state"] == "ENGAGED" and v0 > 3.0
-    if frames == "lost":  # nothing the vehicle sends during the freeze reaches the controller
-        r.hil.feedback_filter = lambda msg, now_ns: None if r.hil.controller_frozen else msg
+    resume = {"ns": None}
+    if frames == "lost":  # nothing the vehicle sends during the freeze reaches the controller, nor the
+        # VEHICLE_STATUS of its first cycle after it (which would say COMMAND_TIMEOUT itself)
+        r.hil.feedback_filter = lambda msg, now_ns: None if r.hil.controller_frozen or (
+            msg.arbitration_id == 0x200 and now_ns == resume["ns"]) else msg
     r.hil.controller_frozen = True  # hangs for 1.5 s (SIGSTOP), then runs on
     r.run(1.5)
-    resumed_ns = r.hil.now_ns
+    resumed_ns = resume["ns"] = r.hil.now_ns
     r.hil.controller_frozen = False
     r.run(2.0)
     after = [row for row in r.trace if row["t_ns"] >= resumed_ns]
@@ -280,8 +287,10 @@ def test_a_controller_that_resumes_after_a_freeze_zeroes_at_once(run_factory, fr
     reason = next(d for t, n, d in r.controller.stats.events if n == "transition" and t == resumed_ns)
     if frames == "waiting":  # it reads the VEHICLE_STATUS frames that say COMMAND_TIMEOUT
         assert reason == "ENGAGED -> ESTOP: vehicle fault COMMAND_TIMEOUT", reason
-    else:  # none arrived: it knows from its own clock — 7.50 − 5.99 = 1.51 s since its last cycle > 100 ms
-        assert reason == ("ENGAGED -> ESTOP: CAN bus lost; vehicle fault COMMAND_TIMEOUT (inferred: this cycle came "
+    else:  # none arrived: it knows from its own clock — 7.50 − 5.99 = 1.51 s since its last cycle > 100 ms. The
+        # IMU frames of that cycle are valid: after 1.5 s of silence each starts its stream again (the counters
+        # may have wrapped any number of times), so the bus is alive
+        assert reason == ("ENGAGED -> ESTOP: vehicle fault COMMAND_TIMEOUT (inferred: this cycle came "
                           "1510 ms after the last, the ECU's command timeout is 100 ms)"), reason
     # That zero command is valid, so the ECU clears the fault, and its next VEHICLE_STATUS (20 ms cycle) says so
     # within 3 cycles: the ESTOP, entered while driving, holds until an operator resets it

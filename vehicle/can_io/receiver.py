@@ -89,7 +89,7 @@ class CanReceiveThread:
     def _run(self) -> None:
         enter_thread(ThreadRole.CAN_RECEIVE)  # its scheduling under [realtime]
         while not self._stop.is_set():
-            self.progress_ns = self._clock_ns()
+            self.progress_ns = time.monotonic_ns()  # the watchdog's clock, not the injected stamp clock
             try:
                 msg = self._bus.recv(timeout=RECV_TIMEOUT_S)
             except can.CanError as exc:

@@ -1,13 +1,23 @@
-"""``RxValidator``: end-to-end checks of the received streams and their freshness.
+"""``RxValidator``: end-to-end checks of the received streams, their integrity and their freshness.
 
 Frames are the vehicle's (its DBC, through the signal map: can_dbc/vehicle_protocol.py; the built-in
 protocol is the identity). On top of ``CanParser`` (id, length, checksum, value ranges) it checks each
-vehicle stream's alive counter, where the message has one — a frame whose counter is not the previous
-one + 1 (modulo the counter's range, 16 for 4 bits) is rejected as ``REPEATED_COUNTER`` or
-``SKIPPED_COUNTER`` — converts the frame into the controller messages it completes
-(can_dbc/signal_routes.py) and keeps the last of each with its receive time. The rejected frame's counter
-is remembered, so after a lost frame the stream resynchronises on the next in-sequence frame (one extra
-frame is dropped). The very first frame of a stream has nothing to compare with and is accepted.
+vehicle stream's alive counter, where the message has one, as AUTOSAR E2E does (a "MaxDeltaCounter"):
+
+- the previous counter + 1 … + ``max_delta`` (modulo the counter's range, 16 for 4 bits): accepted; the
+  frames in between were lost and are counted in ``lost_frames`` — a lost frame costs that frame alone;
+- the same counter with the same bytes: ``REPEATED_COUNTER`` (a duplicate, or a stuck sender);
+- the same counter with other bytes, or a counter 1 … ``max_delta`` *behind*: ``TWO_SENDERS`` — one node's
+  frames reach the bus in order, so a second node sends this id (a forger answering each genuine frame
+  with counter + 1, say), or the sender restarted. Latched in ``integrity_faults`` until ``clear_integrity``
+  (an operator's e-stop reset): CAN has no authentication, so the stream cannot be trusted again by itself;
+- any other step: ``SKIPPED_COUNTER``; the stream resynchronises on the rejected frame's counter.
+
+A stream that keeps being rejected is a fault too, while it lasts: ``RATE_FAULT_REJECTED`` or more of its
+last ``RATE_WINDOW_FRAMES`` frames (10 of 50: 20 %). The first frame of a stream has nothing to compare
+with and is accepted, and so is the first after a silence longer than the stream's timeout. Each frame
+completes the controller messages it feeds (can_dbc/signal_routes.py);
+the last of each is kept with its receive time.
 
 A controller message is *fresh* while its last valid frame is at most ``timeout_cycles`` × its cycle time
 on the vehicle old (VEHICLE_STATUS at 20 ms, 3 cycles: fresh up to and including 60 ms, stale after).
@@ -17,7 +27,7 @@ Every rejection is counted in ``rejections`` (by vehicle message); nothing here 
 from __future__ import annotations
 
 import enum
-from collections import Counter
+from collections import Counter, deque
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 
@@ -31,13 +41,18 @@ from can_dbc.vehicle_protocol import VehicleProtocol, as_protocol
 # flood of random ids cannot grow the counter without bound in a long-running process.
 MAX_UNKNOWN_ID_KEYS = 256
 OTHER_UNKNOWN_ID_KEY = "other"
+MAX_DELTA_COUNTER = 3  # up to 2 frames lost between two accepted ones (capped below half the counter's range)
+RATE_WINDOW_FRAMES = 50
+RATE_FAULT_REJECTED = 10
+NO_TIMEOUT_NS = 2**62  # a message without a cycle time: its counter is judged however long the silence
 
 
 class RxValidator:
     """Validates frames for the controller messages ``names`` for one receiver. ``protocol``: the vehicle's
     (a ``VehicleProtocol``; the built-in DBC's ``Database`` stands for the built-in protocol)."""
 
-    def __init__(self, protocol: VehicleProtocol, names: Iterable[str], timeout_cycles: int = 3) -> None:
+    def __init__(self, protocol: VehicleProtocol, names: Iterable[str], timeout_cycles: int = 3,
+                 max_delta: int = MAX_DELTA_COUNTER) -> None:
         protocol = as_protocol(protocol)
         names = tuple(names)
         known = protocol.provides
@@ -48,14 +63,23 @@ class RxValidator:
             raise ValueError("RxValidator: names must list at least one message")
         if isinstance(timeout_cycles, bool) or not isinstance(timeout_cycles, int) or timeout_cycles < 1:
             raise ValueError(f"RxValidator: timeout_cycles must be an integer >= 1, got {timeout_cycles!r}")
+        if isinstance(max_delta, bool) or not isinstance(max_delta, int) or max_delta < 1:
+            raise ValueError(f"RxValidator: max_delta must be an integer >= 1, got {max_delta!r}")
         self.protocol = protocol
+        self.max_delta = max_delta
         self._parser = CanParser(None, specs=protocol.vehicle_specs)
         self._names = frozenset(names)
         self.timeout_ns: dict[str, int] = {n: timeout_cycles * protocol.cycle_time_ns(n) for n in self._names}
         stream_timeout = {v: timeout_cycles * ns for v, ns in protocol.cycle_ns.items()}
+        self._stream_timeout_ns = stream_timeout
         self._router = ReceiveRouter(protocol, self._names, stream_timeout)
         self._streams = self._router.streams
         self._last_counter: dict[str, int] = {}
+        self._last_data: dict[str, bytes] = {}  # the bytes of each stream's last frame that passed its checksum
+        self._last_seen_ns: dict[str, int] = {}  # and when it came
+        self._recent: dict[str, _Window] = {}  # each stream's last RATE_WINDOW_FRAMES verdicts
+        self._two_senders: dict[str, str] = {}  # latched, by vehicle message: what was seen
+        self.lost_frames: Counter[str] = Counter()  # frames missing between accepted ones, by vehicle message
         self._latest: dict[str, tuple[dict, int]] = {}
         self.rejections: Counter[tuple[str, str]] = Counter()
         self.accepted: Counter[str] = Counter()
@@ -78,21 +102,62 @@ class RxValidator:
         assert decoded.name is not None  # ok implies a name
         name, counter = decoded.name, decoded.counter
         if counter is not None:
-            last = self._last_counter.get(name)
-            self._last_counter[name] = counter
-            if last is not None:
-                step = (counter - last) % self._parser.counter_modulo(name)
-                if step == 0:
-                    return self._reject(name, RxResult(False, name, reason=RxReason.REPEATED_COUNTER, counter=counter))
-                if step != 1:
-                    return self._reject(name, RxResult(False, name, reason=RxReason.SKIPPED_COUNTER, counter=counter))
+            verdict = self._judge_counter(name, counter, bytes(msg.data), now_ns)
+            if verdict is not None:
+                return self._reject(name, RxResult(False, name, reason=verdict, counter=counter))
         messages = self._router.route(name, decoded.signals, counter, now_ns)
         if messages is None:
             return self._reject(name, RxResult(False, name, reason=RxReason.DECODE_ERROR))
         for cname, signals in messages:
             self._latest[cname] = (signals, now_ns)
             self.accepted[cname] += 1
+        self._window(name).append(False)
         return RxResult(True, name, decoded.signals, RxReason.OK, counter, messages)
+
+    def _judge_counter(self, name: str, counter: int, data: bytes, now_ns: int) -> RxReason | None:
+        """None: in sequence (possibly after lost frames, counted); else why the frame is rejected. After a
+        silence longer than the stream's timeout the counter says nothing (it may have wrapped any number of
+        times): the frame starts the stream again, as its first did."""
+        last, last_data, seen = self._last_counter.get(name), self._last_data.get(name), self._last_seen_ns.get(name)
+        self._last_counter[name], self._last_data[name], self._last_seen_ns[name] = counter, data, now_ns
+        if last is None or now_ns - seen > self._stream_timeout_ns.get(name, NO_TIMEOUT_NS):
+            return None
+        modulo = self._parser.counter_modulo(name)
+        delta = max(1, min(self.max_delta, (modulo - 1) // 2))
+        step = (counter - last) % modulo
+        if 1 <= step <= delta:
+            self.lost_frames[name] += step - 1
+            return None
+        if step == 0 and data == last_data:
+            return RxReason.REPEATED_COUNTER
+        if step == 0 or step >= modulo - delta:
+            if name not in self._two_senders:
+                self._two_senders[name] = (
+                    f"{name}: counter {counter} with other bytes than the last frame's" if step == 0 else
+                    f"{name}: counter went back from {last} to {counter}") + \
+                    " — a second sender on its id, or the sender restarted"
+            return RxReason.TWO_SENDERS
+        return RxReason.SKIPPED_COUNTER
+
+    def integrity_faults(self) -> dict[str, str]:
+        """The vehicle messages whose stream cannot be trusted, with why: a second sender seen (latched), or
+        RATE_FAULT_REJECTED of the last RATE_WINDOW_FRAMES frames rejected (while it lasts)."""
+        faults = dict(self._two_senders) if self._two_senders else {}
+        for name, recent in self._recent.items():
+            if recent.rejected >= RATE_FAULT_REJECTED and name not in faults:
+                faults[name] = f"{name}: {recent.rejected} of its last {len(recent.verdicts)} frames rejected"
+        return faults
+
+    def clear_integrity(self) -> None:
+        """Forget the latched second-sender faults (an operator acknowledged them with an e-stop reset); a
+        sender still there is found again at its next conflicting frame."""
+        self._two_senders.clear()
+
+    def _window(self, name: str) -> _Window:
+        recent = self._recent.get(name)
+        if recent is None:
+            recent = self._recent[name] = _Window()
+        return recent
 
     def latest(self, name: str) -> tuple[dict, int] | None:
         """(signals, rx time ns) of ``name``'s last valid frame, however old; None before the first."""
@@ -123,6 +188,8 @@ class RxValidator:
 
     def _reject(self, key: str, result: RxResult) -> RxResult:
         self.rejections[(key, result.reason.name)] += 1
+        if result.name is not None and result.name in self._streams and result.reason is not RxReason.NOT_EXPECTED:
+            self._window(result.name).append(True)
         return result
 
     def _unknown_key(self, msg: can.Message) -> str:
@@ -137,6 +204,23 @@ class RxValidator:
         return key
 
 
+class _Window:
+    """A stream's last RATE_WINDOW_FRAMES verdicts and how many of them were rejections, kept as they come
+    (read every cycle: no sum over the window)."""
+
+    __slots__ = ("verdicts", "rejected")
+
+    def __init__(self) -> None:
+        self.verdicts: deque[bool] = deque()
+        self.rejected = 0
+
+    def append(self, rejected: bool) -> None:
+        if len(self.verdicts) == RATE_WINDOW_FRAMES:
+            self.rejected -= self.verdicts.popleft()
+        self.verdicts.append(rejected)
+        self.rejected += rejected
+
+
 class RxReason(enum.Enum):
     """Why a frame was rejected (``OK`` when accepted). The first five mirror ``can_dbc.parser.RejectReason``."""
 
@@ -146,8 +230,9 @@ class RxReason(enum.Enum):
     BAD_CRC = "bad_crc"
     DECODE_ERROR = "decode_error"
     NOT_EXPECTED = "not_expected"  # a DBC message this receiver does not listen to (e.g. our own commands)
-    REPEATED_COUNTER = "repeated_counter"  # same counter as the previous frame: a stuck sender
-    SKIPPED_COUNTER = "skipped_counter"  # counter not previous + 1: frames lost or out of order
+    REPEATED_COUNTER = "repeated_counter"  # same counter and bytes as the previous frame: a duplicate, a stuck sender
+    SKIPPED_COUNTER = "skipped_counter"  # counter more than max_delta ahead: many frames lost, or a sender reset
+    TWO_SENDERS = "two_senders"  # same counter with other bytes, or a counter behind: a second node on the id
 
 
 @dataclass(frozen=True, slots=True)

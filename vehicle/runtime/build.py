@@ -134,4 +134,5 @@ def build_controller(config: RuntimeConfig, protocol, route_xy_m, frame: LocalUt
         ImmobilisationMonitor(config.safety.immobilisation, v.geometry.track_gauge_m),
         plan_stale_ns=plan_timeout_ns(config.safety.plan_timeout_periods), log=log,
         engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS,
-        input_timeout_periods=config.safety.input_timeout_periods, nmea=nmea, imu_attitude=imu_attitude)
+        input_timeout_periods=config.safety.input_timeout_periods, nmea=nmea, imu_attitude=imu_attitude,
+        estop_silence=config.safety.estop_silence)

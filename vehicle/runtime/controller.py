@@ -78,7 +78,8 @@ class Controller:
     def __init__(self, db, estimator: StateEstimator, planner_slot: PlannerSlot, tracker: TrajectoryTracker,
                  retimer: TrackSpeedRetimer, gate: SafetyGate, immobilisation: ImmobilisationMonitor,
                  plan_stale_ns: int, log=None, engage_when_ready: bool = False, cycle_ns: int = 10_000_000,
-                 input_timeout_periods: int = STALE_AFTER_PERIODS, nmea=None, imu_attitude=None):
+                 input_timeout_periods: int = STALE_AFTER_PERIODS, nmea=None, imu_attitude=None,
+                 estop_silence: str = "soft_stop"):
         """``input_timeout_periods``: a feedback message is stale once its last valid frame is older than
         this many of its DBC cycle times (``[safety] input_timeout_periods``). ``immobilisation`` judges the
         measured track speeds against the GNSS ground speed and the yaw rate (``[safety.immobilisation]``).
@@ -86,7 +87,12 @@ class Controller:
         inputs each cycle; None: GNSS from the CAN frames alone. ``db``: the vehicle's protocol
         (``VehicleProtocol``: its DBC through the signal map), or the built-in DBC for the built-in protocol;
         a protocol that lacks a message the gate needs is refused here (``ProtocolError``). ``imu_attitude``: the
-        AHRS (``ImuAttitude``) that gives roll and pitch where the protocol has no ATTITUDE — required then."""
+        AHRS (``ImuAttitude``) that gives roll and pitch where the protocol has no ATTITUDE — required then.
+        ``estop_silence``: "estop" stops at once when the ESTOP frame goes stale, as if the e-stop were pressed
+        (``[safety] estop_silence``); "soft_stop" ramps down as for any stale input."""
+        if estop_silence not in ("soft_stop", "estop"):
+            raise ValueError(f"estop_silence must be 'soft_stop' or 'estop', got {estop_silence!r}")
+        self.estop_silence = estop_silence
         self.protocol = protocol = as_protocol(db)
         check_feedback_coverage(protocol.provides, nmea is not None)
         self.encoder = ProtocolEncoder(protocol)
@@ -190,11 +196,15 @@ class Controller:
         vehicle_faults, fault_detail = self._vehicle_faults(report.vehicle_faults, now_ns)
         tickets += self.operator_requests.take()
         asked = {t.kind for t in tickets}
+        if OperatorRequest.RESET_ESTOP in asked:  # the operator acknowledges a second sender seen on the bus
+            self.rx.clear_integrity()
+        integrity = self.rx.integrity_faults()
         before = self.gate.state
         out = self.gate.step(GateInputs(
             drive_mode=report.drive_mode if report.drive_mode is not None else 0, inputs_valid=inputs_valid,
             estimator_healthy=bool(est.healthy), estimator_degraded=bool(est.degraded), plan_fresh=plan_fresh,
             estop_active=report.estop_active, bus_alive=bus_alive or self.last_valid_rx_ns is None,
+            estop_silence=self._estop_silence(now_ns),
             engage_request=engage or OperatorRequest.ENGAGE in asked,
             disengage_request=OperatorRequest.DISENGAGE in asked, estop_reset_request=OperatorRequest.RESET_ESTOP in asked,
             requested_left_mps=retimed.left_mps, requested_right_mps=retimed.right_mps,
@@ -204,7 +214,8 @@ class Controller:
             plan_detail="" if plan_fresh else stale_plan_detail(
                 latest[1] if latest is not None else None, self.plan_stale_ns,
                 track.reason if track is not None and not track.ok else None, now_ns),
-            estimator_detail=unhealthy_estimator_detail(est, self.estimator.config), vehicle_fault_detail=fault_detail),
+            estimator_detail=unhealthy_estimator_detail(est, self.estimator.config), vehicle_fault_detail=fault_detail,
+            bus_integrity="; ".join(integrity.values()) if integrity else ""),
             now_ns)
         if tickets:
             out = replace(out, events=self._answer(tickets, before, out))
@@ -259,6 +270,16 @@ class Controller:
             t.resolve(accepted, words)
             answers.append(("operator_request_" + ("accepted" if accepted else "refused"), f"{t.kind.name}: {words}"))
         return asked + list(out.events) + answers
+
+    def _estop_silence(self, now_ns: int) -> str:
+        """Under ``estop_silence = "estop"``, why the e-stop unit counts as pressed: its ESTOP frame stale (the
+        words); "" while it is fresh, before its first frame (the bus coming up), and under "soft_stop"."""
+        if self.estop_silence != "estop" or self.rx.is_fresh("ESTOP", now_ns):
+            return ""
+        age = self.rx.age_ns("ESTOP", now_ns)
+        if age is None:
+            return ""
+        return f"e-stop unit silent: ESTOP {age / 1e6:.0f} ms old (limit {self.rx.timeout_ns['ESTOP'] / 1e6:.0f} ms)"
 
     def _vehicle_faults(self, reported: int, now_ns: int) -> tuple[int, str]:
         """The ECU's VEHICLE_FAULTS, with COMMAND_TIMEOUT added where this cycle came more than the ECU's

@@ -73,7 +73,7 @@ class PlannerSlot:
         enter_thread(ThreadRole.PLANNER)  # its scheduling under [realtime]
         next_ns = self._clock()
         while not self._stop.is_set():
-            self.progress_ns = self._clock()
+            self.progress_ns = time.monotonic_ns()  # the watchdog's clock, not the injected one
             with self._lock:
                 inputs = self._inputs
             if inputs is not None:

@@ -132,6 +132,11 @@ class SafetyConfig(StrictModel):
     immobilisation: ImmobilisationConfig = Field(
         ImmobilisationConfig(), description="when the tracks drive and the vehicle does not move, the gate stops "
                                              "(vehicle/safety/immobilisation.py)")
+    estop_silence: Literal["soft_stop", "estop"] = Field(
+        "soft_stop", description="what a silent e-stop unit (its ESTOP frame stale) stops with: soft_stop — the "
+                                 "jerk-limited ramp, as for any stale input (5 m/s: 3.9 s, 10.5 m); estop — at "
+                                 "once, as if pressed, where the operator's e-stop radio is the safety function "
+                                 "(docs/hil.md, E-stop silence)")
 
 
 def _defaults_follow(data, periods_key: str, section: str, section_cls, defaults_at) -> object:

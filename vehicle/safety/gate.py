@@ -13,10 +13,13 @@ States (``GATE_STATE`` of the heartbeat) and what each sends:
 
 Transitions, evaluated in this order each cycle:
 
-1. any state -> ESTOP on ``estop_active``, ``DriveMode.ESTOP`` (or a drive mode outside the DBC
+1. any state -> ESTOP on ``estop_active`` (or ``estop_silence``: the e-stop unit silent where its silence
+   counts as a press), ``DriveMode.ESTOP`` (or a drive mode outside the DBC
    table), ``bus_alive`` not True, or a vehicle fault (``vehicle_faults`` ∩ STOPPING_VEHICLE_FAULTS: a
    drive, its temperature, the ECU's command timeout — the vehicle already brakes on its own, so the gate
-   zeroes rather than ramping down from a setpoint the vehicle no longer follows).
+   zeroes rather than ramping down from a setpoint the vehicle no longer follows), or a CAN integrity
+   fault (``bus_integrity``: a second sender on a stream's id, or a stream kept rejected — CAN has no
+   authentication, so what the bus says can no longer be trusted).
 2. ESTOP -> DISENGAGED once none of 1. holds (the only way out of ESTOP) — for an ESTOP entered while
    the vehicle was driving (ENGAGED or SOFT_STOP), only on an operator's ``estop_reset_request`` as well:
    a stop at speed is looked at by a person before anything moves again. One entered while DISENGAGED
@@ -157,6 +160,9 @@ class SafetyGate:
         if not _is_false(inputs.estop_active):
             faults |= GateFault.ESTOP_ACTIVE
             estop_reasons.append("e-stop active")
+        elif inputs.estop_silence:  # where the e-stop radio is the safety function, its silence is a press
+            faults |= GateFault.ESTOP_ACTIVE
+            estop_reasons.append(inputs.estop_silence)
         if mode is None:
             faults |= GateFault.DRIVE_MODE_INVALID
             estop_reasons.append(f"invalid drive mode {inputs.drive_mode!r}")
@@ -170,6 +176,9 @@ class SafetyGate:
         if vehicle_faults:
             faults |= GateFault.VEHICLE_FAULT
             estop_reasons.append(_with_detail(f"vehicle fault {vehicle_faults}", inputs.vehicle_fault_detail))
+        if inputs.bus_integrity:  # CAN has no authentication: a forged stream is an e-stop, reset by an operator
+            faults |= GateFault.BUS_INTEGRITY
+            estop_reasons.append(f"CAN integrity: {inputs.bus_integrity}")
 
         stop_reasons = []
         if not _is_true(inputs.inputs_valid):

@@ -30,6 +30,7 @@ class GateFault(IntFlag):
     ATTITUDE_LIMIT = 1 << 11  # the INS roll or pitch beyond the limits, or not known
     IMMOBILISED = 1 << 12  # the tracks drive, the vehicle does not move (vehicle/safety/immobilisation.py)
     VEHICLE_FAULT = 1 << 13  # the vehicle's ECU reports it is not following the commands (STOPPING_VEHICLE_FAULTS)
+    BUS_INTEGRITY = 1 << 14  # a stream that cannot be trusted: a second sender on its id, or one kept rejected
 
 
 # VEHICLE_STATUS.VEHICLE_FAULTS bits that say the vehicle is not following the commands: a drive, its
@@ -75,6 +76,8 @@ class GateInputs:
     estimator_detail: str = ""  # e.g. "stale: imu"
     immobilised_detail: str = ""  # e.g. "tracks at 1.45 / 1.88 m/s for 3.0 s, the vehicle moving 0.02 m/s …"
     vehicle_fault_detail: str = ""  # e.g. "inferred: this cycle came 1515 ms after the last, the ECU's …"
+    bus_integrity: str = ""  # non-empty: which streams cannot be trusted and why (RxValidator.integrity_faults)
+    estop_silence: str = ""  # non-empty: the e-stop unit is silent and counts as pressed ([safety] estop_silence)
     disengage_request: bool = False  # an operator's disengage, this cycle only (exactly True counts)
     estop_reset_request: bool = False  # an operator's e-stop reset, this cycle only (exactly True counts)
 

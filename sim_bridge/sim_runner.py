@@ -5,10 +5,15 @@ period divides the time, so a run of D seconds holds exactly rate × D samples o
 The follower sees the ground-truth pose and its track speeds drive the simulated vehicle directly: this
 job records the world, it does not exercise the controller (the closed loop over CAN with the estimated
 state is `offroad demo`, lab/harness/demo_runner.py).
+
+The log is kill-safe (foundation/mcap/recorder.py): a kill leaves every chunk finished before it. A set
+``stop`` event (SIGTERM or Ctrl-C in `offroad sim`) ends the loop before the next step and the file is
+closed as at the end of a full run, with its summary.
 """
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -50,6 +55,7 @@ class SimSummary:
     maps_wall_ms_median: float | None = None
     map_rejections: int = 0  # scans whose map inputs were malformed (counted, not fatal)
     message_counts: dict[str, int] = field(default_factory=dict)
+    stopped: bool = False  # ended by the stop event before the requested duration
 
     @property
     def real_time_factor(self) -> float:
@@ -57,6 +63,8 @@ class SimSummary:
 
     def line(self) -> str:
         goal = f"goal at {self.goal_reached_s:.1f} s" if self.goal_reached_s is not None else "goal not reached"
+        if self.stopped:
+            goal += ", stopped early"
         maps = f", maps {self.maps_wall_ms_median:.1f} ms median" if self.maps_wall_ms_median is not None else ""
         if self.map_rejections:
             maps += f" ({self.map_rejections} scans rejected)"
@@ -68,7 +76,8 @@ class SimSummary:
 
 
 def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, progress: bool = True,
-            follower_config: FollowerConfig = FollowerConfig(), epoch_ns: int = DEFAULT_EPOCH_NS) -> SimSummary:
+            follower_config: FollowerConfig = FollowerConfig(), epoch_ns: int = DEFAULT_EPOCH_NS,
+            stop: threading.Event | None = None) -> SimSummary:
     if not duration_s > 0:
         raise ValueError(f"duration must be > 0 s, got {duration_s}")
     dt_ns = int(round(config.physics.timestep_s * NS_PER_S))
@@ -106,7 +115,11 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         distance, last_xy, goal_s = 0.0, truth.position_m[:2].copy(), None
         bar = tqdm(total=n_steps * dt_ns / NS_PER_S, unit="sim s", disable=not progress, leave=False,
                    desc=f"sim {scenario.name}", bar_format="{l_bar}{bar}| {n:.1f}/{total:.0f} sim s [{elapsed}<{remaining}]")
+        steps_done = 0
         for k in range(n_steps):
+            if stop is not None and stop.is_set():
+                break
+            steps_done = k + 1
             t_ns = k * dt_ns
             log_ns = epoch_ns + t_ns
             truth = veh.truth()
@@ -159,13 +172,14 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         loop_wall_s = time.perf_counter() - loop_started
         counts = dict(rec.message_counts)
     return SimSummary(
-        scenario=scenario.name, duration_s=n_steps * dt_ns / NS_PER_S, setup_s=setup_s, wall_s=loop_wall_s,
+        scenario=scenario.name, duration_s=steps_done * dt_ns / NS_PER_S, setup_s=setup_s, wall_s=loop_wall_s,
         distance_m=distance, goal_reached_s=goal_s,
         mean_abs_cross_track_m=float(np.mean(cross_track)) if cross_track else 0.0,
-        max_abs_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_abs_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
+        max_abs_roll_deg=float(np.rad2deg(np.max(np.abs(rolls), initial=0.0))),
+        max_abs_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches), initial=0.0))),  # initial: a run stopped at once
         lidar_scans=len(lidar_ms), lidar_wall_ms_median=float(np.median(lidar_ms)) if lidar_ms else 0.0,
         maps_wall_ms_median=float(np.median(map_ms)) if map_ms else None, map_rejections=map_rejections,
-        message_counts=counts,
+        message_counts=counts, stopped=steps_done < n_steps,
     )
 
 

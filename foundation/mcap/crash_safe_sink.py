@@ -1,4 +1,5 @@
-"""The byte sink under the runtime log's MCAP writer: a file that is a valid MCAP after every commit.
+"""The byte sink under the MCAP writers of the runtime log and the recorder: a file that is a valid MCAP
+after every commit.
 
 ``mcap.writer.Writer`` writes to this object as to a stream. Nothing reaches the disk until
 ``commit()``, which writes everything buffered since the last commit in one ``pwrite`` at the end of
@@ -37,14 +38,17 @@ PROVISIONAL_TRAILER = _provisional_trailer()
 class CrashSafeSink:
     """Write-only stream for ``mcap.writer.Writer``; see the module docstring for the guarantee.
 
-    The file is created exclusively (an existing file is never overwritten: ``FileExistsError``).
-    ``fsync=True`` makes every commit durable on power loss too, not only on a process kill.
+    The file is created exclusively (an existing file is never overwritten: ``FileExistsError``), or
+    with ``replace=True`` an existing file of that name is emptied and written anew (a file the user
+    named, as ``offroad sim --out``). ``fsync=True`` makes every commit durable on power loss too, not
+    only on a process kill.
     """
 
-    def __init__(self, path: str | Path, fsync: bool = True):
+    def __init__(self, path: str | Path, fsync: bool = True, replace: bool = False):
         self.path = Path(path)
         self._fsync = fsync
-        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o644)
+        create = os.O_TRUNC if replace else os.O_EXCL
+        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | create | os.O_CLOEXEC, 0o644)
         self._committed = 0
         self._pending = bytearray()
 

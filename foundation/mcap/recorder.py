@@ -2,6 +2,13 @@
 
 Times are explicit integer nanoseconds (docs/design.md §8, mcap's habit); a topic keeps the type it was
 first written with, and writing another type to it is an error naming both.
+
+Kill-safe as the runtime log is: the writer sits on a CrashSafeSink, and every chunk the writer finishes
+is committed at once, in one write followed by a provisional footer. A process killed at any moment
+(SIGKILL included) leaves a valid MCAP file holding every chunk finished before the kill — at most the
+open chunk (``chunk_size`` bytes uncompressed) is lost — and a kill inside that one write leaves a file
+that ``offroad log info`` reads up to its last complete chunk. ``close()`` writes the open chunk, the
+summary and the footer.
 """
 
 from __future__ import annotations
@@ -13,18 +20,31 @@ from typing import Any
 from mcap.writer import CompressionType, Writer
 from mcap_protobuf.schema import register_schema
 
+from foundation.mcap.crash_safe_sink import CrashSafeSink
+
 PROFILE = ""
 
 
 class McapRecorder:
+    """One MCAP file at ``path``, replaced if it exists; see the module docstring.
+
+    ``fsync=True`` makes each committed chunk durable on power loss too (a simulation's log needs only
+    the kill safety, which holds without it)."""
+
     def __init__(self, path: str | Path, chunk_size: int = 4 * 1024 * 1024,
-                 compression: CompressionType = CompressionType.ZSTD):
+                 compression: CompressionType = CompressionType.ZSTD, fsync: bool = False):
         self.path = Path(path)
-        self._file = open(self.path, "wb")
-        self._writer = Writer(self._file, chunk_size=chunk_size, compression=compression)
-        self._writer.start(profile=PROFILE, library="offroad-pilot")
+        self._sink = CrashSafeSink(self.path, fsync=fsync, replace=True)
+        try:
+            self._writer = Writer(self._sink, chunk_size=chunk_size, compression=compression)
+            self._writer.start(profile=PROFILE, library="offroad-pilot")
+            self._sink.commit()  # from here on the file is a valid MCAP, if an empty one
+        except BaseException:
+            self._sink.abandon()
+            raise
         self._channels: dict[str, tuple[int, str]] = {}
         self._json_schemas: dict[str, int] = {}
+        self._closed = False
         self.message_counts: dict[str, int] = {}
 
     def write_proto(self, topic: str, message: Any, log_time_ns: int) -> None:
@@ -56,14 +76,24 @@ class McapRecorder:
         count = self.message_counts.get(topic, 0)
         self._writer.add_message(channel_id, log_time=log_time_ns, data=data, publish_time=log_time_ns, sequence=count)
         self.message_counts[topic] = count + 1
+        self._sink.commit()  # a no-op unless that message finished a chunk
 
     def add_metadata(self, name: str, data: dict[str, str]) -> None:
         self._writer.add_metadata(name, {k: str(v) for k, v in data.items()})
+        self._sink.commit()
 
     def close(self) -> None:
-        if not self._file.closed:
+        """Write the open chunk, the summary and the footer; idempotent. After a failure the file keeps
+        its last committed chunk."""
+        if self._closed:
+            return
+        self._closed = True
+        try:
             self._writer.finish()
-            self._file.close()
+        except BaseException:
+            self._sink.abandon()
+            raise
+        self._sink.close()
 
     def __enter__(self) -> "McapRecorder":
         return self

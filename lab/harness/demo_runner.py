@@ -5,7 +5,10 @@ validation, EKF, planner slot with the perception maps, tracker, ruckig, safety 
 lockstep on the simulation clock (deterministic; slower or faster than real time as the machine
 allows). The LiDAR reaches the controller through an in-process point-cloud source, as the UDP
 source would deliver it onboard. Everything the controller logs, plus the simulator's ground truth
-and point clouds, goes into one MCAP file.
+and point clouds, goes into one MCAP file: the controller's kill-safe runtime log, named as onboard,
+``<prefix>_<scenario>_<UTC start>_<index>.mcap`` with no ':' in it (``demo_base_20261224T131112_000.mcap``;
+a DEM scenario ``dem:hills.npz`` gives ``demo_dem_hills.npz_…``). A set ``stop`` event (SIGTERM or
+Ctrl-C in `offroad demo`) ends the drive before the next cycle, and the log is closed with its summary.
 
 ``run_demo(...) -> DemoSummary``: time to goal, mean deviation from the route, max roll / pitch, RMS
 vertical acceleration, safety events.
@@ -13,6 +16,7 @@ vertical acceleration, safety events.
 
 from __future__ import annotations
 
+import threading
 import time
 from dataclasses import dataclass, field
 
@@ -36,7 +40,7 @@ from sim_bridge.recording import channels
 from sim_bridge.sim_config import SimConfig
 from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, SimulatedVehicle
 from sim_bridge.terrain.scenario import Scenario
-from vehicle.logging.runtime_log import RuntimeLog
+from vehicle.logging.runtime_log import RuntimeLog, file_name_part
 from vehicle.pointcloud.inprocess_source import InProcessPointCloudSource
 from vehicle.pointcloud.source import PointCloudFrame
 from vehicle.runtime.build import adaptive_weights, build_controller, build_planner, human_like_planner
@@ -77,6 +81,7 @@ class DemoSummary:
     stage_ms: dict = field(default_factory=dict)  # per-stage times on this machine (ms), for `offroad eval timing`
     blas_threads: int | None = None  # the BLAS thread limit the drive ran under (None: no BLAS loaded)
     figure: str | None = None  # the PNG of the drive (lab/harness/drive_figure.py), where one was asked for
+    stopped: bool = False  # ended by the stop event before the goal or the time limit
 
     @property
     def safety_stops(self) -> list[str]:
@@ -89,6 +94,8 @@ class DemoSummary:
 
     def line(self) -> str:
         goal = f"goal at {self.goal_reached_s:.1f} s" if self.goal_reached_s is not None else "goal NOT reached"
+        if self.stopped:
+            goal += " (stopped early)"
         return (f"{self.scenario} ({self.planner}): {goal}, {self.distance_m:.0f} m, mean deviation "
                 f"{self.mean_route_deviation_m:.2f} m, max roll {self.max_roll_deg:.1f}°, max pitch "
                 f"{self.max_pitch_deg:.1f}°, RMS vertical accel {self.rms_vertical_accel_mps2:.2f} m/s², "
@@ -127,7 +134,8 @@ def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
 def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 200.0, progress: bool = True,
              planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
              weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
-             learner: WeightConfig | None = None, figure: bool = False) -> DemoSummary:
+             learner: WeightConfig | None = None, figure: bool = False,
+             stop: threading.Event | None = None) -> DemoSummary:
     """Driven in the onboard process's BLAS setup, one thread (``offroad run`` sets it process-wide:
     vehicle/runtime/realtime_loop.py), so the controller is timed as it runs onboard; the drives are the
     same either way (all 42 closed-loop drives of docs/RESULTS.md compare equal to the digit).
@@ -140,13 +148,14 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     (w_h, w_r, w_Γ, w_s) of a fixed-weight run (None: the configuration's); ``learner``: the weight
     learner of an adaptive run (None: the onboard default). The onboard map builder uses ``sim_config.maps``
     (its [maps]), so a map setting is driven where it is configured. ``figure``: also write a PNG of the
-    drive beside the log (lab/harness/drive_figure.py), with the maps of the moment halfway through it."""
+    drive beside the log (lab/harness/drive_figure.py), with the maps of the moment halfway through it.
+    ``stop``: an event that ends the drive before the next cycle once set (the summary's ``stopped``)."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
     config = demo_config(planner_name, weight_mode, fixed_weights, learner, sim_config.maps)  # [maps]: the onboard maps'
     if human is not None:
         config = config.model_copy(update={"safety": SafetyConfig(engage_when_ready=False)})
-    log = RuntimeLog(out_dir, prefix=f"{prefix}_{scenario.name}", fsync=False)
+    log = RuntimeLog(out_dir, prefix=file_name_part(f"{prefix}_{scenario.name}"), fsync=False)
     source = InProcessPointCloudSource()
     started = time.perf_counter()
     mode = DriveMode.MANNED if human is not None else DriveMode.UNMANNED
@@ -171,7 +180,11 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         goal_s = None
         steps = int(max_s * 1e9 / CONTROL_PERIOD_NS)
         bar = tqdm(total=steps, disable=not progress, leave=False, desc=f"demo {scenario.name}", unit="cycle")
+        stopped = False
         for k in range(steps):
+            if stop is not None and stop.is_set():
+                stopped = True
+                break
             if human is not None:
                 vehicle.driver_targets = human.step(vehicle.truth(), hil.now_ns)
                 if human.decisions and human.decisions[-1].stamp_ns == hil.now_ns:
@@ -247,10 +260,11 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         scenario=scenario.name, planner=planner_name, goal_reached_s=goal_s, simulated_s=simulated,
         wall_s=time.perf_counter() - started, distance_m=distance,
         mean_route_deviation_m=float(np.mean(deviations)) if deviations else 0.0,
-        max_roll_deg=float(np.rad2deg(np.max(np.abs(rolls)))), max_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches)))),
+        max_roll_deg=float(np.rad2deg(np.max(np.abs(rolls), initial=0.0))),  # initial: a drive stopped at once
+        max_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches), initial=0.0))),
         rms_vertical_accel_mps2=float(np.sqrt(np.mean(np.square(vz_acc)))) if vz_acc else 0.0,
         safety_events=events, engaged_fraction=controller.stats.states["ENGAGED"] / max(1, controller.stats.cycles), rx_rejections=rejections,
-        log_files=[str(f) for f in log.files], figure=figure_path, plan_ms_p50=_percentile(planner.plan_ms, 50),
+        log_files=[str(f) for f in log.files], figure=figure_path, stopped=stopped, plan_ms_p50=_percentile(planner.plan_ms, 50),
         plan_ms_p99=_percentile(planner.plan_ms, 99), map_ms_p50=_percentile(planner.map_ms, 50))
 
 

@@ -2,16 +2,19 @@
 
 No arguments: the built-in default scenario (`base`). ``--scenario NAME`` or ``--all`` (the six). Each run
 writes its MCAP log(s) under ``--out`` and prints a one-line summary; the exit status is 1 if a scenario
-missed its goal or a safety stop happened.
+missed its goal or a safety stop happened. SIGTERM or Ctrl-C end the drive at the next cycle, close its
+log with the summary and skip the scenarios after it; the exit status is then 128 + the signal (143).
 """
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from foundation.config import load_config
 from lab.harness.demo_runner import demo_config, run_demo
+from offroad.commands.stop_signals import StopSignals
 from planning.weights.weight_config import WeightConfig
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import SimConfig
@@ -43,16 +46,26 @@ def run(args: argparse.Namespace) -> int:
         config = config.model_copy(update={"lidar": config.lidar.model_copy(update={"azimuth_steps": 512})})
     names = list(SCENARIO_NAMES) if args.all else [args.scenario]
     args.out.mkdir(parents=True, exist_ok=True)
-    ok = True
+    ok, cut = True, False
     clusters = None
-    for name in names:
-        scenario = load_scenario(name, config.terrain, config.seed, None, None, None, None)
-        if clusters is None and len(names) > 1:  # warm the primitive planner's clusters once for all runs
-            clusters = shared_clusters(demo_config(args.planner, args.weights), scenario.route_xy_m)
-        summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
-                           planner_name=args.planner, clusters=clusters,
-                           weight_mode=args.weights if args.planner == "primitives" else "fixed", learner=learner,
-                           figure=True)
-        print(summary.line() + f"; log {', '.join(summary.log_files)}; picture {summary.figure}")
-        ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
+    with StopSignals() as signals:
+        for name in names:
+            if signals.stop.is_set():
+                cut = True
+                break
+            scenario = load_scenario(name, config.terrain, config.seed, None, None, None, None)
+            if clusters is None and len(names) > 1:  # warm the primitive planner's clusters once for all runs
+                clusters = shared_clusters(demo_config(args.planner, args.weights), scenario.route_xy_m)
+            summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
+                               planner_name=args.planner, clusters=clusters,
+                               weight_mode=args.weights if args.planner == "primitives" else "fixed",
+                               learner=learner, figure=True, stop=signals.stop)
+            print(summary.line() + f"; log {', '.join(summary.log_files)}; picture {summary.figure}")
+            ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
+            if summary.stopped:
+                cut = True
+                break
+    if cut:
+        print(f"offroad demo: stopped by {signals.name}; the logs written are closed", file=sys.stderr)
+        return signals.exit_status
     return 0 if ok else 1

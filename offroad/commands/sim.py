@@ -1,11 +1,17 @@
-"""`offroad sim`: drive a scenario with the route follower and record everything to MCAP."""
+"""`offroad sim`: drive a scenario with the route follower and record everything to MCAP.
+
+The file is kill-safe (foundation/mcap/recorder.py); SIGTERM or Ctrl-C end the run at the next step
+and close the file with its summary, and the exit status is then 128 + the signal (SIGTERM: 143).
+"""
 
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from foundation.config import load_config
+from offroad.commands.stop_signals import StopSignals
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import SimConfig
 from sim_bridge.sim_runner import run_sim
@@ -39,7 +45,13 @@ def run(args: argparse.Namespace) -> int:
         origin = (lat, lon)
     scenario = load_scenario(args.scenario, config.terrain, config.seed, args.route, args.start,
                              args.dem_cell_size, origin)
-    summary = run_sim(scenario, config, args.duration, args.out, progress=not args.no_progress)
+    with StopSignals() as signals:
+        summary = run_sim(scenario, config, args.duration, args.out, progress=not args.no_progress,
+                          stop=signals.stop)
     size_mb = args.out.stat().st_size / 1e6
     print(f"{summary.line()}; wrote {args.out} ({size_mb:.1f} MB)")
+    if summary.stopped:
+        print(f"offroad sim: stopped by {signals.name} after {summary.duration_s:.2f} simulated s; "
+              f"{args.out} is closed", file=sys.stderr)
+        return signals.exit_status
     return 0

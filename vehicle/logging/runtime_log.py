@@ -9,7 +9,9 @@ per 100 Hz cycle cost the loop a lock handshake and a GIL hand-over each; the wr
 mailbox every ``writer_period_s``.)
 
 One writer thread turns the mailbox into MCAP files named ``<prefix>_<UTC YYYYmmddTHHMMSS>_<index:03d>.mcap``
-(the UTC time the RuntimeLog was created, the same for all files of one run; the index counts files).
+(the UTC time the RuntimeLog was created, the same for all files of one run; the index counts files),
+e.g. ``offroad_20261224T131112_000.mcap``: letters, digits, '_', '.' and '-' only, so a name never holds
+a ':' (not allowed on Windows or FAT, a host separator to scp) — ``file_name_part`` makes such a prefix.
 Each file is complete on its own (own schemas, channels, summary). A file is closed at the first chunk
 boundary at or past ``max_file_bytes``. Chunks are written when they reach ``chunk_size`` (uncompressed)
 or are ``flush_period_s`` old, each as one write that leaves a valid MCAP file behind it
@@ -25,6 +27,7 @@ import itertools
 import json
 import operator
 import os
+import re
 import threading
 import time
 from collections import deque
@@ -60,11 +63,18 @@ MIB = 1024 * 1024
 KIB = 1024
 REOPEN_PERIOD_S = 1.0  # after an I/O error, how long to wait before trying a new file
 MAX_LOG_NS = 2 ** 64 - 1
+PREFIX_PATTERN = r"^[A-Za-z0-9_.-]+$"  # a log file name's prefix: safe on every file system and in scp
 
 
 def log_file_name(prefix: str, session_stamp: str, index: int) -> str:
     """``<prefix>_<YYYYmmddTHHMMSS>_<index:03d>.mcap``."""
     return f"{prefix}_{session_stamp}_{index:03d}.mcap"
+
+
+def file_name_part(text: str) -> str:
+    """``text`` as a log file prefix: each run of characters outside ``PREFIX_PATTERN`` becomes one '_'
+    (a DEM scenario ``dem:hills.npz`` -> ``dem_hills.npz``)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", text)
 
 
 @dataclass(frozen=True)
@@ -114,8 +124,9 @@ class RuntimeLog:
             raise ValueError(f"RuntimeLog flush_period_s must be > 0, got {flush_period_s!r}")
         if not 0 < writer_period_s <= 1.0:
             raise ValueError(f"RuntimeLog writer_period_s must be in (0, 1] s, got {writer_period_s!r}")
-        if not prefix or os.sep in prefix:
-            raise ValueError(f"RuntimeLog prefix must be a non-empty file-name part, got {prefix!r}")
+        if not isinstance(prefix, str) or not re.fullmatch(PREFIX_PATTERN, prefix):
+            raise ValueError(f"RuntimeLog prefix must be a non-empty file-name part of letters, digits, '_', '.' "
+                             f"and '-' (no ':' or '{os.sep}'), got {prefix!r}")
         self.directory = Path(directory)
         self.directory.mkdir(parents=True, exist_ok=True)
         self._prefix, self._max_file_bytes, self._chunk_size = prefix, max_file_bytes, chunk_size
@@ -478,7 +489,7 @@ class LoggingConfig(StrictModel):
     """Where and how the onboard controller records everything it sees and sends (docs/design.md §3, §4)."""
 
     directory: str = Field("/var/log/offroad-pilot", min_length=1)
-    prefix: str = Field("offroad", min_length=1, pattern=r"^[A-Za-z0-9_.-]+$")
+    prefix: str = Field("offroad", min_length=1, pattern=PREFIX_PATTERN)
     max_file_bytes: int = Field(256 * MIB, ge=64 * KIB, le=64 * 1024 * MIB,
                                 description="a file is closed at the first chunk boundary at or past this size")
     chunk_size_bytes: int = Field(256 * KIB, ge=1 * KIB, le=64 * MIB,

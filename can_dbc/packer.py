@@ -23,14 +23,19 @@ from can_dbc.protection import MessageProtection
 from can_dbc.signal_spec import MessageSpec, SignalSpec, message_spec
 
 BUILTIN_PROTECTION = MessageProtection()
+# The built-in protocol's safety messages carry an authenticator's fields (used with a key: can_dbc/secoc.py);
+# can_dbc/maps/builtin.toml says the same for the built-in configuration
+BUILTIN_AUTHENTICATED = MessageProtection(freshness_signal="FRESHNESS", mac_signal="MAC")
+BUILTIN_PROTECTIONS = {"ESTOP": BUILTIN_AUTHENTICATED, "OPERATOR_REQUEST": BUILTIN_AUTHENTICATED}
 
 
 def message_specs(db: Database, protections: Mapping[str, MessageProtection] | None) -> dict[str, MessageSpec]:
     """Every message's spec. ``protections``: per message name (a message not named has no counter and no
-    checksum); None: the built-in protocol's protection on every message."""
+    checksum); None: the built-in protocol's protection on every message (BUILTIN_PROTECTIONS)."""
     specs = {}
     for m in db.messages:
-        protection = BUILTIN_PROTECTION if protections is None else protections.get(m.name, _NONE)
+        protection = BUILTIN_PROTECTIONS.get(m.name, BUILTIN_PROTECTION) if protections is None \
+            else protections.get(m.name, _NONE)
         specs[m.name] = message_spec(m, protected_layout(m, protection))
     return specs
 
@@ -42,10 +47,13 @@ class CanPacker:
     """Encodes messages of ``db``; one rolling counter per message name (first frame: 0)."""
 
     def __init__(self, db: Database | None, protections: Mapping[str, MessageProtection] | None = None,
-                 specs: Mapping[str, MessageSpec] | None = None) -> None:
-        """``specs``: exactly these message specs instead of every message of ``db`` (a checked protocol's)."""
+                 specs: Mapping[str, MessageSpec] | None = None, authenticator=None) -> None:
+        """``specs``: exactly these message specs instead of every message of ``db`` (a checked protocol's).
+        ``authenticator``: a ``can_dbc.secoc.Authenticator`` that signs the messages it covers (their freshness
+        and MAC fields, before the checksum); None: those fields are sent as 0."""
         self._specs: dict[str, MessageSpec] = dict(specs) if specs is not None else message_specs(db, protections)
         self._counters: dict[str, int] = {}
+        self.authenticator = authenticator
 
     def spec(self, name: str) -> MessageSpec:
         spec = self._specs.get(name)
@@ -94,6 +102,8 @@ class CanPacker:
                 value = int(counter)
             values[layout.counter.name] = value
         data = bytearray(spec.message.encode(values, scaling=True, padding=False, strict=False))
+        if self.authenticator is not None and self.authenticator.covers(name):
+            self.authenticator.sign(name, spec.frame_id, data)
         layout.seal(spec.frame_id, data)
         if value is not None:
             self._counters[name] = value

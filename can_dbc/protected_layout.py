@@ -80,10 +80,12 @@ class ProtectedLayout:
     protection: MessageProtection
     counter: BitField | None
     checksum: BitField | None
+    freshness: BitField | None = None  # authenticated mode (can_dbc/secoc.py): the truncated freshness value
+    mac: BitField | None = None  # … and the truncated MAC
 
-    @property
+    @cached_property
     def e2e_names(self) -> frozenset[str]:
-        return frozenset(f.name for f in (self.counter, self.checksum) if f is not None)
+        return frozenset(f.name for f in (self.counter, self.checksum, self.freshness, self.mac) if f is not None)
 
     def seal(self, frame_id: int, data: bytearray) -> None:
         """Write the checksum of ``data`` (its checksum bits first cleared) into ``data``."""
@@ -150,10 +152,19 @@ def protected_layout(message: Message, protection: MessageProtection) -> Protect
             and field.byte_set != {message.length - 1}:
         raise ValueError(f"{where}: the {protection.scheme} checksum sits in the last byte ({message.length - 1}); "
                          f"signal {protection.checksum_signal} occupies bytes {sorted(field.byte_set)}")
-    if counter is not None and field is not None and counter.byte_set & field.byte_set \
-            and any(m1 & m2 for b1, m1 in counter.bits for b2, m2 in field.bits if b1 == b2):
-        raise ValueError(f"{where}: counter {counter.name} and checksum {field.name} overlap")
-    return ProtectedLayout(message, protection, counter, field)
+    freshness = mac = None
+    if protection.can_authenticate:
+        freshness = _field(message, protection.freshness_signal, "freshness_signal")
+        mac = _field(message, protection.mac_signal, "mac_signal")
+        if mac.width < 16 or freshness.width < 4:
+            raise ValueError(f"{where}: an authenticator needs a MAC of at least 16 bits and a freshness value of "
+                             f"at least 4 (signals {mac.name}: {mac.width}, {freshness.name}: {freshness.width})")
+    fields = [f for f in (counter, field, freshness, mac) if f is not None]
+    for i, a in enumerate(fields):
+        for b in fields[i + 1:]:
+            if any(m1 & m2 for b1, m1 in a.bits for b2, m2 in b.bits if b1 == b2):
+                raise ValueError(f"{where}: {a.name} and {b.name} overlap")
+    return ProtectedLayout(message, protection, counter, field, freshness, mac)
 
 
 def _field(message: Message, name: str | None, key: str) -> BitField:

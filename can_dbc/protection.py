@@ -18,12 +18,18 @@ Schemes:
 Each checksum is computed over the frame with the checksum signal's own bits cleared, so where the signal
 sits is the DBC's business; ``covered_bytes`` (CRC schemes) names the bytes it covers, default every byte
 but those of the checksum signal.
+
+A message may also carry an authenticator in the manner of AUTOSAR SecOC (``freshness_signal`` and
+``mac_signal``, both or neither; can_dbc/secoc.py): with a key configured, the sender writes a truncated
+freshness value and a truncated CMAC before the checksum is sealed, and the receiver rejects a frame whose
+MAC does not verify. Without a key both are sent as 0 and not checked.
 """
 
 from __future__ import annotations
 
 from typing import Literal
 
+import pydantic
 from pydantic import Field
 
 from can_dbc.crc8 import crc8_autosar, crc8_poly_d5, crc8_sae_j1850
@@ -43,6 +49,19 @@ class MessageProtection(StrictModel):
     id_bytes: Literal[0, 2, 4] = Field(2, description="CRC schemes: the id's bytes (big-endian) the CRC covers")
     covered_bytes: tuple[int, ...] | None = Field(
         None, description="CRC schemes: the payload bytes the CRC covers (None: all but the checksum's)")
+    freshness_signal: str | None = Field(None, description="authenticated mode: the truncated freshness value's "
+                                                           "signal (with mac_signal; None: not authenticated)")
+    mac_signal: str | None = Field(None, description="authenticated mode: the truncated MAC's signal")
+
+    @pydantic.model_validator(mode="after")
+    def _freshness_and_mac_together(self):
+        if (self.freshness_signal is None) != (self.mac_signal is None):
+            raise ValueError("freshness_signal and mac_signal come together: name both or neither")
+        return self
+
+    @property
+    def can_authenticate(self) -> bool:
+        return self.mac_signal is not None
 
     @property
     def has_checksum(self) -> bool:

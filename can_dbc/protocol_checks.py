@@ -13,7 +13,7 @@ from collections.abc import Mapping
 
 from cantools.database.can import Database
 
-from can_dbc.packer import checked_value, message_specs
+from can_dbc.packer import BUILTIN_PROTECTIONS, checked_value, message_specs
 from can_dbc.protected_layout import protected_layout
 from can_dbc.protection import MessageProtection
 from can_dbc.protocol_model import CONTROLLER_NODE, ControllerMessage, Link, ProtocolError, VehicleProtocol
@@ -43,7 +43,8 @@ class ProtocolChecker:
         self._directions(mapped)
         constants = self._sent_constants(mapped)
         cycles = self._cycles(mapped)
-        identity = all(v.protection == BUILTIN_PROTECTION for v in self.map.vehicle_messages.values()) and all(
+        identity = all(v.protection == BUILTIN_PROTECTIONS.get(name, BUILTIN_PROTECTION)
+                       for name, v in self.map.vehicle_messages.items()) and all(
             lk.identity and lk.vehicle_message == m.name and lk.vehicle_signal == lk.controller_signal
             for m in mapped.values() for lk in m.links)
         return VehicleProtocol(self.controller_db, self.vehicle_db, mapped, protections, constants, cycles,

@@ -33,11 +33,11 @@ class ProtocolEncoder:
     into the vehicle signal's DBC range (as a sensor saturates) and a vehicle signal the map leaves unfilled is
     sent as the value of its range nearest 0 (its first value-table entry for an enumeration). The controller
     never clips: its gate keeps commands within limits, and a value outside the vehicle's range is a
-    ``ValueError``."""
+    ``ValueError``. ``authenticator``: signs the vehicle messages it covers (can_dbc/secoc.py)."""
 
-    def __init__(self, protocol: VehicleProtocol, clip: bool = False) -> None:
+    def __init__(self, protocol: VehicleProtocol, clip: bool = False, authenticator=None) -> None:
         self.protocol = protocol
-        self.packer = CanPacker(None, specs=protocol.vehicle_specs)
+        self.packer = CanPacker(None, specs=protocol.vehicle_specs, authenticator=authenticator)
         self._controller = message_specs(protocol.controller_db, None)
         self._vehicle_payload = {v: {s.name: s for s in spec.payload} for v, spec in protocol.vehicle_specs.items()}
         self._clip = clip

@@ -17,9 +17,10 @@ from can_dbc.vehicle_protocol import as_protocol
 class OperatorPanel:
     """``db``: the vehicle's protocol (or the built-in DBC), whose map must carry OPERATOR_REQUEST."""
 
-    def __init__(self, db) -> None:
+    def __init__(self, db, authenticator=None) -> None:
+        """``authenticator``: signs its OPERATOR_REQUEST frames (can_dbc/secoc.py); None: sent unsigned."""
         protocol = as_protocol(db)
-        self._encoder = ProtocolEncoder(protocol)
+        self._encoder = ProtocolEncoder(protocol, authenticator=authenticator)
         self._period_ns = protocol.cycle_time_ns("OPERATOR_REQUEST")
         self._next_ns = 0
         self.held = OperatorRequest.NONE

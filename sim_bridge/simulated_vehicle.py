@@ -40,7 +40,7 @@ class SimulatedVehicle:
     def __init__(self, scenario: Scenario, config: SimConfig, db, mode: DriveMode = DriveMode.UNMANNED,
                  lidar_config: LidarConfig | None = None, lidar_sweep: bool = False,
                  mode_schedule: tuple[tuple[int, DriveMode], ...] = (), lidar_calibration=None,
-                 world: str = "pybullet"):
+                 world: str = "pybullet", authenticator=None):
         """``lidar_sweep``: cast the revolution sector by sector, one per 10 ms cycle from that cycle's
         pose (a spinning sensor's motion skew; the cost spread so the loop stays real-time), instead of
         all rays at the revolution's start. ``mode_schedule``: (from_ns, DriveMode) switches of the drive
@@ -75,7 +75,7 @@ class SimulatedVehicle:
         else:
             self.lidar = (Lidar(self.world.client, lidar_config, lidar_rng, scenario.heightmap)
                           if lidar_config is not None else None)
-        self.ecu = VehicleEcu(db, mode)
+        self.ecu = VehicleEcu(db, mode, authenticator=authenticator)  # authenticator: signs its ESTOP (secoc)
         self.estop_active = False
         self._dt_ns = int(round(config.physics.timestep_s * NS_PER_S))
         if CONTROL_PERIOD_NS % self._dt_ns:

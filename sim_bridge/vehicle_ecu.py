@@ -58,10 +58,12 @@ class EcuState:
 
 
 class VehicleEcu:
-    def __init__(self, db, mode: DriveMode = DriveMode.UNMANNED, command_timeout_ns: int = ECU_COMMAND_TIMEOUT_NS):
+    def __init__(self, db, mode: DriveMode = DriveMode.UNMANNED, command_timeout_ns: int = ECU_COMMAND_TIMEOUT_NS,
+                 authenticator=None):
+        """``authenticator``: signs the messages it covers (the e-stop unit's ESTOP: can_dbc/secoc.py)."""
         self.protocol = protocol = as_protocol(db)
         self._db = protocol.controller_db
-        self._encoder = ProtocolEncoder(protocol, clip=True)
+        self._encoder = ProtocolEncoder(protocol, clip=True, authenticator=authenticator)
         self._rx = RxValidator(protocol, [n for n in ("TRACK_SPEED_CMD", "CONTROLLER_HEARTBEAT") if n in protocol.provides])
         self.state = EcuState(mode=mode)
         self._timeout_ns = command_timeout_ns

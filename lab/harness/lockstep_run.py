@@ -21,9 +21,12 @@ class Run:
     """Builds and owns the pair; ``trace`` records each cycle's gate state, command and truth."""
 
     def __init__(self, scenario="base", gnss: GnssConfig = GnssConfig(), planner=None,
-                 safety: SafetyConfig = SafetyConfig(engage_when_ready=True), protocol=None, nmea=None):
+                 safety: SafetyConfig = SafetyConfig(engage_when_ready=True), protocol=None, nmea=None,
+                 secoc_key: bytes | None = None):
         """``protocol``: the vehicle's CAN protocol both sides speak (None: the built-in); ``nmea``: an NMEA
-        source for the controller's GNSS (vehicle/gnss/), None: the GNSS frames."""
+        source for the controller's GNSS (vehicle/gnss/), None: the GNSS frames. ``secoc_key``: the e-stop
+        unit signs its ESTOP and the controller verifies ESTOP and OPERATOR_REQUEST with it (can_dbc/secoc.py;
+        ``authenticator(...)`` signs for another node, an operator panel)."""
         self.db = protocol if protocol is not None else load_database()
         self.scenario = make_scenario(scenario, extent_m=EXTENT_M)
         self.sim_config = SimConfig(terrain=TerrainConfig(extent_m=EXTENT_M), gnss=gnss)
@@ -32,11 +35,23 @@ class Run:
         self.config = RuntimeConfig(route=RouteConfig(file="unused.gpx"), safety=safety,
                                     planner=PlannerConfig(kind="route"))
         frame = LocalUtmFrame(self.scenario.origin_lat_deg, self.scenario.origin_lon_deg)  # = the sim's frame
-        self.vehicle = SimulatedVehicle(self.scenario, self.sim_config, self.db)
+        self.secoc_key = secoc_key
+        self.vehicle = SimulatedVehicle(self.scenario, self.sim_config, self.db,
+                                        authenticator=self.authenticator(["ESTOP"]))
         self.controller = build_controller(self.config, self.db, self.scenario.route_xy_m, frame, planner=planner,
-                                           threaded=False, nmea=nmea)
+                                           threaded=False, nmea=nmea,
+                                           authenticator=self.authenticator(["ESTOP", "OPERATOR_REQUEST"]))
         self.hil = LockstepHil(self.controller, self.vehicle)
         self.trace: list[dict] = []
+
+    def authenticator(self, names):
+        """A SecOC signer / verifier of ``names`` under the run's key, each node its own; None without a key."""
+        if self.secoc_key is None:
+            return None
+        from can_dbc.secoc import protocol_authenticator
+        from can_dbc.vehicle_protocol import as_protocol
+
+        return protocol_authenticator(as_protocol(self.db), self.secoc_key, names)
 
     def _record(self, hil: LockstepHil) -> None:
         out, est = self.controller.gate_output, self.controller.estimate

@@ -38,6 +38,7 @@ from vehicle.runtime.build import (
     build_controller,
     build_planner,
     human_like_planner,
+    secoc_authenticator,
     vehicle_protocol,
 )
 from vehicle.runtime.bus_spec import open_bus
@@ -68,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     scheduling.check()
     locked = lock_process_memory() if rt.lock_memory else None
     protocol = vehicle_protocol(cfg)  # the vehicle's DBC and signal map: refused here, before anything moves
+    secoc_authenticator(cfg, protocol)  # the SecOC key file and messages too
     first = load_route(cfg.route.file, None, max_segment_m=cfg.route.max_point_gap_m)
     lat0 = cfg.route.origin_latitude_deg if cfg.route.origin_latitude_deg is not None else float(first.latitude_deg[0])
     lon0 = cfg.route.origin_longitude_deg if cfg.route.origin_longitude_deg is not None else float(first.longitude_deg[0])

@@ -89,9 +89,14 @@ def test_every_message_has_counter_bits_48_to_51_and_crc_byte_7(db, name):
     counter, crc = m.get_signal_by_name("COUNTER"), m.get_signal_by_name("CRC")
     assert (counter.start, counter.length, counter.is_signed, counter.byte_order) == (48, 4, False, "little_endian")
     assert (crc.start, crc.length, crc.is_signed, crc.byte_order) == (56, 8, False, "little_endian")
-    # Payload signals of the contract plus COUNTER and CRC, nothing else.
+    # Payload signals of the contract plus COUNTER and CRC — and on the two safety messages the authenticator's
+    # FRESHNESS (bits 8–23) and MAC (24–47) — nothing else.
     contract = {s for msg, s, *_ in SIGNALS if msg == name}
-    assert {s.name for s in m.signals} == contract | {"COUNTER", "CRC"}
+    e2e = {"COUNTER", "CRC"} | ({"FRESHNESS", "MAC"} if name in ("ESTOP", "OPERATOR_REQUEST") else set())
+    assert {s.name for s in m.signals} == contract | e2e
+    if name in ("ESTOP", "OPERATOR_REQUEST"):
+        fv, mac = m.get_signal_by_name("FRESHNESS"), m.get_signal_by_name("MAC")
+        assert (fv.start, fv.length, mac.start, mac.length) == (8, 16, 24, 24)
 
 
 @pytest.mark.parametrize(("message", "signal", "start", "length", "signed", "scale", "offset", "unit"), SIGNALS)

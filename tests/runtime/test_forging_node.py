@@ -79,3 +79,63 @@ def test_the_fault_holds_until_an_operator_reset_and_is_found_again_while_the_fo
     ticket = r.controller.operator_requests.post(OperatorRequest.RESET_ESTOP)  # the operator acknowledges it
     r.run(0.2)
     assert ticket.accepted and r.trace[-1]["state"] == "DISENGAGED" and r.controller.rx.integrity_faults() == {}
+
+
+# -- the authenticated mode: a key shared by the e-stop unit, the operator panel and the controller ----------
+
+KEY = bytes.fromhex("000102030405060708090a0b0c0d0e0f")
+
+
+def test_with_the_key_a_forger_cannot_suppress_the_estop():
+    r = Run(secoc_key=KEY)
+    forger = ForgingNode(r.db, r.hil.controller_bus.channel_id, "ESTOP", {"ESTOP_ACTIVE": 0, "ESTOP_SOURCE": 0})
+    r.hil.nodes.append(forger)
+    try:
+        r.run(5.0)
+        assert r.trace[-1]["state"] == "ENGAGED"  # the signed e-stop frames verified all along
+        r.vehicle.ecu.estop_in_drive_mode = False  # its ESTOP frame the one path
+        start = r.hil.now_ns
+        forger.active = True
+        r.vehicle.estop_active = True
+        r.run(1.0)
+        rx = r.controller.rx
+        # every forged frame refused: no key, no MAC (and, unsigned, its FRESHNESS and MAC are 0)
+        assert rx.rejections[("ESTOP", "AUTH_FAILED")] == forger.forged >= 19
+        t, reason = next((t, d) for t, d in _transitions(r) if t >= start)
+        # the genuine press gets through at its first frame: one ESTOP cycle and a control cycle at most
+        assert reason.startswith("ENGAGED -> ESTOP: e-stop active"), reason
+        assert (t - start) / 1e9 <= ESTOP_CYCLE_S + 0.01 + 1e-9
+    finally:
+        forger.close()
+        r.close()
+
+
+def test_with_the_key_a_panel_without_it_cannot_engage_and_the_keyed_one_can():
+    from can_dbc.values import OperatorRequest
+    from sim_bridge.operator_panel import OperatorPanel
+    from vehicle.runtime.runtime_config import SafetyConfig
+
+    r = Run(safety=SafetyConfig(engage_when_ready=False), secoc_key=KEY)
+    intruder, panel = OperatorPanel(r.db), OperatorPanel(r.db, authenticator=r.authenticator(["OPERATOR_REQUEST"]))
+    r.hil.nodes.append(intruder)
+    try:
+        r.run(2.0)  # everything ready
+        intruder.held = OperatorRequest.ENGAGE
+        r.run(1.0)
+        intruder.held = OperatorRequest.NONE
+        r.run(0.3)
+        # 13 frames of 100 ms, each refused: no engage. A stream refused 10 times running is a fault itself: the
+        # gate e-stops, parked (an ESTOP entered while DISENGAGED clears with its cause)
+        assert r.controller.rx.rejections[("OPERATOR_REQUEST", "AUTH_FAILED")] >= 12
+        transitions = [d for _, d in _transitions(r)]
+        assert transitions == ["DISENGAGED -> ESTOP: CAN integrity: OPERATOR_REQUEST: 10 of its last 10 frames "
+                               "rejected"], transitions
+        r.hil.nodes.remove(intruder)
+        r.hil.nodes.append(panel)
+        r.run(5.0)  # the keyed panel's frames push the refusals out of the window (under 10 of 50 after 4.1 s)
+        assert r.trace[-1]["state"] == "DISENGAGED" and r.controller.rx.integrity_faults() == {}
+        panel.held = OperatorRequest.ENGAGE
+        r.run(0.3)
+        assert [d for _, d in _transitions(r)][-1] == "DISENGAGED -> ENGAGED: engage request"
+    finally:
+        r.close()

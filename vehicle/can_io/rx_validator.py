@@ -19,6 +19,10 @@ with and is accepted, and so is the first after a silence longer than the stream
 completes the controller messages it feeds (can_dbc/signal_routes.py);
 the last of each is kept with its receive time.
 
+Where an ``authenticator`` covers a message (can_dbc/secoc.py, ``[can] secoc_key_file``), a frame whose
+MAC does not verify is rejected as ``AUTH_FAILED`` before its counter is looked at, so a forgery moves no
+state; it counts towards the stream's rejection rate.
+
 A controller message is *fresh* while its last valid frame is at most ``timeout_cycles`` × its cycle time
 on the vehicle old (VEHICLE_STATUS at 20 ms, 3 cycles: fresh up to and including 60 ms, stale after).
 Every rejection is counted in ``rejections`` (by vehicle message); nothing here raises on bad frames.
@@ -52,7 +56,7 @@ class RxValidator:
     (a ``VehicleProtocol``; the built-in DBC's ``Database`` stands for the built-in protocol)."""
 
     def __init__(self, protocol: VehicleProtocol, names: Iterable[str], timeout_cycles: int = 3,
-                 max_delta: int = MAX_DELTA_COUNTER) -> None:
+                 max_delta: int = MAX_DELTA_COUNTER, authenticator=None) -> None:
         protocol = as_protocol(protocol)
         names = tuple(names)
         known = protocol.provides
@@ -67,6 +71,7 @@ class RxValidator:
             raise ValueError(f"RxValidator: max_delta must be an integer >= 1, got {max_delta!r}")
         self.protocol = protocol
         self.max_delta = max_delta
+        self.authenticator = authenticator  # can_dbc.secoc.Authenticator: the messages it covers must verify
         self._parser = CanParser(None, specs=protocol.vehicle_specs)
         self._names = frozenset(names)
         self.timeout_ns: dict[str, int] = {n: timeout_cycles * protocol.cycle_time_ns(n) for n in self._names}
@@ -101,6 +106,12 @@ class RxValidator:
             return self._reject(key, RxResult(False, decoded.name, reason=RxReason[decoded.reason.name]))
         assert decoded.name is not None  # ok implies a name
         name, counter = decoded.name, decoded.counter
+        auth = self.authenticator
+        if auth is not None and auth.covers(name):
+            seen = self._last_seen_ns.get(name)
+            silent = seen is not None and now_ns - seen > self._stream_timeout_ns.get(name, NO_TIMEOUT_NS)
+            if not auth.verify(name, msg.arbitration_id, bytes(msg.data), now_ns, silent):
+                return self._reject(name, RxResult(False, name, reason=RxReason.AUTH_FAILED, counter=counter))
         if counter is not None:
             verdict = self._judge_counter(name, counter, bytes(msg.data), now_ns)
             if verdict is not None:
@@ -233,6 +244,7 @@ class RxReason(enum.Enum):
     REPEATED_COUNTER = "repeated_counter"  # same counter and bytes as the previous frame: a duplicate, a stuck sender
     SKIPPED_COUNTER = "skipped_counter"  # counter more than max_delta ahead: many frames lost, or a sender reset
     TWO_SENDERS = "two_senders"  # same counter with other bytes, or a counter behind: a second node on the id
+    AUTH_FAILED = "auth_failed"  # an authenticated message whose MAC does not verify (can_dbc/secoc.py)
 
 
 @dataclass(frozen=True, slots=True)

@@ -111,10 +111,12 @@ def shared_clusters(config: RuntimeConfig, route_xy_m):
 
 
 def build_controller(config: RuntimeConfig, protocol, route_xy_m, frame: LocalUtmFrame, log=None, planner=None,
-                     threaded: bool | None = None, nmea=None) -> Controller:
+                     threaded: bool | None = None, nmea=None, authenticator=None) -> Controller:
     """The controller of ``config``. ``nmea``: an open NMEA source (``open_nmea_source``; the caller opens
     it — at start-up, where a port that cannot be opened stops the service — and closes it). ``protocol``:
-    the vehicle's (``vehicle_protocol(config)``), or the built-in DBC for the built-in protocol."""
+    the vehicle's (``vehicle_protocol(config)``), or the built-in DBC for the built-in protocol.
+    ``authenticator``: the SecOC verifier to use instead of the one ``[can] secoc_key_file`` makes (a HIL
+    that holds its key in memory)."""
     v = config.vehicle
     cycle_s = CYCLE_NS / 1e9
     p = config.planner
@@ -135,4 +137,16 @@ def build_controller(config: RuntimeConfig, protocol, route_xy_m, frame: LocalUt
         plan_stale_ns=plan_timeout_ns(config.safety.plan_timeout_periods), log=log,
         engage_when_ready=config.safety.engage_when_ready, cycle_ns=CYCLE_NS,
         input_timeout_periods=config.safety.input_timeout_periods, nmea=nmea, imu_attitude=imu_attitude,
-        estop_silence=config.safety.estop_silence)
+        estop_silence=config.safety.estop_silence,
+        authenticator=authenticator if authenticator is not None else secoc_authenticator(config, protocol))
+
+
+def secoc_authenticator(config: RuntimeConfig, protocol):
+    """The authenticated messages' verifier, where ``[can] secoc_key_file`` is set (can_dbc/secoc.py); None
+    otherwise. The key file and the messages are refused here, naming what is wrong (``SecOcError``)."""
+    c = config.can
+    if c.secoc_key_file is None:
+        return None
+    from can_dbc.secoc import load_key, protocol_authenticator
+
+    return protocol_authenticator(as_protocol(protocol), load_key(c.secoc_key_file), c.secoc_messages)

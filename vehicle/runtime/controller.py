@@ -79,7 +79,7 @@ class Controller:
                  retimer: TrackSpeedRetimer, gate: SafetyGate, immobilisation: ImmobilisationMonitor,
                  plan_stale_ns: int, log=None, engage_when_ready: bool = False, cycle_ns: int = 10_000_000,
                  input_timeout_periods: int = STALE_AFTER_PERIODS, nmea=None, imu_attitude=None,
-                 estop_silence: str = "soft_stop"):
+                 estop_silence: str = "soft_stop", authenticator=None):
         """``input_timeout_periods``: a feedback message is stale once its last valid frame is older than
         this many of its DBC cycle times (``[safety] input_timeout_periods``). ``immobilisation`` judges the
         measured track speeds against the GNSS ground speed and the yaw rate (``[safety.immobilisation]``).
@@ -89,7 +89,8 @@ class Controller:
         a protocol that lacks a message the gate needs is refused here (``ProtocolError``). ``imu_attitude``: the
         AHRS (``ImuAttitude``) that gives roll and pitch where the protocol has no ATTITUDE — required then.
         ``estop_silence``: "estop" stops at once when the ESTOP frame goes stale, as if the e-stop were pressed
-        (``[safety] estop_silence``); "soft_stop" ramps down as for any stale input."""
+        (``[safety] estop_silence``); "soft_stop" ramps down as for any stale input. ``authenticator``: the
+        messages whose MAC must verify (can_dbc/secoc.py, ``[can] secoc_key_file``); None: none."""
         if estop_silence not in ("soft_stop", "estop"):
             raise ValueError(f"estop_silence must be 'soft_stop' or 'estop', got {estop_silence!r}")
         self.estop_silence = estop_silence
@@ -97,7 +98,7 @@ class Controller:
         check_feedback_coverage(protocol.provides, nmea is not None)
         self.encoder = ProtocolEncoder(protocol)
         self.rx = RxValidator(protocol, [n for n in FEEDBACK_MESSAGES if n in protocol.provides],
-                              timeout_cycles=input_timeout_periods)
+                              timeout_cycles=input_timeout_periods, authenticator=authenticator)
         self._gnss_velocity = "GNSS_VELOCITY" in protocol.provides
         self._required = required_feedback(protocol.provides)
         if "ATTITUDE" not in protocol.provides and imu_attitude is None:

@@ -52,6 +52,14 @@ class CanConfig(StrictModel):
         None, description="TOML from the controller's signals to the vehicle's (can_dbc/signal_map.py); None: the "
                           "built-in map, valid with dbc = \"builtin\" only")
 
+    secoc_key_file: Path | None = Field(
+        None, description="authenticated mode (AUTOSAR SecOC manner, can_dbc/secoc.py): the shared 128-bit key "
+                          "(32 hex characters, not readable by others); secoc_messages must then verify")
+    secoc_messages: tuple[str, ...] = Field(
+        ("ESTOP", "OPERATOR_REQUEST"), min_length=1, max_length=16,
+        description="the vehicle messages whose MAC must verify with the key (each with freshness_signal and "
+                    "mac_signal in its protection)")
+
     @pydantic.field_validator("dbc", mode="before")
     @classmethod
     def _one_or_more(cls, dbc):

@@ -83,14 +83,21 @@ def ego_from_info(info: dict) -> tuple[EgoState, SensorMount]:
             SensorMount(np.array(m["translation_m"]), np.array(m["rotation"])))
 
 
-def paired_map_records(grids: dict, infos: dict, required: tuple[str, ...], error: type[Exception], file) -> list:
+def paired_map_records(grids: dict, infos: dict, required: tuple[str, ...], error: type[Exception], file,
+                       lost: bool = False) -> list:
     """(info, layers, grid) of every recorded map stack in log-time order: each /perception/maps Grid with the
     /perception/map_info logged at the same time (the two are written together) and its fields as arrays.
-    ``error`` (naming ``file`` and the channel) where a Grid has no info record or lacks a ``required`` field."""
+    A Grid after the last info record is one a killed writer left without its info: left out. ``lost``: the log
+    had damaged bytes (foundation/mcap/log_scan.py), where either of a pair may have been lost: an unpaired one
+    is left out too. Otherwise ``error`` (naming ``file`` and the channel) where a Grid has no info record or
+    lacks a ``required`` field."""
     out = []
+    last_info = max(infos, default=None)
     for log_time in sorted(grids):
         info = infos.get(log_time)
         if info is None:
+            if lost or last_info is None or log_time > last_info:
+                continue
             raise error(f"{file}: channel {MAP_INFO}: no record for the Grid logged at {log_time} ns")
         layers = fm.grid_layers(grids[log_time])
         absent = [c for c in required if c not in layers]

@@ -38,17 +38,16 @@ PROVISIONAL_TRAILER = _provisional_trailer()
 class CrashSafeSink:
     """Write-only stream for ``mcap.writer.Writer``; see the module docstring for the guarantee.
 
-    The file is created exclusively (an existing file is never overwritten: ``FileExistsError``), or
-    with ``replace=True`` an existing file of that name is emptied and written anew (a file the user
-    named, as ``offroad sim --out``). ``fsync=True`` makes every commit durable on power loss too, not
-    only on a process kill.
+    The file is created exclusively: an existing file is never overwritten (``FileExistsError``; a
+    command that replaces one writes a new file under a temporary name and renames it when it is closed,
+    foundation/output_file.py). ``fsync=True`` makes every commit durable on power loss too, not only on
+    a process kill.
     """
 
-    def __init__(self, path: str | Path, fsync: bool = True, replace: bool = False):
+    def __init__(self, path: str | Path, fsync: bool = True):
         self.path = Path(path)
         self._fsync = fsync
-        create = os.O_TRUNC if replace else os.O_EXCL
-        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | create | os.O_CLOEXEC, 0o644)
+        self._fd: int | None = os.open(self.path, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o644)
         self._committed = 0
         self._pending = bytearray()
 

@@ -26,7 +26,9 @@ PROFILE = ""
 
 
 class McapRecorder:
-    """One MCAP file at ``path``, replaced if it exists; see the module docstring.
+    """One new MCAP file at ``path``, created exclusively (an existing file is never written over:
+    ``FileExistsError``; a command that replaces one records under a temporary name and renames it,
+    foundation/output_file.py); see the module docstring.
 
     ``fsync=True`` makes each committed chunk durable on power loss too (a simulation's log needs only
     the kill safety, which holds without it)."""
@@ -34,7 +36,7 @@ class McapRecorder:
     def __init__(self, path: str | Path, chunk_size: int = 4 * 1024 * 1024,
                  compression: CompressionType = CompressionType.ZSTD, fsync: bool = False):
         self.path = Path(path)
-        self._sink = CrashSafeSink(self.path, fsync=fsync, replace=True)
+        self._sink = CrashSafeSink(self.path, fsync=fsync)
         try:
             self._writer = Writer(self._sink, chunk_size=chunk_size, compression=compression)
             self._writer.start(profile=PROFILE, library="offroad-pilot")

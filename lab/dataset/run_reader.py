@@ -70,6 +70,9 @@ class RunRecording:
 
 
 def read_run(files) -> RunRecording:
+    """The recording of one run from its log files; a killed or damaged log is read up to its last complete
+    record, past bytes that did not read (foundation/mcap/log_scan.py)."""
+    lost = False
     grids: dict[int, Grid] = {}
     infos: dict[int, dict] = {}
     track_t, track = [], []
@@ -100,6 +103,7 @@ def read_run(files) -> RunRecording:
                                    f"({type(exc).__name__}: {exc})") from exc
 
         scan = _scan(path, on_message, REQUIRED_CHANNELS + (DECODED_STATUS, CAN_PROTOCOL))
+        lost = lost or bool(scan.damaged) or scan.truncated is not None
         missing = [c for c in REQUIRED_CHANNELS if c not in scan.channels]
         if missing:
             raise DatasetError(f"{path}: no channel {', '.join(missing)} (a dataset needs {', '.join(REQUIRED_CHANNELS)})")
@@ -121,7 +125,7 @@ def read_run(files) -> RunRecording:
         status_t, status_m = raw.stamps, raw.modes
         source = RAW_RX if raw.stamps else None
     stamps, frames, poses = [], [], []
-    for info, layers, grid in paired_map_records(grids, infos, MAP_CHANNELS, DatasetError, files[0]):
+    for info, layers, grid in paired_map_records(grids, infos, MAP_CHANNELS, DatasetError, files[0], lost=lost):
         if cell is None:
             cell = float(grid.cell_size.x)
             p, e = grid.pose.position, info["ego"]
@@ -166,6 +170,4 @@ def _scan(path: Path, on_message, topics):
         if isinstance(exc, DatasetError):
             raise
         raise DatasetError(f"{path}: not a readable MCAP log ({exc})") from exc
-    if scan.truncated:
-        raise DatasetError(f"{path}: the log breaks off ({scan.truncated}); it cannot be read to its end")
-    return scan
+    return scan  # a killed or damaged log: read up to its last complete record, past what did not read

@@ -21,6 +21,7 @@ from pathlib import Path
 
 from tqdm import tqdm
 
+from foundation.output_file import save_figure
 from lab.evaluation.tables import markdown_table, write_table_csv
 from lab.replay.replay_runner import parse_planner
 from planning.paper_weights import PAPER_WEIGHTS
@@ -171,6 +172,6 @@ def closed_loop_figure(rows: list[dict], path: Path) -> Path:
     axes.flat[0].legend(fontsize=7, ncol=2, title="hatched: goal missed", title_fontsize=7)
     fig.suptitle("closed loop: adaptive vs fixed-weight rows")
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
     return path

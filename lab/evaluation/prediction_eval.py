@@ -12,6 +12,7 @@ from pathlib import Path
 
 import numpy as np
 
+from foundation.output_file import atomic_path
 from lab.dataset.dataset_files import DatasetFiles
 from lab.evaluation.paired_difference import difference_over_seeds, paired_difference
 from lab.evaluation.prediction_methods import PAPER, Method
@@ -128,7 +129,7 @@ def write_csv(rows: list[dict], path: Path) -> None:
     keys = ["method", "scenario", "samples", "ade_m", "fde_m", "ade_vs_lstm_only", "fde_vs_lstm_only",
             "label_ade_m", "label_fde_m", "paper_ade_m", "paper_fde_m", "seeds", "ade_seed_mean_m",
             "fde_seed_mean_m", *DIFFERENCE_KEYS]
-    with open(path, "w", newline="") as f:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         for r in rows:

@@ -12,6 +12,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from foundation.output_file import save_figure  # noqa: E402
 from lab.dataset.dataset_files import DatasetFiles  # noqa: E402
 
 STYLE = {"full": ("tab:red", "-", "CNN-LSTM (ours)"), "history_lstm": ("tab:orange", "-.", "LSTM-only"),
@@ -58,6 +59,6 @@ def prediction_figure(ds: DatasetFiles, k: int, predictions: dict[str, np.ndarra
     ax.legend(loc="lower right", fontsize=8)
     ax.set_aspect("equal")
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
     return path

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 
 from foundation.mcap.log_scan import scan_log
+from foundation.output_file import atomic_path
 from lab.replay.recorded_run import read_recorded_run
 from lab.replay.replay_runner import replay
 from planning.weights.weight_config import WeightConfig
@@ -59,9 +60,12 @@ class ReplayedRun:
         return slice(start, start + int(self.learner_counts[k]))
 
     def save(self, path: Path) -> None:
-        np.savez_compressed(path, **{k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)},
-                            meta=json.dumps({"name": self.name, "scenario": self.scenario, "learner_set": self.learner_set,
-                                             "predictor": self.predictor, "cost_source": self.cost_source}))
+        """Written through a temporary name: a killed evaluation never leaves half a replay in the cache."""
+        with atomic_path(path) as tmp:
+            np.savez_compressed(tmp, **{k: v for k, v in self.__dict__.items() if isinstance(v, np.ndarray)},
+                                meta=json.dumps({"name": self.name, "scenario": self.scenario,
+                                                 "learner_set": self.learner_set, "predictor": self.predictor,
+                                                 "cost_source": self.cost_source}))
 
     @classmethod
     def load(cls, path: Path) -> "ReplayedRun":

@@ -5,6 +5,8 @@ from __future__ import annotations
 import csv
 from pathlib import Path
 
+from foundation.output_file import atomic_path
+
 
 def _cell(v, digits: int) -> str:
     if v is None:
@@ -15,7 +17,7 @@ def _cell(v, digits: int) -> str:
 
 
 def write_table_csv(rows: list[dict], keys: list[str], path: Path, digits: int = 4) -> Path:
-    with open(path, "w", newline="") as f:
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as f:
         w = csv.DictWriter(f, fieldnames=keys)
         w.writeheader()
         for r in rows:

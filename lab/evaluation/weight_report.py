@@ -6,6 +6,7 @@ from pathlib import Path
 
 import numpy as np
 
+from foundation.output_file import save_figure
 from lab.evaluation.tables import markdown_table, write_table_csv
 from lab.evaluation.weight_experiments import COST_NAMES, SCENARIOS, candidates, learned_weights, recovery, selection
 
@@ -157,7 +158,7 @@ def _weights_figure(rows, rec_rows, path: Path) -> None:
     np.atleast_1d(axes)[0].set_ylabel("w / Σw")
     np.atleast_1d(axes)[0].legend(fontsize=7)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)
 
 
@@ -185,5 +186,5 @@ def _selection_figure(scenario, s, rows, path: Path) -> None:
                  f"{row['compared']} ({row['ours_is_optimal_pct_all']:.1f} % against every other row)", fontsize=9)
     ax.legend(fontsize=6, ncol=3)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    save_figure(fig, path, dpi=110)
     plt.close(fig)

@@ -245,6 +245,8 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         plan_xy = np.column_stack([plan.x_m, plan.y_m]) if plan is not None else None
         goal_text = f"goal at {goal_s:.1f} s" if goal_s is not None else "goal NOT reached"
         png = log.files[0].with_name(log.files[0].stem.rsplit("_", 1)[0] + ".png")  # beside the run's first log file
+        if png.exists():  # a drive started in the same second has that name: never written over, named as the log
+            png = log.files[0].with_suffix(".png")
         figure_path = str(drive_figure(scenario, DriveTrace(xs, ys, vs), stack, plan_xy,
                                        f"{scenario.name}: {goal_text}, {distance:.0f} m driven", png))
     learner = inner.learner if isinstance(inner, HumanLikePlanner) else None

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import numpy as np
 
+from foundation.output_file import save_figure
 from sim_bridge.terrain.scenario import Scenario
 
 STANDING_MPS = 0.2  # a sample slower than this, after the start, is a stop on the picture
@@ -94,8 +95,6 @@ def drive_figure(scenario: Scenario, trace: DriveTrace, maps, plan_xy_m: np.ndar
             m.set_title(name, fontsize=9)
             m.tick_params(labelsize=7)
     fig.tight_layout()
-    out_png = Path(out_png)
-    out_png.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(out_png)
+    out_png = save_figure(fig, out_png)
     plt.close(fig)
     return out_png

@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from foundation.output_file import save_figure
 from perception.cloud_transform import route_to_map
 from perception.map_stack import MapStack
 
@@ -60,7 +61,6 @@ def render_maps(stack: MapStack, route_world_xy_m: np.ndarray, out: str | Path, 
                  f"({b.dropped_non_finite} non-finite, {b.dropped_outside} outside); cells per level "
                  f"{cells[:-1].tolist()}, unobserved {cells[-1]}", fontsize=10)
     fig.tight_layout()
-    out = Path(out)
-    fig.savefig(out, dpi=80)
+    out = save_figure(fig, out, dpi=80)
     plt.close(fig)
     return out

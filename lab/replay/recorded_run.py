@@ -61,6 +61,7 @@ def read_recorded_run(files) -> RecordedRun:
     infos: dict[int, dict] = {}
     route = None
     config = None
+    lost = False
     for path in files:
         if not path.exists():
             raise ReplayError(f"{path}: no such log file")
@@ -87,8 +88,8 @@ def read_recorded_run(files) -> RecordedRun:
             raise
         except (OSError, ValueError) as exc:
             raise ReplayError(f"{path}: not a readable MCAP log ({exc})") from exc
-        if scan.truncated:
-            raise ReplayError(f"{path}: the log breaks off ({scan.truncated})")
+        # a killed or damaged log is read up to its last complete record, past what did not read
+        lost = lost or bool(scan.damaged) or scan.truncated is not None
         config = config or _map_config(path)
     if not grids:
         raise ReplayError(f"{files[0]}: channel {MAPS} holds no map stack (record with [recording] maps = true)")
@@ -98,7 +99,7 @@ def read_recorded_run(files) -> RecordedRun:
     config = config or MapConfig()
     geometry = GridGeometry.from_config(config.grid)
     stacks = []
-    for info, layers, _ in paired_map_records(grids, infos, LAYERS, ReplayError, files[0]):
+    for info, layers, _ in paired_map_records(grids, infos, LAYERS, ReplayError, files[0], lost=lost):
         if layers["elevation_m"].shape != geometry.shape:
             raise ReplayError(f"{files[0]}: channel {MAPS}: grids of {layers['elevation_m'].shape} cells, the run's "
                               f"map configuration gives {geometry.shape}")

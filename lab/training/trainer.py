@@ -22,6 +22,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from foundation.output_file import atomic_write_text
 from lab.dataset.dataset_files import DatasetFiles
 from lab.training.batches import batch_inputs, epoch_batches, mirror_points
 from lab.training.cnn_lstm import CnnLstm, trajectory_loss
@@ -112,12 +113,17 @@ class Trainer:
     def checkpoint_path(self) -> Path:
         return self.out / "checkpoint.pt"
 
-    def run(self, resume: bool = False) -> dict:
-        """Train to the end (epochs, patience or time budget); return the best model's metrics."""
+    def run(self, resume: bool = False, replace: bool = False) -> dict:
+        """Train to the end (epochs, patience or time budget); return the best model's metrics.
+
+        ``resume``: continue from the checkpoint in ``out``. ``replace``: start anew where ``out`` holds
+        an earlier run; its files stay as they were until the new run's first epoch replaces them (each
+        file is written through a temporary name)."""
         torch.set_num_threads(self.config.threads)
         self.out.mkdir(parents=True, exist_ok=True)
-        if self.checkpoint_path.exists() and not resume:
-            raise TrainingError(f"{self.checkpoint_path} exists: pass --resume to continue it, or another --out")
+        if self.checkpoint_path.exists() and not (resume or replace):
+            raise TrainingError(f"{self.checkpoint_path} exists: pass --resume to continue it, --force to replace "
+                                f"it, or another --out")
         if resume and not self.checkpoint_path.exists():
             raise TrainingError(f"{self.checkpoint_path}: nothing to resume")
         torch.manual_seed(self.config.seed)
@@ -152,7 +158,7 @@ class Trainer:
             state["stopped_by"] = self._stop_reason(state)
             state["done"] = state["stopped_by"] is not None
             self._save_checkpoint(model, opt, state)
-            (self.out / "history.json").write_text(json.dumps(state["history"], indent=1))
+            atomic_write_text(self.out / "history.json", json.dumps(state["history"], indent=1))
             line = (f"epoch {epoch}: loss {loss:.3f} m, validation ADE {ade:.3f} m / FDE {fde:.3f} m"
                     f"{' (best)' if state['best_epoch'] == epoch else ''}, {record['seconds']:.0f} s")
             if self.progress:

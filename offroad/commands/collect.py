@@ -12,6 +12,10 @@ human's hidden weights and decisions are on /ground_truth/human only. DIR/collec
 runs, rewritten as each one finishes (``"complete": false`` until the last): an interrupted collection
 continues with ``--resume`` and the same arguments — its finished runs are kept, the ones it was driving
 are driven again from the start (their partial logs deleted), and run k is the same drive either way.
+A non-empty DIR is refused unless ``--resume`` continues its collection or ``--force`` starts a new one
+in its place (deleting the earlier collection's collection.json and collect_*.mcap logs first; other
+files are kept). Every log is a new file, created exclusively; collection.json is written through a
+temporary name, so a kill never leaves half an index (foundation/output_file.py).
 """
 
 from __future__ import annotations
@@ -26,6 +30,7 @@ from pathlib import Path
 from tqdm import tqdm
 
 from foundation.config import load_config
+from foundation.output_file import OutputError, atomic_write_text, check_output_directory
 from lab.harness.demo_runner import run_demo
 from sim_bridge.human.human_config import HumanConfig
 from sim_bridge.human.human_driver import HumanDriver
@@ -47,6 +52,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--jobs", type=int, default=1, help="runs driven at once, each in its own process")
     p.add_argument("--resume", action="store_true",
                    help="continue the interrupted collection in --out (the same arguments)")
+    p.add_argument("--force", action="store_true",
+                   help="start a new collection in a non-empty --out: its earlier collection.json and collect_*.mcap "
+                        "logs are deleted first")
     p.add_argument("--no-progress", action="store_true")
 
 
@@ -66,17 +74,35 @@ def run_number(log: Path) -> int:
     return int(log.name.split("_")[1])
 
 
-def earlier_runs(out: Path, identity: dict, resume: bool) -> list[dict] | None:
-    """The finished runs of the collection in ``out`` to continue (None: it is complete), after deleting
-    the logs of the runs it was driving when it stopped; [] for a new collection."""
+def check_out(out: Path, inputs: list, resume: bool, force: bool) -> None:
+    """Refuse an --out that is an input, or that is not empty without --resume or --force (OutputError)."""
+    if resume and force:
+        raise OutputError("--resume continues the collection in --out, --force replaces it: pass one of them")
     index = out / "collection.json"
+    if index.exists() and not (resume or force):
+        raise OutputError(f"{index} exists: pass --resume to continue that collection, --force to replace it, "
+                          f"or another --out")
+    check_output_directory(out, inputs, resume or force, replaced=False)
+
+
+def earlier_runs(out: Path, identity: dict, resume: bool, force: bool = False) -> list[dict] | None:
+    """The finished runs of the collection in ``out`` to continue (None: it is complete), after deleting
+    the logs of the runs it was driving when it stopped; [] for a new collection (``force``: after
+    deleting the earlier collection's index and logs)."""
+    index = out / "collection.json"
+    if force and not resume:
+        for log in out.glob("collect_*.mcap"):
+            log.unlink()
+        index.unlink(missing_ok=True)
+        return []
     if not index.exists():
         if resume:
             raise ValueError(f"{out}: no collection.json, nothing to resume")
         return []
     earlier = json.loads(index.read_text())
     if not resume:
-        raise ValueError(f"{index} exists: pass --resume to continue that collection, or another --out")
+        raise ValueError(f"{index} exists: pass --resume to continue that collection, --force to replace it, "
+                         f"or another --out")
     for key, value in identity.items():
         if earlier.get(key, value) != value:
             raise ValueError(f"{index}: collected with {key} {earlier.get(key)!r}, not {value!r}: "
@@ -119,6 +145,7 @@ def run(args: argparse.Namespace) -> int:
         raise ValueError(f"--minutes must be > 0, got {args.minutes}")
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
+    check_out(args.out, [args.config, args.human], args.resume, args.force)
     sim = load_config(args.config, SimConfig) if args.config else SimConfig()
     if sim.lidar.azimuth_steps == 1024 and not args.config:
         sim = sim.model_copy(update={"lidar": sim.lidar.model_copy(update={"azimuth_steps": 512})})
@@ -129,17 +156,18 @@ def run(args: argparse.Namespace) -> int:
     identity = {"command": command, "max_run_time_s": args.max_run_time,
                 "sim_config": str(Path(args.config).resolve()) if args.config else None,  # the terrain regenerates
                 "human_config": str(Path(args.human).resolve()) if args.human else None}  # from these (evaluation)
-    runs = earlier_runs(args.out, identity, args.resume)
+    runs = earlier_runs(args.out, identity, args.resume, args.force)
     if runs is None:
         print(f"offroad collect: {args.out / 'collection.json'} is complete; nothing to resume")
         return 0
 
     def write_index(complete: bool) -> None:
         ordered = sorted(runs, key=lambda e: e["run"])
-        (args.out / "collection.json").write_text(json.dumps(
+        atomic_write_text(args.out / "collection.json", json.dumps(
             {"runs": ordered, "seconds": sum(e["seconds"] for e in ordered), **identity, "complete": complete},
             indent=1))
 
+    write_index(complete=False)  # from the start: a collection stopped in its first run resumes too
     target_s = args.minutes * 60
     recorded_s = sum(e["seconds"] for e in runs)
     bar = tqdm(total=round(target_s), initial=min(round(recorded_s), round(target_s)), unit="s", desc="collect",

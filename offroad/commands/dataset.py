@@ -2,7 +2,9 @@
 [--seed N] [--min-future-distance M] [--mode-change-margin S]`:
 training samples from MANNED driving logs (lab/dataset/dataset_builder.py: only the time the vehicle
 reported MANNED, away from every mode change); `offroad dataset info DS` prints a built dataset's manifest
-counts — what was dropped and why, and the seconds of each drive mode."""
+counts — what was dropped and why, and the seconds of each drive mode. The dataset is built in a
+temporary directory beside DS and renamed into place when complete; DS is never one of the logs'
+directories, nor an existing non-empty directory without --force (foundation/output_file.py)."""
 
 from __future__ import annotations
 
@@ -17,7 +19,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b = sub.add_parser("build", help="samples (T map stacks, 6 s future, cluster label) from MCAP logs",
                        description="samples (T map stacks, 6 s future, cluster label) from MCAP logs")
     b.add_argument("logs", nargs="+", type=Path, help="MCAP files or directories (an offroad collect --out DIR)")
-    b.add_argument("--out", type=Path, required=True, help="dataset directory to write")
+    b.add_argument("--out", type=Path, required=True,
+                   help="dataset directory to write (built beside it under a temporary name, renamed when complete)")
+    b.add_argument("--force", action="store_true", help="replace --out if it exists and is not empty")
     b.add_argument("--history", type=int, default=5, help="T: map stacks per sample (default 5)")
     b.add_argument("--block-s", type=float, default=30.0, help="train/validation blocks of time, s (default 30)")
     b.add_argument("--validation-fraction", type=float, default=0.05, help="share of blocks held out (default 0.05)")
@@ -48,6 +52,7 @@ def run(args: argparse.Namespace) -> int:
             info["mode_s_per_run"] = {r["run"]: r["mode_s"] for r in m["runs"] if "mode_s" in r}
         print(json.dumps(info, indent=1))
         return 0
+    from foundation.output_file import check_output_directory, output_directory
     from lab.dataset.cluster_labels import ClusterLabeler
     from lab.dataset.dataset_builder import build_dataset
     from lab.dataset.dataset_config import DatasetConfig
@@ -60,11 +65,13 @@ def run(args: argparse.Namespace) -> int:
                            validation_fraction=args.validation_fraction, held_out=args.held_out,
                            seed=args.seed, min_future_distance_m=args.min_future_distance,
                            split_by=args.split_by, mode_change_margin_s=args.mode_change_margin)
+    check_output_directory(args.out, args.logs, args.force)  # before reading the logs
     runs = discover_runs(args.logs, SCENARIO_NAMES)
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
-    manifest = build_dataset(runs, args.out, ClusterLabeler(clusters, config.horizon_steps), config,
-                             progress=not args.no_progress)
+    with output_directory(args.out, args.logs, args.force) as tmp:
+        manifest = build_dataset(runs, tmp, ClusterLabeler(clusters, config.horizon_steps), config,
+                                 progress=not args.no_progress)
     s = manifest["samples"]
     print(f"offroad dataset: {s['train']} train + {s['validation']} validation samples from {len(runs)} runs in "
           f"{args.out}; label fit {manifest['label_fit_m']['p50']:.2f} m p50; dropped {manifest['dropped']}; "

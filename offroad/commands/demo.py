@@ -25,7 +25,9 @@ from vehicle.runtime.build import shared_clusters
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default="base", help=f"built-in scenario ({', '.join(SCENARIO_NAMES)}) or a DEM file")
     p.add_argument("--all", action="store_true", help="every built-in scenario, one after the other")
-    p.add_argument("--out", type=Path, default=Path("demo_logs"), help="directory for the MCAP logs (default demo_logs)")
+    p.add_argument("--out", type=Path, default=Path("demo_logs"),
+                   help="directory for the MCAP logs and pictures (default demo_logs); each gets a new name, no "
+                        "file in it is written over")
     p.add_argument("--config", type=Path, help="simulator configuration TOML")
     p.add_argument("--max-time", type=float, default=300.0, help="give up after this many simulated seconds")
     p.add_argument("--planner", choices=["primitives", "route"], default="primitives",

@@ -6,6 +6,11 @@ samples (a `--held-out` dataset: all of them), with a figure per scenario. Model
 (lab/evaluation/prediction_methods.py); with --train the missing ones are trained first, and an
 interrupted training resumes from its checkpoint. Methods also trained with other seeds
 (DIR/<method>.seed<K>) are compared averaged over their seeds as well.
+
+Every subcommand writes its tables and figures into OUT, each file through a temporary name. OUT is never
+one of the inputs, and a non-empty OUT is refused without --force (with it, the files of the subcommand's
+names are replaced and the others kept: a cached replay, another subcommand's tables); so is an existing
+results page of `eval all` (foundation/output_file.py).
 """
 
 from __future__ import annotations
@@ -33,12 +38,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     from offroad.commands.eval_weights import add_weight_parsers
 
     add_weight_parsers(sub)
+    for parser in sub.choices.values():
+        parser.add_argument("--force", action="store_true", help=FORCE_HELP)
+
+
+FORCE_HELP = "write into a non-empty --out (its files of this subcommand's names are replaced, the rest kept)"
+INPUTS = ("dataset", "models", "train", "config", "logs", "model", "learner", "sim_config", "closedloop_sim_config",
+          "prediction")
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse --out (and `all`'s results page) where it is an input, or exists without --force
+    (OutputError), before any experiment runs."""
+    from foundation.output_file import check_output, check_output_directory
+
+    names = [n for n in INPUTS if not (n == "logs" and args.eval_command == "closedloop")]  # there: the drives' logs
+    inputs = [getattr(args, n, None) for n in names]
+    check_output_directory(args.out, inputs, args.force, replaced=False)
+    if args.eval_command == "all":
+        check_output(args.results or args.out / "RESULTS.md", inputs, args.force, "--results")
 
 
 def _prediction(args: argparse.Namespace) -> int:
     import numpy as np
 
     from foundation.config import load_config
+    from foundation.output_file import atomic_write_text
     from lab.dataset.dataset_files import DatasetFiles
     from lab.evaluation.prediction_eval import check_targets, evaluate_methods, markdown, table_rows, write_csv
     from lab.evaluation.prediction_figure import pick_sample, prediction_figure
@@ -69,8 +94,8 @@ def _prediction(args: argparse.Namespace) -> int:
         f"\nThe labels themselves (each future fitted to its behaviour cluster, the paper's training target) "
         f"are ADE {floor[0]:.3f} m / FDE {floor[1]:.3f} m from the recorded futures.\n")
     targets = check_targets(rows)
-    (args.out / "prediction.md").write_text(md + "\n" + "\n".join(f"- {t}" for t in targets) + "\n")
-    (args.out / "prediction.json").write_text(json.dumps({
+    atomic_write_text(args.out / "prediction.md", md + "\n" + "\n".join(f"- {t}" for t in targets) + "\n")
+    atomic_write_text(args.out / "prediction.json", json.dumps({
         "dataset": str(args.dataset), "samples": int(len(idx)), "label_floor_m": {"ade": floor[0], "fde": floor[1]},
         "models": {k: str(v) for k, v in files.items()},
         "seed_models": {k: [str(p) for p in v] for k, v in seeds.items() if v}, "rows": rows, "targets": targets},
@@ -96,6 +121,7 @@ def _prediction(args: argparse.Namespace) -> int:
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(args)
     if args.eval_command == "prediction":
         return _prediction(args)
     from offroad.commands.eval_weights import WEIGHT_COMMANDS, run_weight_command

@@ -49,6 +49,7 @@ def _choices(text: str, every: list[str], what: str) -> list[str]:
 def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> tuple[str, list[str]]:
     """Drive as the options say and write the report into ``out``: (Markdown, verdicts)."""
     from foundation.config import load_config
+    from foundation.output_file import atomic_write_text
     from lab.evaluation.closed_loop_eval import all_planners, closed_loop_report, run_closed_loop
     from planning.paper_weights import PAPER_WEIGHTS
     from planning.weights.weight_config import WeightConfig
@@ -63,7 +64,7 @@ def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> t
                            progress=not args.no_progress, learner=learner)
     out.mkdir(parents=True, exist_ok=True)
     md, verdicts = closed_loop_report(rows, out, figures=not args.no_figures)
-    (out / "closedloop.md").write_text(md + "\n")
+    atomic_write_text(out / "closedloop.md", md + "\n")
     return md, verdicts
 
 

@@ -71,6 +71,7 @@ def add_weight_parsers(sub) -> None:
 
 def run_timing_command(args: argparse.Namespace) -> int:
     from foundation.config import load_config
+    from foundation.output_file import atomic_write_text
     from lab.evaluation.timing_eval import run_timing, timing_report
     from planning.weights.weight_config import WeightConfig
 
@@ -78,7 +79,7 @@ def run_timing_command(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     md, verdicts = timing_report(run_timing(args.scenario, args.seconds, args.sim_config, learner), args.out,
                                  args.scenario, args.seconds)
-    (args.out / "timing.md").write_text(md + "\n")
+    atomic_write_text(args.out / "timing.md", md + "\n")
     print(md)
     for v in verdicts:
         print(v)
@@ -86,6 +87,7 @@ def run_timing_command(args: argparse.Namespace) -> int:
 
 
 def run_weight_command(args: argparse.Namespace) -> int:
+    from foundation.output_file import atomic_write_text
     from lab.evaluation import weight_report as wr
     from lab.evaluation.replay_cache import replayed_runs
 
@@ -145,13 +147,12 @@ def run_weight_command(args: argparse.Namespace) -> int:
         parts["closedloop"], v = closed_loop_part(args, args.out, "closedloop-")
         verdicts += v
     for name, md in parts.items():
-        (args.out / f"{name}.md").write_text(md + "\n")
+        atomic_write_text(args.out / f"{name}.md", md + "\n")
     if cmd == "all":
         from lab.evaluation.results_page import results_page
 
         page = args.results or args.out / "RESULTS.md"
-        page.parent.mkdir(parents=True, exist_ok=True)
-        page.write_text(results_page(parts, verdicts, runs, args, page))
+        atomic_write_text(page, results_page(parts, verdicts, runs, args, page))
     for md in parts.values():
         print(md + "\n")
     for v in verdicts:

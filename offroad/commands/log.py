@@ -2,7 +2,9 @@
 
 Both read the file linearly (foundation.mcap.log_scan), so they work on a killed writer's file (no
 summary, possibly truncated) as on a closed one. Errors name the file and go through `offroad`'s
-error path (exit status 2).
+error path (exit status 2). ``export`` never writes over its input, nor over an existing file without
+``--force``; it writes a temporary file beside ``--out`` and renames it into place when complete
+(foundation/output_file.py).
 """
 
 from __future__ import annotations
@@ -16,6 +18,7 @@ from pathlib import Path
 import can
 
 from foundation.mcap.log_scan import NS_PER_S, LogScan, scan_log
+from foundation.output_file import check_output, output_file
 from vehicle.logging.can_channels import CAN_RX_TOPIC, CAN_TX_TOPIC, can_message_from_json
 
 EXPORT_FORMATS = ("candump", "asc")
@@ -31,7 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     export.add_argument("file", type=Path, help="a runtime log (.mcap)")
     export.add_argument("--format", required=True, choices=EXPORT_FORMATS,
                         help="candump: candump -L log (can.io.CanutilsLogWriter); asc: Vector ASC (can.ASCWriter)")
-    export.add_argument("--out", required=True, type=Path, help="output file")
+    export.add_argument("--out", required=True, type=Path,
+                        help="output file (never the input; written under a temporary name, renamed when complete)")
+    export.add_argument("--force", action="store_true", help="replace --out if it exists")
     export.set_defaults(_log_run=_run_export)
 
 
@@ -55,6 +60,10 @@ def format_info(scan: LogScan) -> str:
                   f"duration:  {scan.duration_s:.3f} s"]
     else:
         lines += ["start:     -", "end:       -", "duration:  -"]
+    for d in scan.damaged:
+        lines.append(f"damaged:   {d}")
+    if scan.lost_unknown_channel:
+        lines.append(f"unread:    {scan.lost_unknown_channel} messages whose channel's record was in damaged bytes")
     lines.append(f"channels:  {len(scan.channels)}")
     width = max([len(c.topic) for c in scan.channels.values()] + [5])
     schema_width = max([len(c.schema_name) for c in scan.channels.values()] + [6])
@@ -67,7 +76,14 @@ def format_info(scan: LogScan) -> str:
 
 
 def state_words(scan: LogScan) -> str:
-    """Whether the file was closed, ends between records, or was cut short, in words."""
+    """Whether the file was closed, ends between records, or was cut short — and whether bytes in it were
+    damaged — in words."""
+    damage = (f"; {len(scan.damaged)} damaged byte range{'s' if len(scan.damaged) != 1 else ''} skipped, the "
+              f"records after read" if scan.damaged else "")
+    return _ending(scan) + damage
+
+
+def _ending(scan: LogScan) -> str:
     if scan.truncated:
         return f"truncated: the writer stopped mid-write; read up to the last complete record ({scan.truncated})"
     if scan.has_summary:
@@ -88,7 +104,7 @@ def _time(scan: LogScan, log_ns: int) -> str:
 
 # ---------------------------------------------------------------------------- export
 def _run_export(args: argparse.Namespace) -> int:
-    count, scan = export_can(args.file, args.format, args.out)
+    count, scan = export_can(args.file, args.format, args.out, force=args.force)
     print(f"wrote {count} CAN frames to {args.out} ({args.format})")
     if scan.truncated:
         print(f"offroad log: warning: {args.file} is truncated; exported up to the last complete record",
@@ -96,13 +112,16 @@ def _run_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def export_can(path: str | Path, fmt: str, out: str | Path) -> tuple[int, LogScan]:
+def export_can(path: str | Path, fmt: str, out: str | Path, force: bool = False) -> tuple[int, LogScan]:
     """Write every frame of /can/rx and /can/tx of ``path`` to ``out`` in time order; returns (count, scan).
 
     Timestamps are UTC seconds when the log has its offroad.clock record, else log-time seconds.
-    Raises ValueError naming the file when it holds no CAN frame or a malformed one."""
+    Raises ValueError naming the file when it holds no CAN frame or a malformed one, and OutputError
+    (a ValueError) when ``out`` is ``path`` or exists and ``force`` is not set; ``out`` is written
+    under a temporary name and renamed into place, so a failed export leaves no partial file."""
     if fmt not in EXPORT_FORMATS:
         raise ValueError(f"unknown export format {fmt!r}; known: {', '.join(EXPORT_FORMATS)}")
+    check_output(out, [path], force)
     records: list[tuple[int, int, dict]] = []
 
     def collect(_channel, message) -> None:
@@ -122,10 +141,11 @@ def export_can(path: str | Path, fmt: str, out: str | Path) -> tuple[int, LogSca
             messages.append(can_message_from_json(payload, (log_ns + offset_ns) / NS_PER_S))
         except ValueError as exc:
             raise ValueError(f"{path}: CAN frame #{index}: {exc}") from None
-    writer = can.io.CanutilsLogWriter(out, channel="can0") if fmt == "candump" else can.ASCWriter(out)
-    try:
-        for msg in messages:
-            writer.on_message_received(msg)
-    finally:
-        writer.stop()
+    with output_file(out, [path], force) as tmp:
+        writer = can.io.CanutilsLogWriter(tmp, channel="can0") if fmt == "candump" else can.ASCWriter(tmp)
+        try:
+            for msg in messages:
+                writer.on_message_received(msg)
+        finally:
+            writer.stop()
     return len(messages), scan

@@ -1,7 +1,8 @@
 """`offroad maps RUN.mcap --frame N --out maps.png`: replay one recorded scan through the map builder
 and render its five maps side by side (with route, guide point and ego). A log with raw LiDAR
 packets (`[lidar] record_packets = true`) and no point clouds: the scan is decoded from the packets
-with the configuration and calibration recorded in the log (lab/maps/map_replay.py)."""
+with the configuration and calibration recorded in the log (lab/maps/map_replay.py). The PNG is never
+the recording, nor an existing file without --force, and is written through a temporary name."""
 
 from __future__ import annotations
 
@@ -10,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
+from foundation.output_file import check_output
 from lab.maps.map_render import render_maps
 from lab.maps.map_replay import replay_frame
 from perception.map_channels import GRID_FIELDS
@@ -19,9 +21,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("recording", type=Path, help="an MCAP log: `offroad sim`'s, or a run log with raw LiDAR packets")
     p.add_argument("--frame", type=int, default=0, help="LiDAR scan (or decoded revolution) index from 0 (default 0)")
     p.add_argument("--out", type=Path, default=Path("maps.png"), help="PNG to write (default maps.png)")
+    p.add_argument("--force", action="store_true", help="replace --out if it exists")
 
 
 def run(args: argparse.Namespace) -> int:
+    check_output(args.out, [args.recording], args.force)
     replay = replay_frame(args.recording, args.frame)
     stack = replay.stack
     render_maps(stack, replay.route_world_xy_m, args.out,

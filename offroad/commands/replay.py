@@ -2,7 +2,9 @@
 run's recorded maps and states (lab/replay/replay_runner.py). OUT holds, per recorded map stack,
 /replay/plan (the planner, the weights it used, the chosen trajectory, the selectable candidates'
 costs and — adaptive — their distances to the prediction) and, adaptive, /planning/weights. Pass every
-file of a rotated run. A log that cannot be replayed is refused with its file and channel named (exit 2)."""
+file of a rotated run. A log that cannot be replayed is refused with its file and channel named (exit 2).
+OUT is never one of the logs, nor an existing file without --force; it is recorded under a temporary
+name beside it and renamed into place when complete (foundation/output_file.py)."""
 
 from __future__ import annotations
 
@@ -22,7 +24,10 @@ SCHEMA = {"title": "offroad.ReplayPlan", "type": "object", "properties": {
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("logs", nargs="+", type=Path, help="the run's MCAP files (all of a rotated run)")
     p.add_argument("--planner", required=True, help="adaptive, or fixed:SCENARIO (the paper's weight row)")
-    p.add_argument("--out", type=Path, required=True, help="the replay's MCAP file")
+    p.add_argument("--out", type=Path, required=True,
+                   help="the replay's MCAP file (never one of the logs; written under a temporary name, renamed "
+                        "when complete)")
+    p.add_argument("--force", action="store_true", help="replace --out if it exists")
     p.add_argument("--model", type=Path, help="adaptive: the CNN-LSTM (.pt or ONNX directory; default: shipped)")
     p.add_argument("--predictor", choices=("network", "recorded"), default="network",
                    help="adaptive: the learner learns from the CNN-LSTM's prediction (network, default) or from the "
@@ -38,6 +43,7 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from foundation.mcap.recorder import McapRecorder
+    from foundation.output_file import check_output, output_file
     from lab.replay.recorded_run import ReplayError, read_recorded_run
     from lab.replay.replay_runner import parse_planner, replay
     from planning.primitives.library import PrimitiveLibrary, default_library_path
@@ -45,12 +51,15 @@ def run(args: argparse.Namespace) -> int:
 
     try:
         parse_planner(args.planner)
+    except ValueError as exc:
+        print(f"offroad replay: --{exc}", file=sys.stderr)
+        return 2
+    inputs = [*args.logs, args.model]
+    check_output(args.out, inputs, args.force)  # before the logs are read, not after the replay
+    try:
         recorded = read_recorded_run(args.logs)
     except ReplayError as exc:
         print(f"offroad replay: {exc}", file=sys.stderr)
-        return 2
-    except ValueError as exc:
-        print(f"offroad replay: --{exc}", file=sys.stderr)
         return 2
     if args.max_frames is not None:
         if args.max_frames < 1:
@@ -61,9 +70,8 @@ def run(args: argparse.Namespace) -> int:
     with tqdm(total=len(recorded.stacks), disable=args.no_progress, desc="replay", unit="frame") as bar:
         frames = replay(recorded, args.planner, library, model=args.model, progress=bar.update,
                         predictor=args.predictor)
-    args.out.parent.mkdir(parents=True, exist_ok=True)
     solutions = 0
-    with McapRecorder(args.out) as rec:
+    with output_file(args.out, inputs, args.force) as tmp, McapRecorder(tmp) as rec:
         for f in frames:
             chosen = f.costs[f.chosen].tolist() if f.planned else []
             total = float(np.dot(f.costs[f.chosen], f.weights)) if f.planned else 0.0

@@ -7,7 +7,9 @@ stopped), builds the test set's dataset, evaluates the kept models (docs/results
 an `offroad` command, printed before it runs; a finished step is not run again. The page prints this
 command and the checked statements about its data (lab/evaluation/results_recipe.py). Options after
 `--` go to `offroad eval all` (e.g. `-- --max-frames 50 --closedloop-seconds 0` for a quick page). Run it
-in the checkout's root: the page, its tables and the kept models are found under docs/ there.
+in the checkout's root: the page, its tables and the kept models are found under docs/ there. The page
+and a non-empty --out already exist in a checkout: replacing them is --force (checked before any step
+runs); the work directory is the command's own: it is continued and needs no --force.
 """
 
 from __future__ import annotations
@@ -32,6 +34,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--page", type=Path, default=DEFAULT_PAGE, help="the results page (default docs/RESULTS.md)")
     p.add_argument("--recipe", type=Path, default=RECIPE_FILE, help="the collections' TOML (default: the page's)")
     p.add_argument("--models", type=Path, default=MODELS_DIR, help="the prediction table's models (default: kept)")
+    p.add_argument("--force", action="store_true", help="replace an existing --page and --out's tables and figures")
     p.add_argument("eval_all", nargs=argparse.REMAINDER, help="after --: options of `offroad eval all`")
 
 
@@ -42,6 +45,8 @@ def _command(args: argparse.Namespace, extra: list[str]) -> str:
         value = getattr(args, name)
         if Path(value).resolve() != Path(default).resolve():
             words += [f"--{name}", str(value)]
+    if args.force:
+        words.append("--force")
     return shlex.join(words + (["--", *extra] if extra else []))
 
 
@@ -58,6 +63,10 @@ def run(args: argparse.Namespace) -> int:
     if args.jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {args.jobs}")
     extra = [a for a in args.eval_all if a != "--"]
+    from foundation.output_file import check_output, check_output_directory
+
+    check_output_directory(args.out, [args.work, args.recipe, args.models], args.force, replaced=False)
+    check_output(args.page, [args.recipe], args.force, "--page")
     recipe = load_recipe(args.recipe)
     logs = args.work / "logs"
     evaluation = logs / "evaluation"
@@ -68,17 +77,18 @@ def run(args: argparse.Namespace) -> int:
             _run_step(step)
     dataset = args.work / "datasets" / "test"
     if not (dataset / "manifest.json").exists():
-        _run_step(["dataset", "build", *map(str, tests), "--out", str(dataset), "--held-out", "--no-progress"])
+        _run_step(["dataset", "build", *map(str, tests), "--out", str(dataset), "--held-out", "--no-progress",
+                   "--force"])  # no manifest: whatever a stopped build left there is replaced
     prediction = args.work / "prediction"
     if not (prediction / "prediction.md").exists():
         _run_step(["eval", "prediction", "--dataset", str(dataset), "--models", str(args.models), "--out",
-                   str(prediction), "--no-progress"])
+                   str(prediction), "--no-progress", "--force"])  # no table yet: a stopped run's files are replaced
     statements = data_statements([evaluation, *tests])
     from offroad.main import build_parser
 
     argv = ["eval", "all", "--logs", str(evaluation), "--out", str(args.out), "--results", str(args.page),
             "--prediction", str(prediction), "--jobs", str(args.jobs), "--cache", str(args.work / "replays"),
-            "--no-progress", *extra]
+            "--no-progress", *(["--force"] if args.force else []), *extra]
     print("offroad results:", shlex.join(["offroad", *argv]), flush=True)
     page_args = build_parser("eval").parse_args(argv)
     page_args.page_command = _command(args, extra)

@@ -1,4 +1,5 @@
-"""`offroad scenarios`: list the built-in scenarios, or render one (heights, classes, route) to PNG."""
+"""`offroad scenarios`: list the built-in scenarios, or render one (heights, classes, route) to PNG (never
+over an existing file without --force; written through a temporary name)."""
 
 from __future__ import annotations
 
@@ -6,12 +7,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from foundation.output_file import check_output, save_figure
 from sim_bridge.terrain.registry import GENERATORS, SCENARIO_NAMES, make_scenario
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--render", metavar="NAME", help="render this scenario to --out")
-    p.add_argument("--out", type=Path, default=Path("scenario.png"))
+    p.add_argument("--out", type=Path, default=Path("scenario.png"), help="the PNG of --render (default scenario.png)")
+    p.add_argument("--force", action="store_true", help="replace --out if it exists")
     p.add_argument("--seed", type=int, default=0)
 
 
@@ -21,6 +24,7 @@ def run(args: argparse.Namespace) -> int:
             doc = sys.modules[GENERATORS[name].__module__].__doc__ or ""
             print(f"{name:11s} {doc.strip().splitlines()[0] if doc else ''}")
         return 0
+    check_output(args.out, force=args.force)
     import matplotlib
 
     matplotlib.use("Agg")
@@ -39,6 +43,6 @@ def run(args: argparse.Namespace) -> int:
         ax.set(title=f"{s.name}: {title}", xlabel="x east (m)", ylabel="y north (m)")
     axes[0].legend(loc="upper right")
     fig.tight_layout()
-    fig.savefig(args.out, dpi=90)
+    save_figure(fig, args.out, dpi=90)
     print(f"wrote {args.out}")
     return 0

@@ -2,6 +2,14 @@
 
 The file is kill-safe (foundation/mcap/recorder.py); SIGTERM or Ctrl-C end the run at the next step
 and close the file with its summary, and the exit status is then 128 + the signal (SIGTERM: 143).
+
+``--out`` is never an input (the DEM, the configuration). A new name is recorded in place, created
+exclusively, so a kill leaves the recording valid under the name asked for. An existing file is
+refused without ``--force``; with it the run records under a temporary name beside it
+(``.NAME.<pid>.tmp.mcap``) and renames it over the old file when the file is closed (at the end, or
+after SIGTERM / Ctrl-C), so the old recording is kept until the new one is complete; a ``kill -9``
+then leaves the old file as it was and the new recording, valid up to its last chunk, under the
+temporary name.
 """
 
 from __future__ import annotations
@@ -11,6 +19,7 @@ import sys
 from pathlib import Path
 
 from foundation.config import load_config
+from foundation.output_file import atomic_path, check_output
 from offroad.commands.stop_signals import StopSignals
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import SimConfig
@@ -22,7 +31,12 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default="base",
                    help=f"built-in scenario ({', '.join(SCENARIO_NAMES)}) or a DEM file (.npz, .npy, .asc); default base")
     p.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
-    p.add_argument("--out", type=Path, default=Path("run.mcap"), help="MCAP file to write (default run.mcap)")
+    p.add_argument("--out", type=Path, default=Path("run.mcap"),
+                   help="MCAP file to write (default run.mcap); a new name is recorded in place and stays valid "
+                        "after a kill")
+    p.add_argument("--force", action="store_true",
+                   help="replace --out if it exists: the run records under .NAME.<pid>.tmp.mcap beside it and "
+                        "renames it over the old file once closed (a kill -9 leaves the old file and that one)")
     p.add_argument("--config", type=Path, help="simulator configuration TOML (every section optional)")
     p.add_argument("--seed", type=int, help="overrides the configuration's seed")
     p.add_argument("--route", help="DEM only: route 'x,y;x,y;...' in local metres (default: chosen along the terrain)")
@@ -33,6 +47,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    dem = Path(args.scenario) if args.scenario not in SCENARIO_NAMES else None
+    out = check_output(args.out, [dem, args.config], args.force)
     config = load_config(args.config, SimConfig) if args.config else SimConfig()
     if args.seed is not None:
         config = config.model_copy(update={"seed": args.seed})
@@ -46,8 +62,13 @@ def run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, config.terrain, config.seed, args.route, args.start,
                              args.dem_cell_size, origin)
     with StopSignals() as signals:
-        summary = run_sim(scenario, config, args.duration, args.out, progress=not args.no_progress,
-                          stop=signals.stop)
+        if out.exists():  # --force: the old recording stays until the new one is closed
+            with atomic_path(out) as tmp:
+                summary = run_sim(scenario, config, args.duration, tmp, progress=not args.no_progress,
+                                  stop=signals.stop)
+        else:  # created exclusively: valid under its own name at every moment, a kill included
+            summary = run_sim(scenario, config, args.duration, out, progress=not args.no_progress,
+                              stop=signals.stop)
     size_mb = args.out.stat().st_size / 1e6
     print(f"{summary.line()}; wrote {args.out} ({size_mb:.1f} MB)")
     if summary.stopped:

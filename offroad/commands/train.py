@@ -1,6 +1,9 @@
 """`offroad train DS --out DIR [--resume] [--model cnn_lstm|history_lstm] [--drop-channel NAME] ...`:
 train a predictor on a built dataset (lab/training/trainer.py). DIR gets model.pt (the best
-epoch by validation ADE), checkpoint.pt (to --resume) and history.json."""
+epoch by validation ADE), checkpoint.pt (to --resume), history.json and metrics.json, each written
+through a temporary name. A non-empty DIR is refused unless --resume continues its training or --force
+starts a new one there (the earlier files stay until the new run's first epoch replaces them); DIR is
+never the dataset (foundation/output_file.py)."""
 
 from __future__ import annotations
 
@@ -13,6 +16,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("dataset", type=Path, help="a dataset directory (offroad dataset build ... --out DS)")
     p.add_argument("--out", type=Path, required=True, help="directory for model.pt, checkpoint.pt, history.json")
     p.add_argument("--resume", action="store_true", help="continue the run in --out from its checkpoint")
+    p.add_argument("--force", action="store_true",
+                   help="start a new run in a non-empty --out, replacing its model.pt, checkpoint.pt, history.json "
+                        "and metrics.json as it writes them")
     p.add_argument("--model", choices=["cnn_lstm", "history_lstm"], default="cnn_lstm")
     p.add_argument("--drop-channel", action="append", default=[], metavar="NAME",
                    help="train without this map layer (an ablation); repeatable")
@@ -44,14 +50,29 @@ def train_config_from(args: argparse.Namespace, channels: list[str]):
     return TrainConfig(**{**config.model_dump(), **update})
 
 
+def check_out(args: argparse.Namespace) -> None:
+    """Refuse an --out that is the dataset, or that is not empty without --resume or --force (OutputError)."""
+    from foundation.output_file import OutputError, check_output_directory
+
+    if args.resume and args.force:
+        raise OutputError("--resume continues the run in --out, --force replaces it: pass one of them")
+    checkpoint = args.out / "checkpoint.pt"
+    if checkpoint.exists() and not (args.resume or args.force):
+        raise OutputError(f"{checkpoint} exists: pass --resume to continue it, --force to replace it, or another --out")
+    check_output_directory(args.out, [args.dataset, args.config], args.resume or args.force, replaced=False)
+
+
 def run(args: argparse.Namespace) -> int:
+    from foundation.output_file import atomic_write_text
     from lab.dataset.dataset_files import DatasetFiles
     from lab.training.trainer import Trainer
 
+    check_out(args)
     ds = DatasetFiles(args.dataset)
     config = train_config_from(args, ds.channels)
-    metrics = Trainer(ds, args.out, config, progress=not args.no_progress).run(resume=args.resume)
-    (args.out / "metrics.json").write_text(json.dumps(metrics, indent=1))
+    metrics = Trainer(ds, args.out, config, progress=not args.no_progress).run(resume=args.resume,
+                                                                               replace=args.force)
+    atomic_write_text(args.out / "metrics.json", json.dumps(metrics, indent=1))
     print(f"offroad train: {config.model} best at epoch {metrics['epoch']} (stopped by {metrics['stopped_by']}): "
           f"validation ADE {metrics['val_ade_m']:.3f} m, FDE {metrics['val_fde_m']:.3f} m on "
           f"{metrics['val_samples']} samples; {args.out / 'model.pt'}")

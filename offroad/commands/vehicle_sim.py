@@ -8,7 +8,9 @@ on its own 100 ms after the commands stop. ``--write-route`` exports the scenari
 ``--nmea-port`` sends the GNSS as NMEA 0183 over UDP (for a controller with ``[nmea]``); ``--dbc`` and
 ``--signal-map`` make it speak the vehicle's own protocol, as the controller's ``[can]`` does.
 SIGTERM / SIGINT end it; ``--summary`` writes what happened (distance, command timeouts and how fast
-the ECU zeroed its targets after the last command) as JSON.
+the ECU zeroed its targets after the last command) as JSON. Neither file is ever one of the inputs
+(configuration, DEM, DBC, signal map, calibration) or the other one, nor an existing file without
+``--force``; both are written through a temporary name (foundation/output_file.py).
 """
 
 from __future__ import annotations
@@ -26,6 +28,7 @@ import numpy as np
 from can_dbc.values import DriveMode
 from can_dbc.vehicle_protocol import load_protocol
 from foundation.config import load_config
+from foundation.output_file import OutputError, atomic_write_text, check_output
 from foundation.realtime.rate_keeper import RateKeeper
 from sim_bridge.lidar_packets.encoder import encode_scan
 from sim_bridge.scenario_source import load_scenario
@@ -49,6 +52,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="azimuth steps of the streamed LiDAR (64 beams, swept one sector per 10 ms cycle; the "
                         "default 120 keeps simulator, controller and perception real-time on 2 cores)")
     p.add_argument("--summary", type=Path, help="write a JSON summary here on exit")
+    p.add_argument("--force", action="store_true", help="replace --write-route / --summary if they exist")
     p.add_argument("--lidar-model", choices=("hdl64e", "vlp16", "vlp32c"),
                    help="with --lidar-calibration: the sensor whose packets are sent (default: hdl64e)")
     p.add_argument("--lidar-calibration", type=Path, metavar="FILE",
@@ -61,9 +65,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the vehicle's DBC file(s) to speak, as the controller's [can] dbc (default: builtin)")
     p.add_argument("--signal-map", type=Path, help="the signal map of those DBC files, as the controller's "
                                                   "[can] signal_map (needed with --dbc)")
+    p.add_argument("--secoc-key", type=Path, metavar="FILE",
+                   help="the e-stop unit signs its ESTOP frames with this key, as the controller's [can] "
+                        "secoc_key_file verifies them (can_dbc/secoc.py)")
 
 
 def run(args: argparse.Namespace) -> int:
+    check_outputs(args)  # before the bus and the world start, not at the end of the run
     use_realtime_switch_interval()
     config = load_config(args.config, SimConfig) if args.config else SimConfig()
     interface, channel = parse_bus_spec(args.bus)
@@ -90,6 +98,11 @@ def run(args: argparse.Namespace) -> int:
 
         nmea = NmeaUdpSender("127.0.0.1", args.nmea_port)
     db = load_protocol(args.dbc, args.signal_map)  # the same DBC and map as the controller's [can]
+    authenticator = None
+    if args.secoc_key is not None:  # refused here, naming the file, before the bus opens
+        from can_dbc.secoc import load_key, protocol_authenticator
+
+        authenticator = protocol_authenticator(db, load_key(args.secoc_key), ["ESTOP"])
     mode = DriveMode.UNMANNED if args.mode == "unmanned" else DriveMode.MANNED
     bus = open_bus(interface, channel)
     stop = threading.Event()
@@ -97,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         signal.signal(sig, lambda *_: stop.set())
     try:
         with SimulatedVehicle(scenario, config, db, mode, lidar_cfg, lidar_sweep=True,
-                              lidar_calibration=calibration, world=args.world) as vehicle:
+                              lidar_calibration=calibration, world=args.world, authenticator=authenticator) as vehicle:
             if nmea is not None:
                 nmea.bind(vehicle.frame)
             summary = _loop(vehicle, bus, sender, lidar_cfg, stop, args.duration, calibration, nmea)
@@ -108,11 +121,24 @@ def run(args: argparse.Namespace) -> int:
         if nmea is not None:
             nmea.close()
     if args.summary:
-        args.summary.write_text(json.dumps(summary, indent=1))
+        atomic_write_text(args.summary, json.dumps(summary, indent=1))
     print(f"offroad vehicle-sim: {summary['sim_s']:.1f} s in {summary['wall_s']:.1f} s "
           f"(real-time factor {summary['real_time_factor']:.2f}), {summary['distance_m']:.1f} m driven, "
           f"{summary['command_timeouts']} command timeouts, {summary['overruns']} overruns, {summary['resyncs']} resyncs")
     return 0
+
+
+def check_outputs(args: argparse.Namespace) -> None:
+    """Refuse --write-route / --summary where one is an input, both are one file, or one exists without
+    --force (OutputError, exit 2)."""
+    dem = None if args.scenario in SCENARIO_NAMES else Path(args.scenario)
+    dbc = [Path(f) for f in args.dbc if f != "builtin"]
+    inputs = [args.config, dem, *dbc, args.signal_map, args.lidar_calibration]
+    if args.write_route and args.summary and args.write_route.resolve() == args.summary.resolve():
+        raise OutputError(f"--write-route and --summary are both {args.summary}: name two files")
+    for option, path in (("--write-route", args.write_route), ("--summary", args.summary)):
+        if path is not None:
+            check_output(path, inputs, args.force, option)
 
 
 def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None, stop: threading.Event,

@@ -18,6 +18,7 @@ from pathlib import Path
 import numpy as np
 import pydantic
 
+from foundation.output_file import atomic_path
 from planning.primitives.config import VEHICLE_NAMES, PrimitiveConfig
 
 FORMAT_VERSION = 1
@@ -35,6 +36,12 @@ def default_library_path(vehicle: str) -> Path:
     if vehicle not in VEHICLE_NAMES:
         raise ValueError(f"unknown vehicle {vehicle!r}: expected one of {', '.join(VEHICLE_NAMES)}")
     return _DATA_DIR / f"{vehicle}.npz"
+
+
+def library_file(path: str | Path) -> Path:
+    """The file ``save`` writes for ``path``: ``path`` with ``.npz`` added when it has another suffix."""
+    path = Path(path)
+    return path if path.suffix == ".npz" else path.with_name(path.name + ".npz")
 
 
 def _readonly(a: np.ndarray) -> np.ndarray:
@@ -117,11 +124,14 @@ class PrimitiveLibrary:
         return candidates[self.feasible[candidates]]
 
     def save(self, path: str | Path) -> Path:
-        """Write the library to ``path`` (a ``.npz``; the suffix is added when missing). Returns the path."""
-        path = Path(path)
-        if path.suffix != ".npz":
-            path = path.with_name(path.name + ".npz")
-        path.parent.mkdir(parents=True, exist_ok=True)
+        """Write the library to ``path`` (a ``.npz``; the suffix is added when missing) through a temporary
+        name, so a reader (a starting controller) never sees half a library. Returns the path."""
+        path = library_file(path)
+        with atomic_path(path) as tmp:
+            self._save_to(tmp)
+        return path
+
+    def _save_to(self, path: Path) -> None:
         np.savez_compressed(
             path,
             format_version=np.array(FORMAT_VERSION, np.int32),
@@ -140,7 +150,6 @@ class PrimitiveLibrary:
             behaviour=self.behaviour.astype(np.int16),
             feasible=self.feasible.astype(np.bool_),
         )
-        return path
 
     @classmethod
     def load(cls, path: str | Path, vehicle: str | None = None) -> "PrimitiveLibrary":

@@ -7,13 +7,12 @@ route, two or more tracks) with points are refused as ambiguous: the vehicle mus
 
 from __future__ import annotations
 
-import os
-import tempfile
 from pathlib import Path
 
 import gpxpy
 import gpxpy.gpx
 
+from foundation.output_file import atomic_write_text
 from planning.route.global_route import GlobalRoute
 from planning.route.route_checks import RouteFileError, RoutePoints
 
@@ -64,16 +63,7 @@ def write_gpx(route: GlobalRoute, path: str | Path) -> Path:
     for lat, lon in zip(route.latitude_deg.tolist(), route.longitude_deg.tolist()):
         rte.points.append(gpxpy.gpx.GPXRoutePoint(lat, lon))
     gpx.routes.append(rte)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(gpx.to_xml(version="1.1"))
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
-    return path
+    return atomic_write_text(path, gpx.to_xml(version="1.1"))
 
 
 def _names(items) -> str:

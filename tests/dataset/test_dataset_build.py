@@ -126,13 +126,15 @@ def test_bad_logs_are_refused_naming_the_file_and_channel(manned_collection, tmp
     junk.write_bytes(b"not an mcap file at all")
     with pytest.raises(DatasetError, match=r"junk_000\.mcap: not a readable MCAP log"):
         read_run([junk])
-    # A log cut in half (a disk that filled, a copy that stopped): named, with where it broke off.
+    # A log cut in half (a kill, a disk that filled, a copy that stopped): read up to its last complete record —
+    # the frames of the first half, the same as the whole file's first ones
     run = discover_runs([manned_collection])[0]
     cut = tmp_path / "cut_000.mcap"
     data = run.files[0].read_bytes()
     cut.write_bytes(data[: len(data) // 2])
-    with pytest.raises(DatasetError, match=r"cut_000\.mcap: the log breaks off"):
-        read_run([cut])
+    whole, part = read_run([run.files[0]]), read_run([cut])
+    n = len(part.frame_stamp_ns)
+    assert 0 < n < len(whole.frame_stamp_ns) and np.array_equal(part.frame_stamp_ns, whole.frame_stamp_ns[:n])
     # A log without the maps: an MCAP of the estimator alone.
     from vehicle.logging.runtime_log import RuntimeLog
 

@@ -79,7 +79,7 @@ def test_eval_prediction_trains_the_missing_methods_and_writes_the_table(manned_
     assert "full model ADE" in (out / "prediction.md").read_text()
     # a second run finds every model (trained runs resume as finished): nothing retrained, same table
     assert main(["eval", "prediction", "--dataset", ds, "--models", str(models), "--out", str(out), "--train", ds,
-                 "--config", str(cfg), "--epochs", "1", "--no-progress", "--no-figures"]) == 0
+                 "--config", str(cfg), "--epochs", "1", "--no-progress", "--no-figures", "--force"]) == 0
     again = {r["method"]: r for r in csv.DictReader(open(out / "prediction.csv")) if r["scenario"] == "all"}
     assert again == overall
     assert overall["full"]["seeds"] == "1" and overall["full"]["ade_seed_mean_m"] == ""

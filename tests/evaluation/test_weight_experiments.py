@@ -218,7 +218,10 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     cached = sorted(p.name for p in (out / "replays").glob("*.npz"))
     assert cached and all(name.endswith("_first40.npz") for name in cached)
     assert main(["eval", "selection", "--logs", str(manned_collection), "--out", str(out), "--max-frames", "40",
-                 "--no-progress", "--no-figures"]) == 0
+                 "--no-progress", "--no-figures"]) == 2  # into a non-empty --out: refused, nothing run
+    assert "exists and is not empty: pass --force" in capsys.readouterr().err
+    assert main(["eval", "selection", "--logs", str(manned_collection), "--out", str(out), "--max-frames", "40",
+                 "--no-progress", "--no-figures", "--force"]) == 0
     assert (out / "selection.csv").read_text().splitlines()[1:] == [rows[k] for k in rows]
-    assert main(["eval", "weights", "--logs", str(tmp_path), "--out", str(out)]) == 2
+    assert main(["eval", "weights", "--logs", str(tmp_path), "--out", str(out), "--force"]) == 2
     assert f"{tmp_path}: no collection.json" in capsys.readouterr().err

@@ -111,6 +111,6 @@ def test_offroad_maps_rebuilds_the_recorded_maps_from_the_packets(tmp_path):
     seen = replay.stack.observed_level == 1
     assert seen.sum() > 100 and np.nanmax(np.abs(replay.stack.layer("elevation_m")[seen])) < 0.01
     out = tmp_path / "maps.png"
-    args = argparse.Namespace(recording=path, frame=0, out=out)
+    args = argparse.Namespace(recording=path, frame=0, out=out, force=False)
     assert maps_command.run(args) == 0 and out.stat().st_size > 0
     assert math.isfinite(float(replay.stack.guide_point_xy_m[0]))

@@ -158,6 +158,11 @@ def test_train_cli_end_to_end_and_its_errors(manned_dataset, tmp_path, capsys):
     # the same --out again without --resume: refused, the checkpoint kept
     assert main(args) == 2
     assert "checkpoint.pt exists: pass --resume" in capsys.readouterr().err
+    # with --force: a new run in its place, each file replaced whole, no temporary name left
+    (out / "metrics.json").write_text("an earlier run's")
+    assert main([*args, "--force"]) == 0
+    assert json.loads((out / "metrics.json").read_text())["val_ade_m"] == load_model(out / "model.pt")[1]["val_ade_m"]
+    assert not [p.name for p in out.iterdir() if ".tmp" in p.name or p.name.endswith(".part")]
     # resumed with other settings: refused, naming them
     assert main([*args[:-3], "--drop-channel", "momentum", "--resume", "--no-progress"]) == 2
     assert "trained with other settings — channels" in capsys.readouterr().err

@@ -84,8 +84,10 @@ def test_replay_cli_writes_a_plan_per_frame_and_names_bad_input(manned_collectio
         capsys.readouterr().err
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"not an mcap file")
-    assert main(["replay", str(junk), "--planner", "adaptive", "--out", str(out)]) == 2
+    assert main(["replay", str(junk), "--planner", "adaptive", "--out", str(out), "--force"]) == 2
     assert f"{junk}: not a readable MCAP log" in capsys.readouterr().err
+    with open(out, "rb") as fh:  # the replay written before is kept whole
+        assert sum(1 for _ in make_reader(fh).iter_messages(topics=["/replay/plan"])) == 12
     # a later file of a rotated run alone: the route was written in the first
     if len(logs) > 1:
         with pytest.raises(ReplayError, match="no /route channel .* pass all of its files"):
@@ -142,3 +144,18 @@ def test_a_replay_whose_learner_weighs_the_true_terrains_costs_keeps_the_planner
     assert np.all(np.isfinite(felt.learner_costs)) and np.all(felt.learner_costs >= 0)
     with pytest.raises(ValueError, match="and the learner's 'terrain' costs, asked for 'recorded' and 'maps'"):
         replayed_runs(manned_collection, tmp_path / "felt", max_frames=12, progress=False, predictor="recorded")
+
+
+def test_a_killed_or_cut_log_replays_up_to_its_last_complete_record(manned_collection, tmp_path):
+    # what a kill -9 leaves: the file breaks off inside a record, possibly between a Grid and its map_info
+    files = sorted(manned_collection.glob("*.mcap"))
+    whole = read_recorded_run(files[:1])
+    data = files[0].read_bytes()
+    for fraction in (0.3, 0.6):
+        cut = tmp_path / f"cut_{fraction}.mcap"
+        cut.write_bytes(data[:int(len(data) * fraction)])
+        part = read_recorded_run([cut])
+        n = len(part.stacks)
+        # the stacks before the cut, those of the whole file's beginning, stamp for stamp
+        assert 0 < n < len(whole.stacks)
+        assert [s.stamp_ns for s in part.stacks] == [s.stamp_ns for s in whole.stacks[:n]]

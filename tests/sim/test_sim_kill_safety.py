@@ -127,8 +127,7 @@ def test_a_copy_of_a_recorder_file_at_any_moment_is_a_valid_mcap(tmp_path):
     """What a kill between two writes leaves, without the process: after every message the bytes on disk
     are a valid MCAP holding every message of every finished chunk (at most one chunk behind)."""
     path = tmp_path / "rec.mcap"
-    path.write_bytes(b"an older file of that name")  # replaced, as `offroad sim --out` replaces it
-    rec = McapRecorder(path, chunk_size=1024)
+    rec = McapRecorder(path, chunk_size=1024)  # a new file, created exclusively (as `offroad sim --out` a new name)
     assert _messages_in(path.read_bytes()) == 0  # the header alone, already a valid (empty) file
     behind = []
     for i in range(300):
@@ -138,6 +137,9 @@ def test_a_copy_of_a_recorder_file_at_any_moment_is_a_valid_mcap(tmp_path):
     # a message is ~80 B in its chunk, a chunk closes past 1024 B: at most ~14 messages wait in the open one
     assert max(behind) <= 16 and min(behind) == 0
     assert _messages_in(path.read_bytes()) == 300 and scan_log(path).has_summary
+    with pytest.raises(FileExistsError):  # never written over: a command that replaces a file renames a new one
+        McapRecorder(path)
+    assert _messages_in(path.read_bytes()) == 300
 
 
 def _messages_in(data: bytes) -> int:

@@ -1,0 +1,136 @@
+"""One flipped bit anywhere in a runtime log loses at most the chunk it is in (foundation/mcap/log_scan.py):
+the reader names the damaged byte range and what was lost, reads on at the next chunk whose CRC holds, and
+tells damage from truncation. Both a closed file (with its summary) and a killed writer's (without one)."""
+
+from __future__ import annotations
+
+import random
+import shutil
+import time
+from collections import Counter
+
+import pytest
+from mcap.reader import make_reader
+
+from foundation.mcap.log_scan import scan_log
+from vehicle.logging.runtime_log import RuntimeLog
+
+TOPICS = ("/a", "/b", "/c")
+N = 3000  # messages, 1000 a topic, message i at log time 1000 + i ns
+
+
+@pytest.fixture(scope="module")
+def logs(tmp_path_factory):
+    """(closed, killed): the same 3000 messages in ~2 KiB chunks; the killed copy taken while the writer was
+    open (every chunk committed, a provisional footer and no summary), the closed one after close()."""
+    d = tmp_path_factory.mktemp("damaged")
+    log = RuntimeLog(d / "logs", chunk_size=2048, fsync=False, flush_period_s=0.05)
+    for i in range(N):
+        log.write_json(TOPICS[i % 3], "T", {"type": "object"}, {"i": i, "pad": "x" * (i % 17)}, 1_000 + i)
+    time.sleep(0.5)  # the writer drains the mailbox and commits the chunks
+    killed = d / "killed.mcap"
+    shutil.copyfile(log.files[0], killed)
+    assert log.close()
+    return log.files[0], killed
+
+
+def _chunk_counts(path) -> list[int]:
+    """Messages per chunk, from the closed file's summary: (end − start) + 1 of each chunk's log times."""
+    with open(path, "rb") as fh:
+        return [c.message_end_time - c.message_start_time + 1 for c in make_reader(fh).get_summary().chunk_indexes]
+
+
+def test_the_unflipped_files_read_whole(logs):
+    closed, killed = logs
+    for path in logs:
+        scan = scan_log(path)
+        assert scan.message_count == N and not scan.damaged and scan.truncated is None
+    assert scan_log(closed).has_summary and not scan_log(killed).has_summary
+
+
+@pytest.mark.parametrize("which", ["closed", "killed"])
+def test_one_flipped_bit_anywhere_loses_at_most_its_chunk(logs, tmp_path, which):
+    path = logs[0] if which == "closed" else logs[1]
+    original = path.read_bytes()
+    per_chunk = max(_chunk_counts(logs[0]))
+    with open(logs[0], "rb") as fh:  # where the chunks' compressed records lie: 53 bytes into each ("zstd")
+        records_at = [(c.chunk_start_offset + 53, c.chunk_start_offset + c.chunk_length)
+                      for c in make_reader(fh).get_summary().chunk_indexes]
+    # the killed copy holds the same chunks at the same places, up to its provisional footer (~60 bytes)
+    records_at = [(a, b) for a, b in records_at if b <= len(original) - 64]
+    rng = random.Random(20261224)
+    flipped_file = tmp_path / "flipped.mcap"
+    outcomes = Counter()
+    for _ in range(120):  # 120 seeded positions over the whole file, magic to magic
+        at = rng.randrange(8, len(original) - 8)
+        data = bytearray(original)
+        data[at] ^= 1 << rng.randrange(8)
+        flipped_file.write_bytes(data)
+        scan = scan_log(flipped_file)
+        lost = N - scan.message_count
+        # at most the messages of one chunk (its largest: the chunks hold 60–70 of the 3000); the channel records
+        # outside the chunks hold no messages, but where one is lost in a file without summary its messages are
+        # read unattributed: counted in lost_unknown_channel
+        assert lost - scan.lost_unknown_channel <= per_chunk, (at, lost, scan.damaged)
+        assert scan.truncated is None, (at, scan.truncated)  # damage is not truncation
+        if any(a <= at < b for a, b in records_at):
+            outcomes["in a chunk's records"] += 1  # its CRC or decompression fails — or the flip changes nothing
+        if lost:
+            assert scan.damaged and any(d.start <= at < d.end for d in scan.damaged), (at, scan.damaged)
+            outcomes["a chunk lost"] += 1
+        else:  # in a message index, a chunk's time fields, the summary: named where it does not read, no message lost
+            outcomes["no message lost"] += 1
+        if scan.lost_unknown_channel:
+            outcomes["a channel record lost"] += 1
+    # the chunks' records are ~40 % of these small-chunk files (the message indexes, 3 × 207 bytes a chunk, most of
+    # the rest): a flip lands there 1 time in 2.5 on average, and all but a few of those cost the chunk (a bit of
+    # zstd's frame header, such as its checksum flag, can leave the content as it was: then nothing is lost)
+    assert outcomes["a chunk lost"] >= outcomes["in a chunk's records"] - 3 >= 30, outcomes
+    print(f"{which}: 120 flipped bits: {dict(outcomes)}; at most {per_chunk} of {N} messages lost each")
+
+
+def test_damage_is_named_and_told_from_truncation(logs, tmp_path):
+    closed = logs[0]
+    with open(closed, "rb") as fh:
+        chunks = make_reader(fh).get_summary().chunk_indexes
+    third = chunks[2]
+    data = bytearray(closed.read_bytes())
+    data[third.chunk_start_offset + third.chunk_length // 2] ^= 0x10  # inside the third chunk's compressed data
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(data)
+    scan = scan_log(damaged)
+    count = third.message_end_time - third.message_start_time + 1
+    assert scan.message_count == N - count and scan.truncated is None
+    [d] = scan.damaged
+    assert d.start == third.chunk_start_offset  # from the chunk record's start to the next chunk's
+    assert d.what == "a chunk record that does not read (CRC or content)"
+    # the header's time span and the message index's count: 1000 + first … 1000 + last ns
+    assert d.lost == (f"messages logged {third.message_start_time / 1e9:.3f}–{third.message_end_time / 1e9:.3f} s, "
+                      f"{count} messages (its message index)")
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(closed.read_bytes()[:third.chunk_start_offset + third.chunk_length // 2])
+    cut_scan = scan_log(cut)
+    assert cut_scan.truncated is not None and not cut_scan.damaged  # cut short: truncation, not damage
+    assert cut_scan.message_count == third.message_start_time - 1_000  # every message before the cut chunk
+
+
+def test_log_info_names_the_damage(logs, tmp_path):
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    closed = logs[0]
+    with open(closed, "rb") as fh:
+        second = make_reader(fh).get_summary().chunk_indexes[1]
+    data = bytearray(closed.read_bytes())
+    data[second.chunk_start_offset + 100] ^= 0x01
+    damaged = tmp_path / "damaged.mcap"
+    damaged.write_bytes(data)
+    r = subprocess.run([str(Path(sys.executable).with_name("offroad")), "log", "info", str(damaged)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    count = second.message_end_time - second.message_start_time + 1
+    assert "1 damaged byte range skipped, the records after read" in r.stdout
+    assert f"damaged:   bytes {second.chunk_start_offset}–" in r.stdout and f"{count} messages (its message index)" \
+        in r.stdout
+    assert f"messages:  {N - count}" in r.stdout

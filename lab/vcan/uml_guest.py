@@ -71,6 +71,21 @@ def guest_unavailable() -> str | None:
     return None
 
 
+def boot(init: Path, mem_mb: int, cwd: Path, timeout_s: float, root: str = "rw") -> str:
+    """Boot the guest with ``init`` as its first process, the host's file system as its root (``root``: "rw" or
+    "ro"), and wait for it to power off (killed after ``timeout_s``); its console output."""
+    argv = [UML, f"mem={mem_mb}M", "rootfstype=hostfs", "rootflags=/", root, f"init={init}", "con=null",
+            "con0=fd:0,fd:1"]
+    proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
+                            cwd=cwd, start_new_session=True)
+    try:
+        console, _ = proc.communicate(timeout=timeout_s)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+        console, _ = proc.communicate()
+    return console.decode("utf-8", errors="replace")
+
+
 def run_in_guest(command: Sequence[str] | str, cwd: str | Path, env: Mapping[str, str] | None = None,
                  timeout_s: float = 600.0, mem_mb: int = 1024, links: Sequence[str] = ("vcan0",)) -> GuestResult:
     """Boot a guest, run ``command`` (argv, or one shell line) in ``cwd`` with ``env`` (default: this
@@ -90,16 +105,7 @@ def run_in_guest(command: Sequence[str] | str, cwd: str | Path, env: Mapping[str
         script = work_dir / "init.sh"
         script.write_text(_init_script(kernel_release, links, env, Path(cwd).resolve(), shell_line, out, rc, timeout_s))
         script.chmod(0o755)
-        argv = [UML, f"mem={mem_mb}M", "rootfstype=hostfs", "rootflags=/", "rw", f"init={script}", "con=null",
-                "con0=fd:0,fd:1"]
-        proc = subprocess.Popen(argv, stdin=subprocess.DEVNULL, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                cwd=work, start_new_session=True)
-        try:
-            console, _ = proc.communicate(timeout=timeout_s + 60.0)
-        except subprocess.TimeoutExpired:
-            os.killpg(proc.pid, signal.SIGKILL)
-            console, _ = proc.communicate()
-        boot_log = console.decode("utf-8", errors="replace")
+        boot_log = boot(script, mem_mb, work_dir, timeout_s + 60.0)
         output = out.read_text(errors="replace") if out.exists() else ""
         code = int(rc.read_text().strip() or 125) if rc.exists() else 125
     return GuestResult(code, output, boot_log, time.monotonic() - started)

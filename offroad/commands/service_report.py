@@ -1,9 +1,13 @@
-"""`offroad service-report --unit UNIT --config FILE --out DIR`: what a failed controller left behind, in one
-file — the unit's ``OnFailure=`` hook (deploy/offroad-pilot-failed@.service).
+"""`offroad service-report --unit UNIT --config FILE --out DIR [--stopped]`: what a failed controller left
+behind, in one file — the unit's ``ExecStopPost=`` (``--stopped``: every stop that was not a success, a
+watchdog kill that ``Restart=`` then restarts included) and its ``OnFailure=`` hook
+(deploy/offroad-pilot-failed@.service: the unit failed for good — systemd starts it only then, not between
+restarts, measured with systemd 252 in tests/test_systemd_guest.py).
 
 A field team finds a stopped vehicle and a service that crashed, was killed by its watchdog, or hit its
 start limit. The report holds what systemd says of the unit (``systemctl show``: result, exit code and
-status, restarts, when it last became active) and the state of the newest MCAP log in ``[log] directory``
+status, restarts, when it last became active; under ``--stopped`` what systemd hands ``ExecStopPost=``:
+``$SERVICE_RESULT``, ``$EXIT_CODE``, ``$EXIT_STATUS``) and the state of the newest MCAP log in ``[log] directory``
 (`offroad log info`'s reading: messages, duration, whether it was closed or cut short), written as JSON
 to ``DIR/<unit>-<UTC time>.json`` through a temporary name (never over an existing report), and one line
 to the journal. Where systemd cannot be asked (no systemctl, not booted with systemd) the report says so
@@ -28,20 +32,59 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="the failed unit (the hook's instance, %%i: offroad-pilot@can0.service)")
     p.add_argument("--config", type=Path, required=True, help="the service's configuration ([log] directory)")
     p.add_argument("--out", type=Path, required=True, help="the directory the report goes to (made if missing)")
+    p.add_argument("--stopped", action="store_true",
+                   help="as the unit's ExecStopPost=: report the stop systemd describes in $SERVICE_RESULT, "
+                        "$EXIT_CODE, $EXIT_STATUS; nothing for a stop that was a success")
 
 
 def run(args: argparse.Namespace) -> int:
-    from foundation.config import load_config
-    from vehicle.runtime.runtime_config import RuntimeConfig
-
-    log_dir = Path(load_config(args.config, RuntimeConfig).log.directory)
+    log_dir = log_directory(args.config)
+    if args.stopped:
+        state = stop_state(os.environ)
+        if state["Result"] == "success":
+            return 0  # a stop asked for (SIGTERM from systemctl stop, the adapter gone): nothing to report
+    else:
+        state = unit_state(args.unit)
     report = {"unit": args.unit, "reported_utc": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
-              "systemd": unit_state(args.unit), "log": newest_log_state(log_dir)}
+              "systemd": state, "log": newest_log_state(log_dir)}
     path = write_report(args.out, args.unit, report)
     sd, log = report["systemd"], report["log"]
     print(f"offroad service-report: {args.unit} {sd.get('Result', sd.get('error', '?'))}; newest log "
           f"{log.get('file', '-')}: {log.get('state', log.get('error', '-'))}; report {path}", flush=True)
     return 0
+
+
+DEFAULT_LOG_DIRECTORY = "/var/log/offroad-pilot"  # [log] directory's default (vehicle/logging/runtime_log.py)
+
+
+def log_directory(config: Path) -> Path:
+    """``[log] directory`` of the service's configuration, read with tomllib alone: the report runs as the unit's
+    ExecStopPost=, within its stop timeout, where loading and validating the whole configuration (its models
+    import the planner's libraries: 2 s here, ~10 s in the SocketCAN guest) is time it does not have. The
+    file is the one the service started with, validated then."""
+    import tomllib
+
+    try:
+        with open(config, "rb") as f:
+            data = tomllib.load(f)
+    except FileNotFoundError:
+        raise ValueError(f"{config}: no such configuration file") from None
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        raise ValueError(f"{config}: cannot be read as TOML ({exc})") from None
+    directory = data.get("log", {}).get("directory", DEFAULT_LOG_DIRECTORY) if isinstance(data.get("log", {}), dict) \
+        else DEFAULT_LOG_DIRECTORY
+    if not isinstance(directory, str) or not directory:
+        raise ValueError(f"{config}: [log] directory must be a path, got {directory!r}")
+    return Path(directory)
+
+
+def stop_state(environ) -> dict:
+    """What systemd tells ``ExecStopPost=`` of the stop; ValueError naming the variable where it is not set
+    (the command run by hand, not by the unit)."""
+    if "SERVICE_RESULT" not in environ:
+        raise ValueError("--stopped: no $SERVICE_RESULT in the environment (systemd sets it for ExecStopPost=)")
+    return {"source": "ExecStopPost", "Result": environ["SERVICE_RESULT"],
+            "ExitCode": environ.get("EXIT_CODE", ""), "ExitStatus": environ.get("EXIT_STATUS", "")}
 
 
 def unit_state(unit: str) -> dict:

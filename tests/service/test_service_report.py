@@ -14,11 +14,13 @@ from vehicle.logging.runtime_log import RuntimeLog
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 
 
-def _report(tmp_path: Path, log_dir: Path) -> tuple[subprocess.CompletedProcess, list[Path]]:
+def _report(tmp_path: Path, log_dir: Path, *extra: str, env: dict | None = None
+            ) -> tuple[subprocess.CompletedProcess, list[Path]]:
     cfg = tmp_path / "c.toml"
     cfg.write_text(f'[route]\nfile = "r.gpx"\n[log]\ndirectory = "{log_dir}"\n')
     r = subprocess.run([OFFROAD, "service-report", "--unit", "offroad-pilot@can0.service", "--config", str(cfg),
-                        "--out", str(tmp_path / "failures")], capture_output=True, text=True, timeout=120)
+                        "--out", str(tmp_path / "failures"), *extra], capture_output=True, text=True, timeout=120,
+                       env=env)
     return r, sorted((tmp_path / "failures").glob("*.json"))
 
 
@@ -54,3 +56,29 @@ def test_a_second_report_never_replaces_the_first_and_a_missing_log_is_said(tmp_
     texts = [json.loads(p.read_text()) for p in both]
     assert all(t["log"]["error"] == f"no MCAP log in {tmp_path / 'no-logs'}" for t in texts)
     assert not list((tmp_path / "failures").glob(".*.tmp"))  # no temporary left behind
+
+
+def test_as_exec_stop_post_it_reports_a_stop_that_was_not_a_success_and_nothing_else(tmp_path):
+    env = {k: v for k, v in os.environ.items() if k not in ("SERVICE_RESULT", "EXIT_CODE", "EXIT_STATUS")}
+    # what systemd hands ExecStopPost= after a watchdog kill (WatchdogSignal=SIGABRT)
+    r, reports = _report(tmp_path, tmp_path / "logs", "--stopped",
+                         env={**env, "SERVICE_RESULT": "watchdog", "EXIT_CODE": "dumped", "EXIT_STATUS": "ABRT"})
+    assert r.returncode == 0 and len(reports) == 1, r.stderr
+    assert json.loads(reports[0].read_text())["systemd"] == {"source": "ExecStopPost", "Result": "watchdog",
+                                                             "ExitCode": "dumped", "ExitStatus": "ABRT"}
+    # a stop asked for (systemctl stop; the adapter gone, BindsTo=): success, no report
+    r, after = _report(tmp_path, tmp_path / "logs", "--stopped", env={**env, "SERVICE_RESULT": "success",
+                                                                    "EXIT_CODE": "exited", "EXIT_STATUS": "0"})
+    assert r.returncode == 0 and after == reports
+    # run by hand, without systemd's variables: refused by name
+    r, _ = _report(tmp_path, tmp_path / "logs", "--stopped", env=env)
+    assert r.returncode == 2 and "no $SERVICE_RESULT" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_the_reports_default_log_directory_is_the_services():
+    # the report reads [log] directory with tomllib alone (fast enough for ExecStopPost=): its default must be
+    # the configuration's
+    from offroad.commands.service_report import DEFAULT_LOG_DIRECTORY
+    from vehicle.logging.runtime_log import LoggingConfig
+
+    assert DEFAULT_LOG_DIRECTORY == LoggingConfig().directory == "/var/log/offroad-pilot"

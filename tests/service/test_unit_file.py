@@ -101,6 +101,11 @@ def test_bound_to_its_adapter_and_started_again_when_it_returns():
     assert d[("Unit", "BindsTo")] == d[("Unit", "After")] == ["sys-subsystem-net-devices-%i.device"]
     assert d[("Install", "WantedBy")] == ["sys-subsystem-net-devices-%i.device"]
     assert d[("Unit", "OnFailure")] == ["offroad-pilot-failed@%n.service"]
+    # OnFailure= runs only when the unit fails for good (systemd 252, tests/test_systemd_guest.py): every stop
+    # that was not a success — a watchdog kill that Restart= then restarts — is reported by ExecStopPost=
+    assert d[("Service", "ExecStopPost")] == [
+        "/opt/offroad-pilot/.venv/bin/offroad service-report --unit %n --config /etc/offroad-pilot/config.toml "
+        "--out /var/lib/offroad-pilot/failures --stopped"]
 
 
 def test_the_failure_hook_reports_with_the_services_configuration():

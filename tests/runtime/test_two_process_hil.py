@@ -2,7 +2,8 @@
 
 The kernel here has no CAN, so the bus is python-can's udp_multicast — only inside a private network
 namespace this test makes (`unshare -n`, loopback up with multicast, 224.0.0.0/4 routed to it), so no
-datagram can leave the machine. Where a namespace cannot be made the tests skip, saying why.
+datagram can leave the machine. Where a namespace cannot be made (not root) the tests skip, saying why; the
+SocketCAN tier runs the same two processes on vcan in a guest kernel (tests/socketcan/).
 """
 
 from __future__ import annotations
@@ -18,19 +19,18 @@ from vehicle.runtime.runtime_config import PlannerConfig
 
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 GROUP = "239.74.163.2"
-# The bench profile (docs/hil.md): the simulated ECU shares this 2-core host with the controller, and a
-# busy hypervisor here steals ~30 % of it (measured: /proc/stat steal 2,420 of 7,710 ticks in one run),
-# stalling either process for 40–90 ms; the vehicle-sim then falls behind real time (real-time factor
-# 0.87–0.91) and 30 ms-old IMU frames stopped the vehicle within 0.2–6 s of engaging. The bench allows
-# 10 periods (IMU 100 ms, VEHICLE_STATUS / ATTITUDE 200 ms, ESTOP 500 ms; the estimator's sensor
-# timeouts follow), as the vehicle's ECU allows 100 ms without a command. The default of 3 periods is
-# tested lockstep, where no host can stall it (test_hil_reliability.py: silent feedback stops in 70 ms).
-# The plan too: under 33–49 % steal (vmstat) a planner cycle took up to 240 ms and the newest
-# plan reached 302–304 ms against the default 3 periods (300 ms), so the bench allows 10 (1 s).
-# Where even that profile cannot hold (the vehicle-sim below 0.7× real time, measured twice), the host
-# cannot run this test: it is skipped, saying how far behind real time it was and how much was stolen.
-BENCH_PROFILE = "[safety]\ninput_timeout_periods = 10\nplan_timeout_periods = 10\n"
-MIN_REAL_TIME_FACTOR = 0.7
+# The production configuration: input and plan timeouts of 3 periods (IMU 30 ms, the plan 300 ms), the
+# controller's threads scheduled by their roles ([realtime] policy = "fifo": its loop SCHED_FIFO 40 and CAN
+# receive 45) and the simulated vehicle as another real-time node on the same host (chrt -f 30), its LiDAR
+# cast by Embree. The controller's other threads run at SCHED_RR 35 here, above the vehicle: they share the
+# controller's interpreter lock, and one preempted by the vehicle while holding it held the loop and the
+# receive thread with it (with them at RR 5: 2 of 5 runs stopped on 31–38 ms-old IMU frames). Measured on this
+# 2-core host with other work beside it (load average 4, 2026-12-24), 6 runs: the vehicle at 1.00× real
+# time, 0 loop overruns, engaged 1,087–1,088 of 1,200 cycles, no stop. (Before per-thread scheduling, with
+# the whole host under SCHED_OTHER, the vehicle ran at 0.87–0.91× and 30 ms-old IMU frames stopped it within
+# 0.2–6 s, so the test needed a bench profile of 10 periods and skipped below 0.7×.)
+MIN_REAL_TIME_FACTOR = 0.95
+REALTIME = '[realtime]\npolicy = "fifo"\nbackground_priority = 35\n'
 
 
 def _namespace_available() -> str | None:
@@ -51,16 +51,16 @@ def _hil(tmp_path: Path, body: str, timeout_s: float = 200) -> tuple[dict, dict,
     # (~6–10 s here, far longer on a loaded machine) before its 12 s loop starts, so the simulated
     # vehicle runs until `run` has exited and 1 s more (its --duration only bounds a hung test) —
     # a fixed vehicle duration once ended the vehicle under a slow-starting controller.
-    (tmp_path / "sim.toml").write_text("[terrain]\nextent_m = 100.0\n")
+    (tmp_path / "sim.toml").write_text("[terrain]\nextent_m = 100.0\n[lidar]\ncaster = \"embree\"\n")
     (tmp_path / "run.toml").write_text(
         f'[can]\ninterface = "udp_multicast"\nchannel = "{GROUP}"\n'
         f'[route]\nfile = "{tmp_path / "route.gpx"}"\n[log]\ndirectory = "{tmp_path / "logs"}"\nfsync = false\n'
-        '[lidar]\nsource = "udp"\nport = 2368\nazimuth_steps = 120\n' + BENCH_PROFILE)
+        '[lidar]\nsource = "udp"\nport = 2368\nazimuth_steps = 120\n' + REALTIME)
     script = f"""set -e
 ip link set lo up multicast on
 ip route add 224.0.0.0/4 dev lo
 cd {tmp_path}
-{OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 140 \\
+chrt -f 30 {OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 140 \\
     --write-route route.gpx --summary vs.json --lidar-port 2368 --lidar-steps 120 > vs.log 2>&1 &
 VS=$!
 for i in $(seq 100); do [ -f route.gpx ] && break; sleep 0.1; done
@@ -78,29 +78,12 @@ wait $VS
     return (json.loads((tmp_path / "run.json").read_text()), json.loads((tmp_path / "vs.json").read_text()), logs)
 
 
-def _stolen_and_total_ticks() -> tuple[int, int]:
-    """The CPU ticks the hypervisor stole and all ticks so far (/proc/stat's first line)."""
-    ticks = [int(x) for x in Path("/proc/stat").read_text().split("\n")[0].split()[1:9]]
-    return ticks[7], sum(ticks)
-
-
-def _hil_on_a_real_time_host(tmp_path: Path, body: str) -> tuple[dict, dict, str]:
-    """``_hil``, once more where the host kept the vehicle-sim below MIN_REAL_TIME_FACTOR; skipped, with
-    what was measured, where it did both times."""
-    measured = []
-    for attempt in (1, 2):
-        where = tmp_path / f"attempt{attempt}"
-        where.mkdir()
-        stolen0, total0 = _stolen_and_total_ticks()
-        run, vs, logs = _hil(where, body)
-        stolen1, total1 = _stolen_and_total_ticks()
-        if vs["real_time_factor"] >= MIN_REAL_TIME_FACTOR:
-            return run, vs, logs
-        stolen_pct = 100 * (stolen1 - stolen0) / max(1, total1 - total0)
-        measured.append(f"{vs['real_time_factor']:.2f}× real time with {stolen_pct:.0f} % of the CPU stolen by the "
-                        "hypervisor")
-    pytest.skip(f"this host cannot keep the simulated vehicle real-time (≥ {MIN_REAL_TIME_FACTOR}×): "
-                f"{'; '.join(measured)}")
+def _hil_in_real_time(tmp_path: Path, body: str) -> tuple[dict, dict, str]:
+    """``_hil``, with the real-time factor the simulated vehicle kept asserted (a slower vehicle makes stale
+    inputs the controller rightly stops on: the test must then fail, saying so)."""
+    run, vs, logs = _hil(tmp_path, body)
+    assert vs["real_time_factor"] >= MIN_REAL_TIME_FACTOR, (vs["real_time_factor"], logs)
+    return run, vs, logs
 
 
 def _planned_distance_m(t_s: float, accel_mps2: float = PlannerConfig().accel_mps2,
@@ -119,7 +102,9 @@ def test_planned_distance_arithmetic():
 
 
 def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
-    run, vs, logs = _hil_on_a_real_time_host(tmp_path, "")
+    run, vs, logs = _hil_in_real_time(tmp_path, "")
+    print(f"udp_multicast HIL, production timeouts: vehicle {vs['real_time_factor']:.2f}x real time, states "
+          f"{run['states']}, {run['overruns']} overruns, {vs['distance_m']:.1f} m")
     # 12 s of controller: ready from its start, engaged after 1 s settled and never stopped -> ~11 s engaged
     # (1100 of 1200 cycles). A loaded host skips cycles (counted as overruns: measured 1106 cycles, 473
     # overruns, 993 engaged beside a test run and two simulator drives), so the engaged share is asserted,
@@ -131,7 +116,7 @@ def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
     # The vehicle lives on the simulation clock: behind real time (the host stalled it; each resync drops
     # the lag) it drives only real_time_factor × the engaged time. Engaged 10.8 s at factor 0.87 (the worst
     # measured) -> 9.4 s: 15.6 + 5 × 3.15 = 31.4 m planned, 29.9 m driven (the route's curves slow it);
-    # at 0.99 -> 37.9 m planned, 35.3 m driven. So ≥ 80 % of the plan (a factor below 0.7, twice: skipped).
+    # at 0.99 -> 37.9 m planned, 35.3 m driven. So ≥ 80 % of the plan (the factor itself asserted ≥ 0.95).
     engaged_sim_s = run["states"]["ENGAGED"] * 0.01 * vs["real_time_factor"]
     assert vs["distance_m"] >= 0.8 * _planned_distance_m(engaged_sim_s), (vs, logs)
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}  # every frame's CRC and counter good
@@ -159,7 +144,7 @@ def test_a_frozen_controller_process_is_stopped_by_the_ecu_within_100_ms(tmp_pat
     # that takes seconds), i.e. while engaged.
     body = ("for i in $(seq 600); do [ $(cat logs/*.mcap 2>/dev/null | wc -c) -gt 200000 ] && break; sleep 0.1; done\n"
             "sleep 4\nkill -STOP $RUN\nsleep 1.5\nkill -CONT $RUN")
-    run, vs, logs = _hil_on_a_real_time_host(tmp_path, body)
+    run, vs, logs = _hil_in_real_time(tmp_path, body)
     # The first command timeout is the SIGSTOP: the ECU zeroes its targets 100 ms (+ its 10 ms cycle)
     # after the last command it received.
     assert vs["command_timeouts"] >= 2, logs  # the freeze, then the end of `run`

@@ -21,6 +21,7 @@ import numpy as np
 from foundation.config import load_config
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap.run_context import write_run_context
+from foundation.output_file import atomic_write_text, check_output
 from foundation.realtime.memory_lock import lock_process_memory, locked_bytes
 from foundation.realtime.process_clock import process_age_s
 from foundation.realtime.thread_scheduling import SchedulingPlan, ThreadRole, configure, enter_thread
@@ -54,7 +55,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until SIGTERM)")
     p.add_argument("--engage-when-ready", action="store_true",
                    help="request engagement once, the first time everything has been ready for 1 s (HIL)")
-    p.add_argument("--summary", type=Path, help="write a JSON summary of the run here on exit")
+    p.add_argument("--summary", type=Path, help="write a JSON summary of the run here on exit (never over the "
+                                                "configuration or the route; written whole, renamed into place)")
+    p.add_argument("--force", action="store_true", help="replace --summary if it exists")
     p.add_argument("--channel", help="the CAN link the unit was started for (offroad-pilot@CHANNEL): refused "
                                      "unless it is [can] channel")
 
@@ -63,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
     use_realtime_switch_interval()
     cfg = load_config(args.config, RuntimeConfig)
     check_unit_channel(cfg.can.channel, args.channel, str(args.config))
+    if args.summary:  # refused now, not after the run
+        check_output(args.summary, (args.config, cfg.route.file, cfg.can.secoc_key_file), args.force, "--summary")
     rt = cfg.realtime  # per-thread real-time scheduling and the memory lock: refused here, naming the limit
     scheduling = configure(SchedulingPlan(rt.policy, rt.control_priority, rt.receive_priority,
                                            rt.background_priority))
@@ -173,7 +178,7 @@ def run(args: argparse.Namespace) -> int:
         else ready_s + (stats.first_cycle_ns - ready_ns) / 1e9,
     }
     if args.summary:
-        args.summary.write_text(json.dumps(summary, indent=1))
+        atomic_write_text(args.summary, json.dumps(summary, indent=1))
     print(f"offroad run: {stats.cycles} cycles, {stats.overruns} overruns, states {states}, "
           f"{sum(controller.rx.rejections.values())} rx rejections, log {', '.join(summary['log_files'])}")
     return 0

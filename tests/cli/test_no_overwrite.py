@@ -404,3 +404,27 @@ def test_eval_refuses_its_inputs_a_non_empty_out_and_an_existing_page(collection
     _refused(capsys, ["results", "--work", str(tmp_path / "work"), "--out", str(tmp_path / "fresh"), "--page",
                       str(page)], f"--page {page} exists: pass --force to replace it")
     assert page.read_text() == "an earlier page" and not (tmp_path / "work").exists()  # refused before any step
+
+
+def test_run_refuses_a_summary_over_its_configuration_or_an_existing_file_before_the_bus_opens(tmp_path):
+    offroad = str(Path(sys.executable).with_name("offroad"))
+    route = tmp_path / "route.csv"
+    route.write_text("lat,lon\n50.0,8.0\n50.001,8.0\n")
+    cfg = tmp_path / "run.toml"
+    cfg.write_text(f'[can]\ninterface = "virtual"\nchannel = "summary-refused"\n[route]\nfile = "{route}"\n'
+                   f'[log]\ndirectory = "{tmp_path / "logs"}"\n')
+    before = cfg.read_bytes()
+    r = subprocess.run([offroad, "run", "--config", str(cfg), "--duration", "1", "--summary", str(cfg)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and f"--summary {cfg} is the input {cfg}" in r.stderr and "Traceback" not in r.stderr
+    assert cfg.read_bytes() == before and not (tmp_path / "logs").exists()  # refused before anything ran
+    summary = tmp_path / "s.json"
+    summary.write_text("{}")
+    r = subprocess.run([offroad, "run", "--config", str(cfg), "--duration", "1", "--summary", str(summary)],
+                       capture_output=True, text=True, timeout=120)
+    assert r.returncode == 2 and "exists: pass --force to replace it" in r.stderr
+    r = subprocess.run([offroad, "run", "--config", str(cfg), "--duration", "1", "--summary", str(summary),
+                        "--force"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(summary.read_text())["cycles"] > 50  # 1 s at 100 Hz, replaced whole
+    assert not list(tmp_path.glob(".s.json.*"))  # no temporary left

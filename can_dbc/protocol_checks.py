@@ -87,7 +87,8 @@ class ProtocolChecker:
             try:
                 m.refresh(strict=True)  # overlapping signals, signals past the frame: cantools' strict checks
             except Exception as exc:  # noqa: BLE001 - cantools' errors name the signals
-                raise ProtocolError(f"signal map: vehicle message {v}: {str(exc).strip() or type(exc).__name__}") from None
+                raise ProtocolError(f"[can] dbc ({', '.join(self.sources)}): vehicle message {v}: "
+                                    f"{str(exc).strip() or type(exc).__name__}") from None
             try:
                 layout = protected_layout(m, settings.protection)
                 self.specs[v] = message_spec(m, layout)

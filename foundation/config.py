@@ -23,7 +23,18 @@ class ConfigError(ValueError):
 
 
 class StrictModel(pydantic.BaseModel):
-    model_config = pydantic.ConfigDict(extra="forbid", frozen=True)
+    """Unknown keys are errors, values immutable, a number NaN or infinite is refused (no limit, weight or
+    period is meaningful as either: a NaN weight would start a planner whose costs never compare), and a
+    ``bool`` field takes only ``true`` or ``false`` (not ``"yes"`` or ``1``, which would read as true)."""
+
+    model_config = pydantic.ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @pydantic.field_validator("*", mode="before")
+    @classmethod
+    def _a_bool_is_true_or_false(cls, value: Any, info: pydantic.ValidationInfo) -> Any:
+        if cls.model_fields[info.field_name].annotation is bool and not isinstance(value, bool):
+            raise ValueError(f"must be true or false, not {value!r}")
+        return value
 
 
 def load_config(path: str | Path, model: type[ModelT]) -> ModelT:

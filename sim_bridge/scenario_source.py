@@ -11,14 +11,21 @@ from sim_bridge.terrain.scenario import Scenario, StartPose
 
 
 def parse_route(text: str) -> np.ndarray:
-    """'x,y;x,y;...' in local metres -> (K, 2) array; a clear error for anything else."""
+    """'x,y;x,y;...' in local metres -> (K, 2) array; a clear error for anything else. A point repeating
+    the one before it is dropped (as in a route file); NaN or infinite coordinates are refused."""
     try:
         points = [tuple(float(v) for v in p.split(",")) for p in text.split(";") if p.strip()]
     except ValueError:
         raise ValueError(f"route {text!r}: expected 'x,y;x,y;...' in metres") from None
-    if len(points) < 2 or any(len(p) != 2 for p in points):
+    if any(len(p) != 2 for p in points):
         raise ValueError(f"route {text!r}: needs at least two 'x,y' points")
-    return np.array(points, dtype=np.float64)
+    bad = next((p for p in points if not all(np.isfinite(p))), None)
+    if bad is not None:
+        raise ValueError(f"route {text!r}: point {bad[0]},{bad[1]} is not a finite 'x,y' in metres")
+    distinct = [p for k, p in enumerate(points) if k == 0 or p != points[k - 1]]
+    if len(distinct) < 2:
+        raise ValueError(f"route {text!r}: needs at least two distinct 'x,y' points")
+    return np.array(distinct, dtype=np.float64)
 
 
 def parse_start(text: str) -> StartPose:
@@ -27,6 +34,8 @@ def parse_start(text: str) -> StartPose:
         x, y, yaw = (float(v) for v in text.split(","))
     except ValueError:
         raise ValueError(f"start {text!r}: expected 'x,y,yaw_deg'") from None
+    if not all(np.isfinite((x, y, yaw))):
+        raise ValueError(f"start {text!r}: x, y and yaw_deg must be finite numbers")
     return StartPose(x, y, float(np.deg2rad(yaw)))
 
 

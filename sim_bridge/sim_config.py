@@ -59,6 +59,8 @@ class LidarConfig(StrictModel):
     def _fov_order(self) -> "LidarConfig":
         if self.lower_fov_deg >= self.upper_fov_deg:
             raise ValueError(f"lower_fov_deg ({self.lower_fov_deg}) must be below upper_fov_deg ({self.upper_fov_deg})")
+        if self.min_range_m >= self.max_range_m:  # every return would be dropped: a LiDAR that sees nothing
+            raise ValueError(f"min_range_m ({self.min_range_m}) must be below max_range_m ({self.max_range_m})")
         return self
 
 

@@ -78,8 +78,8 @@ class SimSummary:
 def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, progress: bool = True,
             follower_config: FollowerConfig = FollowerConfig(), epoch_ns: int = DEFAULT_EPOCH_NS,
             stop: threading.Event | None = None) -> SimSummary:
-    if not duration_s > 0:
-        raise ValueError(f"duration must be > 0 s, got {duration_s}")
+    if not (duration_s > 0 and np.isfinite(duration_s)):  # inf: a run that never ends nor writes its summary
+        raise ValueError(f"duration must be > 0 s and finite, got {duration_s}")
     dt_ns = int(round(config.physics.timestep_s * NS_PER_S))
     periods = {name: rate(name).period_ns for name in ("lidar", "gnss", "imu", "track_odometry", "ground_truth", "control")}
     for name, period in periods.items():

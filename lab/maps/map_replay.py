@@ -133,8 +133,13 @@ def replay_frame(path: str | Path, frame: int) -> ReplayedFrame:
                         run.config is not None or not wants_context) and (
                         run.infos[scan_ns]["stamp_ns"] in run.grids or k > frame + 1):
                     break
+    except RecordingError:
+        raise
     except McapError as exc:
         raise RecordingError(f"{path}: not a readable MCAP file: {exc}") from None
+    except Exception as exc:  # noqa: BLE001 - a damaged chunk: zstd, lz4, protobuf and UTF-8 errors alike
+        raise RecordingError(f"{path}: damaged MCAP data (a corrupt chunk or message?): "
+                             f"{type(exc).__name__}: {str(exc).strip()}") from None
     config = run.config if run.config is not None else config
     infos, grids, route = run.infos, run.grids, run.route
     info = infos.get(scan_ns)

@@ -32,6 +32,7 @@ from tqdm import tqdm
 from foundation.config import load_config
 from foundation.output_file import OutputError, atomic_write_text, check_output_directory
 from lab.harness.demo_runner import run_demo
+from offroad.arg_types import positive_float
 from sim_bridge.human.human_config import HumanConfig
 from sim_bridge.human.human_driver import HumanDriver
 from sim_bridge.scenario_source import load_scenario
@@ -42,11 +43,11 @@ from sim_bridge.terrain.registry import SCENARIO_NAMES
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenarios", nargs="+", default=["all"],
                    help=f"scenarios to drive in turn: 'all' or names of {', '.join(SCENARIO_NAMES)}")
-    p.add_argument("--minutes", type=float, required=True, help="stop once this much driving is recorded")
+    p.add_argument("--minutes", type=positive_float, required=True, help="stop once this much driving is recorded")
     p.add_argument("--out", type=Path, required=True, help="directory for the logs and collection.json")
     p.add_argument("--config", type=Path, help="simulator configuration TOML (terrain size, sensors)")
     p.add_argument("--human", type=Path, help="the simulated human's TOML (hidden weights, temperature, ...)")
-    p.add_argument("--max-run-time", type=float, default=300.0, help="give up a run after this many seconds")
+    p.add_argument("--max-run-time", type=positive_float, default=300.0, help="give up a run after this many seconds")
     p.add_argument("--seed", type=int, default=0,
                    help="first terrain seed (one per pass over the scenarios) and offset of the human's seeds")
     p.add_argument("--jobs", type=int, default=1, help="runs driven at once, each in its own process")

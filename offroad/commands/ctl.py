@@ -15,6 +15,8 @@ import json
 import sys
 from pathlib import Path
 
+from offroad.arg_types import positive_float
+
 REQUESTS = ("status", "engage", "disengage", "reset")
 
 
@@ -23,7 +25,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     where = p.add_mutually_exclusive_group(required=True)
     where.add_argument("--socket", type=Path, help="the service's control socket")
     where.add_argument("--config", type=Path, help="the service's configuration ([control] socket)")
-    p.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the answer (default 5)")
+    p.add_argument("--timeout", type=positive_float, default=5.0, help="seconds to wait for the answer (default 5)")
     p.add_argument("--json", action="store_true", help="print the answer as JSON")
 
 

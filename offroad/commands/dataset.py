@@ -12,6 +12,8 @@ import argparse
 import json
 from pathlib import Path
 
+from offroad.arg_types import fraction, positive_float, positive_int
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="dataset_command", metavar="SUBCOMMAND")
@@ -22,9 +24,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--out", type=Path, required=True,
                    help="dataset directory to write (built beside it under a temporary name, renamed when complete)")
     b.add_argument("--force", action="store_true", help="replace --out if it exists and is not empty")
-    b.add_argument("--history", type=int, default=5, help="T: map stacks per sample (default 5)")
-    b.add_argument("--block-s", type=float, default=30.0, help="train/validation blocks of time, s (default 30)")
-    b.add_argument("--validation-fraction", type=float, default=0.05, help="share of blocks held out (default 0.05)")
+    b.add_argument("--history", type=positive_int, default=5, help="T: map stacks per sample (default 5)")
+    b.add_argument("--block-s", type=positive_float, default=30.0, help="train/validation blocks of time, s (default 30)")
+    b.add_argument("--validation-fraction", type=fraction, default=0.05, help="share of blocks held out (default 0.05)")
     b.add_argument("--held-out", action="store_true",
                    help="every sample is validation (a test set from a fresh collection no model trains on)")
     b.add_argument("--split-by", choices=("scenario", "collection"), default="scenario",

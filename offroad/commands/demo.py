@@ -14,6 +14,7 @@ from pathlib import Path
 
 from foundation.config import load_config
 from lab.harness.demo_runner import demo_config, run_demo
+from offroad.arg_types import positive_float
 from offroad.commands.stop_signals import StopSignals
 from planning.weights.weight_config import WeightConfig
 from sim_bridge.scenario_source import load_scenario
@@ -29,7 +30,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="directory for the MCAP logs and pictures (default demo_logs); each gets a new name, no "
                         "file in it is written over")
     p.add_argument("--config", type=Path, help="simulator configuration TOML")
-    p.add_argument("--max-time", type=float, default=300.0, help="give up after this many simulated seconds")
+    p.add_argument("--max-time", type=positive_float, default=300.0, help="give up after this many simulated seconds")
     p.add_argument("--planner", choices=["primitives", "route"], default="primitives",
                    help="the 10 Hz planner: the primitive planner (paper §4.3, default) or the stand-in route planner")
     p.add_argument("--weights", choices=["adaptive", "fixed"], default="adaptive",

@@ -19,6 +19,8 @@ import argparse
 import json
 from pathlib import Path
 
+from offroad.arg_types import positive_float, positive_int
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="eval_command", metavar="SUBCOMMAND")
@@ -31,8 +33,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     e.add_argument("--train", type=Path, help="training dataset: train the methods whose model is missing")
     e.add_argument("--config", type=Path, help="TrainConfig TOML for the trainings (each method changes channels "
                                                "or model only)")
-    e.add_argument("--epochs", type=int)
-    e.add_argument("--max-minutes", type=float, help="wall-time budget of each training")
+    e.add_argument("--epochs", type=positive_int)
+    e.add_argument("--max-minutes", type=positive_float, help="wall-time budget of each training")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--no-progress", action="store_true")
     from offroad.commands.eval_weights import add_weight_parsers

@@ -8,6 +8,7 @@ import argparse
 from pathlib import Path
 
 from lab.evaluation.closed_loop_eval import DEFAULT_SECONDS, DEFAULT_SIM_CONFIG
+from offroad.arg_types import positive_float, positive_int
 
 CLOSED_LOOP_HELP = ("drive every scenario in the simulator with adaptive weights and with each fixed-weight row: "
                     "time to goal, RMS vertical accel, max roll/pitch, mean deviation, safety stops")
@@ -18,13 +19,13 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
     e.add_argument(f"--{prefix}scenarios", default="all", help="comma-separated scenarios, or all (default)")
     e.add_argument(f"--{prefix}planners", default="all",
                    help="comma-separated planners (adaptive, fixed:SCENARIO), or all (default: adaptive and every row)")
-    e.add_argument(f"--{prefix}seconds", type=float, default=DEFAULT_SECONDS,
+    e.add_argument(f"--{prefix}seconds", type=positive_float, default=DEFAULT_SECONDS,
                    help="simulated seconds a drive may take to reach its goal" + (" (0: no closed loop)" if prefix else ""))
     e.add_argument(f"--{prefix}sim-config", type=Path, default=DEFAULT_SIM_CONFIG,
                    help="simulator configuration TOML of the drives (world size, LiDAR, seed; default "
                         "lab/evaluation/configs/closedloop_sim.toml: 100 m worlds)")
     e.add_argument(f"--{prefix}logs", type=Path, help="keep every drive's MCAP here (default: not kept)")
-    e.add_argument("--jobs", type=int, default=1, help="drives at once, each in its own process")
+    e.add_argument("--jobs", type=positive_int, default=1, help="drives at once, each in its own process")
 
 
 def add_closed_loop_parser(sub) -> None:

@@ -9,6 +9,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from offroad.arg_types import positive_float
+
 WEIGHT_COMMANDS = {
     "weights": "the learned weights per scenario (the paper's table of optimal human-like weights)",
     "recovery": "learned weights against the simulated human's hidden weights (cosine, argmax)",
@@ -22,7 +24,7 @@ WEIGHT_COMMANDS = {
 
 def _timing_arguments(e, prefix: str = "") -> None:
     e.add_argument(f"--{prefix}scenario", default="base", help="the scenario driven for the timing (default base)")
-    e.add_argument(f"--{prefix}seconds", type=float, default=60.0,
+    e.add_argument(f"--{prefix}seconds", type=positive_float, default=60.0,
                    help="simulated seconds of the timing run (0: no timing)" if prefix else "simulated seconds")
     e.add_argument("--sim-config", type=Path, help="simulator configuration TOML of the timing run")
 

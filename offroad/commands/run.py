@@ -25,6 +25,7 @@ from foundation.output_file import atomic_write_text, check_output
 from foundation.realtime.memory_lock import lock_process_memory, locked_bytes
 from foundation.realtime.process_clock import process_age_s
 from foundation.realtime.thread_scheduling import SchedulingPlan, ThreadRole, configure, enter_thread
+from offroad.arg_types import positive_float
 from perception.ego_state import lidar_mount
 from perception.map_builder import MapBuilder
 from planning.human_like_planner import HumanLikePlanner
@@ -52,7 +53,7 @@ from vehicle.service.notifier import ServiceNotifier
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--config", type=Path, required=True, help="deployment TOML (see deploy/config.example.toml)")
-    p.add_argument("--duration", type=float, help="stop after this many seconds (default: run until SIGTERM)")
+    p.add_argument("--duration", type=positive_float, help="stop after this many seconds (default: run until SIGTERM)")
     p.add_argument("--engage-when-ready", action="store_true",
                    help="request engagement once, the first time everything has been ready for 1 s (HIL)")
     p.add_argument("--summary", type=Path, help="write a JSON summary of the run here on exit (never over the "

@@ -11,6 +11,8 @@ import argparse
 import json
 from pathlib import Path
 
+from offroad.arg_types import positive_float, positive_int
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("dataset", type=Path, help="a dataset directory (offroad dataset build ... --out DS)")
@@ -23,11 +25,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--drop-channel", action="append", default=[], metavar="NAME",
                    help="train without this map layer (an ablation); repeatable")
     p.add_argument("--config", type=Path, help="a TOML of TrainConfig fields (lab/training/train_config.py)")
-    p.add_argument("--epochs", type=int)
+    p.add_argument("--epochs", type=positive_int)
     p.add_argument("--patience", type=int)
-    p.add_argument("--max-minutes", type=float, help="stop after the epoch that passes this much wall time")
-    p.add_argument("--max-train-samples", type=int, help="train on the first N training samples only")
-    p.add_argument("--width", type=int, help="the CNN's first-layer channels")
+    p.add_argument("--max-minutes", type=positive_float, help="stop after the epoch that passes this much wall time")
+    p.add_argument("--max-train-samples", type=positive_int, help="train on the first N training samples only")
+    p.add_argument("--width", type=positive_int, help="the CNN's first-layer channels")
     p.add_argument("--seed", type=int)
     p.add_argument("--no-progress", action="store_true")
 

@@ -7,10 +7,12 @@ from __future__ import annotations
 import argparse
 import os
 
+from offroad.arg_types import positive_float, positive_int
+
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("--mem", type=int, default=1024, help="guest memory in MiB (1024–2048 work; 3072 aborted)")
-    p.add_argument("--timeout", type=float, default=600.0, help="stop the command after this many seconds")
+    p.add_argument("--mem", type=positive_int, default=1024, help="guest memory in MiB (1024–2048 work; 3072 aborted)")
+    p.add_argument("--timeout", type=positive_float, default=600.0, help="stop the command after this many seconds")
     p.add_argument("--link", action="append", default=None, help="vcan links to bring up (default: vcan0)")
     p.add_argument("command", nargs=argparse.REMAINDER, help="-- then the command and its arguments")
 

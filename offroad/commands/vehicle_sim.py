@@ -30,6 +30,7 @@ from can_dbc.vehicle_protocol import load_protocol
 from foundation.config import load_config
 from foundation.output_file import OutputError, atomic_write_text, check_output
 from foundation.realtime.rate_keeper import RateKeeper
+from offroad.arg_types import non_negative_float, port, positive_int
 from sim_bridge.lidar_packets.encoder import encode_scan
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import LidarConfig, SimConfig
@@ -44,11 +45,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--bus", default="udp_multicast:239.74.163.2",
                    help="interface:channel (socketcan:vcan0, udp_multicast:GROUP, virtual:NAME)")
     p.add_argument("--config", type=Path, help="simulator configuration TOML")
-    p.add_argument("--duration", type=float, help="stop after this many simulated seconds")
+    p.add_argument("--duration", type=non_negative_float, help="stop after this many simulated seconds")
     p.add_argument("--mode", choices=["unmanned", "manned"], default="unmanned", help="drive mode the ECU reports")
     p.add_argument("--write-route", type=Path, help="write the scenario's route as GPX here before starting")
-    p.add_argument("--lidar-port", type=int, help="stream the LiDAR as HDL-64E UDP packets to 127.0.0.1:PORT")
-    p.add_argument("--lidar-steps", type=int, default=120,
+    p.add_argument("--lidar-port", type=port, help="stream the LiDAR as HDL-64E UDP packets to 127.0.0.1:PORT")
+    p.add_argument("--lidar-steps", type=positive_int, default=120,
                    help="azimuth steps of the streamed LiDAR (64 beams, swept one sector per 10 ms cycle; the "
                         "default 120 keeps simulator, controller and perception real-time on 2 cores)")
     p.add_argument("--summary", type=Path, help="write a JSON summary here on exit")
@@ -60,7 +61,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--world", choices=("pybullet", "kinematic"), default="pybullet",
                    help="pybullet physics, or skid-steer kinematics on the height map (no LiDAR; for a host where "
                         "pybullet cannot keep real time, such as the user-mode Linux guest)")
-    p.add_argument("--nmea-port", type=int, help="send the GNSS as NMEA 0183 epochs over UDP to 127.0.0.1:PORT")
+    p.add_argument("--nmea-port", type=port, help="send the GNSS as NMEA 0183 epochs over UDP to 127.0.0.1:PORT")
     p.add_argument("--dbc", nargs="+", default=["builtin"], metavar="FILE",
                    help="the vehicle's DBC file(s) to speak, as the controller's [can] dbc (default: builtin)")
     p.add_argument("--signal-map", type=Path, help="the signal map of those DBC files, as the controller's "

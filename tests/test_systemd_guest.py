@@ -63,6 +63,8 @@ lock_memory = true
 SLOW_GUEST_DROP_IN = "[Service]\nTimeoutStartSec=180\n"
 HOMES = (Path("/root"), Path("/home"), Path("/run/user"))
 PROTECT_HOME_DROP_IN = "[Service]\nProtectHome=read-only\n"
+# a checkout under /tmp (a CI clone): the unit's PrivateTmp= would hide its venv from the service
+SHARED_TMP_DROP_IN = "[Service]\nPrivateTmp=no\n"
 
 
 # The check, in the guest as root, once basic.target is reached; one JSON line at the end. Times are the guest's
@@ -242,6 +244,9 @@ def test_the_unit_under_systemd_in_the_guest(tmp_path):
     if any(home in p.parents for home in HOMES for p in (venv, interpreter)):
         for unit in ("offroad-pilot@.service", "offroad-pilot-failed@.service"):
             files[f"/etc/systemd/system/{unit}.d/protect-home.conf"] = PROTECT_HOME_DROP_IN
+    if any(Path("/tmp") in p.parents for p in (venv, interpreter)):
+        for unit in ("offroad-pilot@.service", "offroad-pilot-failed@.service"):
+            files[f"/etc/systemd/system/{unit}.d/shared-tmp.conf"] = SHARED_TMP_DROP_IN
     result = run_systemd_guest(
         f"exec {sys.executable} /run/offroad-check/check.py\n",
         files=files, symlinks={"/opt/offroad-pilot/.venv": str(venv)}, enable=[UNIT], users=["offroad"],

@@ -4,7 +4,7 @@ network device, the sandboxing (mount namespaces, seccomp, no capabilities).
 
 The guest's root is the host's own file system, so the kernel mounts it read-only (``ro``) and an init script
 makes every place systemd and the units write a guest-only one before it execs ``/lib/systemd/systemd``: tmpfs
-on /run, /tmp and /var; overlays with a tmpfs upper layer on /etc, /opt, /usr and /root (what the guest writes
+on /run and /var; overlays with a tmpfs upper layer on /etc, /opt, /usr, /root and /tmp (what the guest writes
 there vanishes with it); an empty tmpfs on /etc/systemd/system, so none of the host's enabled units start.
 Results come back through a second, writable hostfs mount of one temporary directory (/run/guest). Into that
 guest-only tree go the given files and symlinks (units in /etc/systemd/system/, as an administrator installs
@@ -49,7 +49,9 @@ SYSTEMD = Path("/lib/systemd/systemd")
 UDEVD = Path("/lib/systemd/systemd-udevd")
 APT_ARCHIVES = Path("/var/cache/apt/archives")
 OVERLAY_MODULE = "fs/overlayfs/overlay.ko"
-OVERLAID = ("/etc", "/opt", "/usr", "/root")  # guest-only overlays (upper layer on tmpfs) on the host's directories
+# guest-only overlays (upper layer on tmpfs) on the host's directories: /tmp too, not a bare tmpfs, since a
+# checkout, its venv or the test's own temporary directory may lie under the host's /tmp
+OVERLAID = ("/etc", "/opt", "/usr", "/root", "/tmp")
 WRITABLE = (*OVERLAID, "/var", "/run", "/tmp")  # where ``files`` may go: the guest's own layers
 # sysinit.target's units with nothing to do in this guest (a read-only host root, no disks, no network, no clock
 # of its own), masked: each costs seconds on one slow CPU. systemd-remount-fs would remount the root by the
@@ -162,6 +164,9 @@ def run_systemd_guest(check: str, *, files: Mapping[str, str | bytes] | None = N
     with tempfile.TemporaryDirectory(prefix="systemd-guest-") as work:
         work_dir = Path(work)
         own = {f"/etc/systemd/system/{name}": text for name, text in _units(timeout_s).items()}
+        # /tmp is an overlay on the host's: its boot-time cleaning (tmpfiles.d's "D /tmp") would hide everything
+        # there from the guest — a checkout, its venv, the test's files. Created, not cleaned
+        own["/etc/tmpfiles.d/tmp.conf"] = "d /tmp 1777 root root -\n"
         masks = {f"/etc/systemd/system/{unit}": "/dev/null" for unit in MASKED}
         _write_tree(work_dir / "root.tar", {**own, **files}, {**masks, **symlinks})
         (work_dir / "check.sh").write_text(check if check.startswith("#!") else "#!/bin/sh\n" + check)
@@ -249,7 +254,7 @@ def _init_script(work: Path, enable: Sequence[str], users: Sequence[str], traver
     if deb is not None:  # before /var is the guest's: the package lies in the host's apt cache
         lines += [f"dpkg-deb --fsys-tarfile {q(str(deb))} | tar -x -C / --keep-directory-symlink --no-overwrite-dir "
                   + " ".join(UDEV_MEMBERS)]
-    lines += ["mount -t tmpfs -o mode=1777,nosuid,nodev tmpfs /tmp", "mount -t tmpfs -o mode=0755 tmpfs /var",
+    lines += ["chmod 1777 /tmp", "mount -t tmpfs -o mode=0755 tmpfs /var",
               "mkdir -p /var/tmp /var/log /var/lib /var/cache && chmod 1777 /var/tmp",
               "tar -x -C / --keep-directory-symlink --no-same-owner -f /run/guest/root.tar  # units, masks, files"]
     for user, uid in zip(users, _free_ids(len(users))):

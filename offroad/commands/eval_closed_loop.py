@@ -8,7 +8,7 @@ import argparse
 from pathlib import Path
 
 from lab.evaluation.closed_loop_eval import DEFAULT_SECONDS, DEFAULT_SIM_CONFIG
-from offroad.arg_types import positive_float, positive_int
+from offroad.arg_types import non_negative_float, positive_float, positive_int
 
 CLOSED_LOOP_HELP = ("drive every scenario in the simulator with adaptive weights and with each fixed-weight row: "
                     "time to goal, RMS vertical accel, max roll/pitch, mean deviation, safety stops")
@@ -19,7 +19,9 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
     e.add_argument(f"--{prefix}scenarios", default="all", help="comma-separated scenarios, or all (default)")
     e.add_argument(f"--{prefix}planners", default="all",
                    help="comma-separated planners (adaptive, fixed:SCENARIO), or all (default: adaptive and every row)")
-    e.add_argument(f"--{prefix}seconds", type=positive_float, default=DEFAULT_SECONDS,
+    # within `eval all` (a prefix) 0 skips the closed loop; alone, a drive needs time
+    e.add_argument(f"--{prefix}seconds", type=non_negative_float if prefix else positive_float,
+                   default=DEFAULT_SECONDS,
                    help="simulated seconds a drive may take to reach its goal" + (" (0: no closed loop)" if prefix else ""))
     e.add_argument(f"--{prefix}sim-config", type=Path, default=DEFAULT_SIM_CONFIG,
                    help="simulator configuration TOML of the drives (world size, LiDAR, seed; default "

@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from offroad.arg_types import positive_float
+from offroad.arg_types import non_negative_float, positive_float
 
 WEIGHT_COMMANDS = {
     "weights": "the learned weights per scenario (the paper's table of optimal human-like weights)",
@@ -24,7 +24,8 @@ WEIGHT_COMMANDS = {
 
 def _timing_arguments(e, prefix: str = "") -> None:
     e.add_argument(f"--{prefix}scenario", default="base", help="the scenario driven for the timing (default base)")
-    e.add_argument(f"--{prefix}seconds", type=positive_float, default=60.0,
+    # within `eval all` (a prefix) 0 skips the timing; alone, a timing run needs a duration
+    e.add_argument(f"--{prefix}seconds", type=non_negative_float if prefix else positive_float, default=60.0,
                    help="simulated seconds of the timing run (0: no timing)" if prefix else "simulated seconds")
     e.add_argument("--sim-config", type=Path, help="simulator configuration TOML of the timing run")
 

@@ -141,7 +141,6 @@ class _Scanner:
         self.by_id: dict[int, ChannelSummary] = {}
         self.summary_channels: dict[int, Channel] = {}
         self.summary_schemas: dict[int, str] = {}
-        self.data_end = False
 
     def run(self) -> None:
         self._channels_from_summary()
@@ -259,8 +258,6 @@ class _Scanner:
             scan.library = record.library
         elif isinstance(record, Metadata) and record.name == CLOCK_METADATA:
             scan.clock = dict(record.metadata)
-        elif isinstance(record, DataEnd):
-            self.data_end = True
         elif isinstance(record, Footer):
             scan.has_footer = True
             scan.has_summary = record.summary_start != 0

@@ -57,12 +57,11 @@ from vehicle.logging.can_channels import (
 from vehicle.logging.log_file import LogFile
 from vehicle.logging.mailbox import Batch as _Batch
 from vehicle.logging.mailbox import Deferred as _Deferred
-from vehicle.logging.record_batch import RecordBatch
+from vehicle.logging.record_batch import MAX_LOG_NS, RecordBatch
 
 MIB = 1024 * 1024
 KIB = 1024
 REOPEN_PERIOD_S = 1.0  # after an I/O error, how long to wait before trying a new file
-MAX_LOG_NS = 2 ** 64 - 1
 PREFIX_PATTERN = r"^[A-Za-z0-9_.-]+$"  # a log file name's prefix: safe on every file system and in scp
 
 

@@ -22,9 +22,15 @@ and one search (256 CMACs, ~1 ms) per interval.
 
 Keys: a file holding 32 hexadecimal characters (16 bytes), readable by its owner and group only
 (``load_key``). The sender's freshness must survive its restarts (persisted by the e-stop unit's firmware:
-``start_freshness``) and stay below 2^24 for a receiver to synchronise — rekey before. What this does not
-stop: a node holding the key; a replay of frames recorded before the receiver's restart, once, while it
-synchronises (the search accepts any value the key signed) — the receiver keeps no state across restarts.
+``start_freshness``) and stay below 2^24 for a receiver to synchronise — rekey before.
+
+The receiver's state survives its restarts too (vehicle/can_io/secoc_freshness.py, ``[can]
+secoc_freshness_file``): the last accepted full value of each message is written to a file at a bounded rate,
+and a receiver started again resumes from it plus a margin (``resume``), above any value it may have accepted
+after the last write; its first frame then searches the epochs *above* that value only. So a frame recorded
+before the restart is refused after it as before it. What this does not stop: a node holding the key; a replay
+of frames recorded before a start without the state file (the first start, or one after the operator removed
+a corrupt file), once, while the receiver synchronises (the search from zero accepts any value the key signed).
 """
 
 from __future__ import annotations
@@ -89,7 +95,9 @@ class Authenticator:
         self.sync_interval_ns = int(sync_interval_ns)
         self._sent: dict[str, int] = {}  # the sender's last freshness value, by message
         self._accepted: dict[str, int] = {}  # the receiver's last accepted one
+        self._resumed: set[str] = set()  # resumed from a persisted value, no frame accepted since: search above it
         self._next_search_ns: dict[str, int] = {}
+        self.resumed_from = "no persisted state: each message synchronises from zero"  # the log's words (resume)
         self.verified = 0
         self.refused = 0
 
@@ -99,6 +107,28 @@ class Authenticator:
     def start_freshness(self, name: str, value: int) -> None:
         """A sender's freshness value to continue from (persisted across its restarts); the next frame has + 1."""
         self._sent[name] = int(value)
+
+    def resume(self, accepted: dict[str, int], margin: int) -> None:
+        """Continue a receiver from the last accepted values ``accepted`` persisted before its restart (by
+        message; names it does not cover are ignored) plus ``margin``: every value up to ``accepted + margin``
+        is refused from now on — those accepted after the last write before a kill included, as long as the
+        margin exceeds how many can be accepted between two writes. The first frame of each resumed message
+        searches SYNC_EPOCHS epochs above that value (the sender went on while the receiver was down)."""
+        if isinstance(margin, bool) or not isinstance(margin, int) or margin < 0:
+            raise SecOcError(f"a freshness margin is an integer >= 0, got {margin!r}")
+        for name, value in accepted.items():
+            if name in self._layouts:
+                self._accepted[name] = int(value) + margin
+                self._resumed.add(name)
+
+    def accepted_freshness(self) -> dict[str, int]:
+        """The last accepted full freshness value of each message that has accepted one (a copy, safe to take
+        from another thread: the dict is copied in one step under the interpreter lock)."""
+        return dict(self._accepted)
+
+    def sent_freshness(self) -> dict[str, int]:
+        """The last full freshness value sent of each message (a copy, as ``accepted_freshness``)."""
+        return dict(self._sent)
 
     def sign(self, name: str, frame_id: int, data: bytearray) -> None:
         """Write the next freshness value's low bits and the MAC into ``data`` (its checksum not yet sealed)."""
@@ -111,13 +141,14 @@ class Authenticator:
     def verify(self, name: str, frame_id: int, data: bytes, now_ns: int, silent: bool = False) -> bool:
         """Whether ``data`` carries a valid MAC for a freshness value above the last accepted; on success that
         value becomes the last. Not yet synchronised (the first frame since this receiver started) or
-        ``silent`` (the stream was silent beyond its timeout): SYNC_EPOCHS epochs of 2^bits values are tried,
-        at most once per ``sync_interval_ns`` for the message (a frame in between is refused)."""
+        ``silent`` (the stream was silent beyond its timeout) or resumed (``resume``, no frame accepted since):
+        SYNC_EPOCHS epochs of 2^bits values are tried — above the last accepted where there is one — at most
+        once per ``sync_interval_ns`` for the message (a frame in between is refused)."""
         layout = self._layouts[name]
         received, truncated, modulo = layout.mac.read(data), layout.freshness.read(data), layout.freshness.modulo
         last = self._accepted.get(name)
         epochs = 1
-        if last is None or silent:
+        if last is None or silent or name in self._resumed:
             if now_ns < self._next_search_ns.get(name, now_ns):
                 self.refused += 1
                 return False
@@ -128,6 +159,7 @@ class Authenticator:
             freshness = base + epoch * modulo
             if self._mac(layout, frame_id, data, freshness) == received:
                 self._accepted[name] = freshness
+                self._resumed.discard(name)
                 self.verified += 1
                 return True
         self.refused += 1

@@ -11,9 +11,15 @@ runs past the end — is set aside as a ``DamagedRange`` naming its bytes, what 
 record that reads: the next chunk whose CRC holds (searched byte by byte where the length itself is
 damaged), or the data's end. So one flipped bit costs the chunk it is in, not the rest of the file.
 Damage is told from truncation: a file that ends inside its last record, with nothing readable after
-it, is ``truncated``; bytes that do not read with readable records after them are ``damaged``. The
-channel definitions a closed file repeats in its summary are read first, so messages whose channel's
-record was lost are still attributed.
+it, is ``truncated``; bytes that do not read with readable records after them are ``damaged``.
+
+Messages are attributed from whichever intact record defines their channel. This project's writers repeat a
+channel's Schema and Channel records in every chunk that holds its messages
+(foundation/mcap/self_contained_chunks.py), so each intact chunk defines its own channels and a damaged one
+costs no attribution elsewhere, with or without a summary; the repeated records are identical and are taken
+again as they come. For files of other writers, which define a channel once, the channel definitions a closed
+file repeats in its summary are read first, so messages whose channel's record was lost are still attributed;
+in a file without summary such messages are counted in ``lost_unknown_channel``.
 """
 
 from __future__ import annotations
@@ -263,10 +269,14 @@ class _Scanner:
             scan.has_summary = record.summary_start != 0
 
     def _channel(self, record: Channel) -> None:
+        """Map a channel record's id to its topic's summary; a repeated record (every chunk carries its own) maps
+        it again, and names the schema where an earlier copy's schema record was lost."""
         ch = self.scan.channels.get(record.topic)
         if ch is None:
             ch = self.scan.channels[record.topic] = ChannelSummary(
                 record.topic, record.message_encoding, self.schemas.get(record.schema_id, ""))
+        elif not ch.schema_name:
+            ch.schema_name = self.schemas.get(record.schema_id, "")
         self.by_id[record.id] = ch
 
     def _channels_from_summary(self) -> None:

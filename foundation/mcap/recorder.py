@@ -7,8 +7,9 @@ Kill-safe as the runtime log is: the writer sits on a CrashSafeSink, and every c
 is committed at once, in one write followed by a provisional footer. A process killed at any moment
 (SIGKILL included) leaves a valid MCAP file holding every chunk finished before the kill — at most the
 open chunk (``chunk_size`` bytes uncompressed) is lost — and a kill inside that one write leaves a file
-that ``offroad log info`` reads up to its last complete chunk. ``close()`` writes the open chunk, the
-summary and the footer.
+that ``offroad log info`` reads up to its last complete chunk. Every chunk carries the schema and channel
+records of its messages (foundation/mcap/self_contained_chunks.py), so a damaged chunk costs its own messages
+only, with or without a summary. ``close()`` writes the open chunk, the summary and the footer.
 """
 
 from __future__ import annotations
@@ -17,10 +18,11 @@ import json
 from pathlib import Path
 from typing import Any
 
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType
 from mcap_protobuf.schema import register_schema
 
 from foundation.mcap.crash_safe_sink import CrashSafeSink
+from foundation.mcap.self_contained_chunks import self_contained_writer
 
 PROFILE = ""
 
@@ -38,7 +40,7 @@ class McapRecorder:
         self.path = Path(path)
         self._sink = CrashSafeSink(self.path, fsync=fsync)
         try:
-            self._writer = Writer(self._sink, chunk_size=chunk_size, compression=compression)
+            self._writer = self_contained_writer(self._sink, chunk_size, compression)
             self._writer.start(profile=PROFILE, library="offroad-pilot")
             self._sink.commit()  # from here on the file is a valid MCAP, if an empty one
         except BaseException:

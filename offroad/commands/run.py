@@ -94,7 +94,7 @@ def run(args: argparse.Namespace) -> int:
     write_run_context(log, route.xy_m, cfg.maps, time.monotonic_ns(), route.name or str(cfg.route.file))  # replay
     write_can_protocol(log, protocol, time.monotonic_ns())  # how to read the raw frames later
     notifier = ServiceNotifier(cfg.service.stall_limit_ns)
-    source = planner = controller = control = nmea = None
+    source = planner = controller = control = nmea = freshness = None
     try:
         if cfg.lidar.source == "udp":
             from vehicle.pointcloud.configured_source import point_cloud_source
@@ -113,6 +113,12 @@ def run(args: argparse.Namespace) -> int:
             nmea = open_nmea_source(cfg.nmea, frame)
         controller = build_controller(cfg, protocol, route.xy_m, frame, log=log,
                                       planner=planner if planner is not None else inner_planner, nmea=nmea)
+        if controller.rx.authenticator is not None:  # its freshness kept across restarts, written off the loop
+            from vehicle.can_io.secoc_freshness import FreshnessPersister
+
+            print(f"offroad run: {controller.rx.authenticator.resumed_from}", flush=True)
+            freshness = FreshnessPersister(controller.rx.authenticator, cfg.can.secoc_freshness_file,
+                                           cfg.can.secoc_freshness_write_period_s)
         if cfg.control.socket is not None:  # offroad ctl: engage, disengage, reset, status
             from vehicle.service.control_socket import ControlServer
 
@@ -151,6 +157,8 @@ def run(args: argparse.Namespace) -> int:
             control.close()
         if nmea is not None:
             nmea.close()
+        if freshness is not None:
+            freshness.close()  # the last accepted values, at a clean stop
         if controller is not None:
             controller.planner.close()
         if source is not None:
@@ -174,6 +182,8 @@ def run(args: argparse.Namespace) -> int:
         "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
         "maps_built": planner.maps_built if planner is not None else 0, "plans": controller.planner.plans,
         "lidar": dataclasses.asdict(source.stats) if source is not None else None,
+        "secoc_freshness": None if freshness is None else {"writes": freshness.writes, "failures": freshness.failures,
+                                                           "last_error": freshness.last_error},
         # seconds from the process's start to READY and to the first cycle's frames sent (bench/bench_start.py)
         "ready_s": ready_s, "first_cycle_s": None if ready_s is None or stats.first_cycle_ns is None
         else ready_s + (stats.first_cycle_ns - ready_ns) / 1e9,

@@ -69,6 +69,32 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--secoc-key", type=Path, metavar="FILE",
                    help="the e-stop unit signs its ESTOP frames with this key, as the controller's [can] "
                         "secoc_key_file verifies them (can_dbc/secoc.py)")
+    p.add_argument("--secoc-freshness", type=Path, metavar="FILE",
+                   help="keep the e-stop unit's sent freshness in FILE across its restarts (resumed above the "
+                        "stored value by the values two writes can send; written each second and at exit), so a "
+                        "controller that keeps its own accepts it after either side restarts (needs --secoc-key)")
+
+
+SENDER_WRITE_PERIOD_S = 1.0
+
+
+def _sender_freshness(args: argparse.Namespace, authenticator, db):
+    """The e-stop unit's sent freshness kept in ``--secoc-freshness`` (vehicle/can_io/secoc_freshness.py): resumed
+    above the stored values by what two write periods can send (⌈2 × 1 s / 50 ms⌉ = 40 for ESTOP at 20 Hz), so
+    no value sent before a kill is sent again; None without the option."""
+    if args.secoc_freshness is None:
+        return None
+    if authenticator is None:
+        raise ValueError("--secoc-freshness needs --secoc-key (only signed frames carry a freshness value)")
+    from vehicle.can_io.secoc_freshness import FreshnessPersister, read_freshness, required_margin
+
+    stored = read_freshness(args.secoc_freshness)  # None: a first start; an unreadable file: SecOcError by name
+    margin = required_margin(SENDER_WRITE_PERIOD_S, {n: db.cycle_time_ns(n) for n in authenticator.names})
+    for name, value in (stored or {}).items():
+        if authenticator.covers(name):
+            authenticator.start_freshness(name, value + margin)
+    return FreshnessPersister(authenticator, args.secoc_freshness, SENDER_WRITE_PERIOD_S,
+                              values=authenticator.sent_freshness)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -104,6 +130,7 @@ def run(args: argparse.Namespace) -> int:
         from can_dbc.secoc import load_key, protocol_authenticator
 
         authenticator = protocol_authenticator(db, load_key(args.secoc_key), ["ESTOP"])
+    freshness = _sender_freshness(args, authenticator, db)
     mode = DriveMode.UNMANNED if args.mode == "unmanned" else DriveMode.MANNED
     bus = open_bus(interface, channel)
     stop = threading.Event()
@@ -117,6 +144,8 @@ def run(args: argparse.Namespace) -> int:
             summary = _loop(vehicle, bus, sender, lidar_cfg, stop, args.duration, calibration, nmea)
     finally:
         bus.shutdown()
+        if freshness is not None:
+            freshness.close()  # the last sent values, so the next start continues above them
         if sender is not None:
             sender.close()
         if nmea is not None:

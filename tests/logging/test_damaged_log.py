@@ -1,9 +1,12 @@
 """One flipped bit anywhere in a runtime log loses at most the chunk it is in (foundation/mcap/log_scan.py):
 the reader names the damaged byte range and what was lost, reads on at the next chunk whose CRC holds, and
-tells damage from truncation. Both a closed file (with its summary) and a killed writer's (without one)."""
+tells damage from truncation. Both a closed file (with its summary) and a killed writer's (without one): every chunk
+repeats the schema and channel records of its messages (foundation/mcap/self_contained_chunks.py), so a flip in
+the chunk that first defined a channel costs no attribution of the channel's later messages."""
 
 from __future__ import annotations
 
+import json
 import random
 import shutil
 import time
@@ -34,12 +37,6 @@ def logs(tmp_path_factory):
     return log.files[0], killed
 
 
-def _chunk_counts(path) -> list[int]:
-    """Messages per chunk, from the closed file's summary: (end − start) + 1 of each chunk's log times."""
-    with open(path, "rb") as fh:
-        return [c.message_end_time - c.message_start_time + 1 for c in make_reader(fh).get_summary().chunk_indexes]
-
-
 def test_the_unflipped_files_read_whole(logs):
     closed, killed = logs
     for path in logs:
@@ -48,16 +45,24 @@ def test_the_unflipped_files_read_whole(logs):
     assert scan_log(closed).has_summary and not scan_log(killed).has_summary
 
 
+def _chunks(path) -> list[tuple[int, int, range]]:
+    """Each chunk of the closed file: its record's bytes [start, end) and the message numbers i it holds (log time
+    1000 + i; the messages are written in order, so a chunk holds a run of them)."""
+    with open(path, "rb") as fh:
+        return [(c.chunk_start_offset, c.chunk_start_offset + c.chunk_length,
+                 range(c.message_start_time - 1_000, c.message_end_time - 1_000 + 1))
+                for c in make_reader(fh).get_summary().chunk_indexes]
+
+
 @pytest.mark.parametrize("which", ["closed", "killed"])
 def test_one_flipped_bit_anywhere_loses_at_most_its_chunk(logs, tmp_path, which):
     path = logs[0] if which == "closed" else logs[1]
     original = path.read_bytes()
-    per_chunk = max(_chunk_counts(logs[0]))
-    with open(logs[0], "rb") as fh:  # where the chunks' compressed records lie: 53 bytes into each ("zstd")
-        records_at = [(c.chunk_start_offset + 53, c.chunk_start_offset + c.chunk_length)
-                      for c in make_reader(fh).get_summary().chunk_indexes]
     # the killed copy holds the same chunks at the same places, up to its provisional footer (~60 bytes)
-    records_at = [(a, b) for a, b in records_at if b <= len(original) - 64]
+    chunks = [c for c in _chunks(logs[0]) if c[1] <= len(original) - 64]
+    assert sum(len(c[2]) for c in chunks) == N  # every message is in one of them, in both files
+    # where the chunks' compressed records lie: 53 bytes into each (after the header's fields and "zstd")
+    records_at = [(a + 53, b) for a, b, _ in chunks]
     rng = random.Random(20261224)
     flipped_file = tmp_path / "flipped.mcap"
     outcomes = Counter()
@@ -66,12 +71,22 @@ def test_one_flipped_bit_anywhere_loses_at_most_its_chunk(logs, tmp_path, which)
         data = bytearray(original)
         data[at] ^= 1 << rng.randrange(8)
         flipped_file.write_bytes(data)
-        scan = scan_log(flipped_file)
-        lost = N - scan.message_count
-        # at most the messages of one chunk (its largest: the chunks hold 60–70 of the 3000); the channel records
-        # outside the chunks hold no messages, but where one is lost in a file without summary its messages are
-        # read unattributed: counted in lost_unknown_channel
-        assert lost - scan.lost_unknown_channel <= per_chunk, (at, lost, scan.damaged)
+        recovered: list[int] = []
+
+        def attributed(channel, message, recovered=recovered):
+            i = json.loads(message.data)["i"]
+            # every message recovered is attributed to its own channel: message i went to TOPICS[i % 3]
+            assert channel.topic == TOPICS[i % 3], (at, i, channel.topic)
+            recovered.append(i)
+
+        scan = scan_log(flipped_file, on_message=attributed)
+        lost = set(range(N)) - set(recovered)
+        own = next((c[2] for c in chunks if c[0] <= at < c[1]), range(0))  # the chunk the flip is in, if any
+        # no flip loses a message outside its own chunk — the channel records included, which every chunk repeats
+        # for its own messages: a flip outside every chunk (header, message index, summary) loses nothing
+        assert lost <= set(own), (at, sorted(lost - set(own))[:5], scan.damaged)
+        assert len(recovered) == len(set(recovered)) == scan.message_count  # none read twice
+        assert scan.lost_unknown_channel == 0, at  # no message read without its channel
         assert scan.truncated is None, (at, scan.truncated)  # damage is not truncation
         if any(a <= at < b for a, b in records_at):
             outcomes["in a chunk's records"] += 1  # its CRC or decompression fails — or the flip changes nothing
@@ -80,13 +95,12 @@ def test_one_flipped_bit_anywhere_loses_at_most_its_chunk(logs, tmp_path, which)
             outcomes["a chunk lost"] += 1
         else:  # in a message index, a chunk's time fields, the summary: named where it does not read, no message lost
             outcomes["no message lost"] += 1
-        if scan.lost_unknown_channel:
-            outcomes["a channel record lost"] += 1
     # the chunks' records are ~40 % of these small-chunk files (the message indexes, 3 × 207 bytes a chunk, most of
     # the rest): a flip lands there 1 time in 2.5 on average, and all but a few of those cost the chunk (a bit of
     # zstd's frame header, such as its checksum flag, can leave the content as it was: then nothing is lost)
     assert outcomes["a chunk lost"] >= outcomes["in a chunk's records"] - 3 >= 30, outcomes
-    print(f"{which}: 120 flipped bits: {dict(outcomes)}; at most {per_chunk} of {N} messages lost each")
+    print(f"{which}: 120 flipped bits: {dict(outcomes)}; at most {max(len(c[2]) for c in chunks)} of {N} messages "
+          f"lost each, none outside the flipped chunk, every message read attributed to its channel")
 
 
 def test_damage_is_named_and_told_from_truncation(logs, tmp_path):

@@ -1,7 +1,8 @@
 """One file of the runtime log: an MCAP writer on a CrashSafeSink with its own schemas and channels.
 
 Each rotated file is complete on its own (its schemas and channels are registered again), so any file
-can be opened without the others. Used from the RuntimeLog writer thread only (not thread-safe).
+can be opened without the others; and each chunk is too (it repeats the schema and channel records of its
+messages, foundation/mcap/self_contained_chunks.py), so a damaged chunk costs its own messages only. Used from the RuntimeLog writer thread only (not thread-safe).
 """
 
 from __future__ import annotations
@@ -9,11 +10,12 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType
 from mcap_protobuf.schema import register_schema
 
 from foundation.mcap.crash_safe_sink import CrashSafeSink
 from foundation.mcap.log_scan import CLOCK_METADATA
+from foundation.mcap.self_contained_chunks import self_contained_writer
 
 LIBRARY = "offroad-pilot"
 
@@ -26,7 +28,7 @@ class LogFile:
         self.path = path
         self.sink = CrashSafeSink(path, fsync=fsync)
         try:
-            self.writer = Writer(self.sink, chunk_size=chunk_size, compression=compression)
+            self.writer = self_contained_writer(self.sink, chunk_size, compression)
             self.writer.start(profile="", library=LIBRARY)
             # Pairs a log-time (monotonic) instant with UTC, so tools can print wall-clock times.
             self.writer.add_metadata(CLOCK_METADATA, clock)
@@ -38,12 +40,11 @@ class LogFile:
         self._schemas: dict[str, int] = {}
 
     def add(self, topic: str, encoding: str, schema_name: str, schema: Any, data: bytes, log_ns: int,
-            sequence: int) -> bool:
+            sequence: int) -> None:
         """Add one message; ``schema`` is JSON Schema bytes (encoding "json") or a protobuf class.
 
-        Returns True when registering a new schema/channel finalised the open chunk *before* this
-        message was added (that chunk is then committed here, without this message)."""
-        committed_before = False
+        Registering a new schema or channel writes nothing into the open chunk (the chunk that first holds a
+        message of the channel carries its records), so it never finalises a chunk."""
         channel_id = self._channels.get(topic)
         if channel_id is None:
             schema_id = self._schemas.get(schema_name)
@@ -55,11 +56,7 @@ class LogFile:
                 self._schemas[schema_name] = schema_id
             channel_id = self.writer.register_channel(topic, encoding, schema_id)
             self._channels[topic] = channel_id
-            if self.sink.has_pending:
-                self.sink.commit()
-                committed_before = True
         self.writer.add_message(channel_id, log_time=log_ns, data=data, publish_time=log_ns, sequence=sequence)
-        return committed_before
 
     @property
     def chunk_written(self) -> bool:

@@ -389,8 +389,7 @@ class RuntimeLog:
         else:
             data = can_frame_json(payload)
         try:
-            if f.add(topic, info.encoding, info.schema_name, info.schema, data, log_ns, sequence):
-                self._chunk_committed()
+            f.add(topic, info.encoding, info.schema_name, info.schema, data, log_ns, sequence)
             self._open_count += 1
             if f.chunk_written:
                 f.commit()

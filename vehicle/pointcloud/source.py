@@ -59,7 +59,8 @@ class PointCloudStats:
     """Counters since the source was made (a snapshot; the source keeps counting).
 
     packets: datagrams received (0 for an in-process source), malformed ones included.
-    malformed_packets: datagrams rejected whole (wrong size, bad block id, azimuth or time stamp).
+    malformed_packets: datagrams rejected whole (wrong size, bad block id, azimuth or time stamp; on the
+        velodyne-decoder path also factory bytes and implausible content: packet_plausibility).
     frames: revolutions handed to the queue (complete or not).
     incomplete_frames: of ``frames``, those with missing columns (``complete`` False).
     dropped_frames: revolutions too fragmentary to deliver (fewer columns than the source's minimum:

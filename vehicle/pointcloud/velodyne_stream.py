@@ -14,7 +14,10 @@ Checks (a failing datagram is rejected whole and counted by reason): size 1206; 
 stamp < 1 h of µs; for the VLPs the factory bytes: return-mode byte 0x37 strongest / 0x38 last /
 0x39 dual and product id 0x22 (VLP-16) / 0x28 (VLP-32C); and that the packet can give the return
 the configuration asks for (``wrong_return_mode``: "last" from a sensor sending strongest, "dual"
-from a single-return sensor).
+from a single-return sensor). Then the content's plausibility (vehicle/pointcloud/packet_plausibility.py):
+the block positions following the model's firing sequence (``azimuth_sequence``), and the time stamp neither
+before the last accepted packet's (``timestamp_back``) nor more than ``max_timestamp_jump_us`` after it
+(``timestamp_jump``; a sensor that paused longer costs three packets, the fourth restarts the timeline).
 
 Returns. strongest / last from dual-return packets: the points velodyne-decoder labels strongest
 (return type bit 1) / last (bit 2). dual: the frame holds two organised grids one after the
@@ -44,6 +47,12 @@ from vehicle.pointcloud.hdl64_packet import (
     UPPER_BLOCK_ID,
 )
 from vehicle.pointcloud.laser_calibration import LaserCalibration
+from vehicle.pointcloud.packet_plausibility import (
+    DEFAULT_MAX_JUMP_US,
+    FiringSequenceCheck,
+    PlausibilityStatus,
+    TimestampCheck,
+)
 
 HALF_TURN_UNITS = AZIMUTH_UNITS_PER_TURN // 2
 HEADER = struct.Struct("<" + "HH96x" * 12 + "IBB")
@@ -66,12 +75,16 @@ class StreamStatus:
 
 @dataclass
 class VelodyneDecoderCounters(Hdl64DecoderCounters):
-    """The HDL-64E decoder's counts and the three rejections only a stream of any model can have
-    (``malformed`` counts them too)."""
+    """The HDL-64E decoder's counts, the three rejections only a stream of any model can have, and the
+    plausibility of a well-formed packet's content (vehicle/pointcloud/packet_plausibility.py); ``malformed``
+    counts them all."""
 
     wrong_model: int = 0
     bad_factory: int = 0
     wrong_return_mode: int = 0
+    azimuth_sequence: int = 0  # positions that do not follow the firing sequence (packet_plausibility)
+    timestamp_back: int = 0    # a time stamp before the last accepted packet's
+    timestamp_jump: int = 0    # a time stamp beyond max_timestamp_jump_us after it
 
 
 @dataclass
@@ -91,7 +104,8 @@ class VelodyneStreamDecoder:
     """Assembles one model's packets into organised revolutions; see the module docstring."""
 
     def __init__(self, calibration: LaserCalibration, azimuth_steps: int, return_mode: str = "strongest",
-                 min_column_fraction: float = 0.5, max_packet_gap_us: int = 20_000):
+                 min_column_fraction: float = 0.5, max_packet_gap_us: int = 20_000,
+                 max_timestamp_jump_us: int = DEFAULT_MAX_JUMP_US):
         if return_mode not in RETURN_MODE_BYTE:
             raise ValueError(f"return_mode must be strongest, last or dual, got {return_mode!r}")
         if calibration.model == "hdl64e" and return_mode == "dual":
@@ -114,6 +128,8 @@ class VelodyneStreamDecoder:
         self._ring_flip = self._lasers - 1  # velodyne-decoder numbers rings from the lowest laser
         self._expected_ids = ((UPPER_BLOCK_ID, LOWER_BLOCK_ID) * 6 if self.model == "hdl64e"
                               else (UPPER_BLOCK_ID,) * 12)
+        self._firing_sequence = FiringSequenceCheck(self.model, self._n)
+        self._timestamps = TimestampCheck(max_timestamp_jump_us)
         self._pending: _Pending | None = None
         self._last_azimuth: int | None = None
         self._last_timestamp_us: int | None = None
@@ -135,6 +151,8 @@ class VelodyneStreamDecoder:
         status, fields = self._check(payload)
         if status is not PacketStatus.OK:
             c.malformed += 1
+            if status not in (PlausibilityStatus.TIMESTAMP_BACK, PlausibilityStatus.TIMESTAMP_JUMP):
+                self._timestamps.interrupt()
             return status
         azimuth, timestamp_us, mode = fields[1:24:2], fields[24], fields[25]
         if (self._last_timestamp_us is not None
@@ -198,6 +216,17 @@ class VelodyneStreamDecoder:
             if mode != RETURN_MODE_BYTE["dual"] and mode != wanted:
                 c.wrong_return_mode += 1
                 return StreamStatus.WRONG_RETURN_MODE, None
+        dual = self.model != "hdl64e" and fields[25] == RETURN_MODE_BYTE["dual"]
+        if not self._firing_sequence.ok(fields[1:24:2], dual):
+            c.azimuth_sequence += 1
+            return PlausibilityStatus.AZIMUTH_SEQUENCE, None
+        late = self._timestamps.check(fields[24])  # last: a packet rejected above moves no timeline
+        if late is not None:
+            if late is PlausibilityStatus.TIMESTAMP_BACK:
+                c.timestamp_back += 1
+            else:
+                c.timestamp_jump += 1
+            return late, None
         return PacketStatus.OK, fields
 
     def _firing_azimuths(self, block_az: tuple, dual: bool) -> list[int]:

@@ -142,11 +142,16 @@ def build_controller(config: RuntimeConfig, protocol, route_xy_m, frame: LocalUt
 
 
 def secoc_authenticator(config: RuntimeConfig, protocol):
-    """The authenticated messages' verifier, where ``[can] secoc_key_file`` is set (can_dbc/secoc.py); None
-    otherwise. The key file and the messages are refused here, naming what is wrong (``SecOcError``)."""
+    """The authenticated messages' verifier, where ``[can] secoc_key_file`` is set (can_dbc/secoc.py), resumed
+    from ``[can] secoc_freshness_file``; None otherwise. The key file, the messages and the freshness state are
+    refused here, naming what is wrong (``SecOcError``)."""
     c = config.can
     if c.secoc_key_file is None:
         return None
     from can_dbc.secoc import load_key, protocol_authenticator
+    from vehicle.can_io.secoc_freshness import resume_configured
 
-    return protocol_authenticator(as_protocol(protocol), load_key(c.secoc_key_file), c.secoc_messages)
+    protocol = as_protocol(protocol)
+    authenticator = protocol_authenticator(protocol, load_key(c.secoc_key_file), c.secoc_messages)
+    resume_configured(authenticator, c, protocol.cycle_ns)  # the freshness state file: refused here, by name
+    return authenticator

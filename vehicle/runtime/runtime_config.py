@@ -59,6 +59,17 @@ class CanConfig(StrictModel):
         ("ESTOP", "OPERATOR_REQUEST"), min_length=1, max_length=16,
         description="the vehicle messages whose MAC must verify with the key (each with freshness_signal and "
                     "mac_signal in its protection)")
+    secoc_freshness_file: Path = Field(
+        Path("/var/lib/offroad-pilot/secoc_freshness.json"),
+        description="with secoc_key_file: the receiver's last accepted freshness per message, kept across restarts "
+                    "(vehicle/can_io/secoc_freshness.py; under the unit's StateDirectory). No file: a first start; "
+                    "one that does not read refuses the start until the operator removes it")
+    secoc_freshness_margin: int = Field(
+        64, ge=1, le=1 << 20,
+        description="a restarted receiver refuses every value up to the file's + this (those accepted after its "
+                    "last write); at least ⌈2 × write period / cycle⌉ of the fastest authenticated message")
+    secoc_freshness_write_period_s: float = Field(
+        1.0, gt=0.0, le=60.0, description="how often, at most, the freshness state is written (off the loop)")
 
     @pydantic.field_validator("dbc", mode="before")
     @classmethod

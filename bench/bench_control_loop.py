@@ -7,7 +7,10 @@ thread), tracker, ruckig, gate, packer, allow-listed transmitter and the runtime
 Peer, in the same run: the same loop with a controller that does nothing (the rate keeper and the
 OS alone). Targets: p99 period error ≤ 1 ms (idle machine), ≤ 1 ms CPU per cycle.
 
-    python bench/bench_control_loop.py [--seconds 10]
+    python bench/bench_control_loop.py [--seconds 10] [--live]
+
+``--live`` adds two rows: the same controller with the live view serving its log (foundation/mcap/live_view.py)
+and no client, and with a Foxglove WebSocket client subscribed to every channel (lab/viewer/live_client.py).
 """
 
 from __future__ import annotations
@@ -79,9 +82,22 @@ def measure(controller, frames, seconds: float, allowed_ids, log=None) -> tuple[
             process_cpu_us)
 
 
+def controller_row(run, frames, seconds: float, allowed, live=None):
+    """``measure`` of the real controller with its runtime log (and the live view serving it, if given)."""
+    with tempfile.TemporaryDirectory() as tmp:
+        log = RuntimeLog(tmp, fsync=True, live=live)
+        controller = build_controller(run.config, run.db, run.scenario.route_xy_m, run.controller.estimator.frame,
+                                      log=log, threaded=True)
+        row = measure(controller, frames, seconds, allowed, log)
+        controller.planner.close()
+        log.close()
+    return row
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
+    ap.add_argument("--live", action="store_true", help="also with the live view, without and with a client")
     args = ap.parse_args()
     use_realtime_switch_interval()  # as `offroad run` does: 0.2 ms GIL hand-over, one BLAS thread
     frames, run = record_feedback(args.seconds + 2.0)
@@ -90,14 +106,19 @@ def main() -> None:
     rows = []
     allowed = allowed_ids_for_sender(run.db)
     rows.append(("idle loop (peer)", *measure(IdleController(), frames, args.seconds, allowed)))
-    with tempfile.TemporaryDirectory() as tmp:
-        log = RuntimeLog(tmp, fsync=True)
-        controller = build_controller(run.config, run.db, run.scenario.route_xy_m, run.controller.estimator.frame,
-                                      log=log, threaded=True)
-        row = measure(controller, frames, args.seconds, allowed, log)
-        controller.planner.close()
-        log.close()
-        rows.append(("controller + log", *row))
+    rows.append(("controller + log", *controller_row(run, frames, args.seconds, allowed)))
+    if args.live:
+        from foundation.mcap.live_view import LiveView
+        from lab.viewer.live_client import BackgroundWatcher
+
+        with LiveView("127.0.0.1", 0) as live:
+            rows.append(("+ live, no client", *controller_row(run, frames, args.seconds, allowed, live)))
+        with LiveView("127.0.0.1", 0) as live:
+            watcher = BackgroundWatcher(live.url, seconds=args.seconds + 60)
+            rows.append(("+ live + client", *controller_row(run, frames, args.seconds, allowed, live)))
+            got = watcher.stop()
+            print(f"the client received {sum(len(m) for m in got.messages.values())} messages on "
+                  f"{len(got.messages)} topics")
     print(f"{'loop':18s} {'period err p50':>14s} {'p99 µs':>8s} {'loop cpu/cycle p50':>18s} {'p99 µs':>8s} "
           f"{'process cpu/cycle':>17s} {'overruns':>9s}")
     for name, err, cpu, over, process in rows:

@@ -1,6 +1,6 @@
 """The perception channels of an MCAP log: the maps as a Foxglove Grid, and what they were built from.
 
-/perception/maps      foxglove.Grid in the world frame (posed at the ego, yawed with it), float32 fields
+/perception/maps      foxglove.Grid in frame map (the world frame; posed at the ego, yawed with it), float32 fields
                       elevation_m, roughness_m2, obstacle, potential, momentum, observed_level
 /perception/map_info  JSON: the ego state, sensor mount, guide point, point counts and build time —
                       with the scan on /lidar/points and the route on /route, everything needed to
@@ -16,6 +16,7 @@ import numpy as np
 
 from foundation.mcap import foxglove_messages as fm
 from foundation.mcap.recorder import McapRecorder
+from foundation.mcap.vehicle_frames import MAP
 from perception.ego_state import EgoState, SensorMount
 from perception.map_config import MapConfig
 from perception.map_stack import LAYER_NAMES, MapStack
@@ -59,7 +60,7 @@ def write_maps(rec: McapRecorder, stack: MapStack, mount: SensorMount, scan_stam
     layers = {name: stack.layer(name) for name in LAYER_NAMES}
     layers["observed_level"] = stack.observed_level
     corner = map_to_world_xy(ego, (g.x_min_m, g.y_min_m))
-    rec.write_proto(MAPS, fm.grid(layers, g.cell_m, tuple(corner), "world", stack.stamp_ns,
+    rec.write_proto(MAPS, fm.grid(layers, g.cell_m, tuple(corner), MAP, stack.stamp_ns,
                                   origin_z_m=float(ego.position_m[2]), orientation_xyzw=yaw_quaternion(ego.yaw_rad)),
                     log_ns)
     b = stack.binned

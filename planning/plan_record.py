@@ -6,6 +6,12 @@ costs and f = w·J (eq. 15), the chosen one and the weights — what the weight 
 the evaluation replays. The log message holds the chosen candidate's four costs (J_h, J_r, J_Γ, J_s) and
 f, the weights, the reference distance the progress stage matched, how long the plan took and how old the
 map stack was.
+
+With it, for Foxglove's 3D panel (foundation/mcap/foxglove_messages.py), both foxglove.SceneUpdate in frame
+map and built on the log's writer thread where the log has one: /planning/plan_scene, the chosen candidate
+as a green line strip (entity "plan"), and /planning/candidates, the costed candidates (at most
+MAX_DRAWN_CANDIDATES, the lowest f first) as line strips coloured by their rank in f from green (lowest)
+to red (highest), one entity "candidates" replaced by each plan.
 """
 
 from __future__ import annotations
@@ -14,8 +20,16 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+from foundation.mcap import foxglove_messages as fm
+from foundation.mcap.vehicle_frames import MAP, write_proto_deferred
 
 PLAN = "/planning/plan"
+PLAN_SCENE = "/planning/plan_scene"
+CANDIDATES = "/planning/candidates"
+MAX_DRAWN_CANDIDATES = 120
+PLAN_RGBA = (0.1, 0.9, 0.2, 1.0)
 _NUM = {"type": "number"}
 PLAN_SCHEMA = {"title": "offroad.PlanRecord", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "mode": {"type": "string"}, "bin": {"type": "array", "items": {"type": "integer"}},
@@ -61,3 +75,44 @@ def write_plan(log, record: PlanRecord, plan_ms: float, map_age_ms: float | None
         "chosen_total": _num(total), "weights": [float(w) for w in record.weights],
         "reference_distance_m": _num(record.reference_distance_m), "plan_ms": float(plan_ms),
         "map_age_ms": _num(map_age_ms)}, now_ns)
+    write_plan_scenes(log, record, now_ns)
+
+
+def _to_map(xy_start: np.ndarray, start_pose: tuple[float, float, float]) -> np.ndarray:
+    """(..., 2) points in the candidates' frame (the start pose's) -> (..., 3) in frame map, z = 0."""
+    x0, y0, yaw = start_pose
+    c, s = np.cos(yaw), np.sin(yaw)
+    x, y = xy_start[..., 0], xy_start[..., 1]
+    return np.stack([x0 + c * x - s * y, y0 + s * x + c * y, np.zeros_like(x)], axis=-1)
+
+
+def plan_scene(coordinates: np.ndarray, row: int, start_pose, stamp_ns: int) -> SceneUpdate:
+    xy = coordinates[:2, row].T  # (H, 2) x, y of the chosen row
+    return fm.scene_update([fm.line_strip_entity("plan", _to_map(xy, start_pose), PLAN_RGBA, 0.25, MAP, stamp_ns)])
+
+
+def candidates_scene(coordinates: np.ndarray, rows: np.ndarray, totals: np.ndarray, start_pose,
+                     stamp_ns: int) -> SceneUpdate:
+    points = _to_map(np.moveaxis(coordinates[:2, rows], 0, -1), start_pose)  # (n, H, 3)
+    entity = fm.line_strips_entity("candidates", points, [(*rgb, 0.8) for rgb in fm.cost_colors(totals)], 0.05, MAP,
+                                   stamp_ns, metadata={"drawn": len(rows)})
+    return fm.scene_update([entity])
+
+
+def write_plan_scenes(log, record: PlanRecord, now_ns: int) -> None:
+    """/planning/plan_scene and /planning/candidates of a plan (nothing where it kept no candidates: a pivot
+    or a stop in place). Hands the writer thread copies of the chosen rows and their costs (small) and the
+    shared, never-changing candidate coordinates."""
+    prepared = record.prepared
+    if prepared is None or record.chosen < 0 or record.total is None:
+        return
+    coordinates, start, stamp = prepared.coordinates, tuple(record.start_pose), int(record.stamp_ns or now_ns)
+    chosen_row = int(prepared.rows[record.chosen])
+    write_proto_deferred(log, PLAN_SCENE, SceneUpdate, lambda: plan_scene(coordinates, chosen_row, start, stamp),
+                         now_ns)
+    total = np.asarray(record.total, dtype=np.float64)
+    finite = np.flatnonzero(np.isfinite(total))
+    drawn = finite[np.argsort(total[finite], kind="stable")[:MAX_DRAWN_CANDIDATES]]
+    rows, totals = prepared.rows[drawn].copy(), total[drawn].copy()
+    write_proto_deferred(log, CANDIDATES, SceneUpdate,
+                         lambda: candidates_scene(coordinates, rows, totals, start, stamp), now_ns)

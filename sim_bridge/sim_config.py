@@ -8,6 +8,7 @@ import pydantic
 from pydantic import Field
 
 from foundation.config import StrictModel
+from foundation.mcap.live_view import LiveConfig
 from foundation.vehicle_config import VehicleConfig
 from perception.map_config import MapConfig
 
@@ -131,3 +132,5 @@ class SimConfig(StrictModel):
                                                       "records, and the onboard map builder's in `offroad demo`, "
                                                       "`collect` and `eval closedloop`")
     recording: RecordingConfig = RecordingConfig()
+    live: LiveConfig = Field(LiveConfig(), description="where `offroad demo --live` and `offroad sim --live` serve "
+                                                        "their log's channels (Foxglove WebSocket)")

@@ -77,7 +77,8 @@ class SimSummary:
 
 def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, progress: bool = True,
             follower_config: FollowerConfig = FollowerConfig(), epoch_ns: int = DEFAULT_EPOCH_NS,
-            stop: threading.Event | None = None) -> SimSummary:
+            stop: threading.Event | None = None, live=None) -> SimSummary:
+    """``live``: a LiveView (foundation/mcap/live_view.py) serving the recording's channels as they are written."""
     if not (duration_s > 0 and np.isfinite(duration_s)):  # inf: a run that never ends nor writes its summary
         raise ValueError(f"duration must be > 0 s and finite, got {duration_s}")
     dt_ns = int(round(config.physics.timestep_s * NS_PER_S))
@@ -90,7 +91,7 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
     n_steps = int(round(duration_s * NS_PER_S)) // dt_ns
     started = time.perf_counter()
-    with PhysicsWorld(scenario, config) as world, McapRecorder(out_path) as rec:
+    with PhysicsWorld(scenario, config) as world, McapRecorder(out_path, live=live) as rec:
         veh = world.vehicle
         lidar = Lidar(world.client, config.lidar, lidar_rng, scenario.heightmap)
         gnss = Gnss(config.gnss, frame, gnss_rng)
@@ -106,7 +107,8 @@ def run_sim(scenario: Scenario, config: SimConfig, duration_s: float, out_path, 
         lidar_offset = rot.T @ (origin - truth.position_m)
         rec.add_metadata("scenario", {"name": scenario.name, "seed": scenario.seed, "description": scenario.description,
                                       "duration_s": duration_s, "config_seed": config.seed})
-        channels.write_static(rec, scenario, lidar_offset, frame.zone, frame.to_latlon(*scenario.route_xy_m.T), epoch_ns)
+        channels.write_static(rec, scenario, lidar_offset, frame.zone, frame.to_latlon(*scenario.route_xy_m.T), epoch_ns,
+                              (0.0, 0.0, config.gnss.antenna_height_m))
         command = (0.0, 0.0)
         setup_s = time.perf_counter() - started
         loop_started = time.perf_counter()

@@ -3,13 +3,20 @@
 from __future__ import annotations
 
 import numpy as np
+from foxglove_schemas_protobuf.Color_pb2 import Color
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
 from foxglove_schemas_protobuf.Grid_pb2 import Grid
 from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
 from foxglove_schemas_protobuf.PackedElementField_pb2 import PackedElementField
 from foxglove_schemas_protobuf.PointCloud_pb2 import PointCloud
 from foxglove_schemas_protobuf.Pose_pb2 import Pose
+from foxglove_schemas_protobuf.Point3_pb2 import Point3
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
+from foxglove_schemas_protobuf.SceneEntity_pb2 import SceneEntity
+from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+from google.protobuf.duration_pb2 import Duration
 from google.protobuf.timestamp_pb2 import Timestamp
 
 F32 = PackedElementField.NumericType.FLOAT32
@@ -88,3 +95,55 @@ def grid_layers(g: Grid) -> dict[str, np.ndarray]:
     raw = np.frombuffer(g.data, dtype=np.uint8).reshape(rows, g.row_stride)[:, :cols * g.cell_stride]
     cells = raw.reshape(rows, cols, g.cell_stride)
     return {f.name: cells[:, :, f.offset:f.offset + 4].copy().view("<f4")[:, :, 0] for f in g.fields}
+
+
+def frame_transforms(transforms: list[FrameTransform]) -> FrameTransforms:
+    """Several transforms in one message (one /tf record a cycle carries map→odom and odom→base_link)."""
+    return FrameTransforms(transforms=transforms)
+
+
+def color(r: float, g: float, b: float, a: float = 1.0) -> Color:
+    return Color(r=float(r), g=float(g), b=float(b), a=float(a))
+
+
+def cost_colors(costs: np.ndarray) -> list[tuple[float, float, float]]:
+    """Green (the lowest cost) through yellow to red (the highest), linear in the cost's rank among the
+    finite ones; a non-finite cost is grey. Rank, not value: the costs f = w·J of one plan often differ in
+    the third digit, and a colour per rank keeps the order readable whatever their spread."""
+    costs = np.asarray(costs, dtype=np.float64)
+    finite = np.isfinite(costs)
+    rank = np.zeros(len(costs))
+    if finite.sum() > 1:
+        order = np.argsort(np.argsort(costs[finite]))
+        rank[finite] = order / (finite.sum() - 1)
+    out = []
+    for k, r in enumerate(rank):
+        out.append((min(1.0, 2.0 * r), min(1.0, 2.0 * (1.0 - r)), 0.0) if finite[k] else (0.5, 0.5, 0.5))
+    return out
+
+
+def line_strip_entity(entity_id: str, points_xyz: np.ndarray, rgba, thickness_m: float, frame_id: str,
+                      stamp_ns: int, lifetime_ns: int = 0, metadata: dict | None = None) -> SceneEntity:
+    """One entity with one line strip through ``points_xyz`` (n, 3); ``lifetime_ns`` 0: until replaced
+    (an entity of the same id replaces it)."""
+    return line_strips_entity(entity_id, [points_xyz], [rgba], thickness_m, frame_id, stamp_ns, lifetime_ns, metadata)
+
+
+def line_strips_entity(entity_id: str, strips, rgbas, thickness_m: float, frame_id: str, stamp_ns: int,
+                       lifetime_ns: int = 0, metadata: dict | None = None) -> SceneEntity:
+    """One entity with a line strip per (n_k, 3) array of ``strips``, each in its colour of ``rgbas``."""
+    e = SceneEntity(timestamp=timestamp(stamp_ns), frame_id=frame_id, id=entity_id,
+                    lifetime=Duration(seconds=lifetime_ns // 1_000_000_000, nanos=lifetime_ns % 1_000_000_000))
+    for k, v in (metadata or {}).items():
+        e.metadata.add(key=str(k), value=str(v))
+    origin = pose((0, 0, 0), (0, 0, 0, 1))
+    for points, rgba in zip(strips, rgbas, strict=True):
+        line = e.lines.add(type=LinePrimitive.Type.LINE_STRIP, thickness=float(thickness_m), scale_invariant=False,
+                           pose=origin, color=color(*rgba))
+        line.points.extend(Point3(x=float(x), y=float(y), z=float(z)) for x, y, z in np.asarray(points, np.float64))
+    return e
+
+
+def scene_update(entities: list[SceneEntity]) -> SceneUpdate:
+    """A SceneUpdate adding or replacing ``entities`` (by id)."""
+    return SceneUpdate(entities=entities)

@@ -36,7 +36,7 @@ class McapRecorder:
     the kill safety, which holds without it)."""
 
     def __init__(self, path: str | Path, chunk_size: int = 4 * 1024 * 1024,
-                 compression: CompressionType = CompressionType.ZSTD, fsync: bool = False):
+                 compression: CompressionType = CompressionType.ZSTD, fsync: bool = False, live: Any = None):
         self.path = Path(path)
         self._sink = CrashSafeSink(self.path, fsync=fsync)
         try:
@@ -50,6 +50,7 @@ class McapRecorder:
         self._json_schemas: dict[str, int] = {}
         self._closed = False
         self.message_counts: dict[str, int] = {}
+        self._live = live  # the live view (foundation/mcap/live_view.py): each message served as it is written
 
     def write_proto(self, topic: str, message: Any, log_time_ns: int) -> None:
         type_name = type(message).DESCRIPTOR.full_name
@@ -58,7 +59,10 @@ class McapRecorder:
             schema_id = register_schema(self._writer, type(message))
             channel = (self._writer.register_channel(topic, "protobuf", schema_id), type_name)
             self._channels[topic] = channel
-        self._add(topic, channel, type_name, message.SerializeToString(), log_time_ns)
+        data = message.SerializeToString()
+        self._add(topic, channel, type_name, data, log_time_ns)
+        if self._live is not None:
+            self._live.log(topic, "protobuf", type_name, type(message), data, log_time_ns)
 
     def write_json(self, topic: str, schema_name: str, schema: dict, payload: dict, log_time_ns: int) -> None:
         channel = self._channels.get(topic)
@@ -69,7 +73,10 @@ class McapRecorder:
                 self._json_schemas[schema_name] = schema_id
             channel = (self._writer.register_channel(topic, "json", schema_id), schema_name)
             self._channels[topic] = channel
-        self._add(topic, channel, schema_name, json.dumps(payload, allow_nan=True).encode(), log_time_ns)
+        data = json.dumps(payload, allow_nan=True).encode()
+        self._add(topic, channel, schema_name, data, log_time_ns)
+        if self._live is not None:
+            self._live.log(topic, "json", schema_name, schema, data, log_time_ns)
 
     def _add(self, topic: str, channel: tuple[int, str], type_name: str, data: bytes, log_time_ns: int) -> None:
         channel_id, channel_type = channel

@@ -4,8 +4,9 @@ Simulator (pybullet vehicle, ECU, sensors, LiDAR) <-> python-can virtual bus <->
 validation, EKF, planner slot with the perception maps, tracker, ruckig, safety gate), stepped in
 lockstep on the simulation clock (deterministic; slower or faster than real time as the machine
 allows). The LiDAR reaches the controller through an in-process point-cloud source, as the UDP
-source would deliver it onboard. Everything the controller logs, plus the simulator's ground truth
-and point clouds, goes into one MCAP file: the controller's kill-safe runtime log, named as onboard,
+source would deliver it onboard. Everything the controller logs (every revolution its maps were built from
+on /lidar/points, and the Foxglove frames and scenes every command's log carries: docs/foxglove.md), plus
+the simulator's ground truth, goes into one MCAP file: the controller's kill-safe runtime log, named as onboard,
 ``<prefix>_<scenario>_<UTC start>_<index>.mcap`` with no ':' in it (``demo_base_20261224T131112_000.mcap``;
 a DEM scenario ``dem:hills.npz`` gives ``demo_dem_hills.npz_…``). A set ``stop`` event (SIGTERM or
 Ctrl-C in `offroad demo`) ends the drive before the next cycle, and the log is closed with its summary.
@@ -27,6 +28,7 @@ from can_dbc.database import load_database
 from can_dbc.values import DriveMode
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap import foxglove_messages as fm
+from foundation.mcap import vehicle_frames
 from foundation.mcap.run_context import write_run_context
 from lab.harness.lockstep_hil import LockstepHil
 from perception.ego_state import lidar_mount
@@ -135,7 +137,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
              planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
              weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
              learner: WeightConfig | None = None, figure: bool = False,
-             stop: threading.Event | None = None) -> DemoSummary:
+             stop: threading.Event | None = None, live=None) -> DemoSummary:
     """Driven in the onboard process's BLAS setup, one thread (``offroad run`` sets it process-wide:
     vehicle/runtime/realtime_loop.py), so the controller is timed as it runs onboard; the drives are the
     same either way (all 42 closed-loop drives of docs/RESULTS.md compare equal to the digit).
@@ -149,13 +151,14 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     learner of an adaptive run (None: the onboard default). The onboard map builder uses ``sim_config.maps``
     (its [maps]), so a map setting is driven where it is configured. ``figure``: also write a PNG of the
     drive beside the log (lab/harness/drive_figure.py), with the maps of the moment halfway through it.
-    ``stop``: an event that ends the drive before the next cycle once set (the summary's ``stopped``)."""
+    ``stop``: an event that ends the drive before the next cycle once set (the summary's ``stopped``).
+    ``live``: a LiveView (foundation/mcap/live_view.py) that serves the log's channels as they are written."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
     config = demo_config(planner_name, weight_mode, fixed_weights, learner, sim_config.maps)  # [maps]: the onboard maps'
     if human is not None:
         config = config.model_copy(update={"safety": SafetyConfig(engage_when_ready=False)})
-    log = RuntimeLog(out_dir, prefix=file_name_part(f"{prefix}_{scenario.name}"), fsync=False)
+    log = RuntimeLog(out_dir, prefix=file_name_part(f"{prefix}_{scenario.name}"), fsync=False, live=live)
     source = InProcessPointCloudSource()
     started = time.perf_counter()
     mode = DriveMode.MANNED if human is not None else DriveMode.UNMANNED
@@ -164,13 +167,16 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         inner = build_planner(config, scenario.route_xy_m, clusters=clusters)
         if adaptive_weights(config, maps=True):
             inner = human_like_planner(config, inner, log, threaded=False)  # lockstep: the same weights every run
-        planner = PerceptionPlanner(inner, source, MapBuilder(config.maps, lidar_mount(config.vehicle.geometry)),
-                                    scenario.route_xy_m, log)
+        mount = lidar_mount(config.vehicle.geometry)
+        planner = PerceptionPlanner(inner, source, MapBuilder(config.maps, mount), scenario.route_xy_m, log,
+                                    point_cloud_every=1)  # every revolution the maps are built from, as the sim
         controller = build_controller(config, db, scenario.route_xy_m, frame, log=log, planner=planner,
                                       threaded=False)
         hil = LockstepHil(controller, vehicle)
         write_run_context(log, scenario.route_xy_m, config.maps, hil.now_ns, scenario.name)  # for offroad replay
         write_can_protocol(log, controller.protocol, hil.now_ns)
+        vehicle_frames.write_start(log, scenario.route_xy_m, mount.translation_m,
+                                   (0.0, 0.0, sim_config.gnss.antenna_height_m), hil.now_ns)  # as `offroad run`
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []
@@ -194,13 +200,11 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
             truth = vehicle.truth()
             if vehicle.last_scan is not None:  # the LiDAR's revolution, as the UDP source would hand it over
                 scan = vehicle.last_scan
-                source.push(PointCloudFrame(scan.stamp_ns, scan.points_sensor, scan.ring))
-                log.write_proto(channels.LIDAR, fm.point_cloud(scan.points_sensor, scan.ring, channels.LIDAR_FRAME,
-                                                               scan.stamp_ns), now)
+                source.push(PointCloudFrame(scan.stamp_ns, scan.points_sensor, scan.ring))  # recorded by the planner
                 vehicle.last_scan = None
             if k % 10 == 0:
                 log.write_proto(channels.TRUTH_POSE, fm.pose_in_frame(truth.position_m, truth.quaternion_xyzw,
-                                                                      channels.WORLD, now), now)
+                                                                      vehicle_frames.MAP, now), now)
             rolls.append(truth.rpy_rad[0])
             pitches.append(truth.rpy_rad[1])
             vz = float(truth.velocity_mps[2])

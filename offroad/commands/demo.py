@@ -9,6 +9,7 @@ log with the summary and skip the scenarios after it; the exit status is then 12
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -39,6 +40,18 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of --weights adaptive "
                                                 "(default: the onboard one; e.g. candidate_set = \"drivable\")")
     p.add_argument("--no-progress", action="store_true")
+    p.add_argument("--live", action="store_true", help="serve the log's channels live over the Foxglove WebSocket "
+                                                       "protocol at the configuration's [live] host:port "
+                                                       "(default ws://127.0.0.1:8765; docs/foxglove.md)")
+
+
+@contextlib.contextmanager
+def _closing(live):
+    try:
+        yield live
+    finally:
+        if live is not None:
+            live.close()
 
 
 def run(args: argparse.Namespace) -> int:
@@ -51,7 +64,13 @@ def run(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     ok, cut = True, False
     clusters = None
-    with StopSignals() as signals:
+    live = None
+    if args.live:  # before the drive: a port in use refuses the start, naming it
+        from foundation.mcap.live_view import LiveView
+
+        live = LiveView(config.live.host, config.live.port)
+        print(f"offroad demo: live view at {live.url} (Foxglove: Open connection, Foxglove WebSocket)", flush=True)
+    with StopSignals() as signals, _closing(live):
         for name in names:
             if signals.stop.is_set():
                 cut = True
@@ -62,7 +81,7 @@ def run(args: argparse.Namespace) -> int:
             summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
                                planner_name=args.planner, clusters=clusters,
                                weight_mode=args.weights if args.planner == "primitives" else "fixed",
-                               learner=learner, figure=True, stop=signals.stop)
+                               learner=learner, figure=True, stop=signals.stop, live=live)
             print(summary.line() + f"; log {', '.join(summary.log_files)}; picture {summary.figure}")
             ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
             if summary.stopped:

@@ -21,6 +21,7 @@ import numpy as np
 from foundation.config import load_config
 from foundation.geo.local_utm import LocalUtmFrame
 from foundation.mcap.run_context import write_run_context
+from foundation.mcap.vehicle_frames import write_start
 from foundation.output_file import atomic_write_text, check_output
 from foundation.realtime.memory_lock import lock_process_memory, locked_bytes
 from foundation.realtime.process_clock import process_age_s
@@ -59,6 +60,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--summary", type=Path, help="write a JSON summary of the run here on exit (never over the "
                                                 "configuration or the route; written whole, renamed into place)")
     p.add_argument("--force", action="store_true", help="replace --summary if it exists")
+    p.add_argument("--live", action="store_true", help="serve the log's channels live over the Foxglove WebSocket "
+                                                       "protocol at [live] host:port (docs/foxglove.md)")
     p.add_argument("--channel", help="the CAN link the unit was started for (offroad-pilot@CHANNEL): refused "
                                      "unless it is [can] channel")
 
@@ -86,13 +89,21 @@ def run(args: argparse.Namespace) -> int:
     inner_planner = build_planner(cfg, route.xy_m)
     if adaptive_weights(cfg, maps=cfg.lidar.source == "udp"):  # the model too: refused here, before the bus opens
         inner_planner = human_like_planner(cfg, inner_planner)
+    live = None
+    if args.live:  # before the bus opens: a port in use refuses the start, naming it
+        from foundation.mcap.live_view import LiveView
+
+        live = LiveView(cfg.live.host, cfg.live.port)
+        print(f"offroad run: live view at {live.url} (Foxglove: Open connection, Foxglove WebSocket)", flush=True)
     bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate,
                    receive=protocol.received_frames() if cfg.can.receive_filters else None)
     lc = cfg.log
     log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
-                     flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync)
+                     flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync, live=live)
     write_run_context(log, route.xy_m, cfg.maps, time.monotonic_ns(), route.name or str(cfg.route.file))  # replay
     write_can_protocol(log, protocol, time.monotonic_ns())  # how to read the raw frames later
+    # Foxglove's frames: the LiDAR's mounting; the estimator takes a fix at the base (no lever arm): gnss = base_link
+    write_start(log, route.xy_m, lidar_mount(cfg.vehicle.geometry).translation_m, (0.0, 0.0, 0.0), time.monotonic_ns())
     notifier = ServiceNotifier(cfg.service.stall_limit_ns)
     source = planner = controller = control = nmea = freshness = None
     try:
@@ -104,7 +115,8 @@ def run(args: argparse.Namespace) -> int:
             if isinstance(inner_planner, HumanLikePlanner):
                 inner_planner.log = log
             planner = PerceptionPlanner(inner_planner, source,
-                                        MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log)
+                                        MapBuilder(cfg.maps, lidar_mount(cfg.vehicle.geometry)), route.xy_m, log,
+                                        point_cloud_every=lc.point_cloud_every)
         if args.engage_when_ready:
             cfg = cfg.model_copy(update={"safety": cfg.safety.model_copy(update={"engage_when_ready": True})})
         if cfg.nmea is not None:  # GNSS from an NMEA receiver (serial or UDP) in place of the CAN GNSS frames
@@ -164,6 +176,8 @@ def run(args: argparse.Namespace) -> int:
         if source is not None:
             source.close()
         log.close()
+        if live is not None:
+            live.close()
         notifier.close()
         bus.shutdown()
     cpu = np.array(stats.cpu_ns) / 1e3
@@ -182,6 +196,7 @@ def run(args: argparse.Namespace) -> int:
         "log_files": [str(f) for f in log.files], "log_dropped": log.stats().dropped_queue_full,
         "maps_built": planner.maps_built if planner is not None else 0, "plans": controller.planner.plans,
         "lidar": dataclasses.asdict(source.stats) if source is not None else None,
+        "live_view": None if live is None else dataclasses.asdict(live.stats()),
         "secoc_freshness": None if freshness is None else {"writes": freshness.writes, "failures": freshness.failures,
                                                            "last_error": freshness.last_error},
         # seconds from the process's start to READY and to the first cycle's frames sent (bench/bench_start.py)

@@ -44,6 +44,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--dem-cell-size", type=float, help="DEM grid spacing in metres (.npy, or .npz without bounds)")
     p.add_argument("--origin", help="DEM only: geographic origin 'lat,lon' in degrees")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
+    p.add_argument("--live", action="store_true", help="serve the recording's channels live over the Foxglove "
+                                                       "WebSocket protocol at the configuration's [live] host:port")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -61,14 +63,17 @@ def run(args: argparse.Namespace) -> int:
         origin = (lat, lon)
     scenario = load_scenario(args.scenario, config.terrain, config.seed, args.route, args.start,
                              args.dem_cell_size, origin)
-    with StopSignals() as signals:
-        if out.exists():  # --force: the old recording stays until the new one is closed
-            with atomic_path(out) as tmp:
-                summary = run_sim(scenario, config, args.duration, tmp, progress=not args.no_progress,
-                                  stop=signals.stop)
-        else:  # created exclusively: valid under its own name at every moment, a kill included
-            summary = run_sim(scenario, config, args.duration, out, progress=not args.no_progress,
-                              stop=signals.stop)
+    live = None
+    if args.live:  # before the drive: a port in use refuses the start, naming it
+        from foundation.mcap.live_view import LiveView
+
+        live = LiveView(config.live.host, config.live.port)
+        print(f"offroad sim: live view at {live.url} (Foxglove: Open connection, Foxglove WebSocket)", flush=True)
+    try:
+        summary, signals = _record(args, scenario, config, out, live)
+    finally:
+        if live is not None:
+            live.close()
     size_mb = args.out.stat().st_size / 1e6
     print(f"{summary.line()}; wrote {args.out} ({size_mb:.1f} MB)")
     if summary.stopped:
@@ -76,3 +81,16 @@ def run(args: argparse.Namespace) -> int:
               f"{args.out} is closed", file=sys.stderr)
         return signals.exit_status
     return 0
+
+
+def _record(args, scenario, config, out, live):
+    """The recording, under a temporary name where it replaces one (--force); its summary and the signals."""
+    with StopSignals() as signals:
+        if out.exists():  # --force: the old recording stays until the new one is closed
+            with atomic_path(out) as tmp:
+                summary = run_sim(scenario, config, args.duration, tmp, progress=not args.no_progress,
+                                  stop=signals.stop, live=live)
+        else:  # created exclusively: valid under its own name at every moment, a kill included
+            summary = run_sim(scenario, config, args.duration, out, progress=not args.no_progress,
+                              stop=signals.stop, live=live)
+    return summary, signals

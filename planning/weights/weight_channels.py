@@ -5,15 +5,22 @@ of the solutions, weight_low_pass.py) and the window's own solution (null where 
 softmax's inverse temperature), eq. 18's expected distance at start and end (metres, / N), the objective
 minimised (WeightConfig.objective) and its value at start and end (metres or nats), iterations, solve time,
 frames and candidates. /planning/prediction: each prediction of the network in the world frame with
-its time axis, and how long the tick took.
+its time axis, and how long the tick took; with it, for Foxglove's 3D panel, /planning/prediction_scene: the
+predicted path as a magenta line strip in frame map (foxglove.SceneUpdate, entity "prediction").
 """
 
 from __future__ import annotations
 
 import math
 
+import numpy as np
+
+from foundation.mcap import foxglove_messages as fm
+from foundation.mcap.vehicle_frames import MAP
+
 WEIGHTS = "/planning/weights"
 PREDICTION = "/planning/prediction"
+PREDICTION_SCENE = "/planning/prediction_scene"
 _NUM = {"type": "number"}
 _NUMS = {"type": "array", "items": _NUM}
 WEIGHTS_SCHEMA = {"title": "offroad.WeightSolution", "type": "object", "properties": {
@@ -45,3 +52,7 @@ def write_prediction(log, prediction, predict_ms: float, now_ns: int) -> None:
     log.write_json(PREDICTION, "offroad.Prediction", PREDICTION_SCHEMA, {
         "stamp_ns": int(prediction.stamp_ns), "t_s": prediction.t_s.tolist(), "x_m": prediction.xy_m[:, 0].tolist(),
         "y_m": prediction.xy_m[:, 1].tolist(), "predict_ms": float(predict_ms)}, now_ns)
+    xy = np.asarray(prediction.xy_m, dtype=np.float64)
+    log.write_proto(PREDICTION_SCENE, fm.scene_update([fm.line_strip_entity(
+        "prediction", np.column_stack([xy, np.zeros(len(xy))]), (0.9, 0.2, 0.9, 1.0), 0.2, MAP,
+        int(prediction.stamp_ns))]), now_ns)

@@ -48,7 +48,7 @@ def test_grid_is_posed_at_the_ego_in_the_world_frame(recording):
     grid = Grid.FromString(_messages(recording, MAPS)[3].data)
     info = json.loads(_messages(recording, MAP_INFO)[3].data)
     yaw = info["ego"]["yaw_rad"]
-    assert grid.frame_id == "world" and grid.column_count == 128 and grid.cell_size.x == 0.5
+    assert grid.frame_id == "map" and grid.column_count == 128 and grid.cell_size.x == 0.5
     assert grid.pose.orientation.z == pytest.approx(np.sin(yaw / 2)) and grid.pose.orientation.w == pytest.approx(np.cos(yaw / 2))
     # Cell (row 20, col 30) centre: map (−10 + 30.5 · 0.5, −32 + 20.5 · 0.5) = (5.25, −21.75); through the pose:
     c, s = np.cos(yaw), np.sin(yaw)

@@ -55,7 +55,7 @@ def test_every_channel_holds_rate_times_duration_messages(recorded):
         "/odometry/tracks": 50 * DURATION_S,  # 150
         "/ground_truth/pose": 100 * DURATION_S,
         "/tf": 100 * DURATION_S,
-        "/tf_static": 1, "/route": 1, "/ground_truth/terrain": 1,
+        "/tf_static": 2, "/route": 1, "/route/scene": 1, "/ground_truth/terrain": 1,  # base_link -> lidar, -> gnss
         "/perception/maps": 10 * DURATION_S,  # one map stack per scan
         "/perception/map_info": 10 * DURATION_S,
     }
@@ -67,7 +67,7 @@ def test_channels_carry_foxglove_schemas(recorded):
     assert schemas["/lidar/points"] == "foxglove.PointCloud"
     assert schemas["/gnss/fix"] == "foxglove.LocationFix"
     assert schemas["/ground_truth/pose"] == "foxglove.PoseInFrame"
-    assert schemas["/tf"] == "foxglove.FrameTransform"
+    assert schemas["/tf"] == "foxglove.FrameTransforms" and schemas["/tf_static"] == "foxglove.FrameTransform"
     assert schemas["/ground_truth/terrain"] == "foxglove.Grid"
     assert schemas["/perception/maps"] == "foxglove.Grid" and schemas["/perception/map_info"] == "offroad.MapInfo"
     assert encodings["/imu"] == "json" and schemas["/imu"] == "offroad.Imu"

@@ -114,7 +114,8 @@ class RuntimeLog:
                  fsync: bool = True, compression: CompressionType = CompressionType.ZSTD,
                  writer_period_s: float = 0.02,
                  wall_clock_ns: Callable[[], int] = time.time_ns,
-                 monotonic_ns: Callable[[], int] = time.monotonic_ns):
+                 monotonic_ns: Callable[[], int] = time.monotonic_ns,
+                 live: Any = None):
         for name, value, low in (("max_file_bytes", max_file_bytes, 1), ("chunk_size", chunk_size, 1),
                                  ("queue_size", queue_size, 1)):
             if not isinstance(value, int) or value < low:
@@ -131,6 +132,8 @@ class RuntimeLog:
         self._prefix, self._max_file_bytes, self._chunk_size = prefix, max_file_bytes, chunk_size
         self._flush_period_s, self._fsync, self._compression = flush_period_s, fsync, compression
         self._wall_clock_ns, self._monotonic_ns = wall_clock_ns, monotonic_ns
+        # the live view (foundation/mcap/live_view.py): each record's bytes served as written, on this writer thread
+        self._live = live
         self._session = time.strftime("%Y%m%dT%H%M%S", time.gmtime(wall_clock_ns() // 1_000_000_000))
         self._mailbox: deque = deque()
         self._queue_size = queue_size
@@ -388,6 +391,8 @@ class RuntimeLog:
                 return
         else:
             data = can_frame_json(payload)
+        if self._live is not None:
+            self._live.log(topic, info.encoding, info.schema_name, info.schema, data, log_ns)
         try:
             f.add(topic, info.encoding, info.schema_name, info.schema, data, log_ns, sequence)
             self._open_count += 1
@@ -497,3 +502,7 @@ class LoggingConfig(StrictModel):
     queue_size: int = Field(20_000, ge=16, le=10_000_000,
                             description="messages waiting for the writer thread; beyond it writes are dropped and counted")
     fsync: bool = Field(True, description="fsync every chunk, so power loss (not only a kill) loses at most one chunk")
+    point_cloud_every: int = Field(10, ge=0, le=1_000_000,
+                                   description="record every n-th LiDAR revolution on /lidar/points (foxglove.PointCloud, "
+                                               "built on the perception thread's side of the log, never the 100 Hz "
+                                               "loop's); 0: none")

@@ -237,7 +237,7 @@ class Controller:
         st.cycles += 1
         st.frames_out += len(tx)
         if log is not None:
-            log_records.write_cycle(log, now_ns, est, out, want, retimed, track)
+            log_records.write_cycle(log, now_ns, est, out, want, retimed, track, inputs.gnss)
             for msg in tx:
                 log.write_can_frame(msg, "tx", now_ns)
         return tx

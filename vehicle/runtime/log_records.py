@@ -2,7 +2,9 @@
 
 Channels (JSON, own schemas): /estimator/state, /control/setpoints, /safety/state (every cycle),
 /safety/events (when they happen), /runtime/timing (from the real-time loop), the estimate as a
-foxglove.PoseInFrame on /estimator/pose so Foxglove draws the vehicle, and once at start /config/can_protocol:
+foxglove.PoseInFrame on /estimator/pose and as the map → odom → base_link transforms on /tf, and the GNSS
+fixes the estimator received as a foxglove.LocationFix on /gnss/fix (foundation/mcap/vehicle_frames.py: the
+channels every command's log shares, so Foxglove's 3D and Map panels draw the vehicle), and once at start /config/can_protocol:
 the vehicle's DBC files (their text and SHA-256) and signal map, so the raw frames of /can/rx and /can/tx can
 be decoded later without the vehicle's files; at the end /runtime/threads: each thread's role and the
 scheduling the kernel gave it (foundation/realtime/thread_scheduling.py).
@@ -15,9 +17,12 @@ import math
 from pathlib import Path
 
 import numpy as np
+from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+from foxglove_schemas_protobuf.LocationFix_pb2 import LocationFix
 from foxglove_schemas_protobuf.PoseInFrame_pb2 import PoseInFrame
 
 from foundation.mcap import foxglove_messages as fm
+from foundation.mcap import vehicle_frames
 
 _NUM = {"type": "number"}
 ESTIMATOR_SCHEMA = {"title": "offroad.EstimatorState", "type": "object", "properties": {
@@ -33,7 +38,8 @@ SETPOINT_SCHEMA = {"title": "offroad.Setpoints", "type": "object", "properties":
     "retimed_left_mps": _NUM, "retimed_right_mps": _NUM, "sent_left_mps": _NUM, "sent_right_mps": _NUM,
     "enable": {"type": "boolean"}, "cross_track_m": _NUM}}
 SAFETY_SCHEMA = {"title": "offroad.SafetyState", "type": "object", "properties": {
-    "stamp_ns": {"type": "integer"}, "state": {"type": "string"}, "faults": {"type": "integer"}}}
+    "stamp_ns": {"type": "integer"}, "state": {"type": "string"}, "faults": {"type": "integer"},
+    "state_code": {"type": "integer", "description": "the state as its GateState number, for a Plot panel"}}}
 EVENT_SCHEMA = {"title": "offroad.SafetyEvent", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "name": {"type": "string"}, "detail": {"type": "string"}}}
 PROTOCOL_TOPIC = "/config/can_protocol"
@@ -66,7 +72,8 @@ def estimator_record(now_ns: int, est) -> dict:
 
 def estimator_pose(now_ns: int, est) -> PoseInFrame:
     yaw = float(est.yaw_rad)
-    return fm.pose_in_frame((est.x_m, est.y_m, 0.0), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)), "world", now_ns)
+    return fm.pose_in_frame((est.x_m, est.y_m, 0.0), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)),
+                            vehicle_frames.MAP, now_ns)
 
 
 def setpoint_record(now_ns: int, gate_out, wanted, retimed, track) -> dict:
@@ -77,21 +84,29 @@ def setpoint_record(now_ns: int, gate_out, wanted, retimed, track) -> dict:
         "enable": bool(gate_out.enable), "cross_track_m": _num(track.cross_track_m) if track is not None else None}
 
 
-def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track) -> None:
+def write_cycle(log, now_ns: int, est, gate_out, wanted, retimed, track, gnss=None) -> None:
     """The cycle's records, built and serialised on the log's writer thread from the cycle's frozen
-    outputs (EstimatorOutput, GateOutput, RetimerOutput, TrackerOutput; ``wanted`` a tuple), so the
-    100 Hz loop only queues them. Safety events are rare and serialised at once. ``log``: a RuntimeLog or
-    one of its batches (the controller's cycle: ``RuntimeLog.batch``)."""
+    outputs (EstimatorOutput, GateOutput, RetimerOutput, TrackerOutput; ``wanted`` a tuple; ``gnss``: the
+    cycle's GnssFix input, None in most cycles), so the 100 Hz loop only queues them: /tf every cycle once
+    the estimator is initialised, /gnss/fix with each fix that has a position. Safety events are rare and
+    serialised at once. ``log``: a RuntimeLog or one of its batches (the controller's cycle:
+    ``RuntimeLog.batch``)."""
     log.write_json_deferred("/estimator/state", ESTIMATOR_SCHEMA["title"], ESTIMATOR_SCHEMA,
                             lambda: estimator_record(now_ns, est), now_ns)
     if est.initialised:
         log.write_proto_deferred("/estimator/pose", PoseInFrame, lambda: estimator_pose(now_ns, est), now_ns)
+        log.write_proto_deferred(vehicle_frames.TF, FrameTransforms, lambda: vehicle_frames.planar_transforms(
+            est.x_m, est.y_m, est.yaw_rad, now_ns), now_ns)
+    if gnss is not None and gnss.fix_type > 0:
+        log.write_proto_deferred(vehicle_frames.LOCATION_FIX, LocationFix, lambda: vehicle_frames.location_fix(gnss),
+                                 now_ns)
     wanted = tuple(wanted)
     log.write_json_deferred("/control/setpoints", SETPOINT_SCHEMA["title"], SETPOINT_SCHEMA,
                             lambda: setpoint_record(now_ns, gate_out, wanted, retimed, track), now_ns)
-    state, faults = gate_out.state.name, int(gate_out.faults)
-    log.write_json_deferred("/safety/state", SAFETY_SCHEMA["title"], SAFETY_SCHEMA,
-                            lambda: {"stamp_ns": now_ns, "state": state, "faults": faults}, now_ns)
+    state = gate_out.state
+    faults = gate_out.faults
+    log.write_json_deferred("/safety/state", SAFETY_SCHEMA["title"], SAFETY_SCHEMA, lambda: {
+        "stamp_ns": now_ns, "state": state.name, "faults": int(faults), "state_code": int(state)}, now_ns)
     for name, detail in gate_out.events:
         log.write_json("/safety/events", EVENT_SCHEMA["title"], EVENT_SCHEMA,
                        {"stamp_ns": now_ns, "name": str(name), "detail": str(detail)}, now_ns)

@@ -21,6 +21,7 @@ import pydantic
 from pydantic import Field
 
 from foundation.config import StrictModel
+from foundation.mcap.live_view import LiveConfig
 from foundation.rates import STALE_AFTER_PERIODS, rate
 from foundation.vehicle_config import VehicleConfig
 from perception.map_config import MapConfig
@@ -255,3 +256,4 @@ class RuntimeConfig(StrictModel):
     service: ServiceConfig = ServiceConfig()
     safety: SafetyConfig = SafetyConfig()
     realtime: RealtimeConfig = RealtimeConfig()
+    live: LiveConfig = Field(LiveConfig(), description="where `offroad run --live` serves the log's channels")

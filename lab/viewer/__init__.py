@@ -1,0 +1,1 @@
+"""Watching a running vehicle or HIL: a Foxglove WebSocket subscriber for tests and benches."""

@@ -1,0 +1,98 @@
+"""The live view (foundation/mcap/live_view.py) served by a real foxglove-sdk server on 127.0.0.1 and watched
+by a real WebSocket client (lab/viewer/live_client.py, the protocol Foxglove speaks)."""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
+
+from foundation.mcap.foxglove_messages import frame_transform
+from foundation.mcap.live_view import LiveView, check_loopback
+from lab.viewer.live_client import BackgroundWatcher
+
+SCHEMA = json.dumps({"type": "object", "properties": {"i": {"type": "integer"}}}).encode()
+
+
+def _serve(view: LiveView, count: int) -> None:
+    for i in range(count):
+        view.log("/counter", "json", "Counter", SCHEMA, json.dumps({"i": i}).encode(), 1_000 + i)
+        tf = frame_transform("map", "base_link", (float(i), 0.0, 0.0), (0, 0, 0, 1), 1_000 + i)
+        view.log("/tf", "protobuf", "", FrameTransform, tf.SerializeToString(), 1_000 + i)
+        time.sleep(0.01)
+
+
+def test_a_client_receives_every_channel_with_its_schema_and_messages():
+    with LiveView("127.0.0.1", 0) as view:
+        _serve(view, 1)  # the channels exist (advertised) before the client connects
+        watcher = BackgroundWatcher(f"ws://127.0.0.1:{view.port}", seconds=30)
+        time.sleep(1.0)  # connected and subscribed: the advertise and subscribe exchange takes milliseconds
+        _serve(view, 50)
+        time.sleep(0.5)
+        got = watcher.stop()
+        stats = view.stats()
+    assert got.server_name == "offroad-pilot"
+    assert got.topics() == {"/counter", "/tf"}
+    by_topic = {c["topic"]: c for c in got.channels.values()}
+    assert by_topic["/counter"]["encoding"] == "json" and by_topic["/counter"]["schemaName"] == "Counter"
+    assert json.loads(by_topic["/counter"]["schema"]) == json.loads(SCHEMA)
+    assert by_topic["/tf"]["encoding"] == "protobuf"
+    assert by_topic["/tf"]["schemaName"] == "foxglove.FrameTransform"
+    counters = [json.loads(data)["i"] for _, data in got.messages["/counter"]]
+    # 50 messages served after the subscription, in order, each once: 0, 1, …, 49 (the first batch's
+    # single message went out before the client was there)
+    assert counters == list(range(50))
+    # the log time travels with each message: 1000 + i ns
+    assert [t for t, _ in got.messages["/counter"]] == [1_000 + i for i in range(50)]
+    tfs = [FrameTransform.FromString(data) for _, data in got.messages["/tf"]]
+    assert [t.translation.x for t in tfs] == [float(i) for i in range(50)]
+    assert tfs[0].parent_frame_id == "map" and tfs[0].child_frame_id == "base_link"
+    assert stats.channels == 2 and stats.failures == 0
+    assert stats.messages_served == 2 * (1 + 50)  # two channels, 51 messages each
+
+
+def test_a_message_the_view_cannot_serve_is_counted_not_raised():
+    with LiveView("127.0.0.1", 0) as view:
+        view.log("/odd", "cbor", "Odd", b"", b"\x00", 1)  # an encoding the view does not serve
+        view.log("/odd", "cbor", "Odd", b"", b"\x00", 2)
+        stats = view.stats()
+    assert stats.failures == 2 and stats.messages_served == 0  # each counted once, nothing raised
+    assert "cbor" in stats.last_failure
+
+
+@pytest.mark.parametrize("host", ["0.0.0.0", "192.168.1.10", "vehicle.local", ""])
+def test_the_view_listens_on_loopback_only(host):
+    with pytest.raises(ValueError, match="live view host"):
+        check_loopback(host)
+    with pytest.raises(ValueError, match="live view host"):
+        LiveView(host, 0)
+
+
+def test_loopback_addresses_are_accepted():
+    assert check_loopback("127.0.0.1") == "127.0.0.1"
+    assert check_loopback("127.0.0.5") == "127.0.0.5"  # all of 127.0.0.0/8 is loopback
+    assert check_loopback("::1") == "::1"
+
+
+def test_a_port_outside_the_range_is_refused():
+    with pytest.raises(ValueError, match="port 70000"):
+        LiveView("127.0.0.1", 70000)
+
+
+def test_a_late_client_gets_the_latched_topics_again():
+    """/tf_static is written once, at start; a client that subscribes later still gets both transforms."""
+    with LiveView("127.0.0.1", 0) as view:
+        for child in ("lidar", "gnss"):
+            tf = frame_transform("base_link", child, (1.0, 0.0, 2.0), (0, 0, 0, 1), 5)
+            view.log("/tf_static", "protobuf", "", FrameTransform, tf.SerializeToString(), 5)
+        _serve(view, 1)  # /counter and /tf advertised before the client comes
+        watcher = BackgroundWatcher(f"ws://127.0.0.1:{view.port}", seconds=30)
+        time.sleep(1.0)  # subscribed
+        _serve(view, 5)  # the next messages the writer serves carry the re-send
+        time.sleep(0.5)
+        got = watcher.stop()
+    children = sorted(FrameTransform.FromString(d).child_frame_id for _, d in got.messages["/tf_static"])
+    assert children == ["gnss", "lidar"]  # both kept messages, sent once to the new subscriber
+    assert len(got.messages["/counter"]) == 5  # an unlatched topic: only what came after the subscription

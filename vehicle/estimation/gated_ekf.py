@@ -27,6 +27,12 @@ class _UnicycleEkf(ExtendedKalmanFilter):
     def predict_x(self, u=0):
         self.x, self.F = propagate(self.x, float(u), self.slip_time_constant_s)
 
+    def predict(self, u=0):
+        """filterpy's prediction (``predict_x``, then P = F P Fᵀ + Q) without its copies of the priors,
+        which nothing here reads."""
+        self.predict_x(u)
+        self.P = np.dot(self.F, self.P).dot(self.F.T) + self.Q
+
 
 class GatedEkf:
     """Mean and covariance of the state with gated updates. Nothing here raises on bad numbers: an
@@ -84,40 +90,74 @@ class GatedEkf:
 
     def nis(self, y: np.ndarray, h: np.ndarray, r: np.ndarray) -> float:
         """Normalised innovation squared yᵀ S⁻¹ y, S = H P Hᵀ + R (inf if S is singular)."""
-        s = h @ self._ekf.P @ h.T + r
-        if s.shape == (1, 1):  # a scalar measurement (gyro, yaw, …): y² / S without a solve
-            v = float(s[0, 0])
-            return float(y[0, 0]) ** 2 / v if v > 0.0 else math.inf
-        if s.shape == (2, 2):  # odometry, GNSS position and velocity: S⁻¹ in closed form, not a LAPACK solve
-            (a, b), (c, d) = s.tolist()
-            y0, y1 = y[0, 0], y[1, 0]
-            det = a * d - b * c
-            return float((d * y0 * y0 - (b + c) * y0 * y1 + a * y1 * y1) / det) if det != 0.0 else math.inf
-        try:
-            return float((y.T @ np.linalg.solve(s, y))[0, 0])
-        except np.linalg.LinAlgError:
-            return math.inf
+        return _nis(y, h @ self._ekf.P @ h.T + r)
 
     def update(self, z: np.ndarray, hx: np.ndarray, h: np.ndarray, r: np.ndarray, gate: float,
                residual: Callable[[np.ndarray, np.ndarray], np.ndarray] = np.subtract) -> tuple[bool, float]:
         """Gated update with measurement ``z`` (m, 1), prediction ``hx`` (m, 1), Jacobian ``h`` (m, 7).
 
         Returns (applied, NIS). Not applied when NIS > ``gate`` (pass ``inf`` for no gate), when NIS is
-        not finite, or when the update would make the state non-finite (then the state is unchanged)."""
-        nis = self.nis(residual(z, hx), h, r)
+        not finite, or when the update would make the state non-finite (then the state is unchanged).
+
+        The update is filterpy's ``ExtendedKalmanFilter.update`` — K = P Hᵀ S⁻¹, x += K y, Joseph form
+        P = (I − K H) P (I − K H)ᵀ + K R Kᵀ — computed on the filter's own x and P with the P Hᵀ and S
+        that the gate's NIS already needed, S⁻¹ in closed form for the 1 × 1 and 2 × 2 innovations (every
+        measurement here; LAPACK's ``inv`` otherwise), and without filterpy's per-call copies (z, x_post,
+        P_post) and Jacobian callbacks: ~4× cheaper at 100 Hz, equal to filterpy's own update to rounding
+        (tests/estimation/test_fused_update.py)."""
+        ekf = self._ekf
+        x0, p0 = ekf.x, ekf.P
+        y = residual(z, hx)
+        pht = np.dot(p0, h.T)
+        s = np.dot(h, pht) + r
+        si = _inverse(s)
+        nis = _nis(y, s) if si is not None else math.inf
         if not math.isfinite(nis) or nis > gate:
             return False, nis
-        ekf = self._ekf
-        x0, p0 = ekf.x, ekf.P  # filterpy's update binds new x and P arrays: the old ones are the way back
-        ekf.update(z, HJacobian=lambda _s: h, Hx=lambda _s: hx, R=r, residual=residual)
-        p = ekf.P
+        k = np.dot(pht, si)
+        x = x0 + np.dot(k, y)
+        i_kh = ekf._I - np.dot(k, h)
+        p = np.dot(np.dot(i_kh, p0), i_kh.T)
+        p += np.dot(np.dot(k, r), k.T)
         # One sum over both arrays: a NaN or ±inf anywhere makes it non-finite (an overflow to inf counts
         # too, which a usable state never reaches); on Python floats, far cheaper than element-wise isfinite
         # or numpy's reductions on arrays this small. The diagonal of the flat 7 × 7: every 8th value.
         values = p.ravel().tolist()
-        if not (math.isfinite(sum(ekf.x.ravel().tolist()) + sum(values)) and min(values[::DIM + 1]) > 0.0):
-            ekf.x, ekf.P = x0, p0
+        if not (math.isfinite(sum(x.ravel().tolist()) + sum(values)) and min(values[::DIM + 1]) > 0.0):
             return False, nis
         p += p.T
         p *= 0.5
+        ekf.x, ekf.P = x, p  # new arrays, as filterpy binds them: a caller's reference to the old ones stays valid
         return True, nis
+
+
+def _inverse(s: np.ndarray) -> np.ndarray | None:
+    """S⁻¹ of a 1 × 1 or 2 × 2 innovation covariance in closed form (LAPACK's ``inv`` for a larger one);
+    None when S is singular."""
+    if s.shape == (1, 1):
+        v = float(s[0, 0])
+        return np.array([[1.0 / v]]) if v != 0.0 else None
+    if s.shape == (2, 2):
+        (a, b), (c, d) = s.tolist()
+        det = a * d - b * c
+        return np.array([[d / det, -b / det], [-c / det, a / det]]) if det != 0.0 else None
+    try:
+        return np.linalg.inv(s)
+    except np.linalg.LinAlgError:
+        return None
+
+
+def _nis(y: np.ndarray, s: np.ndarray) -> float:
+    """yᵀ S⁻¹ y (inf if S is singular or, for a scalar, not positive)."""
+    if s.shape == (1, 1):  # a scalar measurement (gyro, yaw, …): y² / S without a solve
+        v = float(s[0, 0])
+        return float(y[0, 0]) ** 2 / v if v > 0.0 else math.inf
+    if s.shape == (2, 2):  # odometry, GNSS position and velocity: S⁻¹ in closed form, not a LAPACK solve
+        (a, b), (c, d) = s.tolist()
+        y0, y1 = y[0, 0], y[1, 0]
+        det = a * d - b * c
+        return float((d * y0 * y0 - (b + c) * y0 * y1 + a * y1 * y1) / det) if det != 0.0 else math.inf
+    try:
+        return float((y.T @ np.linalg.solve(s, y))[0, 0])
+    except np.linalg.LinAlgError:
+        return math.inf

@@ -133,3 +133,25 @@ def test_any_trajectory_gives_a_finite_command_within_the_caps(arrays5, pose, no
     assert max(abs(out.left_mps), abs(out.right_mps)) <= LIMITS.max_track_speed_mps + 1e-9
     assert abs(out.right_mps - out.left_mps) <= LIMITS.max_track_speed_difference_mps + 1e-9
     assert out.ok or values == (0.0, 0.0, 0.0, 0.0)
+
+
+def test_a_prepared_plan_tracks_exactly_as_one_checked_in_the_step(monkeypatch):
+    """``prepare`` (the planner thread's, at each new plan) does the per-plan check and geometry ahead; the
+    step then uses them as they are and gives the output an unprepared tracker computes for itself."""
+    plan = plan_from(circle_left, 0)
+    prepared, plain = TrajectoryTracker(TrackerConfig(), GAUGE_M, LIMITS), TrajectoryTracker(TrackerConfig(), GAUGE_M, LIMITS)
+    prepared.prepare(plan)
+    checks = []
+    monkeypatch.setattr(TimedTrajectory, "problem", lambda self, limits: checks.append(self) or None)
+    for k, pose in enumerate([(0.3, -0.2, 0.05), (0.5, 0.1, 0.1), (0.9, 0.3, 0.2)]):
+        inputs = TrackerInputs(plan, *pose, 3.0)
+        assert prepared.step(inputs, k * 10_000_000) == plain.step(inputs, k * 10_000_000)
+    assert checks == [plan]  # the unprepared tracker checked the plan once in its step, the prepared one never
+
+
+def test_a_prepared_malformed_plan_is_refused_with_its_reason():
+    bad = TimedTrajectory(0, [0.0, 1.0], [0.0, 1.0], [0.0, 0.0], [0.0, 0.0], [1.0, 99.0])  # 99 m/s: beyond the limit
+    tracker = TrajectoryTracker(TrackerConfig(), GAUGE_M, LIMITS)
+    tracker.prepare(bad)
+    out = tracker.step(TrackerInputs(bad, 0.0, 0.0, 0.0, 0.0), 0)
+    assert not out.ok and "malformed trajectory" in out.reason

@@ -88,3 +88,14 @@ def test_threaded_slot_keeps_the_last_good_plan_while_the_planner_stalls():
         assert slot.latest()[1] == frozen and slot.plans == plans and slot.failures >= 1
     finally:
         slot.close()
+
+
+def test_slot_prepares_each_new_plan_before_the_loop_can_read_it():
+    route = np.array([[0.0, 0.0], [100.0, 0.0]])
+    seen = []
+    slot = PlannerSlot(RouteTrajectoryPlanner(route), 100_000_000, prepare=lambda plan: seen.append((plan, slot.latest())))
+    for k in range(15):  # plans at 0 and 100 ms
+        slot.offer(PlannerInputs(1.0, 0.0, 0.0, 0.0), k * 10_000_000)
+    assert len(seen) == 2 == slot.plans  # one prepare per plan made
+    assert seen[0][1] is None and seen[1][1][0] is seen[0][0]  # each prepared while the previous plan was the latest
+    assert slot.latest()[0] is seen[1][0]  # and then published

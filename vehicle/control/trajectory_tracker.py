@@ -144,11 +144,23 @@ class TrajectoryTracker:
         self.limits = limits
         # A plan is immutable and is tracked for ~10 cycles: check it and prepare its geometry once.
         self._checked: tuple[TimedTrajectory, str | None, PlanGeometry | None] | None = None
+        self._prepared: tuple[TimedTrajectory, str | None, PlanGeometry | None] | None = None
+
+    def prepare(self, trajectory: TimedTrajectory) -> None:
+        """Check ``trajectory`` and build its geometry now, on the caller's thread (the planner's, as each plan
+        is made: ``PlannerSlot(prepare=)``), so the 100 Hz step that first tracks it finds them ready. The
+        newest prepared plan is kept (one rebinding of a tuple: safe to read from the loop's thread)."""
+        problem = trajectory.problem(self.limits)
+        self._prepared = (trajectory, problem, PlanGeometry(trajectory) if problem is None else None)
 
     def _check(self, trajectory: TimedTrajectory) -> tuple[str | None, PlanGeometry | None]:
         if self._checked is None or self._checked[0] is not trajectory:
-            problem = trajectory.problem(self.limits)
-            self._checked = (trajectory, problem, PlanGeometry(trajectory) if problem is None else None)
+            prepared = self._prepared
+            if prepared is not None and prepared[0] is trajectory:
+                self._checked = prepared
+            else:
+                problem = trajectory.problem(self.limits)
+                self._checked = (trajectory, problem, PlanGeometry(trajectory) if problem is None else None)
         return self._checked[1], self._checked[2]
 
     def _refuse(self, reason: str) -> TrackerOutput:

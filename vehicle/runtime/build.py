@@ -128,10 +128,11 @@ def build_controller(config: RuntimeConfig, protocol, route_xy_m, frame: LocalUt
 
         imu_attitude = ImuAttitude(config.imu_attitude, sample_rate_hz=1e9 / CYCLE_NS)
         estimator_config = without_ins(estimator_config)
-    slot = PlannerSlot(planner, rate("planner").period_ns, threaded=p.threaded if threaded is None else threaded)
+    tracker = TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits)
+    slot = PlannerSlot(planner, rate("planner").period_ns, threaded=p.threaded if threaded is None else threaded,
+                       prepare=tracker.prepare)
     return Controller(
-        protocol, StateEstimator(estimator_config, frame, v.geometry.track_gauge_m), slot,
-        TrajectoryTracker(config.tracker, v.geometry.track_gauge_m, v.limits),
+        protocol, StateEstimator(estimator_config, frame, v.geometry.track_gauge_m), slot, tracker,
         TrackSpeedRetimer(v.limits, cycle_s), SafetyGate(v.limits, cycle_s),
         ImmobilisationMonitor(config.safety.immobilisation, v.geometry.track_gauge_m),
         plan_stale_ns=plan_timeout_ns(config.safety.plan_timeout_periods), log=log,

@@ -4,7 +4,9 @@ A ``Planner`` (planning/planner.py) turns the latest ego estimate and maps into 
 The slot runs it either inline every 10th control cycle (deterministic: lockstep tests, log replay) or
 on its own thread (the onboard process: a slow plan never delays a 100 Hz cycle). Either way the loop
 reads ``latest()`` — the newest plan and when it was made — and the safety gate judges its age: a
-planner that stalls makes the plan stale, never the loop.
+planner that stalls makes the plan stale, never the loop. ``prepare`` (the tracker's) runs on each new
+plan where it is made, before the loop can read it: the per-plan checks and geometry (~0.5 ms, once per
+plan) stay off the 100 Hz loop's thread when the slot has its own.
 """
 
 from __future__ import annotations
@@ -20,8 +22,10 @@ from planning.timed_trajectory import TimedTrajectory
 
 class PlannerSlot:
     def __init__(self, planner: Planner, period_ns: int, threaded: bool = False,
-                 clock: Callable[[], int] = time.monotonic_ns):
+                 clock: Callable[[], int] = time.monotonic_ns,
+                 prepare: Callable[[TimedTrajectory], None] | None = None):
         self.planner = planner
+        self._prepare = prepare
         self.period_ns = period_ns
         self.threaded = threaded
         self._clock = clock
@@ -65,6 +69,8 @@ class PlannerSlot:
         if plan is None:
             self.failures += 1
             return
+        if self._prepare is not None:
+            self._prepare(plan)
         with self._lock:
             self._latest = (plan, now_ns)
         self.plans += 1

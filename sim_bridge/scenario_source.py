@@ -1,4 +1,6 @@
-"""Turn a scenario name or a DEM file path (plus options) into a Scenario."""
+"""Turn a scenario name or a DEM file path (plus options) into a Scenario — the one path `offroad sim` and
+`offroad demo` share for ``--scenario``, ``--dem-cell-size``, ``--route``, ``--start``, ``--origin`` — and
+check a DEM route's side slope against the planner's roll limit before the drive (``--force-route``)."""
 
 from __future__ import annotations
 
@@ -8,6 +10,7 @@ from sim_bridge.sim_config import TerrainConfig
 from sim_bridge.terrain.dem_loader import is_dem_path, load_dem_scenario
 from sim_bridge.terrain.registry import make_scenario
 from sim_bridge.terrain.scenario import Scenario, StartPose
+from sim_bridge.terrain.side_slope import side_slope_report
 
 
 def parse_route(text: str) -> np.ndarray:
@@ -37,6 +40,36 @@ def parse_start(text: str) -> StartPose:
     if not all(np.isfinite((x, y, yaw))):
         raise ValueError(f"start {text!r}: x, y and yaw_deg must be finite numbers")
     return StartPose(x, y, float(np.deg2rad(yaw)))
+
+
+def parse_origin(text: str) -> tuple[float, float]:
+    """'lat,lon' in degrees -> (lat, lon); a clear error for anything else."""
+    try:
+        lat, lon = (float(v) for v in text.split(","))
+    except ValueError:
+        raise ValueError(f"--origin {text!r}: expected 'lat,lon' in degrees") from None
+    if not (np.isfinite(lat) and np.isfinite(lon) and -90.0 <= lat <= 90.0 and -180.0 <= lon <= 180.0):
+        raise ValueError(f"--origin {text!r}: lat must be in [-90, 90] and lon in [-180, 180] degrees")
+    return lat, lon
+
+
+class RouteSideSlopeError(ValueError):
+    """A DEM route whose side slope exceeds the planner's roll limit, refused before the drive."""
+
+
+def check_route_side_slope(scenario: Scenario, track_gauge_m: float, max_roll_deg: float,
+                           force: bool = False) -> str | None:
+    """For a DEM scenario (the user's own terrain): RouteSideSlopeError naming where and how steep the route's
+    side slope exceeds ``max_roll_deg`` (sim_bridge/terrain/side_slope.py), unless ``force``; then that line is
+    returned, to be printed before the drive. None where the route stays within the limit, and for the
+    built-in scenarios (their routes are part of their design)."""
+    if "placement" not in scenario.metadata:
+        return None
+    report = side_slope_report(scenario.heightmap, scenario.route_xy_m, track_gauge_m, max_roll_deg)
+    if report is not None and not force:
+        raise RouteSideSlopeError(f"{scenario.name}: {report}; choose another --route, or pass --force-route to "
+                                  f"drive it anyway")
+    return report
 
 
 def load_scenario(name: str, terrain: TerrainConfig, seed: int = 0, route: str | None = None,

@@ -180,7 +180,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []
-        trace: list[tuple[float, float, float]] = []  # (x, y, speed) every 0.1 s, for the figure
+        trace: list[tuple[float, float, float, float]] = []  # (x, y, speed, t) every 0.1 s, for the figure
         snapshots: list[tuple[int, object, object]] = []  # (time, map stack, plan) every 2 s, for the figure
         last_vz, distance, last_xy = None, 0.0, vehicle.truth().position_m[:2].copy()
         goal_s = None
@@ -217,7 +217,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
             if k % 10 == 0:
                 deviations.append(float(distance_to_polyline(route, xy[None, :])[0]))
                 if figure:
-                    trace.append((float(xy[0]), float(xy[1]), float(np.hypot(*truth.velocity_mps[:2]))))
+                    trace.append((float(xy[0]), float(xy[1]), float(np.hypot(*truth.velocity_mps[:2])), now / 1e9))
             if figure and k % 200 == 0 and planner.last_stack is not None:
                 latest = controller.planner.latest()
                 snapshots.append((now, planner.last_stack, latest[0] if latest is not None else None))
@@ -244,15 +244,15 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     if figure:
         from lab.harness.drive_figure import DriveTrace, drive_figure
 
-        xs, ys, vs = (np.array(c) for c in zip(*trace)) if trace else (np.zeros(0),) * 3
+        xs, ys, vs, ts = (np.array(c) for c in zip(*trace)) if trace else (np.zeros(0),) * 4
         _, stack, plan = min(snapshots, key=lambda s: abs(s[0] - hil.now_ns / 2)) if snapshots else (0, None, None)
         plan_xy = np.column_stack([plan.x_m, plan.y_m]) if plan is not None else None
         goal_text = f"goal at {goal_s:.1f} s" if goal_s is not None else "goal NOT reached"
         png = log.files[0].with_name(log.files[0].stem.rsplit("_", 1)[0] + ".png")  # beside the run's first log file
         if png.exists():  # a drive started in the same second has that name: never written over, named as the log
             png = log.files[0].with_suffix(".png")
-        figure_path = str(drive_figure(scenario, DriveTrace(xs, ys, vs), stack, plan_xy,
-                                       f"{scenario.name}: {goal_text}, {distance:.0f} m driven", png))
+        figure_path = str(drive_figure(scenario, DriveTrace(xs, ys, vs, ts), stack, plan_xy,
+                                       f"{scenario.name}: {goal_text}, {distance:.0f} m driven", png, events))
     learner = inner.learner if isinstance(inner, HumanLikePlanner) else None
     learned = learner.latest() if learner is not None else None
     return DemoSummary(

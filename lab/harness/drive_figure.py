@@ -1,6 +1,7 @@
 """A picture of one closed-loop drive: the path over the terrain's shaded relief, coloured by speed, with
-the route, the stops and the goal — and, beside it, the perception maps the planner read at one moment of
-the drive (M_h, M_r, M_f, M_u of paper §3.1, in the ego's map frame, the planned trajectory on top).
+the route, the start, the standstills, the safety stops (the gate's transitions into SOFT_STOP or ESTOP,
+where the vehicle was at that moment) and the goal — and, beside it, the perception maps the planner read
+at one moment of the drive (M_h, M_r, M_f, M_u of paper §3.1, in the ego's map frame, the planned trajectory on top).
 
 Written by `offroad demo` beside each run's log, so a drive can be judged at a glance before its MCAP log
 is opened in Foxglove.
@@ -21,11 +22,28 @@ STANDING_MPS = 0.2  # a sample slower than this, after the start, is a stop on t
 
 @dataclass(frozen=True)
 class DriveTrace:
-    """What the figure draws: the vehicle's path (world frame) with its speed, every 0.1 s."""
+    """What the figure draws: the vehicle's path (world frame) with its speed, every 0.1 s, and the simulated
+    time of each sample (``t_s``; None: safety stops cannot be placed on the path)."""
 
     x_m: np.ndarray
     y_m: np.ndarray
     speed_mps: np.ndarray
+    t_s: np.ndarray | None = None
+
+
+def is_safety_stop(name: str, detail: str) -> bool:
+    """A safety event that is a stop: the gate's transition into SOFT_STOP or ESTOP (DemoSummary.safety_stops)."""
+    return name == "transition" and ("-> SOFT_STOP" in detail or "-> ESTOP" in detail)
+
+
+def safety_stop_points(trace: DriveTrace, events) -> np.ndarray:
+    """(k, 2): where the vehicle was (its sample nearest in time) at each safety stop of ``events``, the
+    controller's (stamp_ns, name, detail) safety events; none where the trace has no times."""
+    stamps = [t for t, name, detail in events if is_safety_stop(name, detail)]
+    if not stamps or trace.t_s is None or len(trace.t_s) == 0:
+        return np.zeros((0, 2))
+    k = np.abs(np.asarray(trace.t_s)[None, :] - np.asarray(stamps, dtype=np.float64)[:, None] / 1e9).argmin(axis=1)
+    return np.column_stack([trace.x_m[k], trace.y_m[k]])
 
 
 def stop_points(trace: DriveTrace) -> np.ndarray:
@@ -39,9 +57,10 @@ def stop_points(trace: DriveTrace) -> np.ndarray:
 
 
 def drive_figure(scenario: Scenario, trace: DriveTrace, maps, plan_xy_m: np.ndarray | None, title: str,
-                 out_png: Path) -> Path:
+                 out_png: Path, safety_events=()) -> Path:
     """Write the figure to ``out_png``. ``maps``: a map stack of the drive (None: the terrain panel alone);
-    ``plan_xy_m``: the plan made on it, world frame (None: none drawn)."""
+    ``plan_xy_m``: the plan made on it, world frame (None: none drawn); ``safety_events``: the controller's
+    (stamp_ns, name, detail) safety events, whose stops are marked on the path."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -65,9 +84,14 @@ def drive_figure(scenario: Scenario, trace: DriveTrace, maps, plan_xy_m: np.ndar
     path = ax.scatter(trace.x_m, trace.y_m, c=trace.speed_mps, cmap="plasma", s=4, vmin=0.0,
                       vmax=max(float(np.max(trace.speed_mps, initial=0.0)), 1.0), label="driven")
     fig.colorbar(path, ax=ax, shrink=0.7, label="speed (m/s)")
+    if len(trace.x_m):
+        ax.plot(trace.x_m[0], trace.y_m[0], "o", color="white", ms=7, mec="black", label="start")
     stops = stop_points(trace)
     if len(stops):
-        ax.plot(stops[:, 0], stops[:, 1], "o", mfc="none", mec="cyan", ms=8, label="stops")
+        ax.plot(stops[:, 0], stops[:, 1], "o", mfc="none", mec="cyan", ms=8, label="standstills")
+    safety = safety_stop_points(trace, safety_events)
+    if len(safety):
+        ax.plot(safety[:, 0], safety[:, 1], "X", color="red", ms=11, mec="white", label="safety stops")
     ax.plot(*route[-1], "*", color="lime", ms=16, mec="black", label="goal")
     if maps is not None:
         e = maps.ego.position_m

@@ -2,9 +2,10 @@
 
 Both read the file linearly (foundation.mcap.log_scan), so they work on a killed writer's file (no
 summary, possibly truncated) as on a closed one. Errors name the file and go through `offroad`'s
-error path (exit status 2). ``export`` never writes over its input, nor over an existing file without
-``--force``; it writes a temporary file beside ``--out`` and renames it into place when complete
-(foundation/output_file.py).
+error path (exit status 2). ``info --plot OUT.png`` also draws the log's track speeds (commanded and
+measured) and its safety state over time (lab/plots/log_plot.py). Neither ``export`` nor ``--plot`` ever
+writes over its input, nor over an existing file without ``--force``; each writes a temporary file beside
+its output and renames it into place when complete (foundation/output_file.py).
 """
 
 from __future__ import annotations
@@ -29,6 +30,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     sub.required = True
     info = sub.add_parser("info", help="channels, counts, schemas, times and rates of a log file")
     info.add_argument("file", type=Path, help="a runtime log (.mcap), closed or left by a killed writer")
+    info.add_argument("--plot", type=Path, metavar="OUT.png",
+                      help="also write a picture of the log's track speeds (commanded, measured) and safety state over "
+                           "time (never the input; an existing file only with --force)")
+    info.add_argument("--force", action="store_true", help="replace the --plot file if it exists")
     info.set_defaults(_log_run=_run_info)
     export = sub.add_parser("export", help="write the raw CAN frames (rx and tx, in time order) as candump -L or ASC")
     export.add_argument("file", type=Path, help="a runtime log (.mcap)")
@@ -46,8 +51,17 @@ def run(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------- info
 def _run_info(args: argparse.Namespace) -> int:
+    if args.plot is not None:  # refused before the log is read
+        check_output(args.plot, [args.file], args.force, option="--plot")
     scan = scan_log(args.file)
     print(format_info(scan))
+    if args.plot is not None:
+        from lab.plots.log_plot import log_series, plot_log_series
+
+        series = log_series(args.file)
+        plot_log_series(series, args.plot)
+        print(f"plot:      {args.plot} ({len(series.commanded.t_s)} commands, {len(series.measured.t_s)} "
+              f"measurements, {len(series.safety_t_s)} safety states)")
     return 0
 
 

@@ -20,16 +20,20 @@ from pathlib import Path
 
 from foundation.config import load_config
 from foundation.output_file import atomic_path, check_output
+from foundation.vehicle_config import VehicleConfig
+from offroad.arg_types import positive_float
 from offroad.commands.stop_signals import StopSignals
-from sim_bridge.scenario_source import load_scenario
+from sim_bridge.scenario_source import check_route_side_slope, load_scenario, parse_origin
 from sim_bridge.sim_config import SimConfig
 from sim_bridge.sim_runner import run_sim
 from sim_bridge.terrain.registry import SCENARIO_NAMES
+from vehicle.runtime.runtime_config import PlannerConfig
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--scenario", default="base",
-                   help=f"built-in scenario ({', '.join(SCENARIO_NAMES)}) or a DEM file (.npz, .npy, .asc); default base")
+                   help=f"built-in scenario ({', '.join(SCENARIO_NAMES)}) or a DEM file (.tif GeoTIFF, .npz, .npy, "
+                        ".asc); default base")
     p.add_argument("--duration", type=float, default=60.0, help="simulated seconds (default 60)")
     p.add_argument("--out", type=Path, default=Path("run.mcap"),
                    help="MCAP file to write (default run.mcap); a new name is recorded in place and stays valid "
@@ -41,8 +45,13 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, help="overrides the configuration's seed")
     p.add_argument("--route", help="DEM only: route 'x,y;x,y;...' in local metres (default: chosen along the terrain)")
     p.add_argument("--start", help="DEM only: start pose 'x,y,yaw_deg' (default: the route's start)")
-    p.add_argument("--dem-cell-size", type=float, help="DEM grid spacing in metres (.npy, or .npz without bounds)")
-    p.add_argument("--origin", help="DEM only: geographic origin 'lat,lon' in degrees")
+    p.add_argument("--dem-cell-size", type=positive_float,
+                   help="DEM grid spacing in metres, for a DEM that carries none (.npy, .npz without bounds, a "
+                        "GeoTIFF without geotransform)")
+    p.add_argument("--origin", help="DEM without georeferencing only: 'lat,lon' in degrees of its south-west sample "
+                                    "(a GeoTIFF with a CRS, a .npz with bounds, are placed by their own)")
+    p.add_argument("--force-route", action="store_true",
+                   help="drive a DEM route whose side slope exceeds the planner's roll limit (refused otherwise)")
     p.add_argument("--no-progress", action="store_true", help="no progress bar")
     p.add_argument("--live", action="store_true", help="serve the recording's channels live over the Foxglove "
                                                        "WebSocket protocol at the configuration's [live] host:port")
@@ -54,15 +63,17 @@ def run(args: argparse.Namespace) -> int:
     config = load_config(args.config, SimConfig) if args.config else SimConfig()
     if args.seed is not None:
         config = config.model_copy(update={"seed": args.seed})
-    origin = None
-    if args.origin:
-        try:
-            lat, lon = (float(v) for v in args.origin.split(","))
-        except ValueError:
-            raise ValueError(f"--origin {args.origin!r}: expected 'lat,lon' in degrees") from None
-        origin = (lat, lon)
+    origin = parse_origin(args.origin) if args.origin else None
     scenario = load_scenario(args.scenario, config.terrain, config.seed, args.route, args.start,
                              args.dem_cell_size, origin)
+    if "placement" in scenario.metadata:
+        print(f"offroad sim: {scenario.description}; origin {scenario.origin_lat_deg:.7f}, "
+              f"{scenario.origin_lon_deg:.7f}", flush=True)
+    # the onboard defaults' roll limit and track gauge, for the route check
+    warning = check_route_side_slope(scenario, VehicleConfig().geometry.track_gauge_m, PlannerConfig().max_roll_deg,
+                                     args.force_route)
+    if warning is not None:
+        print(f"offroad sim: warning: {warning}; driven anyway (--force-route)", file=sys.stderr, flush=True)
     live = None
     if args.live:  # before the drive: a port in use refuses the start, naming it
         from foundation.mcap.live_view import LiveView

@@ -1,6 +1,10 @@
-"""Real elevation models as scenarios: .npz (matplotlib's jacksboro_fault_dem.npz format), .npy and
-ESRI ASCII grid (.asc), resampled onto the simulation's grid.
+"""Real elevation models as scenarios: GeoTIFF (.tif, rasterio), .npz (matplotlib's jacksboro_fault_dem.npz
+format), .npy and ESRI ASCII grid (.asc), resampled onto the simulation's grid.
 
+- GeoTIFF in a projected CRS in metres: placed by its own georeferencing — the cell size is the
+  transform's pixel size, the geographic origin (local (0, 0), the window's south-west sample) the
+  CRS's lat/lon of that point (sim_bridge/terrain/geotiff_dem.py); a geographic CRS is refused with
+  the reason. A GeoTIFF without a CRS is not georeferenced (below).
 - .npz with ``elevation`` and geographic bounds (``xmin``/``xmax`` = longitude of the first/last
   column, ``ymin``/``ymax`` = latitude of the first/last row, as matplotlib's sample stores them):
   resampled through pyproj from the UTM grid around the DEM's centre, which is also the geographic
@@ -8,6 +12,13 @@ ESRI ASCII grid (.asc), resampled onto the simulation's grid.
 - .npy: a 2-D array of heights in metres on a metric grid of ``dem_cell_m`` (row 0 = south).
 - .asc: ESRI ASCII grid on a metric grid (``cellsize`` from its header, rows north first), NODATA
   cells filled from their nearest valid neighbour.
+
+A DEM without georeferencing (.npy, .asc, .npz without bounds, a GeoTIFF without a CRS) is placed where
+``origin_latlon`` (``--origin``) puts its south-west sample, or refused naming that option: it is never
+put at a built-in origin without a word. A georeferenced one refuses ``origin_latlon`` (its own placement
+would be overridden). The scenario's ``metadata`` says how it was placed (``placement``) and the DEM's
+own cell size (``dem_cell_m``: east, north).
+
 A window of ``extent_m`` at the centre is taken (the whole DEM if smaller) and bilinearly
 resampled to ``cell_m``. Terrain classes come from slope and roughness.
 """
@@ -21,12 +32,12 @@ import numpy as np
 from scipy import ndimage
 
 from foundation.geo.local_utm import LocalUtmFrame
+from sim_bridge.terrain.geotiff_dem import GEOTIFF_SUFFIXES, GeoTiffError, read_geotiff
 from sim_bridge.terrain.heightmap import Heightmap
 from sim_bridge.terrain.scenario import Scenario, StartPose, TerrainClass, start_on_route
-from sim_bridge.terrain.scenarios.build import DESERT_ORIGIN_LAT_DEG, DESERT_ORIGIN_LON_DEG
 from sim_bridge.terrain.shapes import densify, smooth
 
-DEM_SUFFIXES = (".npz", ".npy", ".asc")
+DEM_SUFFIXES = (*GEOTIFF_SUFFIXES, ".npz", ".npy", ".asc")
 RAMP_SLOPE = 0.15
 ROUGH_STD_M = 0.05
 ROUTE_MARGIN_M = 20.0
@@ -43,31 +54,80 @@ def is_dem_path(name: str) -> bool:
 def load_dem_scenario(path: str | Path, cell_m: float = 0.2, extent_m: float = 320.0, dem_cell_m: float | None = None,
                       route_xy_m: np.ndarray | None = None, start: StartPose | None = None,
                       origin_latlon: tuple[float, float] | None = None, seed: int = 0) -> Scenario:
+    """The scenario of the DEM at ``path`` (module docstring); DemError naming the file and what is missing."""
     path = Path(path)
     if not path.is_file():
         raise DemError(f"{path}: DEM file not found")
     suffix = path.suffix.lower()
-    if suffix == ".npz":
-        heights, origin = _load_npz(path, cell_m, extent_m, dem_cell_m)
+    if suffix in GEOTIFF_SUFFIXES:
+        heights, origin, placement, dem_cell = _load_geotiff(path, cell_m, extent_m, dem_cell_m, origin_latlon)
+    elif suffix == ".npz":
+        heights, origin, placement, dem_cell = _load_npz(path, cell_m, extent_m, dem_cell_m, origin_latlon)
     elif suffix == ".npy":
         if dem_cell_m is None:
             raise DemError(f"{path}: a .npy DEM carries no cell size; give it (--dem-cell-size)")
-        heights, origin = _resample_metric(path, _fill_nodata(path, _read_npy(path)), dem_cell_m, cell_m, extent_m), None
+        grid = _fill_nodata(path, _read_npy(path))
+        heights, origin, placement = _place_metric(path, grid, dem_cell_m, dem_cell_m, cell_m, extent_m, origin_latlon,
+                                                   "a .npy array")
+        dem_cell = (dem_cell_m, dem_cell_m)
     elif suffix == ".asc":
         grid, asc_cell = _read_asc(path)
-        heights, origin = _resample_metric(path, _fill_nodata(path, grid), asc_cell, cell_m, extent_m), None
+        heights, origin, placement = _place_metric(path, _fill_nodata(path, grid), asc_cell, asc_cell, cell_m, extent_m,
+                                                   origin_latlon, "an ESRI ASCII grid (no CRS)")
+        dem_cell = (asc_cell, asc_cell)
     else:
         raise DemError(f"{path}: unknown DEM format {suffix!r}; supported: {', '.join(DEM_SUFFIXES)}")
-    if origin_latlon is not None:
-        origin = origin_latlon
-    if origin is None:
-        origin = (DESERT_ORIGIN_LAT_DEG, DESERT_ORIGIN_LON_DEG)
     heightmap = Heightmap(heights.astype(np.float32), cell_m)
     classes = classify(heightmap)
     route = densify(route_xy_m if route_xy_m is not None else choose_route(heightmap), step_m=2.0)
     return Scenario(name=f"dem:{path.name}", heightmap=heightmap, classes=classes, route_xy_m=route,
                     start=start or start_on_route(route), origin_lat_deg=origin[0], origin_lon_deg=origin[1],
-                    seed=seed, description=f"elevation model {path}")
+                    seed=seed, description=f"elevation model {path}, placed by {placement}",
+                    metadata={"placement": placement, "dem_cell_m": dem_cell})
+
+
+def _load_geotiff(path: Path, cell_m: float, extent_m: float, dem_cell_m: float | None,
+                  origin_latlon: tuple[float, float] | None):
+    try:
+        tif = read_geotiff(path)
+    except GeoTiffError as exc:
+        raise DemError(str(exc)) from None
+    grid = _fill_nodata(path, _as_grid(path, tif.heights))
+    if tif.cell_x_m is None:  # no transform at all
+        if dem_cell_m is None:
+            raise DemError(f"{path}: the GeoTIFF has no geotransform, so no cell size; give it (--dem-cell-size)")
+        cell_x = cell_y = dem_cell_m
+    elif dem_cell_m is not None and dem_cell_m != tif.cell_x_m:
+        raise DemError(f"{path}: the GeoTIFF's own cell size is {tif.cell_x_m} × {tif.cell_y_m} m; --dem-cell-size "
+                       f"{dem_cell_m} applies to DEMs without one")
+    else:
+        cell_x, cell_y = tif.cell_x_m, tif.cell_y_m
+    if tif.crs is None:
+        heights, origin, placement = _place_metric(path, grid, cell_x, cell_y, cell_m, extent_m, origin_latlon,
+                                                   "a GeoTIFF without a CRS")
+        return heights, origin, placement, (cell_x, cell_y)
+    if origin_latlon is not None:
+        raise DemError(f"{path}: the GeoTIFF is georeferenced ({tif.crs_name}) and placed by it; --origin applies to "
+                       f"DEMs without georeferencing")
+    size_x, size_y = (grid.shape[1] - 1) * cell_x, (grid.shape[0] - 1) * cell_y
+    xs, ys = _metric_window(path, size_x, size_y, cell_m, extent_m)
+    lat0, lon0 = tif.latlon(tif.sw_x_m + xs[0], tif.sw_y_m + ys[0])
+    origin = (float(lat0), float(lon0))
+    try:
+        frame = LocalUtmFrame(*origin)
+    except ValueError as exc:
+        raise DemError(f"{path}: its georeferencing places it outside the simulator's UTM frame: {exc}") from None
+    if frame.crs.equals(tif.crs):  # the DEM is on the frame's own UTM grid: local metres are its own offsets
+        jj, ii = np.meshgrid(ys / cell_y, xs / cell_x, indexing="ij")
+    else:  # another projected CRS: each local sample through lat/lon into the DEM's grid (its convergence, scale)
+        from pyproj import Transformer
+
+        xx, yy = np.meshgrid(xs - xs[0], ys - ys[0])
+        lat, lon = frame.to_latlon(xx, yy)
+        mx, my = Transformer.from_crs("EPSG:4326", tif.crs, always_xy=True).transform(lon, lat)
+        jj, ii = (my - tif.sw_y_m) / cell_y, (mx - tif.sw_x_m) / cell_x
+    heights = ndimage.map_coordinates(grid, [jj, ii], order=1, mode="nearest")
+    return heights, origin, f"its georeferencing ({tif.crs_name})", (cell_x, cell_y)
 
 
 def _read_npy(path: Path) -> np.ndarray:
@@ -85,7 +145,8 @@ def _as_grid(path: Path, data) -> np.ndarray:
     return data.astype(np.float64)
 
 
-def _load_npz(path: Path, cell_m: float, extent_m: float, dem_cell_m: float | None):
+def _load_npz(path: Path, cell_m: float, extent_m: float, dem_cell_m: float | None,
+              origin_latlon: tuple[float, float] | None):
     try:
         with np.load(path, allow_pickle=False) as npz:
             entries = {k: npz[k] for k in npz.files}
@@ -96,11 +157,17 @@ def _load_npz(path: Path, cell_m: float, extent_m: float, dem_cell_m: float | No
     grid = _fill_nodata(path, _as_grid(path, entries["elevation"]))
     bounds = ("xmin", "xmax", "ymin", "ymax")
     if all(k in entries for k in bounds):
-        return _resample_geographic(path, grid, *(float(entries[k]) for k in bounds), cell_m, extent_m)
+        if origin_latlon is not None:
+            raise DemError(f"{path}: the .npz has geographic bounds and is placed by them; --origin applies to DEMs "
+                           f"without georeferencing")
+        heights, origin = _resample_geographic(path, grid, *(float(entries[k]) for k in bounds), cell_m, extent_m)
+        return heights, origin, "its geographic bounds", None
     cell = dem_cell_m if dem_cell_m is not None else (float(entries["cellsize"]) if "cellsize" in entries else None)
     if cell is None:
         raise DemError(f"{path}: no geographic bounds ({', '.join(bounds)}) and no 'cellsize'; give --dem-cell-size")
-    return _resample_metric(path, grid, cell, cell_m, extent_m), None
+    heights, origin, placement = _place_metric(path, grid, cell, cell, cell_m, extent_m, origin_latlon,
+                                               "a .npz without geographic bounds")
+    return heights, origin, placement, (cell, cell)
 
 
 def _read_asc(path: Path) -> tuple[np.ndarray, float]:
@@ -155,16 +222,36 @@ def _n_samples(extent_m: float, available_m: float, cell_m: float) -> int:
     return int(np.floor(min(extent_m, available_m) / cell_m + 1e-9)) + 1
 
 
-def _resample_metric(path: Path, grid: np.ndarray, dem_cell_m: float, cell_m: float, extent_m: float) -> np.ndarray:
-    if not dem_cell_m > 0:
-        raise DemError(f"{path}: DEM cell size must be > 0 m, got {dem_cell_m}")
-    size_y, size_x = (np.array(grid.shape) - 1) * dem_cell_m
-    xs = _window(_n_samples(extent_m, size_x, cell_m), cell_m, size_x)
-    ys = _window(_n_samples(extent_m, size_y, cell_m), cell_m, size_y)
+def _metric_window(path: Path, size_x_m: float, size_y_m: float, cell_m: float,
+                   extent_m: float) -> tuple[np.ndarray, np.ndarray]:
+    """The window's sample positions (m from the DEM's south-west sample), east and north."""
+    xs = _window(_n_samples(extent_m, size_x_m, cell_m), cell_m, size_x_m)
+    ys = _window(_n_samples(extent_m, size_y_m, cell_m), cell_m, size_y_m)
     if len(xs) < 2 or len(ys) < 2:
-        raise DemError(f"{path}: DEM of {size_x:.1f} m × {size_y:.1f} m is smaller than one {cell_m} m cell")
-    jj, ii = np.meshgrid(ys / dem_cell_m, xs / dem_cell_m, indexing="ij")
-    return ndimage.map_coordinates(grid, [jj, ii], order=1, mode="nearest")
+        raise DemError(f"{path}: DEM of {size_x_m:.1f} m × {size_y_m:.1f} m is smaller than one {cell_m} m cell")
+    return xs, ys
+
+
+def _place_metric(path: Path, grid: np.ndarray, cell_x_m: float, cell_y_m: float, cell_m: float, extent_m: float,
+                  origin_latlon: tuple[float, float] | None, what: str):
+    """A DEM without georeferencing: resampled, and placed with its south-west sample at ``origin_latlon``
+    (the window's own south-west corner, local (0, 0), offset from it on that point's UTM grid); refused
+    naming --origin where there is none."""
+    if origin_latlon is None:
+        raise DemError(f"{path}: {what} carries no georeferencing; give the lat/lon of its south-west sample "
+                       f"(--origin lat,lon)")
+    for cell in (cell_x_m, cell_y_m):
+        if not cell > 0:
+            raise DemError(f"{path}: DEM cell size must be > 0 m, got {cell}")
+    size_x, size_y = (grid.shape[1] - 1) * cell_x_m, (grid.shape[0] - 1) * cell_y_m
+    xs, ys = _metric_window(path, size_x, size_y, cell_m, extent_m)
+    jj, ii = np.meshgrid(ys / cell_y_m, xs / cell_x_m, indexing="ij")
+    heights = ndimage.map_coordinates(grid, [jj, ii], order=1, mode="nearest")
+    try:
+        lat, lon = LocalUtmFrame(*origin_latlon).to_latlon(xs[0], ys[0])
+    except ValueError as exc:
+        raise DemError(f"{path}: --origin {origin_latlon[0]},{origin_latlon[1]}: {exc}") from None
+    return heights, (float(lat), float(lon)), f"--origin {origin_latlon[0]},{origin_latlon[1]} (its south-west sample)"
 
 
 def _resample_geographic(path: Path, grid: np.ndarray, lon_first: float, lon_last: float, lat_first: float,

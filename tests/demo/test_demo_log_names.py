@@ -34,7 +34,7 @@ def test_demo_on_a_dem_writes_names_without_a_colon(tmp_path, capsys):
     out = tmp_path / "logs"
     # one simulated second: the goal is not reached, so the exit status is 1 (goal missed), not 2 (an error)
     assert main(["demo", "--scenario", str(dem), "--config", str(config), "--max-time", "1",
-                 "--planner", "route", "--out", str(out), "--no-progress"]) == 1
+                 "--planner", "route", "--origin", "31.0,35.0", "--out", str(out), "--no-progress"]) == 1
     printed = capsys.readouterr().out
     assert "dem:hills.npz (route): goal NOT reached" in printed  # the scenario keeps its name in the summary
     names = sorted(p.name for p in out.iterdir())

@@ -29,7 +29,7 @@ def test_npy_needs_and_uses_its_cell_size(tmp_path):
     np.save(f, np.tile(0.1 * x, (60, 1)))
     with pytest.raises(DemError, match="plane.npy: a .npy DEM carries no cell size"):
         load_dem_scenario(f)
-    s = load_dem_scenario(f, cell_m=0.2, extent_m=100.0, dem_cell_m=2.0)
+    s = load_dem_scenario(f, cell_m=0.2, extent_m=100.0, dem_cell_m=2.0, origin_latlon=(31.0, 35.0))
     hm = s.heightmap
     # the 100 m window is centred in 118 m: it starts 9 m in, so local x = 0 is DEM x = 9 m -> z = 0.9
     assert hm.heights_m[0, 0] == pytest.approx(0.9, abs=1e-4)
@@ -43,7 +43,7 @@ def test_asc_with_nodata_is_filled_and_flipped(tmp_path):
             "10 10 10 10"]  # south row (y = 0)
     f = tmp_path / "dem.asc"
     f.write_text("\n".join(rows) + "\n")
-    s = load_dem_scenario(f, cell_m=0.2, extent_m=80.0)
+    s = load_dem_scenario(f, cell_m=0.2, extent_m=80.0, origin_latlon=(31.0, 35.0))
     hm = s.heightmap
     assert hm.heights_m[0, 0] == pytest.approx(10.0)  # south edge
     assert hm.heights_m[-1, 0] == pytest.approx(30.0)  # north edge

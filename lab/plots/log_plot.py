@@ -1,0 +1,130 @@
+"""A runtime log's speeds and safety state over time, as a picture (`offroad log info FILE --plot OUT.png`).
+
+The series are read linearly with foundation/mcap/log_scan.py, so a killed writer's log (no summary, cut
+short) plots as a closed one, up to its last complete record:
+
+- commanded track speeds: every /can/tx TRACK_SPEED_CMD frame, decoded with the built-in DBC (cantools),
+  LEFT/RIGHT_SPEED_CMD, and whether ENABLE was set;
+- measured track speeds: every /can/rx VEHICLE_STATUS frame, LEFT/RIGHT_SPEED_MEAS;
+- the safety gate's state: /safety/state's ``state_code`` every cycle (DISENGAGED 0, ENGAGED 1, SOFT_STOP 2,
+  ESTOP 3: vehicle/safety), named on the axis by the ``state`` names the log holds.
+
+Times are log seconds from the log's first message. ``log_series`` returns the series (so they can be
+checked against the frames), ``plot_log_series`` draws them.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from can_dbc.database import load_database
+from foundation.mcap.log_scan import NS_PER_S, LogScan, scan_log
+from foundation.output_file import save_figure
+
+CAN_RX, CAN_TX, SAFETY_STATE, PROTOCOL = "/can/rx", "/can/tx", "/safety/state", "/config/can_protocol"
+COMMAND, STATUS = "TRACK_SPEED_CMD", "VEHICLE_STATUS"
+
+
+@dataclass
+class TrackSpeeds:
+    """Left and right track speeds (m/s) at log times ``t_s``."""
+
+    t_s: np.ndarray
+    left_mps: np.ndarray
+    right_mps: np.ndarray
+
+
+@dataclass
+class LogSeries:
+    """What the plot draws, read from one log."""
+
+    path: Path
+    start_ns: int
+    commanded: TrackSpeeds
+    command_enabled: np.ndarray  # (n,) bool: the command frame's ENABLE
+    measured: TrackSpeeds
+    safety_t_s: np.ndarray
+    safety_code: np.ndarray
+    safety_names: dict[int, str] = field(default_factory=dict)  # state code -> the name the log gave it
+    scan: LogScan | None = None
+
+
+def log_series(path: str | Path) -> LogSeries:
+    """The commanded and measured track speeds and the safety state of the log at ``path``; ValueError naming
+    the file where it holds none of them, or where its vehicle protocol is not the built-in DBC's."""
+    path = Path(path)
+    db = load_database()
+    command, status = db.get_message_by_name(COMMAND), db.get_message_by_name(STATUS)
+    cmd, meas, safety, names, protocol = [], [], [], {}, []
+
+    def take(channel, message) -> None:
+        try:
+            record = json.loads(message.data)
+        except ValueError:
+            raise ValueError(f"{path}: a {channel.topic} message is not JSON") from None
+        if channel.topic == PROTOCOL:
+            protocol.append(record)
+        elif channel.topic == SAFETY_STATE:
+            safety.append((message.log_time, int(record["state_code"])))
+            names[int(record["state_code"])] = str(record["state"])
+        else:
+            frame_id, data = int(record["arbitration_id"]), bytes.fromhex(record["data"])
+            if channel.topic == CAN_TX and frame_id == command.frame_id:
+                s = command.decode(data, decode_choices=False)
+                cmd.append((message.log_time, s["LEFT_SPEED_CMD"], s["RIGHT_SPEED_CMD"], bool(s["ENABLE"])))
+            elif channel.topic == CAN_RX and frame_id == status.frame_id:
+                s = status.decode(data, decode_choices=False)
+                meas.append((message.log_time, s["LEFT_SPEED_MEAS"], s["RIGHT_SPEED_MEAS"]))
+
+    scan = scan_log(path, on_message=take, topics=(CAN_RX, CAN_TX, SAFETY_STATE, PROTOCOL))
+    if protocol and not protocol[0].get("identity", True):
+        raise ValueError(f"{path}: the log's vehicle protocol maps the signals to another DBC; the plot reads "
+                         f"the built-in DBC's {COMMAND} and {STATUS} only")
+    if not cmd and not meas and not safety:
+        raise ValueError(f"{path}: no track speed commands ({CAN_TX} {COMMAND}), measurements ({CAN_RX} {STATUS}) "
+                         f"or safety state ({SAFETY_STATE}) to plot")
+    start = scan.start_ns or 0
+
+    def times(rows) -> np.ndarray:
+        return (np.array([r[0] for r in rows], dtype=np.int64) - start) / NS_PER_S
+
+    def speeds(rows) -> TrackSpeeds:
+        return TrackSpeeds(times(rows), np.array([r[1] for r in rows], dtype=np.float64),
+                           np.array([r[2] for r in rows], dtype=np.float64))
+
+    return LogSeries(path, start, speeds(cmd), np.array([r[3] for r in cmd], dtype=bool), speeds(meas),
+                     times(safety), np.array([r[1] for r in safety], dtype=np.int64), names, scan)
+
+
+def plot_log_series(series: LogSeries, out_png: Path) -> Path:
+    """Two panels sharing the time axis: the track speeds (commanded as lines, measured as dots; left blue,
+    right orange) and the safety state as a step plot. Written atomically (save_figure) to ``out_png``."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (speed_ax, state_ax) = plt.subplots(2, 1, figsize=(10.0, 6.0), dpi=100, sharex=True,
+                                             gridspec_kw={"height_ratios": [3, 1]})
+    c, m = series.commanded, series.measured
+    for side, colour in (("left", "tab:blue"), ("right", "tab:orange")):
+        speed_ax.plot(c.t_s, getattr(c, f"{side}_mps"), "-", color=colour, lw=1.2, label=f"{side} commanded")
+        speed_ax.plot(m.t_s, getattr(m, f"{side}_mps"), ".", color=colour, ms=2, alpha=0.5, label=f"{side} measured")
+    speed_ax.set_ylabel("track speed (m/s)")
+    speed_ax.legend(loc="upper right", fontsize=8, ncol=2)
+    speed_ax.grid(alpha=0.3)
+    speed_ax.set_title(f"{series.path.name}", fontsize=10)
+    state_ax.step(series.safety_t_s, series.safety_code, where="post", color="tab:red")
+    codes = sorted(series.safety_names)
+    state_ax.set_yticks(codes, [series.safety_names[k] for k in codes], fontsize=8)
+    state_ax.set_ylabel("safety state")
+    state_ax.set_xlabel("log time from the first message (s)")
+    state_ax.grid(alpha=0.3)
+    fig.tight_layout()
+    out_png = save_figure(fig, out_png)
+    plt.close(fig)
+    return out_png

@@ -6,7 +6,8 @@ counter (+1 modulo the counter field's width) and its checksum over the finished
 CRC-8 SAE J1850 ``CRC`` on every message). Callers give only payload signals. Every value is checked
 against the DBC before anything is encoded, so a bad value never reaches the bus: it raises
 ``ValueError`` naming the message, the signal and the accepted range. 29-bit messages are sent as
-extended frames.
+extended frames. The bytes are packed through the message's layout compiled from cantools
+(can_dbc/compiled_codec.py): cantools' encode, in shifts and masks.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from collections.abc import Mapping
 import can
 from cantools.database.can import Database
 
+from can_dbc.compiled_codec import CompiledMessage
 from can_dbc.protected_layout import protected_layout
 from can_dbc.protection import MessageProtection
 from can_dbc.signal_spec import MessageSpec, SignalSpec, message_spec
@@ -53,6 +55,7 @@ class CanPacker:
         and MAC fields, before the checksum); None: those fields are sent as 0."""
         self._specs: dict[str, MessageSpec] = dict(specs) if specs is not None else message_specs(db, protections)
         self._counters: dict[str, int] = {}
+        self._compiled: dict[str, CompiledMessage] = {}  # each message's layout, compiled at its first pack
         self.authenticator = authenticator
 
     def spec(self, name: str) -> MessageSpec:
@@ -101,7 +104,10 @@ class CanPacker:
                     raise ValueError(f"{name}: counter must be an integer in [0, {modulo - 1}], got {counter!r}")
                 value = int(counter)
             values[layout.counter.name] = value
-        data = bytearray(spec.message.encode(values, scaling=True, padding=False, strict=False))
+        compiled = self._compiled.get(name)
+        if compiled is None:
+            compiled = self._compiled[name] = CompiledMessage(spec.message)
+        data = bytearray(compiled.encode(values))
         if self.authenticator is not None and self.authenticator.covers(name):
             self.authenticator.sign(name, spec.frame_id, data)
         layout.seal(spec.frame_id, data)

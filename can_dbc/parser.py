@@ -3,8 +3,9 @@
 Checks, in order: a data frame whose id (11- or 29-bit, as the DBC says) is in the DBC
 (``UNKNOWN_ID``), the DBC length (``BAD_LENGTH``), the message's checksum (``BAD_CRC``; none for a
 message without one), then decoding with every payload value inside its DBC range / value table
-(``DECODE_ERROR``). The counter is returned but not judged here: the sequence check needs per-stream
-state and lives in ``vehicle.can_io.rx_validator``.
+(``DECODE_ERROR``), through the message's layout compiled once from cantools (can_dbc/compiled_codec.py).
+The counter is returned but not judged here: the sequence check needs per-stream state and lives in
+``vehicle.can_io.rx_validator``.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from types import MappingProxyType
 import can
 from cantools.database.can import Database
 
+from can_dbc.compiled_codec import CompiledMessage
 from can_dbc.packer import message_specs
 from can_dbc.protection import MessageProtection
 from can_dbc.signal_spec import MessageSpec
@@ -29,7 +31,7 @@ class RejectReason(enum.Enum):
     UNKNOWN_ID = "unknown_id"  # id not in the DBC (with its 11/29-bit kind), or an error frame
     BAD_LENGTH = "bad_length"  # DLC / data length differs from the DBC, or a remote frame
     BAD_CRC = "bad_crc"  # the checksum does not match (any scheme)
-    DECODE_ERROR = "decode_error"  # a value outside its DBC range or value table, or cantools failed
+    DECODE_ERROR = "decode_error"  # a value outside its DBC range or value table
 
 
 @dataclass(frozen=True, slots=True)
@@ -57,6 +59,17 @@ class CanParser:
         specs = dict(specs) if specs is not None else message_specs(db, protections)
         self._by_id: dict[tuple[int, bool], MessageSpec] = {(s.frame_id, s.is_extended): s for s in specs.values()}
         self._by_name = specs
+        # per message, its payload's compiled layout beside its range check (can_dbc/compiled_codec.py): the
+        # decode is shifts and masks, cantools read once here
+        # (None: signals that share bits, which no frame decodes: DECODE_ERROR, as cantools raised)
+        self._compiled: dict[str, tuple[CompiledMessage, tuple] | None] = {}
+        for s in specs.values():
+            try:
+                compiled = CompiledMessage(s.message)
+            except ValueError:
+                self._compiled[s.name] = None
+                continue
+            self._compiled[s.name] = (compiled, tuple((compiled.by_name[p.name], p) for p in s.payload))
         self.names_by_id = MappingProxyType({i: s.name for (i, ext), s in self._by_id.items() if not ext})
 
     def counter_modulo(self, name: str) -> int | None:
@@ -84,15 +97,18 @@ class CanParser:
         layout = spec.layout
         if not layout.checksum_ok(spec.frame_id, data):
             return DecodeResult(False, spec.name, reason=RejectReason.BAD_CRC)
-        try:
-            raw = spec.message.decode(data, decode_choices=False, scaling=False)
-        except Exception:  # noqa: BLE001 - the hot path must not raise; the frame is counted as corrupt
+        plan = self._compiled[spec.name]
+        if plan is None:
             return DecodeResult(False, spec.name, reason=RejectReason.DECODE_ERROR)
+        compiled, payload = plan
+        little, big = compiled.frame_ints(data)
         signals: dict[str, int | float] = {}
-        for s in spec.payload:
-            r = raw[s.name]
+        for c, s in payload:
+            r = ((big if c.big else little) >> c.shift) & c.mask
+            if r & c.sign_bit:
+                r -= c.sign_bit << 1
             if not s.raw_ok(r):
                 return DecodeResult(False, spec.name, reason=RejectReason.DECODE_ERROR)
-            signals[s.name] = s.signal.conversion.raw_to_scaled(r, decode_choices=False)
+            signals[s.name] = r if c.scale is None else r * c.scale + c.offset
         counter = None if layout.counter is None else layout.counter.read(data)
         return DecodeResult(True, spec.name, signals, counter, RejectReason.OK)

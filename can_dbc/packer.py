@@ -78,7 +78,7 @@ class CanPacker:
         """
         spec = self.spec(name)
         layout = spec.layout
-        if not isinstance(signals, Mapping):
+        if type(signals) is not dict and not isinstance(signals, Mapping):  # (a dict skips the ABC check)
             raise ValueError(f"{name}: signals must be a mapping of signal name to value, got {type(signals).__name__}")
         e2e = layout.e2e_names.intersection(signals)
         if e2e:
@@ -123,25 +123,33 @@ class CanPacker:
 
 def checked_value(message: str, spec: SignalSpec, value: object) -> int | float:
     """The value to encode, or ``ValueError`` naming message, signal and the accepted range."""
-    where = f"{message}.{spec.name}"
+    plain = type(value) is float or type(value) is int  # the usual case, without the numbers.Real ABC check
     if spec.choices is not None:
-        if isinstance(value, str):
-            for number, label in spec.choices.items():
-                if label == value:
-                    return number
-            raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")
-        if isinstance(value, numbers.Real) and float(value).is_integer() and int(value) in spec.choices:
+        if plain and float(value).is_integer() and int(value) in spec.choices:
             return int(value)
-        raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{where} must be a number in {spec.describe_range()}, got {value!r}")
+        return _checked_choice(message, spec, value)
+    if not plain and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
+        raise ValueError(f"{message}.{spec.name} must be a number in {spec.describe_range()}, got {value!r}")
     x = float(value)
     if not math.isfinite(x):
-        raise ValueError(f"{where} = {value!r} is not finite; range {spec.describe_range()}")
+        raise ValueError(f"{message}.{spec.name} = {value!r} is not finite; range {spec.describe_range()}")
     if not spec.minimum <= x <= spec.maximum:
-        raise ValueError(f"{where} = {value!r} is outside the DBC range {spec.describe_range()}")
+        raise ValueError(f"{message}.{spec.name} = {value!r} is outside the DBC range {spec.describe_range()}")
     if spec.is_integer:
         if not x.is_integer():
-            raise ValueError(f"{where} = {value!r} must be an integer in {spec.describe_range()}")
+            raise ValueError(f"{message}.{spec.name} = {value!r} must be an integer in {spec.describe_range()}")
         return int(x)
     return x
+
+
+def _checked_choice(message: str, spec: SignalSpec, value: object) -> int:
+    """An enumerated signal's number from its label, a number or an IntEnum; ``ValueError`` otherwise."""
+    where = f"{message}.{spec.name}"
+    if isinstance(value, str):
+        for number, label in spec.choices.items():
+            if label == value:
+                return number
+        raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")
+    if isinstance(value, numbers.Real) and float(value).is_integer() and int(value) in spec.choices:
+        return int(value)
+    raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")

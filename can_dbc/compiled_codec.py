@@ -3,8 +3,8 @@
 cantools stays the source of the layout: each signal's start bit, length, byte order, sign, scale and offset
 are read from its ``cantools.database.can.Signal`` and its ``conversion`` when the codec is built. A frame is
 then one ``int.from_bytes`` per byte order and a shift and mask per signal, instead of cantools' general
-decode (its bitstruct formats, a dict of raw values and the scaling each call): a quarter of the cost per
-frame. The results equal cantools' ``Message.decode(data, decode_choices=False, scaling=False)`` followed by
+decode (its bitstruct formats, a dict of raw values and the scaling each call): CanParser.decode of the
+controller's feedback 7.6 → 5.0 µs a frame with its checksum, TRACK_SPEED_CMD's pack 14 → 8.7 µs. The results equal cantools' ``Message.decode(data, decode_choices=False, scaling=False)`` followed by
 ``conversion.raw_to_scaled`` and ``Message.encode(values, scaling=True, padding=False, strict=False)``, value
 and type (tests/can/test_compiled_codec.py checks both on seeded random frames of every message of the
 built-in DBC and the third-party DBCs).

@@ -90,9 +90,7 @@ def test_the_checked_dbcs_hold_both_byte_orders_and_signed_signals():
 
 
 def test_a_signal_outside_its_frame_is_refused_by_name():
-    db = cantools.database.can.Database()
     sig = cantools.database.can.Signal("WIDE", start=60, length=8, byte_order="little_endian")
     msg = cantools.database.can.Message(0x123, "SHORT", 8, [sig], strict=False)
     with pytest.raises(ValueError, match="signal WIDE .*does not fit 8 bytes"):
         CompiledMessage(msg)
-    del db

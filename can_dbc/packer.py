@@ -6,7 +6,8 @@ counter (+1 modulo the counter field's width) and its checksum over the finished
 CRC-8 SAE J1850 ``CRC`` on every message). Callers give only payload signals. Every value is checked
 against the DBC before anything is encoded, so a bad value never reaches the bus: it raises
 ``ValueError`` naming the message, the signal and the accepted range. 29-bit messages are sent as
-extended frames.
+extended frames. The bytes are packed through the message's layout compiled from cantools
+(can_dbc/compiled_codec.py): cantools' encode, in shifts and masks.
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from collections.abc import Mapping
 import can
 from cantools.database.can import Database
 
+from can_dbc.compiled_codec import CompiledMessage
 from can_dbc.protected_layout import protected_layout
 from can_dbc.protection import MessageProtection
 from can_dbc.signal_spec import MessageSpec, SignalSpec, message_spec
@@ -53,6 +55,7 @@ class CanPacker:
         and MAC fields, before the checksum); None: those fields are sent as 0."""
         self._specs: dict[str, MessageSpec] = dict(specs) if specs is not None else message_specs(db, protections)
         self._counters: dict[str, int] = {}
+        self._compiled: dict[str, CompiledMessage] = {}  # each message's layout, compiled at its first pack
         self.authenticator = authenticator
 
     def spec(self, name: str) -> MessageSpec:
@@ -75,7 +78,7 @@ class CanPacker:
         """
         spec = self.spec(name)
         layout = spec.layout
-        if not isinstance(signals, Mapping):
+        if type(signals) is not dict and not isinstance(signals, Mapping):  # (a dict skips the ABC check)
             raise ValueError(f"{name}: signals must be a mapping of signal name to value, got {type(signals).__name__}")
         e2e = layout.e2e_names.intersection(signals)
         if e2e:
@@ -101,7 +104,10 @@ class CanPacker:
                     raise ValueError(f"{name}: counter must be an integer in [0, {modulo - 1}], got {counter!r}")
                 value = int(counter)
             values[layout.counter.name] = value
-        data = bytearray(spec.message.encode(values, scaling=True, padding=False, strict=False))
+        compiled = self._compiled.get(name)
+        if compiled is None:
+            compiled = self._compiled[name] = CompiledMessage(spec.message)
+        data = bytearray(compiled.encode(values))
         if self.authenticator is not None and self.authenticator.covers(name):
             self.authenticator.sign(name, spec.frame_id, data)
         layout.seal(spec.frame_id, data)
@@ -117,25 +123,33 @@ class CanPacker:
 
 def checked_value(message: str, spec: SignalSpec, value: object) -> int | float:
     """The value to encode, or ``ValueError`` naming message, signal and the accepted range."""
-    where = f"{message}.{spec.name}"
+    plain = type(value) is float or type(value) is int  # the usual case, without the numbers.Real ABC check
     if spec.choices is not None:
-        if isinstance(value, str):
-            for number, label in spec.choices.items():
-                if label == value:
-                    return number
-            raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")
-        if isinstance(value, numbers.Real) and float(value).is_integer() and int(value) in spec.choices:
+        if plain and float(value).is_integer() and int(value) in spec.choices:
             return int(value)
-        raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")
-    if isinstance(value, bool) or not isinstance(value, numbers.Real):
-        raise ValueError(f"{where} must be a number in {spec.describe_range()}, got {value!r}")
+        return _checked_choice(message, spec, value)
+    if not plain and (isinstance(value, bool) or not isinstance(value, numbers.Real)):
+        raise ValueError(f"{message}.{spec.name} must be a number in {spec.describe_range()}, got {value!r}")
     x = float(value)
     if not math.isfinite(x):
-        raise ValueError(f"{where} = {value!r} is not finite; range {spec.describe_range()}")
+        raise ValueError(f"{message}.{spec.name} = {value!r} is not finite; range {spec.describe_range()}")
     if not spec.minimum <= x <= spec.maximum:
-        raise ValueError(f"{where} = {value!r} is outside the DBC range {spec.describe_range()}")
+        raise ValueError(f"{message}.{spec.name} = {value!r} is outside the DBC range {spec.describe_range()}")
     if spec.is_integer:
         if not x.is_integer():
-            raise ValueError(f"{where} = {value!r} must be an integer in {spec.describe_range()}")
+            raise ValueError(f"{message}.{spec.name} = {value!r} must be an integer in {spec.describe_range()}")
         return int(x)
     return x
+
+
+def _checked_choice(message: str, spec: SignalSpec, value: object) -> int:
+    """An enumerated signal's number from its label, a number or an IntEnum; ``ValueError`` otherwise."""
+    where = f"{message}.{spec.name}"
+    if isinstance(value, str):
+        for number, label in spec.choices.items():
+            if label == value:
+                return number
+        raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")
+    if isinstance(value, numbers.Real) and float(value).is_integer() and int(value) in spec.choices:
+        return int(value)
+    raise ValueError(f"{where} = {value!r} is not {spec.describe_range()}")

@@ -16,6 +16,9 @@ and no client, and with a Foxglove WebSocket client subscribed to every channel 
 from __future__ import annotations
 
 import argparse
+import json
+import subprocess
+import sys
 import tempfile
 import threading
 import time
@@ -98,6 +101,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--live", action="store_true", help="also with the live view, without and with a client")
+    ap.add_argument("--live-rate", type=float, help="the live view's max_topic_rate_hz (default: [live]'s; 0: all)")
     args = ap.parse_args()
     use_realtime_switch_interval()  # as `offroad run` does: 0.2 ms GIL hand-over, one BLAS thread
     frames, run = record_feedback(args.seconds + 2.0)
@@ -108,17 +112,20 @@ def main() -> None:
     rows.append(("idle loop (peer)", *measure(IdleController(), frames, args.seconds, allowed)))
     rows.append(("controller + log", *controller_row(run, frames, args.seconds, allowed)))
     if args.live:
-        from foundation.mcap.live_view import LiveView
-        from lab.viewer.live_client import BackgroundWatcher
+        from foundation.mcap.live_view import LiveConfig, LiveView
 
-        with LiveView("127.0.0.1", 0) as live:
+        rate = LiveConfig().max_topic_rate_hz if args.live_rate is None else args.live_rate
+        print(f"live view: each topic at most {rate:g} Hz" if rate else "live view: every message")
+
+        with LiveView("127.0.0.1", 0, max_topic_rate_hz=rate) as live:
             rows.append(("+ live, no client", *controller_row(run, frames, args.seconds, allowed, live)))
-        with LiveView("127.0.0.1", 0) as live:
-            watcher = BackgroundWatcher(live.url, seconds=args.seconds + 60)
+        with LiveView("127.0.0.1", 0, max_topic_rate_hz=rate) as live:  # the client in a process of its own, as Foxglove is
+            client = subprocess.Popen([sys.executable, "-m", "lab.viewer.live_client", live.url,
+                                       str(args.seconds + 4.0)], stdout=subprocess.PIPE, text=True)
+            time.sleep(1.0)  # connected before the loop starts (its channels are advertised as they appear)
             rows.append(("+ live + client", *controller_row(run, frames, args.seconds, allowed, live)))
-            got = watcher.stop()
-            print(f"the client received {sum(len(m) for m in got.messages.values())} messages on "
-                  f"{len(got.messages)} topics")
+            counts = json.loads(client.communicate(timeout=120)[0])
+            print(f"the client received {sum(counts.values())} messages on {len(counts)} topics")
     print(f"{'loop':18s} {'period err p50':>14s} {'p99 µs':>8s} {'loop cpu/cycle p50':>18s} {'p99 µs':>8s} "
           f"{'process cpu/cycle':>17s} {'overruns':>9s}")
     for name, err, cpu, over, process in rows:

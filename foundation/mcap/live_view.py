@@ -58,6 +58,10 @@ class LiveConfig(StrictModel):
     host: str = Field("127.0.0.1", description="a loopback address: the protocol has no authentication (view "
                                                "from elsewhere through an SSH tunnel)")
     port: int = Field(8765, ge=0, le=65535, description="the WebSocket port (Foxglove's default 8765; 0: any free)")
+    max_topic_rate_hz: float = Field(
+        25.0, ge=0.0, le=1000.0,
+        description="each topic served at most this often (a viewer needs no 100 Hz; the file keeps every message); "
+                    "0: every message")
 
     @pydantic.field_validator("host")
     @classmethod
@@ -69,6 +73,7 @@ class LiveConfig(StrictModel):
 class LiveViewStats:
     channels: int
     messages_served: int
+    messages_thinned: int  # not served: within 1 / max_topic_rate_hz of the topic's last (the file has them)
     failures: int
     last_failure: str
 
@@ -77,10 +82,17 @@ class LiveView:
     """A Foxglove WebSocket server on ``host``:``port`` (0: a free port, read back from ``port``), in its own
     foxglove-sdk context so two live views in one process never share channels."""
 
-    def __init__(self, host: str = "127.0.0.1", port: int = 8765, name: str = "offroad-pilot"):
+    def __init__(self, host: str = "127.0.0.1", port: int = 8765, name: str = "offroad-pilot",
+                 max_topic_rate_hz: float = 0.0):
         check_loopback(host)
         if not 0 <= port <= 65535:
             raise ValueError(f"live view port {port} is outside 0..65535")
+        if not 0.0 <= max_topic_rate_hz <= 1000.0:
+            raise ValueError(f"live view max_topic_rate_hz {max_topic_rate_hz} is outside 0..1000")
+        # a topic's next message is served no sooner than this after its last (by log time; latched ones always)
+        self._min_gap_ns = int(1e9 / max_topic_rate_hz) if max_topic_rate_hz else 0
+        self._last_served_ns: dict[str, int] = {}
+        self._thinned = 0
         import foxglove  # here, not at import: only a command asked to serve live needs the server
 
         self._foxglove = foxglove
@@ -123,6 +135,12 @@ class LiveView:
         JSON Schema bytes / a dict (encoding "json")."""
         if self._closed:
             return
+        if self._min_gap_ns and not is_latched(topic):
+            last = self._last_served_ns.get(topic)
+            if last is not None and 0 <= log_ns - last < self._min_gap_ns:
+                self._thinned += 1
+                return
+            self._last_served_ns[topic] = log_ns
         try:
             channel = self._channels.get(topic)
             if channel is None:
@@ -171,7 +189,7 @@ class LiveView:
         raise ValueError(f"topic has message encoding {message_encoding!r}; the live view serves protobuf and json")
 
     def stats(self) -> LiveViewStats:
-        return LiveViewStats(len(self._channels), self._served, self._failures, self._last_failure)
+        return LiveViewStats(len(self._channels), self._served, self._thinned, self._failures, self._last_failure)
 
     def close(self) -> None:
         """Stop the server (clients are disconnected); idempotent."""

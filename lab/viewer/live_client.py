@@ -109,3 +109,21 @@ class BackgroundWatcher:
         if self.result is None:
             raise TimeoutError("the live client did not stop")
         return self.result
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m lab.viewer.live_client URL SECONDS``: watch, then print the messages received per topic as
+    JSON (a client in a process of its own, as Foxglove is, for the live-view bench)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=main.__doc__)
+    ap.add_argument("url")
+    ap.add_argument("seconds", type=float)
+    args = ap.parse_args(argv)
+    got = asyncio.run(watch(args.url, args.seconds))
+    print(json.dumps({topic: len(messages) for topic, messages in sorted(got.messages.items())}))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -113,7 +113,7 @@ def run(args: argparse.Namespace) -> int:
     if args.live:  # before the drive: a port in use refuses the start, naming it
         from foundation.mcap.live_view import LiveView
 
-        live = LiveView(config.live.host, config.live.port)
+        live = LiveView(config.live.host, config.live.port, max_topic_rate_hz=config.live.max_topic_rate_hz)
         print(f"offroad demo: live view at {live.url} (Foxglove: Open connection, Foxglove WebSocket)", flush=True)
     with StopSignals() as signals, _closing(live):
         for name in names:

@@ -93,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if args.live:  # before the bus opens: a port in use refuses the start, naming it
         from foundation.mcap.live_view import LiveView
 
-        live = LiveView(cfg.live.host, cfg.live.port)
+        live = LiveView(cfg.live.host, cfg.live.port, max_topic_rate_hz=cfg.live.max_topic_rate_hz)
         print(f"offroad run: live view at {live.url} (Foxglove: Open connection, Foxglove WebSocket)", flush=True)
     bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate,
                    receive=protocol.received_frames() if cfg.can.receive_filters else None)

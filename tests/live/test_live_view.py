@@ -96,3 +96,16 @@ def test_a_late_client_gets_the_latched_topics_again():
     children = sorted(FrameTransform.FromString(d).child_frame_id for _, d in got.messages["/tf_static"])
     assert children == ["gnss", "lidar"]  # both kept messages, sent once to the new subscriber
     assert len(got.messages["/counter"]) == 5  # an unlatched topic: only what came after the subscription
+
+
+def test_a_topic_is_served_at_most_at_its_rate_and_latched_ones_always():
+    with LiveView("127.0.0.1", 0, max_topic_rate_hz=25.0) as view:
+        for i in range(100):  # 1 s of a 100 Hz topic: log times 0, 10, …, 990 ms
+            view.log("/counter", "json", "Counter", SCHEMA, json.dumps({"i": i}).encode(), i * 10_000_000)
+        for i in range(3):  # a latched topic at the same rate is never thinned
+            tf = frame_transform("base_link", "lidar", (0.0, 0.0, 0.0), (0, 0, 0, 1), i)
+            view.log("/tf_static", "protobuf", "", FrameTransform, tf.SerializeToString(), i)
+        stats = view.stats()
+    # 25 Hz = one per 40 ms: the messages at 0, 40, …, 960 ms are served (25), the other 75 thinned
+    assert stats.messages_served == 25 + 3
+    assert stats.messages_thinned == 75

@@ -57,21 +57,21 @@ def test_a_client_of_a_running_controller_receives_what_its_log_records(tmp_path
     assert proc.returncode == 0, out
     logs = sorted((tmp_path / "logs").glob("*.mcap"))
     assert logs
-    in_file: dict[tuple[str, int], bytes] = {}
+    in_file: dict[tuple[str, int], list[bytes]] = {}  # several messages may share a log time (one cycle's frames)
     for path in logs:
         with open(path, "rb") as f:
             for _, channel, message in make_reader(f).iter_messages():
-                in_file[(channel.topic, message.log_time)] = message.data
-    received = {(topic, t): data for topic, msgs in got.messages.items() for t, data in msgs}
-    # the CAN frames the controller sends: its 100 Hz command and 20 Hz heartbeat, ~120 a second for the ~4 s
-    # watched, at least 3 s of them after the connection (a loaded host may stall the client's first second)
-    tx = [k for k in received if k[0] == "/can/tx"]
-    assert len(tx) >= 3 * 120 * 0.9, len(tx)
-    assert len({topic for topic, _ in received}) >= 3, sorted({topic for topic, _ in received})
-    missing = [k for k in received if k not in in_file]
-    assert not missing, missing[:5]  # everything served live is in the file, at the same log time
-    differing = [k for k in received if in_file[k] != received[k]]
-    assert not differing, differing[:5]  # … byte for byte
+                in_file.setdefault((channel.topic, message.log_time), []).append(message.data)
+    received = [((topic, t), data) for topic, msgs in got.messages.items() for t, data in msgs]
+    # the CAN frames the controller sends (its 100 Hz command, 20 Hz heartbeat) served at [live]'s default
+    # 25 Hz: ≥ 3 s × 25 × 0.9 = 67 in the ~4 s watched (a loaded host may stall the client's first second),
+    # never two within 40 ms of log time
+    tx = sorted(t for (topic, t), _ in received if topic == "/can/tx")
+    assert len(tx) >= 67, len(tx)
+    assert min(b - a for a, b in zip(tx, tx[1:])) >= 40_000_000
+    assert len({topic for (topic, _), _ in received}) >= 3, sorted({topic for (topic, _), _ in received})
+    missing = [k for k, data in received if data not in in_file.get(k, [])]
+    assert not missing, missing[:5]  # everything served live is in the file, byte for byte, at its log time
     advertised = {c["topic"]: c for c in got.channels.values()}
     assert advertised["/can/tx"]["encoding"] == "json"
 
@@ -87,11 +87,11 @@ def _served_and_recorded(proc, port, watch_s, log_dir, exit_status=0):
     out, _ = proc.communicate(timeout=watch_s)  # watched to the end of the run: the server closes with it
     got = watcher.stop()
     assert proc.returncode == exit_status, out
-    in_file: dict[tuple[str, int], bytes] = {}
+    in_file: dict[tuple[str, int], list[bytes]] = {}
     for path in sorted(Path(log_dir).glob("*.mcap")):
         with open(path, "rb") as f:
             for _, channel, message in make_reader(f).iter_messages():
-                in_file[(channel.topic, message.log_time)] = message.data
+                in_file.setdefault((channel.topic, message.log_time), []).append(message.data)
     return got, in_file
 
 
@@ -110,9 +110,9 @@ def test_a_client_of_the_demo_sees_the_drive_in_3d(tmp_path):
     finally:
         if proc.poll() is None:
             proc.kill()
-    received = {(topic, t): data for topic, msgs in got.messages.items() for t, data in msgs}
-    topics = {topic for topic, _ in received}
+    received = [((topic, t), data) for topic, msgs in got.messages.items() for t, data in msgs]
+    topics = {topic for (topic, _), _ in received}
     for wanted in ("/tf", "/tf_static", "/lidar/points", "/perception/maps", "/planning/candidates",
                    "/planning/plan_scene", "/safety/state", "/can/tx"):
         assert wanted in topics, (wanted, sorted(topics))
-    assert not [k for k in received if in_file.get(k) != received[k]]  # each one the file's, byte for byte
+    assert not [k for k, data in received if data not in in_file.get(k, [])]  # each one the file's, byte for byte

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from tests.logging.test_foxglove_logs import _check_log as check_foxglove_log
+from tests.logging.test_foxglove_logs import _read as read_log
 from vehicle.runtime.runtime_config import PlannerConfig
 
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
@@ -137,6 +139,16 @@ def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
     assert vs["timeout_events_ms"] and vs["timeout_events_ms"][0] <= 110.0  # after `run` exits
     info = subprocess.run([OFFROAD, "log", "info", run["log_files"][0]], capture_output=True, text=True)
     assert info.returncode == 0 and "/can/rx" in info.stdout and "/estimator/state" in info.stdout
+    # The run log opens in Foxglove's 3D panel (docs/foxglove.md): every schema known, every frame resolving
+    # to map through /tf at its message's time, the vehicle, its cloud, the maps, the plan and the candidates
+    log = read_log(run["log_files"][0])
+    used = check_foxglove_log(log)
+    assert set(used) == {"map", "lidar", "gnss"}, used
+    for topic in ("/tf", "/tf_static", "/gnss/fix", "/lidar/points", "/perception/maps", "/route/scene",
+                  "/planning/plan_scene", "/planning/candidates"):
+        assert topic in log, (topic, sorted(log))
+    # one cloud per [log] point_cloud_every = 10 map stacks: ≥ maps_built // 10 - 1 (the first before /tf)
+    assert len(log["/lidar/points"][3]) >= run["maps_built"] // 10 - 1, (len(log["/lidar/points"][3]), run["maps_built"])
 
 
 def test_a_frozen_controller_process_is_stopped_by_the_ecu_within_100_ms(tmp_path):

@@ -101,12 +101,21 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
     ap.add_argument("--live", action="store_true", help="also with the live view, without and with a client")
+    ap.add_argument("--policy", choices=("none", "fifo"), default="none",
+                    help="[realtime] policy as onboard: fifo puts the loop at 40, CAN receive at 45, the rest "
+                         "SCHED_RR 5 (needs root or RLIMIT_RTPRIO)")
     ap.add_argument("--live-rate", type=float, help="the live view's max_topic_rate_hz (default: [live]'s; 0: all)")
     args = ap.parse_args()
     use_realtime_switch_interval()  # as `offroad run` does: 0.2 ms GIL hand-over, one BLAS thread
     frames, run = record_feedback(args.seconds + 2.0)
     run.close()
     print(f"{len(frames)} feedback frames recorded ({len(frames) / (args.seconds + 2.0):.0f}/s)")
+    if args.policy != "none":  # per thread, as `offroad run` sets it (foundation/realtime/thread_scheduling.py)
+        from foundation.realtime.thread_scheduling import SchedulingPlan, ThreadRole, configure, enter_thread
+
+        configure(SchedulingPlan(args.policy, 40, 45, 5)).check()
+        enter_thread(ThreadRole.CONTROL)  # this thread runs the measured loops
+        print(f"scheduling: {args.policy}, the loop at 40, CAN receive 45, every other thread SCHED_RR 5")
     rows = []
     allowed = allowed_ids_for_sender(run.db)
     rows.append(("idle loop (peer)", *measure(IdleController(), frames, args.seconds, allowed)))

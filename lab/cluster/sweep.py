@@ -25,8 +25,8 @@ RETRIES = 1  # reruns of a task whose worker died (a second death fails the swee
 LOCAL = "local"  # --ray local: Ray on this machine
 
 
-class ClusterError(RuntimeError):
-    """Ray asked for but not usable (not installed, or no cluster at the address)."""
+class ClusterError(ValueError):
+    """Ray asked for but not usable (not installed, or no cluster at the address): a usage error (exit 2)."""
 
 
 def import_ray():

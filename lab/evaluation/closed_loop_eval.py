@@ -6,7 +6,8 @@ transitions of the gate), the share of cycles engaged and, for adaptive, the mea
 
 Each drive is the lockstep closed loop of `offroad demo` (lab/harness/demo_runner.py): deterministic for
 a scenario, seed and planner, one process per drive (pybullet keeps one world per process), ``jobs`` at
-a time. The key metric per scenario is docs/design.md §7's, in its closed-loop form: deviation for base /
+a time, or as Ray tasks (``ray_address``, lab/cluster): each drive writes its row to a file of its own in
+``rows_dir`` (a path every node shares), which ``resume`` keeps. The key metric per scenario is docs/design.md §7's, in its closed-loop form: deviation for base /
 long_curve, RMS vertical acceleration (what height variation and roughness do to the vehicle) for the
 others; the adaptive planner's rank on it among the planners that reached the goal is reported.
 """
@@ -15,13 +16,13 @@ from __future__ import annotations
 
 import math
 import tempfile
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 
 from tqdm import tqdm
 
 from foundation.output_file import save_figure
+from lab.cluster.run_tasks import run_tasks
 from lab.evaluation.tables import markdown_table, write_table_csv
 from lab.replay.replay_runner import parse_planner
 from planning.paper_weights import PAPER_WEIGHTS
@@ -81,11 +82,19 @@ def drive(d: Drive) -> dict:
             "simulated_s": s.simulated_s, "wall_s": s.wall_s}
 
 
+def drive_name(d: Drive) -> str:
+    """The name of a drive's row file: scenario and planner (``fixed:ramp`` → ``fixed_ramp``)."""
+    return f"{d.scenario}__{d.planner.replace(':', '_')}"
+
+
 def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s: float, jobs: int = 1,
-                    logs: Path | None = None, progress: bool = True, learner=None) -> list[dict]:
+                    logs: Path | None = None, progress: bool = True, learner=None, rows_dir: Path | None = None,
+                    ray_address: str | None = None, resume: bool = False) -> list[dict]:
     """Every (scenario, planner) driven; rows in the order asked; ``learner``: the WeightConfig of the
-    adaptive drives (None: the onboard default). ``ValueError`` on an unknown scenario or planner (before
-    anything is driven) or ``jobs`` < 1."""
+    adaptive drives (None: the onboard default). Each drive's row is a file in ``rows_dir`` (None: a
+    temporary directory); ``resume`` keeps the rows already there; ``ray_address``: the drives as Ray
+    tasks (lab/cluster/sweep.py). ``ValueError`` on an unknown scenario or planner (before anything is
+    driven) or ``jobs`` < 1."""
     unknown = [s for s in scenarios if s not in PAPER_WEIGHTS]
     if unknown:
         raise ValueError(f"unknown scenario(s) {', '.join(unknown)}; scenarios: {', '.join(PAPER_WEIGHTS)}")
@@ -98,15 +107,12 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
     if logs is not None:
         logs.mkdir(parents=True, exist_ok=True)
     learner_dump = learner.model_dump() if learner is not None else None
-    drives = [Drive(s, p, sim_config.model_dump(), max_s, str(logs) if logs is not None else None, learner_dump)
-              for s in scenarios for p in planners]
+    logs_at = str(logs.resolve()) if logs is not None else None  # a Ray worker's directory is not ours
+    drives = [Drive(s, p, sim_config.model_dump(), max_s, logs_at, learner_dump) for s in scenarios for p in planners]
     bar = tqdm(total=len(drives), disable=not progress, desc="closed loop", unit="drive")
-    rows: list[dict | None] = [None] * len(drives)
-    with ProcessPoolExecutor(max_workers=jobs, max_tasks_per_child=1) as pool:
-        futures = {pool.submit(drive, d): i for i, d in enumerate(drives)}
-        for f in as_completed(futures):
-            rows[futures[f]] = f.result()
-            bar.update(1)
+    with tempfile.TemporaryDirectory(prefix="offroad-closedloop-rows-") as tmp:
+        rows = run_tasks(drive, drives, Path(rows_dir).resolve() if rows_dir is not None else Path(tmp), drive_name,
+                         jobs, ray_address, resume, on_done=lambda _: bar.update(1))
     bar.close()
     return rows
 

@@ -5,7 +5,9 @@ controller does what it does on the real vehicle when a person drives: it record
 estimator state, the perception maps from every LiDAR revolution — and never commands. Scenarios are
 driven in turn, each run with a new seed for the human's choices and noise and each pass over the
 scenarios on a new draw of their terrain (texture, bumps and noise; the layout is the scenario's),
-until M minutes of driving are recorded — each run in a process of its own, `--jobs N` at once.
+until M minutes of driving are recorded — each run in a process of its own, `--jobs N` at once, or as
+Ray tasks with `--ray local|HOST:PORT` (lab/cluster/sweep.py; DIR then must be a path every node shares:
+each run writes its logs there and returns only its collection.json entry).
 `--seed S` starts both sequences at S, so a second collection with another S is a fresh set (e.g. a
 validation set on terrain the training set never saw). Every run is an MCAP log under DIR; the
 human's hidden weights and decisions are on /ground_truth/human only. DIR/collection.json lists the
@@ -23,16 +25,16 @@ from __future__ import annotations
 import argparse
 import itertools
 import json
-import multiprocessing
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from pathlib import Path
 
 from tqdm import tqdm
 
 from foundation.config import load_config
 from foundation.output_file import OutputError, atomic_write_text, check_output_directory
+from lab.cluster.sweep import Sweep
 from lab.harness.demo_runner import run_demo
 from offroad.arg_types import positive_float
+from offroad.commands.ray_option import add_ray_option
 from sim_bridge.human.human_config import HumanConfig
 from sim_bridge.human.human_driver import HumanDriver
 from sim_bridge.scenario_source import load_scenario
@@ -51,6 +53,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0,
                    help="first terrain seed (one per pass over the scenarios) and offset of the human's seeds")
     p.add_argument("--jobs", type=int, default=1, help="runs driven at once, each in its own process")
+    add_ray_option(p)
     p.add_argument("--resume", action="store_true",
                    help="continue the interrupted collection in --out (the same arguments)")
     p.add_argument("--force", action="store_true",
@@ -174,29 +177,26 @@ def run(args: argparse.Namespace) -> int:
     bar = tqdm(total=round(target_s), initial=min(round(recorded_s), round(target_s)), unit="s", desc="collect",
                disable=args.no_progress)
     to_drive = schedule(names, {e["run"] for e in runs})
-    pending = {}
-    # one process per run (max_tasks_per_child=1), ``jobs`` at a time; a new run starts while the
-    # recorded time plus the in-flight runs' expected time (the mean so far) is short of the target
-    with ProcessPoolExecutor(max_workers=args.jobs, max_tasks_per_child=1,
-                             mp_context=multiprocessing.get_context("spawn")) as pool:
+    # a Ray worker's directory is not the driver's: it gets the absolute path (the pool: --out as given)
+    out = args.out if args.ray is None else args.out.resolve()
+    # one process per run, ``jobs`` at a time (on a Ray cluster: as many as its CPUs); a new run starts
+    # while the recorded time plus the in-flight runs' expected time (the mean so far) is short of the target
+    with Sweep(args.jobs, args.ray) as sweep:
+        slots = sweep.slots
         while True:
             mean_s = recorded_s / len(runs) if runs else 0.0
-            while len(pending) < args.jobs and recorded_s + mean_s * len(pending) < target_s:
+            while sweep.in_flight < slots and recorded_s + mean_s * sweep.in_flight < target_s:
                 k, name = next(to_drive)
-                pending[pool.submit(collect_one, k, name, sim, human_cfg, args.out, args.max_run_time, len(names),
-                                    args.seed)] = k
-            if not pending:
+                sweep.submit(k, collect_one, k, name, sim, human_cfg, out, args.max_run_time, len(names), args.seed)
+            if not sweep.in_flight:
                 break
-            done, _ = wait(pending, return_when=FIRST_COMPLETED)
-            for future in done:
-                del pending[future]
-                entry = future.result()
-                runs.append(entry)
-                recorded_s += entry["seconds"]
-                write_index(complete=False)
-                bar.update(round(entry["seconds"]))
-                print(f"run {entry['run']}: {entry['scenario']}, {entry['seconds']:.0f} s, {entry['decisions']} "
-                      f"decisions, {'at the goal' if entry['finished'] else 'NOT at the goal'}", flush=True)
+            _, entry = sweep.next_completed()
+            runs.append(entry)
+            recorded_s += entry["seconds"]
+            write_index(complete=False)
+            bar.update(round(entry["seconds"]))
+            print(f"run {entry['run']}: {entry['scenario']}, {entry['seconds']:.0f} s, {entry['decisions']} "
+                  f"decisions, {'at the goal' if entry['finished'] else 'NOT at the goal'}", flush=True)
     bar.close()
     write_index(complete=True)
     print(f"offroad collect: {len(runs)} runs, {recorded_s / 60:.1f} min in {args.out}")

@@ -56,7 +56,8 @@ def check_outputs(args: argparse.Namespace) -> None:
 
     names = [n for n in INPUTS if not (n == "logs" and args.eval_command == "closedloop")]  # there: the drives' logs
     inputs = [getattr(args, n, None) for n in names]
-    check_output_directory(args.out, inputs, args.force, replaced=False)
+    resumed = getattr(args, "resume", False)  # closedloop --resume continues the run in --out
+    check_output_directory(args.out, inputs, args.force or resumed, replaced=False)
     if args.eval_command == "all":
         check_output(args.results or args.out / "RESULTS.md", inputs, args.force, "--results")
 

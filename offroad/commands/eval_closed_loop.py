@@ -1,4 +1,4 @@
-"""`offroad eval closedloop --out OUT [--scenarios all|a,b] [--planners all|adaptive,fixed:X] [--jobs N]`:
+"""`offroad eval closedloop --out OUT [--scenarios all|a,b] [--planners all|adaptive,fixed:X] [--jobs N] [--ray A]`:
 every scenario driven in the simulator with adaptive weights and with each fixed-weight row
 (lab/evaluation/closed_loop_eval.py); `offroad eval all` runs it too (its --closedloop-* options)."""
 
@@ -9,6 +9,7 @@ from pathlib import Path
 
 from lab.evaluation.closed_loop_eval import DEFAULT_SECONDS, DEFAULT_SIM_CONFIG
 from offroad.arg_types import non_negative_float, positive_float, positive_int
+from offroad.commands.ray_option import add_ray_option
 
 CLOSED_LOOP_HELP = ("drive every scenario in the simulator with adaptive weights and with each fixed-weight row: "
                     "time to goal, RMS vertical accel, max roll/pitch, mean deviation, safety stops")
@@ -28,6 +29,7 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
                         "lab/evaluation/configs/closedloop_sim.toml: 100 m worlds)")
     e.add_argument(f"--{prefix}logs", type=Path, help="keep every drive's MCAP here (default: not kept)")
     e.add_argument("--jobs", type=positive_int, default=1, help="drives at once, each in its own process")
+    add_ray_option(e)
 
 
 def add_closed_loop_parser(sub) -> None:
@@ -36,6 +38,8 @@ def add_closed_loop_parser(sub) -> None:
     add_closed_loop_arguments(e)
     e.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of the adaptive drives "
                                                 "(default: the onboard one)")
+    e.add_argument("--resume", action="store_true",
+                   help="keep the drives already in OUT/closedloop_drives (an interrupted run), drive the rest")
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--no-progress", action="store_true")
 
@@ -64,7 +68,8 @@ def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> t
     sim_config = load_config(opt("sim-config"), SimConfig)
     learner = load_config(args.learner, WeightConfig) if getattr(args, "learner", None) else None  # eval all's too
     rows = run_closed_loop(scenarios, planners, sim_config, opt("seconds"), args.jobs, opt("logs"),
-                           progress=not args.no_progress, learner=learner)
+                           progress=not args.no_progress, learner=learner, rows_dir=out / "closedloop_drives",
+                           ray_address=args.ray, resume=getattr(args, "resume", False))
     out.mkdir(parents=True, exist_ok=True)
     md, verdicts = closed_loop_report(rows, out, figures=not args.no_figures)
     atomic_write_text(out / "closedloop.md", md + "\n")

@@ -40,13 +40,19 @@ def consecutive_chunks(ds: DatasetFiles, idx: np.ndarray, chunk_len: int, offset
     return [c for c in chunks if len(c)]
 
 
-def epoch_batches(ds: DatasetFiles, idx: np.ndarray, chunk_len: int, chunks_per_batch: int,
-                  rng: np.random.Generator) -> list[np.ndarray]:
-    """The training batches of one epoch: chunks shuffled with ``rng``, ``chunks_per_batch`` per batch."""
+def epoch_chunk_batches(ds: DatasetFiles, idx: np.ndarray, chunk_len: int, chunks_per_batch: int,
+                        rng: np.random.Generator) -> list[list[np.ndarray]]:
+    """The training batches of one epoch as their chunks: chunks shuffled with ``rng``, ``chunks_per_batch``
+    per batch (several training processes deal each batch's chunks out: lab/training/distributed.py)."""
     chunks = consecutive_chunks(ds, idx, chunk_len, int(rng.integers(chunk_len)))
     order = rng.permutation(len(chunks))
-    return [np.concatenate([chunks[j] for j in order[k:k + chunks_per_batch]])
-            for k in range(0, len(order), chunks_per_batch)]
+    return [[chunks[j] for j in order[k:k + chunks_per_batch]] for k in range(0, len(order), chunks_per_batch)]
+
+
+def epoch_batches(ds: DatasetFiles, idx: np.ndarray, chunk_len: int, chunks_per_batch: int,
+                  rng: np.random.Generator) -> list[np.ndarray]:
+    """The training batches of one epoch, each its chunks' samples in one array."""
+    return [np.concatenate(b) for b in epoch_chunk_batches(ds, idx, chunk_len, chunks_per_batch, rng)]
 
 
 def batch_inputs(ds: DatasetFiles, samples: np.ndarray, channel_index: list[int]) -> BatchInputs:

@@ -20,18 +20,40 @@ def channel_index(ds: DatasetFiles, channels: list[str]) -> list[int]:
     return [ds.channels.index(c) for c in channels]
 
 
+class BatchForward(torch.nn.Module):
+    """A batch's forward pass as one module call: what DistributedDataParallel wraps (it synchronises the
+    gradients of what runs through a module's forward)."""
+
+    def __init__(self, model: CnnLstm | HistoryLstm):
+        super().__init__()
+        self.model = model
+
+    def forward(self, *tensors: torch.Tensor) -> torch.Tensor:
+        if isinstance(self.model, HistoryLstm):
+            return self.model(tensors[0])
+        frames, gather = tensors
+        return self.model.predict_from_encodings(self.model.encode(frames)[gather])
+
+
+def batch_tensors(model: CnnLstm | HistoryLstm, ds: DatasetFiles, samples: np.ndarray, mirror: bool = False,
+                  inputs: BatchInputs | None = None) -> tuple[torch.Tensor, ...]:
+    """The inputs of `BatchForward` for ``samples``, on the model's device: the ego histories, or the
+    batch's distinct stacks and each sample's rows of them."""
+    device = next(model.parameters()).device
+    if isinstance(model, HistoryLstm):
+        hist = ds.samples["history_xy"][samples]
+        return (torch.from_numpy(mirror_points(hist) if mirror else np.asarray(hist, dtype=np.float32)).to(device),)
+    if inputs is None:
+        inputs = batch_inputs(ds, samples, channel_index(ds, model.config.channels))
+    frames = mirror_frames(inputs.frames) if mirror else inputs.frames
+    return torch.from_numpy(frames).to(device), torch.from_numpy(inputs.gather).to(device)
+
+
 def forward_batch(model: CnnLstm | HistoryLstm, ds: DatasetFiles, samples: np.ndarray, mirror: bool = False,
                   inputs: BatchInputs | None = None) -> torch.Tensor:
     """(B, H, 2) predictions for ``samples`` (mirrored about x when ``mirror``: the inputs mirrored, the
     output in the mirrored frame)."""
-    if isinstance(model, HistoryLstm):
-        hist = ds.samples["history_xy"][samples]
-        return model(torch.from_numpy(mirror_points(hist) if mirror else np.asarray(hist, dtype=np.float32)))
-    if inputs is None:
-        inputs = batch_inputs(ds, samples, channel_index(ds, model.config.channels))
-    frames = mirror_frames(inputs.frames) if mirror else inputs.frames
-    enc = model.encode(torch.from_numpy(frames))
-    return model.predict_from_encodings(enc[torch.from_numpy(inputs.gather)])
+    return BatchForward(model)(*batch_tensors(model, ds, samples, mirror, inputs))
 
 
 def predict(model: CnnLstm | HistoryLstm, ds: DatasetFiles, idx: np.ndarray, chunk_len: int = 64) -> np.ndarray:
@@ -42,7 +64,7 @@ def predict(model: CnnLstm | HistoryLstm, ds: DatasetFiles, idx: np.ndarray, chu
     model.eval()
     with torch.inference_mode():
         for chunk in consecutive_chunks(ds, idx, chunk_len):
-            p = forward_batch(model, ds, chunk).numpy()
+            p = forward_batch(model, ds, chunk).cpu().numpy()
             for k, row in zip(chunk, p):
                 out[position[int(k)]] = row
     return out

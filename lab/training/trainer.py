@@ -9,6 +9,11 @@ with its metrics; ``OUT/history.json`` holds each epoch's loss, validation ADE/F
 The loss is eq. 8 against the label (the future fitted to its behaviour cluster, as the paper trains;
 ``target = "future"`` fits the recorded future instead); the validation ADE / FDE are always against
 the recorded future itself, the figure the paper reports.
+
+Under torchrun (WORLD_SIZE > 1) each process trains on its share of every batch in DistributedDataParallel
+(lab/training/distributed.py: gloo on the CPU, NCCL on CUDA); the batches, the mirroring and the stops
+are the single-process run's, every process validates the same synchronised weights, and rank 0 alone
+writes the files and the log lines.
 """
 
 from __future__ import annotations
@@ -24,10 +29,12 @@ from tqdm import tqdm
 
 from foundation.output_file import atomic_write_text
 from lab.dataset.dataset_files import DatasetFiles
-from lab.training.batches import batch_inputs, epoch_batches, mirror_points
+from lab.training.batches import batch_inputs, epoch_chunk_batches, mirror_points
 from lab.training.cnn_lstm import CnnLstm, trajectory_loss
+from lab.training.distributed import (ranks_from_environment, shard_chunks, start_process_group,
+                                      sum_over_processes, training_device)
 from lab.training.history_lstm import HistoryLstm, HistoryLstmConfig
-from lab.training.inference import channel_index, forward_batch, predict
+from lab.training.inference import BatchForward, batch_tensors, channel_index, predict
 from lab.training.metrics import ade_fde
 from lab.training.model_file import save_model
 from lab.training.train_config import TrainConfig
@@ -95,8 +102,12 @@ def _fresh_model(ds: DatasetFiles, config: TrainConfig, train_idx: np.ndarray) -
 
 
 class Trainer:
-    def __init__(self, ds: DatasetFiles, out, config: TrainConfig = TrainConfig(), progress: bool = True):
-        self.ds, self.out, self.config, self.progress = ds, Path(out), config, progress
+    def __init__(self, ds: DatasetFiles, out, config: TrainConfig = TrainConfig(), progress: bool = True,
+                 device: str = "cpu"):
+        self.ds, self.out, self.config = ds, Path(out), config
+        self.ranks = ranks_from_environment()
+        self.progress = progress and self.ranks.main
+        self.device = training_device(device, self.ranks)
         self.train_idx = ds.indices("train")
         if config.max_train_samples is not None:
             self.train_idx = self.train_idx[:config.max_train_samples]
@@ -126,8 +137,20 @@ class Trainer:
                                 f"it, or another --out")
         if resume and not self.checkpoint_path.exists():
             raise TrainingError(f"{self.checkpoint_path}: nothing to resume")
+        grouped = start_process_group(self.ranks, self.device)
+        try:
+            return self._run(resume)
+        finally:
+            if grouped:
+                torch.distributed.destroy_process_group()
+
+    def _run(self, resume: bool) -> dict:
         torch.manual_seed(self.config.seed)
-        model = build_model(self.ds, self.config, self.train_idx)
+        model = build_model(self.ds, self.config, self.train_idx).to(self.device)
+        step = BatchForward(model)
+        if self.ranks.world > 1:
+            step = torch.nn.parallel.DistributedDataParallel(
+                step, device_ids=[self.device.index] if self.device.type == "cuda" else None)
         opt = torch.optim.Adam(model.parameters(), lr=self.config.learning_rate, weight_decay=self.config.weight_decay)
         state = {"epoch": 0, "best_ade": math.inf, "best_epoch": 0, "since_best": 0, "lr": self.config.learning_rate,
                  "history": [], "elapsed_s": 0.0, "done": False}
@@ -141,7 +164,7 @@ class Trainer:
             for g in opt.param_groups:
                 g["lr"] = state["lr"]
             t = time.monotonic()
-            loss = self._train_epoch(model, opt, epoch)
+            loss = self._train_epoch(model, step, opt, epoch)
             ade, fde = ade_fde(predict(model, self.ds, self.val_idx), self.ds.samples["future_xy"][self.val_idx])
             record = {"epoch": epoch, "train_loss_m": loss, "val_ade_m": ade, "val_fde_m": fde, "lr": state["lr"],
                       "seconds": time.monotonic() - t}
@@ -149,7 +172,8 @@ class Trainer:
             state["epoch"] = epoch
             if ade < state["best_ade"] - self.config.min_improvement_m:
                 state.update(best_ade=ade, best_epoch=epoch, since_best=0)
-                save_model(self.out / "model.pt", model, self._metrics(state, record))
+                if self.ranks.main:
+                    save_model(self.out / "model.pt", model, self._metrics(state, record))
             else:
                 state["since_best"] += 1
                 if state["since_best"] % self.config.lr_patience == 0:
@@ -157,6 +181,8 @@ class Trainer:
             state["elapsed_s"] = time.monotonic() - started
             state["stopped_by"] = self._stop_reason(state)
             state["done"] = state["stopped_by"] is not None
+            if not self.ranks.main:
+                continue
             self._save_checkpoint(model, opt, state)
             atomic_write_text(self.out / "history.json", json.dumps(state["history"], indent=1))
             line = (f"epoch {epoch}: loss {loss:.3f} m, validation ADE {ade:.3f} m / FDE {fde:.3f} m"
@@ -177,32 +203,40 @@ class Trainer:
             return "max_minutes"
         return None
 
-    def _train_epoch(self, model, opt, epoch: int) -> float:
+    def _train_epoch(self, model, step, opt, epoch: int) -> float:
+        """One pass over the training split; the mean loss over its samples (over every process's)."""
         c = self.config
         rng = np.random.default_rng([c.seed, epoch])
         torch.manual_seed(c.seed * 100003 + epoch)
         model.train()
-        batches = epoch_batches(self.ds, self.train_idx, c.chunk_len, c.chunks_per_batch, rng)
+        batches = epoch_chunk_batches(self.ds, self.train_idx, c.chunk_len, c.chunks_per_batch, rng)
         mirrors = rng.random(len(batches)) < 0.5 if c.mirror else np.zeros(len(batches), bool)
         index = channel_index(self.ds, model.config.channels) if isinstance(model, CnnLstm) else None
         total, count = 0.0, 0
         bar = tqdm(zip(batches, mirrors), total=len(batches), desc=f"epoch {epoch}", unit="batch",
                    disable=not self.progress, leave=False)
-        for samples, mirror in bar:
+        for chunks, mirror in bar:
+            mine = shard_chunks(chunks, self.ranks)
+            # a process without a chunk of this batch still joins its gradient exchange: one sample, weight 0
+            samples = np.concatenate(mine) if mine else chunks[0][:1]
+            share = len(samples) * self.ranks.world / sum(len(k) for k in chunks) if mine else 0.0  # 1.0 alone
             inputs = batch_inputs(self.ds, samples, index) if index is not None else None
             label = self.ds.samples["label_xy" if c.target == "label" else "future_xy"][samples]
             label = torch.from_numpy(mirror_points(label) if mirror else np.asarray(label, dtype=np.float32))
             opt.zero_grad(set_to_none=True)
-            loss = trajectory_loss(forward_batch(model, self.ds, samples, bool(mirror), inputs), label)
+            loss = trajectory_loss(step(*batch_tensors(model, self.ds, samples, bool(mirror), inputs)),
+                                   label.to(self.device))
             if not torch.isfinite(loss):
                 raise TrainingError(f"epoch {epoch}: the loss became {loss.item()} (lower the learning rate)")
-            loss.backward()
+            (loss * share if self.ranks.world > 1 else loss).backward()  # DDP averages: the batch's mean
             if c.gradient_clip_norm is not None:
                 torch.nn.utils.clip_grad_norm_(model.parameters(), c.gradient_clip_norm)
             opt.step()
-            total += loss.item() * len(samples)
-            count += len(samples)
-            bar.set_postfix(loss=f"{total / count:.3f}")
+            if mine:
+                total += loss.item() * len(samples)
+                count += len(samples)
+            bar.set_postfix(loss=f"{total / max(count, 1):.3f}")
+        total, count = sum_over_processes([total, count], self.ranks)
         return total / max(count, 1)
 
     def _metrics(self, state: dict, record: dict) -> dict:

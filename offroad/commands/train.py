@@ -3,7 +3,11 @@ train a predictor on a built dataset (lab/training/trainer.py). DIR gets model.p
 epoch by validation ADE), checkpoint.pt (to --resume), history.json and metrics.json, each written
 through a temporary name. A non-empty DIR is refused unless --resume continues its training or --force
 starts a new one there (the earlier files stay until the new run's first epoch replaces them); DIR is
-never the dataset (foundation/output_file.py)."""
+never the dataset (foundation/output_file.py).
+
+`torchrun --nproc-per-node N -m offroad.main train ...` trains on N processes (DistributedDataParallel,
+lab/training/distributed.py; with --nnodes, on several machines sharing DS and DIR); rank 0 alone writes.
+`--device cuda` trains on the GPU (process r on GPU LOCAL_RANK), refused where there is none."""
 
 from __future__ import annotations
 
@@ -31,6 +35,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--max-train-samples", type=positive_int, help="train on the first N training samples only")
     p.add_argument("--width", type=positive_int, help="the CNN's first-layer channels")
     p.add_argument("--seed", type=int)
+    p.add_argument("--device", choices=["cpu", "cuda"], default="cpu",
+                   help="where to train (cuda: refused where torch sees no GPU; under torchrun, GPU LOCAL_RANK)")
     p.add_argument("--no-progress", action="store_true")
 
 
@@ -72,8 +78,10 @@ def run(args: argparse.Namespace) -> int:
     check_out(args)
     ds = DatasetFiles(args.dataset)
     config = train_config_from(args, ds.channels)
-    metrics = Trainer(ds, args.out, config, progress=not args.no_progress).run(resume=args.resume,
-                                                                               replace=args.force)
+    trainer = Trainer(ds, args.out, config, progress=not args.no_progress, device=args.device)
+    metrics = trainer.run(resume=args.resume, replace=args.force)
+    if not trainer.ranks.main:
+        return 0  # rank 0 writes the metrics and says what was trained
     atomic_write_text(args.out / "metrics.json", json.dumps(metrics, indent=1))
     print(f"offroad train: {config.model} best at epoch {metrics['epoch']} (stopped by {metrics['stopped_by']}): "
           f"validation ADE {metrics['val_ade_m']:.3f} m, FDE {metrics['val_fde_m']:.3f} m on "

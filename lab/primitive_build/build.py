@@ -124,10 +124,12 @@ def _solve_one(problem: PrimitiveProblem, solver: PrimitiveSolver, verifier: Cvo
 
 
 def build_library(vehicle: str, config: PrimitiveConfig | None = None, workers: int = 2,
-                  progress: bool = True) -> tuple[PrimitiveLibrary, BuildReport]:
+                  progress: bool = True, ray_address: str | None = None) -> tuple[PrimitiveLibrary, BuildReport]:
     """Solve every (speed bin × curvature bin × behaviour) problem of ``config`` (default PrimitiveConfig())
-    for ``vehicle`` on ``workers`` processes (1: in this process), with a tqdm progress bar when
-    ``progress``. ValueError for an unknown vehicle or workers < 1."""
+    for ``vehicle`` on ``workers`` processes (1: in this process), or one Ray task per speed bin with
+    ``ray_address`` ("local" or a cluster's HOST:PORT, lab/cluster/sweep.py; a speed bin's solutions come
+    back by value, a few kB), with a tqdm progress bar when ``progress``. ValueError for an unknown
+    vehicle or workers < 1."""
     if vehicle not in VEHICLE_NAMES:
         raise ValueError(f"unknown vehicle {vehicle!r}: expected one of {', '.join(VEHICLE_NAMES)}")
     if workers < 1:
@@ -143,7 +145,16 @@ def build_library(vehicle: str, config: PrimitiveConfig | None = None, workers: 
     t0 = time.perf_counter()
     chunks: dict[int, list[_Solved]] = {}
     with tqdm(total=len(problems), desc=f"primitives {vehicle}", unit="ocp", disable=not progress) as bar:
-        if workers == 1:
+        if ray_address is not None:
+            from lab.cluster.sweep import Sweep
+
+            with Sweep(workers, ray_address) as sweep:
+                for task in tasks:
+                    sweep.submit(task[0], _solve_chunk, task)
+                for _, (cid, res) in sweep.completed():
+                    chunks[cid] = res
+                    bar.update(len(res))
+        elif workers == 1:
             for task in tasks:
                 cid, res = _solve_chunk(task)
                 chunks[cid] = res

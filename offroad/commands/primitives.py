@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from offroad.commands.ray_option import add_ray_option
 from planning.primitives.config import VEHICLE_NAMES
 
 
@@ -28,6 +29,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--out", type=Path, default=None,
                    help="library file to write (default: planning/primitives/data/<vehicle>.npz)")
     b.add_argument("--workers", type=int, default=2, help="worker processes (default 2)")
+    add_ray_option(b)
     b.add_argument("--force", action="store_true",
                    help="replace the library file (and, for the shipped one, its orders) if it exists")
     b.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -55,7 +57,8 @@ def run(args: argparse.Namespace) -> int:
 
     out = check_output(library_file(args.out if args.out is not None else default_library_path(args.vehicle)),
                        force=args.force)  # before the solve, not after it
-    library, report = build_library(args.vehicle, workers=args.workers, progress=not args.no_progress)
+    library, report = build_library(args.vehicle, workers=args.workers, progress=not args.no_progress,
+                                    ray_address=args.ray)
     library.save(out)
     print(report.summary())
     print(f"wrote {out} ({library.size} entries, {int(library.feasible.sum())} feasible)")

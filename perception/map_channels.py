@@ -16,7 +16,7 @@ import numpy as np
 
 from foundation.mcap import foxglove_messages as fm
 from foundation.mcap.recorder import McapRecorder
-from foundation.mcap.vehicle_frames import MAP
+from foundation.mcap.vehicle_frames import MAP, yaw_quaternion
 from perception.ego_state import EgoState, SensorMount
 from perception.map_config import MapConfig
 from perception.map_stack import LAYER_NAMES, MapStack
@@ -38,10 +38,6 @@ MAP_INFO_SCHEMA = {"title": "offroad.MapInfo", "type": "object", "properties": {
     "dropped_non_finite": {"type": "integer"}, "dropped_outside": {"type": "integer"},
     "cells_per_level": {"type": "array", "items": {"type": "integer"}},
     "obstacle_cells": {"type": "integer"}, "build_ms": {"type": "number"}}}
-
-
-def yaw_quaternion(yaw_rad: float) -> tuple[float, float, float, float]:
-    return 0.0, 0.0, float(np.sin(yaw_rad / 2)), float(np.cos(yaw_rad / 2))
 
 
 def map_to_world_xy(ego: EgoState, xy_map) -> np.ndarray:

@@ -27,7 +27,7 @@ from pydantic import Field
 
 from foundation.config import StrictModel
 
-SUBPROTOCOL = "foxglove.sdk.v1"
+SUBPROTOCOL = "foxglove.sdk.v1"  # the WebSocket subprotocol foxglove-sdk's server speaks (its clients ask for it)
 # topics written once (or rarely) that a viewer needs whenever it connects; "/config/…" too
 LATCHED = frozenset({"/tf_static", "/route", "/route/scene", "/perception/map_config", "/perception/map_info",
                      "/ground_truth/terrain"})
@@ -36,6 +36,11 @@ LATCHED_KEEP = 16  # messages kept per latched topic (/tf_static holds one per m
 
 def is_latched(topic: str) -> bool:
     return topic in LATCHED or topic.startswith("/config/")
+
+
+def is_event_topic(topic: str) -> bool:
+    """A topic of events (/safety/events, …): each one matters, so none is thinned."""
+    return topic.endswith("/events")
 
 
 def check_loopback(host: str, what: str = "live view host") -> str:
@@ -60,8 +65,8 @@ class LiveConfig(StrictModel):
     port: int = Field(8765, ge=0, le=65535, description="the WebSocket port (Foxglove's default 8765; 0: any free)")
     max_topic_rate_hz: float = Field(
         25.0, ge=0.0, le=1000.0,
-        description="each topic served at most this often (a viewer needs no 100 Hz; the file keeps every message); "
-                    "0: every message")
+        description="each topic served at most this often (a viewer needs no 100 Hz; the file keeps every message; "
+                    "events and the latched topics are never thinned); 0: every message")
 
     @pydantic.field_validator("host")
     @classmethod
@@ -135,7 +140,7 @@ class LiveView:
         JSON Schema bytes / a dict (encoding "json")."""
         if self._closed:
             return
-        if self._min_gap_ns and not is_latched(topic):
+        if self._min_gap_ns and not is_latched(topic) and not is_event_topic(topic):
             last = self._last_served_ns.get(topic)
             if last is not None and 0 <= log_ns - last < self._min_gap_ns:
                 self._thinned += 1

@@ -114,7 +114,12 @@ class Sweep:
             if self._ray is not None:
                 ready, _ = self._ray.wait(list(self._pending), num_returns=1)
                 key, *_ = self._pending.pop(ready[0])
-                return key, self._ray.get(ready[0])  # Ray reran it after a worker death (max_retries)
+                try:
+                    return key, self._ray.get(ready[0])  # Ray reran it after a worker death (max_retries)
+                except self._ray.exceptions.RayTaskError:  # the task's own exception (its class too), as on the pool
+                    raise
+                except self._ray.exceptions.RayError as exc:  # a worker or node lost beyond the retry
+                    raise ClusterError(f"task {key}: {type(exc).__name__}: {exc}") from None
             done, _ = wait(list(self._pending), return_when=FIRST_COMPLETED)
             future = next(iter(done))
             if isinstance(future.exception(), BrokenProcessPool):
@@ -132,7 +137,8 @@ class Sweep:
         for future, (key, fn, args, tries) in list(self._pending.items()):
             if isinstance(future.exception(), BrokenProcessPool):
                 if tries >= RETRIES:
-                    raise future.exception()
+                    raise ClusterError(f"task {key}: its worker died {tries + 1} times (the process pool broke "
+                                       f"each time); nothing more is retried") from future.exception()
                 del self._pending[future]
                 self._start(key, fn, args, tries + 1)
 

@@ -3,9 +3,10 @@
 The series are read linearly with foundation/mcap/log_scan.py, so a killed writer's log (no summary, cut
 short) plots as a closed one, up to its last complete record:
 
-- commanded track speeds: every /can/tx TRACK_SPEED_CMD frame, decoded with the built-in DBC (cantools),
-  LEFT/RIGHT_SPEED_CMD, and whether ENABLE was set;
-- measured track speeds: every /can/rx VEHICLE_STATUS frame, LEFT/RIGHT_SPEED_MEAS;
+- commanded track speeds: every /can/tx TRACK_SPEED_CMD frame, checked and decoded by the controller's own
+  parser on the built-in DBC (length, checksum, ranges: the log keeps received frames before their check, so a
+  rejected one is not plotted), LEFT/RIGHT_SPEED_CMD, and whether ENABLE was set;
+- measured track speeds: every /can/rx VEHICLE_STATUS frame the parser accepts, LEFT/RIGHT_SPEED_MEAS;
 - the safety gate's state: /safety/state's ``state_code`` every cycle (DISENGAGED 0, ENGAGED 1, SOFT_STOP 2,
   ESTOP 3: vehicle/safety), named on the axis by the ``state`` names the log holds.
 
@@ -22,8 +23,10 @@ from pathlib import Path
 import numpy as np
 
 from can_dbc.database import load_database
+from can_dbc.parser import CanParser
 from foundation.mcap.log_scan import NS_PER_S, LogScan, scan_log
 from foundation.output_file import save_figure
+from vehicle.logging.can_channels import can_message_from_json
 
 CAN_RX, CAN_TX, SAFETY_STATE, PROTOCOL = "/can/rx", "/can/tx", "/safety/state", "/config/can_protocol"
 COMMAND, STATUS = "TRACK_SPEED_CMD", "VEHICLE_STATUS"
@@ -57,8 +60,7 @@ def log_series(path: str | Path) -> LogSeries:
     """The commanded and measured track speeds and the safety state of the log at ``path``; ValueError naming
     the file where it holds none of them, or where its vehicle protocol is not the built-in DBC's."""
     path = Path(path)
-    db = load_database()
-    command, status = db.get_message_by_name(COMMAND), db.get_message_by_name(STATUS)
+    parser = CanParser(load_database())
     cmd, meas, safety, names, protocol = [], [], [], {}, []
 
     def take(channel, message) -> None:
@@ -69,15 +71,19 @@ def log_series(path: str | Path) -> LogSeries:
         if channel.topic == PROTOCOL:
             protocol.append(record)
         elif channel.topic == SAFETY_STATE:
+            if "state_code" not in record:
+                raise ValueError(f"{path}: its {SAFETY_STATE} records carry no state_code (a log older than the "
+                                 f"plot); nothing plotted")
             safety.append((message.log_time, int(record["state_code"])))
             names[int(record["state_code"])] = str(record["state"])
         else:
-            frame_id, data = int(record["arbitration_id"]), bytes.fromhex(record["data"])
-            if channel.topic == CAN_TX and frame_id == command.frame_id:
-                s = command.decode(data, decode_choices=False)
+            decoded = parser.decode(can_message_from_json(record, message.log_time / NS_PER_S))
+            if not decoded.ok:
+                return
+            s = decoded.signals
+            if channel.topic == CAN_TX and decoded.name == COMMAND:
                 cmd.append((message.log_time, s["LEFT_SPEED_CMD"], s["RIGHT_SPEED_CMD"], bool(s["ENABLE"])))
-            elif channel.topic == CAN_RX and frame_id == status.frame_id:
-                s = status.decode(data, decode_choices=False)
+            elif channel.topic == CAN_RX and decoded.name == STATUS:
                 meas.append((message.log_time, s["LEFT_SPEED_MEAS"], s["RIGHT_SPEED_MEAS"]))
 
     scan = scan_log(path, on_message=take, topics=(CAN_RX, CAN_TX, SAFETY_STATE, PROTOCOL))

@@ -68,10 +68,11 @@ def shard_chunks(chunks: list[np.ndarray], ranks: Ranks) -> list[np.ndarray]:
     return chunks[ranks.rank::ranks.world]
 
 
-def sum_over_processes(values: list[float], ranks: Ranks) -> list[float]:
-    """``values`` summed over every process (themselves in a single process)."""
+def sum_over_processes(values: list[float], ranks: Ranks, device: str | torch.device = "cpu") -> list[float]:
+    """``values`` summed over every process (themselves in a single process), reduced on ``device`` (NCCL, the
+    CUDA backend, reduces device tensors only; gloo reduces CPU tensors)."""
     if ranks.world == 1:
         return list(values)
-    t = torch.tensor(values, dtype=torch.float64)
+    t = torch.tensor(values, dtype=torch.float64, device=device)
     dist.all_reduce(t)
-    return t.tolist()
+    return t.cpu().tolist()

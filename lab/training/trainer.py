@@ -236,7 +236,7 @@ class Trainer:
                 total += loss.item() * len(samples)
                 count += len(samples)
             bar.set_postfix(loss=f"{total / max(count, 1):.3f}")
-        total, count = sum_over_processes([total, count], self.ranks)
+        total, count = sum_over_processes([total, count], self.ranks, self.device)
         return total / max(count, 1)
 
     def _metrics(self, state: dict, record: dict) -> dict:

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import websockets
 
-SUBPROTOCOL = "foxglove.sdk.v1"
+from foundation.mcap.live_view import SUBPROTOCOL
 MESSAGE_DATA = 1
 _HEADER = struct.Struct("<BIQ")
 
@@ -29,6 +29,7 @@ class Received:
 
     server_name: str = ""
     channels: dict[int, dict] = field(default_factory=dict)
+    subscribed: set[str] = field(default_factory=set)  # the topics subscribed to so far
     messages: dict[str, list[tuple[int, bytes]]] = field(default_factory=lambda: defaultdict(list))
 
     def topics(self) -> set[str]:
@@ -36,10 +37,10 @@ class Received:
 
 
 async def watch(url: str, seconds: float, topics: set[str] | None = None, stop: threading.Event | None = None,
-                connect_timeout_s: float = 10.0) -> Received:
+                connect_timeout_s: float = 10.0, got: Received | None = None) -> Received:
     """Connect to ``url``, subscribe to ``topics`` (all when None) as they are advertised, and collect for
-    ``seconds`` (or until ``stop`` is set)."""
-    got = Received()
+    ``seconds`` (or until ``stop`` is set) into ``got`` (a new one when None), which is returned."""
+    got = Received() if got is None else got
     subscription_topic: dict[int, str] = {}
     deadline_connect = time.monotonic() + connect_timeout_s
     while True:
@@ -72,6 +73,7 @@ async def watch(url: str, seconds: float, topics: set[str] | None = None, stop: 
                             wanted.append({"id": channel["id"], "channelId": channel["id"]})
                     if wanted:
                         await ws.send(json.dumps({"op": "subscribe", "subscriptions": wanted}))
+                        got.subscribed.update(subscription_topic[w["channelId"]] for w in wanted)
                 elif op.get("op") == "unadvertise":
                     for channel_id in op.get("channelIds", []):
                         got.channels.pop(channel_id, None)
@@ -88,6 +90,7 @@ class BackgroundWatcher:
 
     def __init__(self, url: str, seconds: float, topics: set[str] | None = None):
         self._stop = threading.Event()
+        self.received = Received()  # filled while it watches
         self.result: Received | None = None
         self.error: BaseException | None = None
         self._thread = threading.Thread(target=self._run, args=(url, seconds, topics), name="live-client",
@@ -96,9 +99,20 @@ class BackgroundWatcher:
 
     def _run(self, url: str, seconds: float, topics: set[str] | None) -> None:
         try:
-            self.result = asyncio.run(watch(url, seconds, topics, self._stop))
+            self.result = asyncio.run(watch(url, seconds, topics, self._stop, got=self.received))
         except BaseException as exc:  # noqa: BLE001 - handed to the caller by stop()
             self.error = exc
+
+    def wait_subscribed(self, topics: set[str], timeout_s: float = 30.0) -> None:
+        """Block until the client has subscribed to every one of ``topics`` (TimeoutError after ``timeout_s``)."""
+        deadline = time.monotonic() + timeout_s
+        while not topics <= self.received.subscribed:
+            if self.error is not None:
+                raise self.error
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"the live client subscribed to {sorted(self.received.subscribed)} in "
+                                   f"{timeout_s:g} s, not {sorted(topics)}")
+            time.sleep(0.02)
 
     def stop(self, timeout_s: float = 10.0) -> Received:
         """Stop watching and return what was received (raises what the client raised)."""

@@ -95,15 +95,28 @@ def run(args: argparse.Namespace) -> int:
 
         live = LiveView(cfg.live.host, cfg.live.port, max_topic_rate_hz=cfg.live.max_topic_rate_hz)
         print(f"offroad run: live view at {live.url} (Foxglove: Open connection, Foxglove WebSocket)", flush=True)
-    bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate,
-                   receive=protocol.received_frames() if cfg.can.receive_filters else None)
+    try:
+        bus = open_bus(cfg.can.interface, cfg.can.channel, cfg.can.bitrate,
+                       receive=protocol.received_frames() if cfg.can.receive_filters else None)
+    except BaseException:
+        if live is not None:
+            live.close()
+        raise
     lc = cfg.log
-    log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes, chunk_size=lc.chunk_size_bytes,
-                     flush_period_s=lc.flush_period_s, queue_size=lc.queue_size, fsync=lc.fsync, live=live)
+    try:
+        log = RuntimeLog(lc.directory, prefix=lc.prefix, max_file_bytes=lc.max_file_bytes,
+                         chunk_size=lc.chunk_size_bytes, flush_period_s=lc.flush_period_s, queue_size=lc.queue_size,
+                         fsync=lc.fsync, live=live)
+    except BaseException:
+        bus.shutdown()
+        if live is not None:
+            live.close()
+        raise
     write_run_context(log, route.xy_m, cfg.maps, time.monotonic_ns(), route.name or str(cfg.route.file))  # replay
     write_can_protocol(log, protocol, time.monotonic_ns())  # how to read the raw frames later
-    # Foxglove's frames: the LiDAR's mounting; the estimator takes a fix at the base (no lever arm): gnss = base_link
-    write_start(log, route.xy_m, lidar_mount(cfg.vehicle.geometry).translation_m, (0.0, 0.0, 0.0), time.monotonic_ns())
+    # Foxglove's frames: the LiDAR's mounting and the GNSS antenna's lever arm, as the estimator applies it
+    write_start(log, route.xy_m, lidar_mount(cfg.vehicle.geometry).translation_m, cfg.estimator.gnss_antenna_body_m,
+                time.monotonic_ns())
     notifier = ServiceNotifier(cfg.service.stall_limit_ns)
     source = planner = controller = control = nmea = freshness = None
     try:

@@ -132,7 +132,12 @@ def run(args: argparse.Namespace) -> int:
         authenticator = protocol_authenticator(db, load_key(args.secoc_key), ["ESTOP"])
     freshness = _sender_freshness(args, authenticator, db)
     mode = DriveMode.UNMANNED if args.mode == "unmanned" else DriveMode.MANNED
-    bus = open_bus(interface, channel)
+    try:
+        bus = open_bus(interface, channel)
+    except BaseException:
+        if freshness is not None:
+            freshness.abandon()  # nothing was sent: the file keeps what it held
+        raise
     stop = threading.Event()
     for sig in (signal.SIGTERM, signal.SIGINT):
         signal.signal(sig, lambda *_: stop.set())

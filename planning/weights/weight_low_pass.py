@@ -3,8 +3,8 @@
 Each solve of eq. 21 (weight_solver.py) explains a window of N frames — about one second, two or three
 of the human's decisions — and its minimiser sits on a face or a vertex of the simplex more often than
 not (the softmax puts the probability on the nearest candidates best by letting one cost decide). Used
-as they come, the weights swung between vertices within seconds in the closed loop (long_curve, session
-15, 5 s means: (0.08, 0, 0.92, 0) at 0–5 s, (0.54, 0.27, 0.06, 0.14) at 10–15 s, (0, 0, 0.01, 0.99) at
+as they come, the weights swung between vertices within seconds in the closed loop (long_curve, 5 s
+means: (0.08, 0, 0.92, 0) at 0–5 s, (0.54, 0.27, 0.06, 0.14) at 10–15 s, (0, 0, 0.01, 0.99) at
 25–30 s).
 The paper's second layer (eqs. 20–21) is there because "single-time solutions might exhibit randomness
 or overfitting"; this carries the same idea across windows:

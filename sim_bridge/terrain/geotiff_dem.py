@@ -87,6 +87,9 @@ def read_geotiff(path: str | Path) -> GeoTiffGrid:
                            f"warp it north-up first (e.g. gdalwarp)")
     pyproj_crs = _projected_metres(path, crs) if crs is not None else None
     georeferenced = not transform.is_identity
+    if pyproj_crs is not None and not georeferenced:
+        raise GeoTiffError(f"{path}: it names a CRS ({pyproj_crs.name}) but has no geotransform (its pixels are not "
+                           f"placed in it); write the transform into the file (e.g. gdal_translate -a_ullr)")
     cell_x, cell_y = (abs(transform.a), abs(transform.e)) if georeferenced else (None, None)
     if transform.e < 0.0:  # north-up: the first row is the northernmost; make row 0 the south
         heights = heights[::-1]

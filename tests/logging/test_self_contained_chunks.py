@@ -36,7 +36,10 @@ def runtime_logs(tmp_path_factory):
             log.write_proto("/pose", _message(i), 1_000 + i)
         else:
             log.write_json(("/a", "/b")[i % 3], "T", {"type": "object"}, {"i": i}, 1_000 + i)
-    time.sleep(0.5)  # the writer drains the mailbox and commits every chunk
+    deadline = time.monotonic() + 30.0  # the writer drains the mailbox and commits every chunk (flush 50 ms)
+    while log.stats().written < N:
+        assert time.monotonic() < deadline, f"{log.stats().written} of {N} written in 30 s"
+        time.sleep(0.05)
     killed = d / "killed.mcap"
     shutil.copyfile(log.files[0], killed)
     assert log.close()

@@ -1,5 +1,5 @@
-"""The controller's cycle against outputs stored from the reference algorithm (cantools' codec, the log
-and estimator as they were before the cycle-cost work): 400 cycles of recorded feedback replayed through
+"""The controller's cycle against outputs stored from the reference algorithm (the tree at commit f15a0f3,
+which decodes and encodes every frame with cantools itself): 400 cycles of recorded feedback replayed through
 ``Controller.step`` (planner inline, engaged from cycle 50) send the same frames byte for byte, pass through
 the same gate states, faults and events, and keep the same estimate.
 

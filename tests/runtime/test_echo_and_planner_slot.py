@@ -99,3 +99,16 @@ def test_slot_prepares_each_new_plan_before_the_loop_can_read_it():
     assert len(seen) == 2 == slot.plans  # one prepare per plan made
     assert seen[0][1] is None and seen[1][1][0] is seen[0][0]  # each prepared while the previous plan was the latest
     assert slot.latest()[0] is seen[1][0]  # and then published
+
+
+def test_a_failing_prepare_is_a_failed_plan_not_a_dead_slot():
+    route = np.array([[0.0, 0.0], [100.0, 0.0]])
+
+    def refuse(plan):
+        raise ValueError("the tracker refuses this plan")
+
+    slot = PlannerSlot(RouteTrajectoryPlanner(route), 100_000_000, prepare=refuse)
+    for k in range(15):  # plan attempts at 0 and 100 ms: both prepared, both refused
+        slot.offer(PlannerInputs(1.0, 0.0, 0.0, 0.0), k * 10_000_000)
+    assert slot.plans == 0 and slot.failures == 2 and slot.latest() is None  # none published, each counted
+    assert slot.last_error == "ValueError: the tracker refuses this plan"

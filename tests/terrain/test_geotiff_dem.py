@@ -98,3 +98,11 @@ def test_a_truncated_geotiff_is_named(tmp_path):
     f.write_bytes(f.read_bytes()[:100])
     with pytest.raises(DemError, match="cut.tif: not a readable GeoTIFF"):
         load_dem_scenario(f)
+
+
+def test_a_crs_without_a_geotransform_is_refused(tmp_path):
+    """A CRS but the identity transform: its pixels are not placed in the CRS (cell 0 at 0 m would be a guess)."""
+    with pytest.warns(rasterio.errors.NotGeoreferencedWarning):  # rasterio says so as it writes such a file
+        f = write_tif(tmp_path / "untransformed.tif", seeded_heights(), "EPSG:32633", rasterio.Affine.identity())
+    with pytest.raises(DemError, match=r"untransformed.tif: it names a CRS .* but has no geotransform"):
+        load_dem_scenario(f)

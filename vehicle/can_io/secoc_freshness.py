@@ -149,7 +149,7 @@ class FreshnessPersister:
         self.path = Path(path)
         self.write_period_s = float(write_period_s)
         self._values = values if values is not None else authenticator.accepted_freshness
-        self._written: dict[str, int] | None = self._values()  # what the file holds (the resumed values: as read)
+        self._written: dict[str, int] | None = self._values()  # the resumed values (file + margin): written once a value moves past them
         if self._written == {}:
             self._written = None
         self.writes = self.failures = 0

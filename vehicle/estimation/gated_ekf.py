@@ -110,7 +110,7 @@ class GatedEkf:
         P = (I − K H) P (I − K H)ᵀ + K R Kᵀ — computed on the filter's own x and P with the P Hᵀ and S
         that the gate's NIS already needed, S⁻¹ in closed form for the 1 × 1 and 2 × 2 innovations (every
         measurement here; LAPACK's ``inv`` otherwise), and without filterpy's per-call copies (z, x_post,
-        P_post) and Jacobian callbacks: ~4× cheaper at 100 Hz, equal to filterpy's own update to rounding
+        P_post) and Jacobian callbacks: 54 → 24 µs a gyro update (2.2×), equal to filterpy's own update to rounding
         (tests/estimation/test_fused_update.py)."""
         ekf = self._ekf
         x0, p0 = ekf.x, ekf.P

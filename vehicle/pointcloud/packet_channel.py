@@ -85,7 +85,7 @@ def read_packets(path: str | Path) -> Iterator[tuple[int, bytes]]:
 
 def read_lidar_config(path: str | Path):
     """The recorded ``(LidarConfig, LaserCalibration)``: from ``path`` or the earlier files of its run
-    (``<prefix>_<session>_<index>.mcap``); raises ``PacketLogError`` where there is none."""
+    (``<prefix>_<UTC start>_<index>.mcap``); raises ``PacketLogError`` where there is none."""
     from vehicle.pointcloud.lidar_config import LidarConfig
 
     path = Path(path)

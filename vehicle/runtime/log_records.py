@@ -72,7 +72,7 @@ def estimator_record(now_ns: int, est) -> dict:
 
 def estimator_pose(now_ns: int, est) -> PoseInFrame:
     yaw = float(est.yaw_rad)
-    return fm.pose_in_frame((est.x_m, est.y_m, 0.0), (0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)),
+    return fm.pose_in_frame((est.x_m, est.y_m, 0.0), vehicle_frames.yaw_quaternion(yaw),
                             vehicle_frames.MAP, now_ns)
 
 

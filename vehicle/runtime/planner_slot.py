@@ -62,6 +62,8 @@ class PlannerSlot:
         t0 = time.perf_counter_ns()
         try:
             plan = self.planner.plan(inputs, now_ns)
+            if plan is not None and self._prepare is not None:
+                self._prepare(plan)  # the tracker's once-per-plan work, here rather than on the loop
         except Exception as exc:  # a planner bug must not take the loop down: the plan goes stale, the gate stops
             self.last_error = f"{type(exc).__name__}: {exc}"
             plan = None
@@ -69,8 +71,6 @@ class PlannerSlot:
         if plan is None:
             self.failures += 1
             return
-        if self._prepare is not None:
-            self._prepare(plan)
         with self._lock:
             self._latest = (plan, now_ns)
         self.plans += 1

@@ -7,8 +7,11 @@ worker (``--minutes`` 0.2 per worker), whole command timed (process starts, terr
 Training: a seeded synthetic dataset (2 runs x 120 frames, 64 x 64 maps, T = 2, H = 4; 218 training
 samples), the CNN-LSTM at width 8, one thread a process, 3 epochs; samples/s per epoch (training plus
 the validation pass each process makes) — p50 and the slowest epoch.
+Dataset building: `offroad dataset build` of a collection (``--logs DIR``, or two 12 s drives, base and
+ramp, collected first) with ``--jobs`` 1 (in process) and 2 (the pool), and on Ray's local mode; samples written per
+second of the whole command (process starts, the cluster library's load, Ray's start included).
 
-    python bench/bench_cluster.py [--skip-collect] [--skip-train]
+    python bench/bench_cluster.py [--skip-collect] [--skip-train] [--skip-dataset] [--logs DIR]
 """
 
 from __future__ import annotations
@@ -49,6 +52,30 @@ def collect(root: Path, workers: int, ray: bool) -> tuple[float, float, int]:
     return index["seconds"] / 60, wall / 60, len(index["runs"])
 
 
+def dataset_logs(root: Path) -> Path:
+    """Two 12 s drives (base, ramp) on 100 m worlds, collected on two workers."""
+    sim = root / "sim.toml"
+    sim.write_text(SIM)
+    out = root / "dataset_logs"
+    subprocess.run([sys.executable, "-m", "offroad.main", "collect", "--scenarios", "base", "ramp", "--minutes", "0.3",
+                    "--max-run-time", "12", "--out", str(out), "--config", str(sim), "--jobs", "2", "--no-progress"],
+                   env=env(), check=True, capture_output=True, cwd=root)
+    return out
+
+
+def build(root: Path, logs: Path, workers: int, ray: bool) -> tuple[int, int, float]:
+    """(runs, samples, wall seconds) of one dataset build with ``workers`` at once."""
+    out = root / f"dataset_{workers}_{'ray' if ray else 'pool'}"
+    cmd = [sys.executable, "-m", "offroad.main", "dataset", "build", str(logs), "--out", str(out), "--block-s", "10",
+           "--validation-fraction", "0.5", "--split-by", "collection", "--jobs", str(workers), "--no-progress",
+           "--force"] + (["--ray", "local"] if ray else [])
+    t = time.monotonic()
+    subprocess.run(cmd, env=env(), check=True, capture_output=True, cwd=root)
+    wall = time.monotonic() - t
+    m = json.loads((out / "manifest.json").read_text())
+    return len(m["runs"]), m["samples"]["train"] + m["samples"]["validation"], wall
+
+
 def free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -73,6 +100,8 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--skip-collect", action="store_true")
     p.add_argument("--skip-train", action="store_true")
+    p.add_argument("--skip-dataset", action="store_true")
+    p.add_argument("--logs", type=Path, help="the collection to build datasets from (default: two 12 s drives)")
     a = p.parse_args()
     print(f"{os.cpu_count()} CPU cores, load average {os.getloadavg()[0]:.1f} at the start (other work shares them)")
     with tempfile.TemporaryDirectory(prefix="bench-cluster-") as tmp:
@@ -86,6 +115,17 @@ def main() -> None:
                 base = rate if (workers, ray) == (1, False) else base
                 print(f"  {'ray local' if ray else 'pool':9s} {workers} worker(s): {runs} runs, {driven * 60:.0f} s "
                       f"driven in {wall * 60:.0f} s wall: {rate:.3f} min/min ({rate / base:.2f}x the pool's 1)")
+        if not a.skip_dataset:
+            logs = a.logs.resolve() if a.logs else dataset_logs(root)
+            print(f"dataset building (samples/s; whole command; load average {os.getloadavg()[0]:.1f}):")
+            base = None
+            for workers, ray in ((1, False), (2, False), (1, True), (2, True)):
+                runs, samples, wall = build(root, logs, workers, ray)
+                rate = samples / wall
+                base = rate if (workers, ray) == (1, False) else base
+                label = 'ray local' if ray else ('in process' if workers == 1 else 'pool')
+                print(f"  {label:10s} {workers} worker(s): {runs} runs, {samples} samples in "
+                      f"{wall:.1f} s wall: {rate:.1f} samples/s ({rate / base:.2f}x the pool's 1)")
         if not a.skip_train:
             sys.path.insert(0, str(ROOT))
             from tests.cluster.tiny_dataset import write_tiny_dataset

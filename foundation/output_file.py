@@ -178,23 +178,52 @@ def output_directory(path: str | Path, inputs: Iterable[str | Path | None] = (),
     tmp.mkdir()
     try:
         yield tmp
-        for root, _, files in os.walk(tmp):
-            for name in files:
-                _fsync(Path(root) / name)
-            _fsync(Path(root), directory=True)
-        old = None
-        if path.exists():
-            old = path.with_name(f".{path.name}.{os.getpid()}.old")
-            _remove(old)
-            os.rename(path, old)
-        try:
-            os.rename(tmp, path)
-        except BaseException:
-            if old is not None:
-                os.rename(old, path)
-            raise
+        _replace_with(path, tmp)
     except BaseException:
         _remove(tmp)
+        raise
+
+
+def resumable_directory_path(path: str | Path) -> Path:
+    """The directory a resumable output is built in, beside it: one name whatever the process (so a later
+    run finds it), marked temporary."""
+    path = Path(path)
+    return path.with_name(f".{path.name}.build{TMP_MARK}")
+
+
+@contextmanager
+def resumable_output_directory(path: str | Path, inputs: Iterable[str | Path | None] = (), force: bool = False,
+                               resume: bool = False, option: str = "--out") -> Iterator[Path]:
+    """As output_directory, but the directory it yields (resumable_directory_path) outlives a failure: a
+    build stopped part way leaves its finished pieces there, and ``resume`` continues in it; without
+    ``resume`` an earlier one is removed first. It takes the place of ``path`` when the block ends."""
+    path = check_output_directory(path, inputs, force, option)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    work = resumable_directory_path(path)
+    if not resume:
+        _remove(work)
+    work.mkdir(exist_ok=True)
+    yield work
+    _replace_with(path, work)
+
+
+def _replace_with(path: Path, tmp: Path) -> None:
+    """``tmp``'s files made durable, then ``tmp`` renamed to ``path``: an existing ``path`` renamed aside
+    first and removed after (a crash between the two renames leaves it as ``.NAME.<pid>.old``)."""
+    for root, _, files in os.walk(tmp):
+        for name in files:
+            _fsync(Path(root) / name)
+        _fsync(Path(root), directory=True)
+    old = None
+    if path.exists():
+        old = path.with_name(f".{path.name}.{os.getpid()}.old")
+        _remove(old)
+        os.rename(path, old)
+    try:
+        os.rename(tmp, path)
+    except BaseException:
+        if old is not None:
+            os.rename(old, path)
         raise
     _fsync(path.parent, directory=True)
     if old is not None:

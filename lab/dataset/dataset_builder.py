@@ -22,7 +22,7 @@ split and scenario, what was dropped and why, the label fit error, the source fi
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass, field
+import shutil
 from pathlib import Path
 
 import numpy as np
@@ -30,123 +30,84 @@ from tqdm import tqdm
 
 from lab.dataset.cluster_labels import ClusterLabeler
 from lab.dataset.dataset_config import DatasetConfig, DatasetError
-from lab.dataset.drive_mode import (
-    DECODED_STATUS,
-    MARGIN_DROP,
-    MODE_NAMES,
-    RAW_RX,
-    UNKNOWN,
-    UNKNOWN_DROP,
-    UNMANNED_DROP,
-    status_hold_ns,
-)
-from lab.dataset.ego_frame import track_window, world_to_ego
+from foundation.output_file import atomic_write_text
+from lab.cluster.run_tasks import run_and_store, run_tasks
+from lab.dataset.drive_mode import MODE_NAMES, UNKNOWN
 from lab.dataset.run_logs import RunLogs
-from lab.dataset.run_reader import MAP_CHANNELS, read_run
+from lab.dataset.run_part import DROP_REASONS, PART_ARRAYS, PARTS, RunPart, build_run_part, part_name
+from lab.dataset.run_reader import MAP_CHANNELS
 from lab.dataset.time_split import TRAIN, VALIDATION, block_split
 
 FORMAT = "offroad-pilot dataset 1"
-
-
-@dataclass
-class _Collected:
-    run: list = field(default_factory=list)
-    frame: list = field(default_factory=list)
-    t0: list = field(default_factory=list)
-    future: list = field(default_factory=list)
-    label: list = field(default_factory=list)
-    fit: list = field(default_factory=list)
-    history: list = field(default_factory=list)
-    speed: list = field(default_factory=list)
-    yaw_rate: list = field(default_factory=list)
+BUILT_WITH = "building.json"  # the configuration and runs of a build under way (resume checks them)
 
 
 def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, config: DatasetConfig = DatasetConfig(),
-                  progress: bool = True) -> dict:
-    """Write the dataset of ``runs`` to ``out`` and return its manifest."""
+                  progress: bool = True, jobs: int = 1, ray_address: str | None = None, resume: bool = False) -> dict:
+    """Write the dataset of ``runs`` to ``out`` and return its manifest. Each run's part is built by a
+    task of its own (run_part.py): here, one after the other, with ``jobs`` 1 and no ``ray_address``;
+    else ``jobs`` at a time on the process pool, or as Ray tasks (lab/cluster/run_tasks.py; ``out`` then
+    is a path every node shares). ``resume``: the runs whose part is in ``out`` are not read again. The
+    parts are merged into the same files, whichever way they were built."""
     if labeler.horizon != config.horizon_steps:
         raise ValueError(f"labeler horizon {labeler.horizon} != horizon_steps {config.horizon_steps}")
-    out = Path(out)
-    (out / "frames").mkdir(parents=True, exist_ok=True)
-    c = _Collected()
-    dropped = {"maps_missing_or_gap": 0, "future_beyond_track": 0, "history_beyond_track": 0, UNMANNED_DROP: 0,
-               UNKNOWN_DROP: 0, MARGIN_DROP: 0, "standing": 0, "no_cluster": 0}
+    out = Path(out).resolve()  # a Ray worker's directory is not ours
+    for d in ("frames", PARTS):
+        (out / d).mkdir(parents=True, exist_ok=True)
+    built_with = out / BUILT_WITH
+    identity = {"config": config.model_dump(mode="json"), "runs": [run.name for run in runs]}
+    if resume and built_with.exists() and json.loads(built_with.read_text()) != identity:
+        raise DatasetError(f"{out}: its parts were built from other runs or with another configuration than "
+                           f"these; resume with the arguments the build was started with, or build anew")
+    atomic_write_text(built_with, json.dumps(identity))
+    jobs_of = [RunPart(RunLogs(run.name, run.scenario, tuple(Path(f).resolve() for f in run.files)), str(out), config,
+                       labeler) for run in runs]
+    bar = tqdm(total=len(runs), desc="dataset", unit="run", disable=not progress)
+    if jobs == 1 and ray_address is None:
+        parts = []
+        for job in jobs_of:
+            summary = out / PARTS / f"{part_name(job)}.json"
+            if not (resume and summary.exists()):
+                run_and_store(build_run_part, job, str(summary))
+            parts.append(json.loads(summary.read_text()))
+            bar.update(1)
+    else:
+        parts = run_tasks(build_run_part, jobs_of, out / PARTS, part_name, jobs, ray_address, resume,
+                          on_done=lambda _: bar.update(1))
+    bar.close()
+    return merge_parts(runs, parts, out, config)
+
+
+def merge_parts(runs: list[RunLogs], parts: list[dict], out: Path, config: DatasetConfig) -> dict:
+    """The runs' parts (their summaries, in the order of ``runs``; their samples read from
+    ``out/parts``) made one dataset: ``samples.npz`` with the split by blocks of time over all runs, and
+    ``manifest.json``; the parts' directory is removed. The frames stay where the tasks wrote them."""
+    shape, cell = tuple(parts[0]["map_shape"]), parts[0]["cell_m"]
+    for run, part in zip(runs, parts):
+        if tuple(part["map_shape"]) != shape or part["cell_m"] != cell:
+            raise DatasetError(f"{run.files[0]}: maps of {tuple(part['map_shape'])} cells of {part['cell_m']} m, "
+                               f"the first run's are {shape} of {cell} m — one dataset holds one map size")
+    dropped = dict.fromkeys(DROP_REASONS, 0)
     mode_s = dict.fromkeys((*MODE_NAMES, UNKNOWN), 0.0)
-    hold_ns = status_hold_ns()
-    margin_ns = int(round(config.mode_change_margin_s * 1e9))
-    sources, run_start, shape, cell, origin = [], [], None, None, None
-    step_ns = int(round(config.step_s * 1e9))
-    future_offsets = np.arange(1, config.horizon_steps + 1, dtype=np.int64) * step_ns
-    past_offsets = -np.arange(config.ego_history_steps - 1, -1, -1, dtype=np.int64) * step_ns
-    for r, run in enumerate(tqdm(runs, desc="dataset", unit="run", disable=not progress)):
-        rec = read_run(run.files)
-        if rec.mode_source is None:
-            raise DatasetError(f"{run.files[0]}: no DRIVE_MODE — neither channel {DECODED_STATUS} nor VEHICLE_STATUS "
-                               f"frames on {RAW_RX}; a dataset keeps only MANNED driving and cannot tell who drove "
-                               f"this run")
-        if shape is None:
-            shape, cell, origin = rec.frames.shape[2:], rec.cell_m, rec.origin_m
-        elif rec.frames.shape[2:] != shape or rec.cell_m != cell:
-            raise DatasetError(f"{run.files[0]}: maps of {rec.frames.shape[2:]} cells of {rec.cell_m} m, the "
-                               f"first run's are {shape} of {cell} m — one dataset holds one map size")
-        np.save(out / "frames" / f"{run.name}.npy", rec.frames.astype(np.float16))
-        run_start.append(int(rec.frame_stamp_ns[0]))
-        kept = 0
-        gaps = np.diff(rec.frame_stamp_ns) > config.max_map_gap_s * 1e9
-        # who drove: each frame's span, from its oldest stack or ego-history point to its last future point
-        timeline = rec.mode_timeline(rec.status_hold_ns or hold_ns)  # the run's own protocol's cycle
-        oldest = rec.frame_stamp_ns[np.maximum(np.arange(len(rec.frame_stamp_ns)) - config.history_steps + 1, 0)]
-        not_manned = timeline.judge(np.minimum(oldest, rec.frame_stamp_ns + past_offsets[0]),
-                                    rec.frame_stamp_ns + future_offsets[-1], margin_ns)
-        for i in range(len(rec.frame_stamp_ns)):
-            lo = i - config.history_steps + 1
-            if lo < 0 or gaps[lo:i].any():
-                dropped["maps_missing_or_gap"] += 1
-                continue
-            t0 = int(rec.frame_stamp_ns[i])
-            future = track_window(rec.track_stamp_ns, rec.track, t0 + future_offsets)
-            if future is None:
-                dropped["future_beyond_track"] += 1
-                continue
-            past = track_window(rec.track_stamp_ns, rec.track, t0 + past_offsets)
-            if past is None:
-                dropped["history_beyond_track"] += 1
-                continue
-            if not_manned[i]:
-                dropped[str(not_manned[i])] += 1
-                continue
-            pose = rec.frame_pose[i]
-            future_xy = world_to_ego(future[:, :2], pose)
-            if np.hypot(future_xy[:, 0], future_xy[:, 1]).max() < config.min_future_distance_m:
-                dropped["standing"] += 1
-                continue
-            now = past[-1]
-            label, fit, k = labeler.label(future_xy, now[3], now[4])
-            if k < 0:
-                dropped["no_cluster"] += 1
-                continue
-            c.run.append(r)
-            c.frame.append(i)
-            c.t0.append(t0)
-            c.future.append(future_xy)
-            c.label.append(label)
-            c.fit.append(fit)
-            c.history.append(world_to_ego(past[:, :2], pose))
-            c.speed.append(now[3])
-            c.yaw_rate.append(now[4])
-            kept += 1
-        seconds = timeline.seconds()
-        for k, v in seconds.items():
+    sources, pieces = [], []
+    for r, (run, part) in enumerate(zip(runs, parts)):
+        for k, v in part["dropped"].items():
+            dropped[k] += v
+        for k, v in part["source"]["mode_s"].items():
             mode_s[k] += v
-        sources.append({"run": run.name, "scenario": run.scenario, "files": [str(f) for f in run.files],
-                        "frames": int(len(rec.frame_stamp_ns)), "samples": kept, "mode_s": seconds,
-                        "mode_source": rec.mode_source})
-    if not c.run:
+        sources.append({**part["source"], "files": [str(f) for f in run.files]})  # as given, not as resolved
+        with np.load(out / PARTS / f"{run.name}.npz") as z:
+            pieces.append({"run": np.full(len(z["frame"]), r, np.int32), **{k: z[k] for k in PART_ARRAYS}})
+    c = {k: np.concatenate([p[k] for p in pieces]) for k in ("run", *PART_ARRAYS)}
+    if not len(c["run"]):
         raise DatasetError(f"no sample in {len(runs)} run(s): every frame lacked T = {config.history_steps} "
                            f"consecutive map stacks or {config.horizon_steps * config.step_s:.1f} s of future "
                            f"({dropped})")
-    run_index = np.asarray(c.run, dtype=np.int32)
-    t0 = np.asarray(c.t0, dtype=np.int64)
+    origin = tuple(parts[0]["map_origin_m"])
+    run_start = [p["run_start_ns"] for p in parts]
+    step_ns = int(round(config.step_s * 1e9))
+    future_offsets = np.arange(1, config.horizon_steps + 1, dtype=np.int64) * step_ns
+    run_index, t0 = c["run"], c["t0_ns"]
     past_ns = max(config.history_steps - 1, config.ego_history_steps - 1) * step_ns
     run_group = None
     if config.split_by == "scenario":
@@ -158,11 +119,10 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
         split = np.full(len(split), VALIDATION, dtype=split.dtype)
     keep = split >= 0
     dropped["spanning_into_the_other_split"] = int(np.count_nonzero(~keep))
-    arrays = {"run": run_index, "frame": np.asarray(c.frame, dtype=np.int32), "split": split.astype(np.int8),
-              "t0_ns": t0, "future_xy": np.asarray(c.future, dtype=np.float32),
-              "label_xy": np.asarray(c.label, dtype=np.float32), "label_fit_m": np.asarray(c.fit, dtype=np.float32),
-              "history_xy": np.asarray(c.history, dtype=np.float32), "speed_mps": np.asarray(c.speed, np.float32),
-              "yaw_rate_radps": np.asarray(c.yaw_rate, np.float32), "block": block.astype(np.int32)}
+    arrays = {"run": run_index, "frame": c["frame"], "split": split.astype(np.int8), "t0_ns": t0,
+              "future_xy": c["future_xy"], "label_xy": c["label_xy"], "label_fit_m": c["label_fit_m"],
+              "history_xy": c["history_xy"], "speed_mps": c["speed_mps"], "yaw_rate_radps": c["yaw_rate_radps"],
+              "block": block.astype(np.int32)}
     arrays = {k: v[keep] for k, v in arrays.items()}
     for name, code in (("training", TRAIN), ("validation", VALIDATION)):
         if config.held_out and code == TRAIN:
@@ -188,4 +148,6 @@ def build_dataset(runs: list[RunLogs], out: Path, labeler: ClusterLabeler, confi
                                                     "max": float(fit.max())},
                 "runs": sources}
     (out / "manifest.json").write_text(json.dumps(manifest, indent=1))
+    shutil.rmtree(out / PARTS)
+    (out / BUILT_WITH).unlink(missing_ok=True)
     return manifest

@@ -1,10 +1,15 @@
 """`offroad dataset build LOGS... --out DS [--history T] [--block-s S] [--validation-fraction F] [--held-out]
-[--seed N] [--min-future-distance M] [--mode-change-margin S]`:
+[--seed N] [--min-future-distance M] [--mode-change-margin S] [--jobs N] [--ray ADDRESS] [--resume]`:
 training samples from MANNED driving logs (lab/dataset/dataset_builder.py: only the time the vehicle
 reported MANNED, away from every mode change); `offroad dataset info DS` prints a built dataset's manifest
-counts — what was dropped and why, and the seconds of each drive mode. The dataset is built in a
-temporary directory beside DS and renamed into place when complete; DS is never one of the logs'
-directories, nor an existing non-empty directory without --force (foundation/output_file.py)."""
+counts — what was dropped and why, and the seconds of each drive mode. Each run is read by a task of
+its own — here one after the other, `--jobs N` at once on the process pool, or as Ray tasks with
+`--ray local|HOST:PORT` (lab/cluster) — that writes the run's frames and samples as a part of the
+dataset; the parts are merged into the same files whichever way they were built. The dataset is built
+in ``.DS.build.tmp`` beside DS and renamed into place when complete; a build stopped part way keeps
+its finished parts there and `--resume` (the same arguments) reads only the runs still missing. DS is
+never one of the logs' directories, nor an existing non-empty directory without --force
+(foundation/output_file.py)."""
 
 from __future__ import annotations
 
@@ -13,6 +18,7 @@ import json
 from pathlib import Path
 
 from offroad.arg_types import fraction, positive_float, positive_int
+from offroad.commands.ray_option import add_ray_option
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -39,6 +45,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     b.add_argument("--mode-change-margin", type=float, default=2.0, metavar="S",
                    help="only MANNED time is used; also drop samples within S seconds of a drive-mode change "
                         "(default 2; 0: no margin)")
+    b.add_argument("--jobs", type=positive_int, default=1, help="runs read at once, each in its own process")
+    add_ray_option(b)
+    b.add_argument("--resume", action="store_true",
+                   help="continue a build that stopped part way (the same arguments): its finished runs' parts are "
+                        "kept, the others read")
     b.add_argument("--no-progress", action="store_true")
     i = sub.add_parser("info", help="a built dataset's counts", description="a built dataset's counts")
     i.add_argument("dataset", type=Path)
@@ -54,7 +65,7 @@ def run(args: argparse.Namespace) -> int:
             info["mode_s_per_run"] = {r["run"]: r["mode_s"] for r in m["runs"] if "mode_s" in r}
         print(json.dumps(info, indent=1))
         return 0
-    from foundation.output_file import check_output_directory, output_directory
+    from foundation.output_file import check_output_directory, resumable_output_directory
     from lab.dataset.cluster_labels import ClusterLabeler
     from lab.dataset.dataset_builder import build_dataset
     from lab.dataset.dataset_config import DatasetConfig
@@ -71,9 +82,10 @@ def run(args: argparse.Namespace) -> int:
     runs = discover_runs(args.logs, SCENARIO_NAMES)
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
-    with output_directory(args.out, args.logs, args.force) as tmp:
-        manifest = build_dataset(runs, tmp, ClusterLabeler(clusters, config.horizon_steps), config,
-                                 progress=not args.no_progress)
+    with resumable_output_directory(args.out, args.logs, args.force, args.resume) as work:
+        manifest = build_dataset(runs, work, ClusterLabeler(clusters, config.horizon_steps), config,
+                                 progress=not args.no_progress, jobs=args.jobs, ray_address=args.ray,
+                                 resume=args.resume)
     s = manifest["samples"]
     print(f"offroad dataset: {s['train']} train + {s['validation']} validation samples from {len(runs)} runs in "
           f"{args.out}; label fit {manifest['label_fit_m']['p50']:.2f} m p50; dropped {manifest['dropped']}; "

@@ -1,4 +1,4 @@
-"""`--ray ADDRESS`, shared by the sweeps (collect, eval closedloop): where their tasks run (lab/cluster)."""
+"""`--ray ADDRESS`, shared by the sweeps (collect, dataset build, eval closedloop): where their tasks run (lab/cluster)."""
 
 from __future__ import annotations
 

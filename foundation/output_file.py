@@ -193,17 +193,24 @@ def resumable_directory_path(path: str | Path) -> Path:
 
 @contextmanager
 def resumable_output_directory(path: str | Path, inputs: Iterable[str | Path | None] = (), force: bool = False,
-                               resume: bool = False, option: str = "--out") -> Iterator[Path]:
-    """As output_directory, but the directory it yields (resumable_directory_path) outlives a failure: a
-    build stopped part way leaves its finished pieces there, and ``resume`` continues in it; without
-    ``resume`` an earlier one is removed first. It takes the place of ``path`` when the block ends."""
+                               resume: bool = False, option: str = "--out",
+                               finished_pieces: str = "**/*") -> Iterator[Path]:
+    """As output_directory, but the directory it yields (resumable_directory_path) outlives a failure that
+    leaves finished pieces in it (files matching the glob ``finished_pieces``), and ``resume`` continues in it;
+    a failure before any piece was finished leaves nothing behind. Without ``resume`` an earlier one is
+    removed first. It takes the place of ``path`` when the block ends."""
     path = check_output_directory(path, inputs, force, option)
     path.parent.mkdir(parents=True, exist_ok=True)
     work = resumable_directory_path(path)
     if not resume:
         _remove(work)
     work.mkdir(exist_ok=True)
-    yield work
+    try:
+        yield work
+    except BaseException:
+        if not any(p.is_file() for p in work.glob(finished_pieces)):
+            _remove(work)  # nothing to resume from: no leftovers
+        raise
     _replace_with(path, work)
 
 

@@ -66,6 +66,7 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(info, indent=1))
         return 0
     from foundation.output_file import check_output_directory, resumable_output_directory
+    from lab.dataset.run_part import PARTS
     from lab.dataset.cluster_labels import ClusterLabeler
     from lab.dataset.dataset_builder import build_dataset
     from lab.dataset.dataset_config import DatasetConfig
@@ -82,7 +83,9 @@ def run(args: argparse.Namespace) -> int:
     runs = discover_runs(args.logs, SCENARIO_NAMES)
     library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
-    with resumable_output_directory(args.out, args.logs, args.force, args.resume) as work:
+    # kept after a stop only with a run's part finished in it (lab/dataset/run_part.py): what --resume reuses
+    with resumable_output_directory(args.out, args.logs, args.force, args.resume,
+                                    finished_pieces=f"{PARTS}/*.npz") as work:
         manifest = build_dataset(runs, work, ClusterLabeler(clusters, config.horizon_steps), config,
                                  progress=not args.no_progress, jobs=args.jobs, ray_address=args.ray,
                                  resume=args.resume)

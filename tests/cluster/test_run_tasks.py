@@ -11,6 +11,7 @@ from concurrent.futures.process import BrokenProcessPool
 import pytest
 
 from lab.cluster.run_tasks import run_tasks
+from lab.cluster.sweep import ClusterError
 from tests.cluster.tasks import attempt, fail, square
 
 BACKENDS = [None, "local"]  # the process pool; Ray on this machine (ray.init(num_cpus=jobs))
@@ -43,12 +44,13 @@ def test_a_killed_workers_task_runs_again_once(tmp_path, ray_address):
 
 @pytest.mark.parametrize("ray_address", BACKENDS)
 def test_a_task_whose_worker_dies_twice_fails_the_sweep_after_one_retry(tmp_path, ray_address):
-    with pytest.raises(Exception) as raised:
+    with pytest.raises(ClusterError) as raised:  # a usage-level error the CLI names (exit 2), not a traceback
         run_tasks(attempt, [(str(tmp_path), 0, 5)], tmp_path / "out", name_of=lambda i: "t", ray_address=ray_address)
     if ray_address is None:
-        assert raised.type is BrokenProcessPool
+        assert "its worker died 2 times" in str(raised.value)
+        assert isinstance(raised.value.__cause__, BrokenProcessPool)  # the pool's own error kept as the cause
     else:
-        assert "WorkerCrashedError" in type(raised.value).__name__ or "died" in str(raised.value)
+        assert "WorkerCrashedError" in str(raised.value) or "died" in str(raised.value), raised.value
     assert len(list(tmp_path.glob("attempt_0_*"))) == 2  # the first run and its one retry (RETRIES = 1), no third
     assert not (tmp_path / "out" / "t.json").exists()  # no output for a task that never finished
 

@@ -82,6 +82,12 @@ class LiveViewStats:
     failures: int
     last_failure: str
 
+    def line(self) -> str:
+        """One line for a command's end: what the live view served, thinned and failed to serve."""
+        failed = f"; last failure {self.last_failure}" if self.failures else ""
+        return (f"live view served {self.messages_served} messages on {self.channels} channels "
+                f"({self.messages_thinned} thinned to [live] max_topic_rate_hz), {self.failures} failures{failed}")
+
 
 class LiveView:
     """A Foxglove WebSocket server on ``host``:``port`` (0: a free port, read back from ``port``), in its own

@@ -4,12 +4,18 @@ and the live-view bench use to watch `offroad run --live` / `offroad demo --live
 It reads the server's ``serverInfo`` and ``advertise`` operations (JSON text frames), subscribes to every
 advertised channel (or the given topics), and collects the binary ``MessageData`` frames: opcode 1, the
 subscription id (uint32 LE), the log time (uint64 LE ns), then the message bytes.
+
+foxglove-sdk 0.30's server can answer a subscribe that follows a channel's ``advertise`` at once with the
+status "Unknown channel ID: N" (it sends the advertisement before it registers the channel for that client),
+and then never serves that channel. The client subscribes again, ``RESUBSCRIBE_AFTER_S`` later, up to
+``RESUBSCRIBE_TRIES`` times, and counts the refusals (``Received.subscribe_refusals``).
 """
 
 from __future__ import annotations
 
 import asyncio
 import json
+import re
 import struct
 import threading
 import time
@@ -21,6 +27,9 @@ import websockets
 from foundation.mcap.live_view import SUBPROTOCOL
 MESSAGE_DATA = 1
 _HEADER = struct.Struct("<BIQ")
+RESUBSCRIBE_AFTER_S = 0.05
+RESUBSCRIBE_TRIES = 20
+_UNKNOWN_CHANNEL = re.compile(r"Unknown channel ID: (\d+)")
 
 
 @dataclass
@@ -30,6 +39,7 @@ class Received:
     server_name: str = ""
     channels: dict[int, dict] = field(default_factory=dict)
     subscribed: set[str] = field(default_factory=set)  # the topics subscribed to so far
+    subscribe_refusals: int = 0  # "Unknown channel ID" answers to a subscribe (each one subscribed again)
     messages: dict[str, list[tuple[int, bytes]]] = field(default_factory=lambda: defaultdict(list))
 
     def topics(self) -> set[str]:
@@ -51,11 +61,21 @@ async def watch(url: str, seconds: float, topics: set[str] | None = None, stop: 
             if time.monotonic() > deadline_connect:
                 raise
             await asyncio.sleep(0.1)
+    retry_at: dict[int, float] = {}  # channel id → when to subscribe again (its subscribe was refused)
+    tries: dict[int, int] = {}
     async with ws:
         end = time.monotonic() + seconds
         while time.monotonic() < end and not (stop is not None and stop.is_set()):
+            now = time.monotonic()
+            due = [channel_id for channel_id, at in retry_at.items() if at <= now]
+            if due:
+                for channel_id in due:
+                    del retry_at[channel_id]
+                await ws.send(json.dumps({"op": "subscribe",
+                                          "subscriptions": [{"id": c, "channelId": c} for c in due]}))
+            wait = min(0.2, max(0.01, end - now), *(max(0.005, at - now) for at in retry_at.values()))
             try:
-                frame = await asyncio.wait_for(ws.recv(), timeout=min(0.2, max(0.01, end - time.monotonic())))
+                frame = await asyncio.wait_for(ws.recv(), timeout=wait)
             except asyncio.TimeoutError:
                 continue
             except websockets.ConnectionClosed:  # the server stopped (its run ended): what came is the result
@@ -77,6 +97,15 @@ async def watch(url: str, seconds: float, topics: set[str] | None = None, stop: 
                 elif op.get("op") == "unadvertise":
                     for channel_id in op.get("channelIds", []):
                         got.channels.pop(channel_id, None)
+                        retry_at.pop(channel_id, None)
+                elif op.get("op") == "status":
+                    refused = _UNKNOWN_CHANNEL.search(str(op.get("message", "")))
+                    if refused is not None:
+                        channel_id = int(refused.group(1))
+                        got.subscribe_refusals += 1
+                        tries[channel_id] = tries.get(channel_id, 0) + 1
+                        if channel_id in subscription_topic and tries[channel_id] <= RESUBSCRIBE_TRIES:
+                            retry_at[channel_id] = time.monotonic() + RESUBSCRIBE_AFTER_S
             elif frame and frame[0] == MESSAGE_DATA:
                 _, subscription, log_ns = _HEADER.unpack_from(frame)
                 topic = subscription_topic.get(subscription)

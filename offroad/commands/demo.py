@@ -132,6 +132,8 @@ def run(args: argparse.Namespace) -> int:
             if summary.stopped:
                 cut = True
                 break
+    if live is not None:
+        print(f"offroad demo: {live.stats().line()}", flush=True)
     if cut:
         print(f"offroad demo: stopped by {signals.name}; the logs written are closed", file=sys.stderr)
         return signals.exit_status

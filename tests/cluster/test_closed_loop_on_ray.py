@@ -16,7 +16,7 @@ def rows(out) -> list[dict]:
         return [{k: v for k, v in r.items() if k != "wall_s"} for r in csv.DictReader(f)]  # wall_s: this machine's
 
 
-def test_closed_loop_drives_on_ray_local_mode_give_the_pools_rows_and_resume_keeps_written_drives(tmp_path):
+def test_closed_loop_drives_on_ray_local_mode_give_the_pools_rows_and_resume_keeps_written_drives(tmp_path, ray_local):
     assert main([*ARGS, "--out", str(tmp_path / "pool")]) == 0
     assert main([*ARGS, "--out", str(tmp_path / "ray"), "--ray", "local"]) == 0
     pool, ray = rows(tmp_path / "pool"), rows(tmp_path / "ray")

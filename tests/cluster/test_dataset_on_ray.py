@@ -50,7 +50,7 @@ def assert_same_dataset(a: DatasetFiles, b: DatasetFiles) -> None:
         assert fa.dtype == fb.dtype == np.float16 and fa.tobytes() == fb.tobytes()
 
 
-def test_the_dataset_built_on_ray_local_mode_is_the_pools_and_the_serial_builds(logs, tmp_path):
+def test_the_dataset_built_on_ray_local_mode_is_the_pools_and_the_serial_builds(logs, tmp_path, ray_local):
     serial = build(logs, tmp_path / "serial")
     pool = build(logs, tmp_path / "pool", "--jobs", "2")
     ray = build(logs, tmp_path / "ray", "--jobs", "2", "--ray", "local")

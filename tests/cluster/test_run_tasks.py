@@ -14,10 +14,10 @@ from lab.cluster.run_tasks import run_tasks
 from lab.cluster.sweep import ClusterError
 from tests.cluster.tasks import attempt, fail, square
 
-BACKENDS = [None, "local"]  # the process pool; Ray on this machine (ray.init(num_cpus=jobs))
+BACKENDS = [None, "local"]  # the process pool; Ray on this machine (the package's instance: conftest.py)
 
 
-@pytest.mark.parametrize("ray_address", BACKENDS)
+@pytest.mark.parametrize("ray_address", BACKENDS, indirect=True)
 def test_results_come_back_in_item_order_from_each_tasks_own_file(tmp_path, ray_address):
     rows = run_tasks(square, [3, 1, 2], tmp_path, name_of=lambda x: f"sq_{x}", jobs=2, ray_address=ray_address)
     assert [(r["x"], r["square"]) for r in rows] == [(3, 9), (1, 1), (2, 4)]  # 3², 1², 2², in the items' order
@@ -34,7 +34,7 @@ def test_resume_reads_the_written_outputs_and_runs_only_the_missing_ones(tmp_pat
     assert [r["square"] for r in rows] == [1, 4]  # without resume every task runs again: 2² = 4
 
 
-@pytest.mark.parametrize("ray_address", BACKENDS)
+@pytest.mark.parametrize("ray_address", BACKENDS, indirect=True)
 def test_a_killed_workers_task_runs_again_once(tmp_path, ray_address):
     items = [(str(tmp_path), 0, 1), (str(tmp_path), 1, 0)]  # task 0's worker dies in its first attempt
     rows = run_tasks(attempt, items, tmp_path / "out", name_of=lambda i: f"t{i[1]}", jobs=2, ray_address=ray_address)
@@ -42,7 +42,7 @@ def test_a_killed_workers_task_runs_again_once(tmp_path, ray_address):
     assert rows[1]["x"] == 1 and rows[1]["attempts"] in (1, 2)  # on the pool, a task in flight in the broken pool reruns
 
 
-@pytest.mark.parametrize("ray_address", BACKENDS)
+@pytest.mark.parametrize("ray_address", BACKENDS, indirect=True)
 def test_a_task_whose_worker_dies_twice_fails_the_sweep_after_one_retry(tmp_path, ray_address):
     with pytest.raises(ClusterError) as raised:  # a usage-level error the CLI names (exit 2), not a traceback
         run_tasks(attempt, [(str(tmp_path), 0, 5)], tmp_path / "out", name_of=lambda i: "t", ray_address=ray_address)

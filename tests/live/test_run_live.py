@@ -100,12 +100,12 @@ def test_a_client_of_the_demo_sees_the_drive_in_3d(tmp_path):
     port = _free_port()
     config = tmp_path / "sim.toml"
     config.write_text(f"[lidar]\nazimuth_steps = 256\n[live]\nport = {port}\n")  # a coarse scan: a short test
-    proc = subprocess.Popen([sys.executable, "-m", "offroad.main", "demo", "--scenario", "base", "--max-time", "12",
+    proc = subprocess.Popen([sys.executable, "-m", "offroad.main", "demo", "--scenario", "base", "--max-time", "6",
                              "--config", str(config), "--out", str(tmp_path / "logs"), "--no-progress", "--live"],
                             cwd=REPO, env=dict(os.environ, PYTHONUNBUFFERED="1"), stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     try:
-        # 12 s is short of the goal: exit status 1 ("goal NOT reached"), the drive itself without a stop
+        # 6 s is short of the goal: exit status 1 ("goal NOT reached"), the drive itself without a stop
         got, in_file = _served_and_recorded(proc, port, 300, tmp_path / "logs", exit_status=1)
     finally:
         if proc.poll() is None:

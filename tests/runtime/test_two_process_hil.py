@@ -9,6 +9,7 @@ SocketCAN tier runs the same two processes on vcan in a guest kernel (tests/sock
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -32,6 +33,14 @@ GROUP = "239.74.163.2"
 # the whole host under SCHED_OTHER, the vehicle ran at 0.87–0.91× and 30 ms-old IMU frames stopped it within
 # 0.2–6 s, so the test needed a bench profile of 10 periods and skipped below 0.7×.)
 MIN_REAL_TIME_FACTOR = 0.95
+# The simulated vehicle stands in for the vehicle's own hardware: it runs on a CPU of its own (the host's last),
+# the controller on the rest. Sharing both cores, the controller's background threads (RR 35: the planner, the
+# map builder, the log writer, whose numpy work runs outside the interpreter lock on both cores at once) held
+# the vehicle (FIFO 30) off the CPU for tens of milliseconds: in 2 of 3 full-suite runs on this 2-core host
+# (2026-12-24) the vehicle logged 328–351 overruns and the controller soft-stopped on 32–35 ms-old IMU frames.
+_CPUS = os.cpu_count() or 1
+VEHICLE_CPUS = f"taskset -c {_CPUS - 1}" if _CPUS >= 2 else ""
+CONTROLLER_CPUS = f"taskset -c 0-{_CPUS - 2}" if _CPUS >= 2 else ""
 REALTIME = '[realtime]\npolicy = "fifo"\nbackground_priority = 35\n'
 
 
@@ -62,11 +71,11 @@ def _hil(tmp_path: Path, body: str, timeout_s: float = 200) -> tuple[dict, dict,
 ip link set lo up multicast on
 ip route add 224.0.0.0/4 dev lo
 cd {tmp_path}
-chrt -f 30 {OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 140 \\
+{VEHICLE_CPUS} chrt -f 30 {OFFROAD} vehicle-sim --scenario base --config sim.toml --bus udp_multicast:{GROUP} --duration 140 \\
     --write-route route.gpx --summary vs.json --lidar-port 2368 --lidar-steps 120 > vs.log 2>&1 &
 VS=$!
 for i in $(seq 100); do [ -f route.gpx ] && break; sleep 0.1; done
-{OFFROAD} run --config run.toml --duration 12 --engage-when-ready --summary run.json > run.log 2>&1 &
+{CONTROLLER_CPUS} {OFFROAD} run --config run.toml --duration 12 --engage-when-ready --summary run.json > run.log 2>&1 &
 RUN=$!
 {body}
 wait $RUN

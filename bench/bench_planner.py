@@ -10,7 +10,8 @@
    candidates its filters keep — and, as the adaptive planner does for its weight learner with
    ``candidate_set = "drivable"``, 128 more of the drivable ones (``learner_sample``,
    WeightConfig.drivable_sample); the peer, same run: the same planner
-   costing all m (``cost_every_candidate``, the same choice).
+   costing all m (``cost_every_candidate``, the same choice); and ``selection = "costs"`` (only the hard
+   filters, every selectable candidate costed, J_Γ against the timed reference: planning/hard_filters.py).
 2. The selection core at m = 100, 1,000, 5,000 (tiled, rotated copies of a bin's segments, as
    bench_costs): prepared candidates + the world-frame route lookup (this planner) against the
    per-call path (costs from the raw candidates and the route polyline: the peer), same inputs, with
@@ -51,13 +52,14 @@ def _stack_at(stack, x_m: float, y_m: float, yaw_rad: float):
     return replace(stack, ego=ego)
 
 
-def plan_step(library, clusters, m: int, stack, repeats: int, cost_every: bool = False, learner_sample: int = 0
-              ) -> tuple[np.ndarray, np.ndarray, float, int, float]:
+def plan_step(library, clusters, m: int, stack, repeats: int, cost_every: bool = False, learner_sample: int = 0,
+              selection: str = "stages") -> tuple[np.ndarray, np.ndarray, float, int, float]:
     """Re-planning as in the loop: each plan from where the previous one put the vehicle 0.1 s later
     (ideal tracking, so plans stitch), on a stack built at the current pose or one revolution (0.1 s) ago."""
     cfg = ClusterConfig(start_step_s=0.1, include_start_point=True, max_candidates=m)
     planner = PrimitivePlanner(library, ROUTE, weights=WEIGHTS, cluster_config=cfg,
-                               clusters=clusters if clusters.config == cfg else None, cost_every_candidate=cost_every)
+                               clusters=clusters if clusters.config == cfg else None, cost_every_candidate=cost_every,
+                               selection=selection)
     planner.learner_sample = learner_sample
     state = {"k": 0, "pose": (0.0, 0.0, 0.0, 4.0), "last": (0.0, 0.0, 0.0), "costed": []}
 
@@ -95,15 +97,18 @@ def main() -> None:
           f"{'stack 0.1 s old p50':>19s} {'p99':>6s} | first plan")
     for m in (100, 1000):
         rows = {}
-        for name, every, sample in (("survivors", False, 0), ("+ 128", False, 128), ("all", True, 0)):
-            same, moved, first, got, costed = plan_step(library, warm.clusters, m, stack, args.repeats, every, sample)
+        for name, every, sample, selection in (("survivors", False, 0, "stages"), ("+ 128", False, 128, "stages"),
+                                               ("all", True, 0, "stages"), ("costs", False, 0, "costs")):
+            same, moved, first, got, costed = plan_step(library, warm.clusters, m, stack, args.repeats, every, sample,
+                                                        selection)
             rows[name] = same
             print(f"{m:6d} {got:5d} {name:>9s} {costed:7.0f} | {np.percentile(same, 50):13.2f} "
                   f"{np.percentile(same, 99):6.2f} | {np.percentile(moved, 50):19.2f} {np.percentile(moved, 99):6.2f} | "
                   f"{first:.1f}")
         base = np.median(rows["survivors"])
         print(f"{'':6s} p50 (same pose) against survivors: + 128 for the learner {np.median(rows['+ 128']) / base:.1f}×, "
-              f"all {np.median(rows['all']) / base:.1f}×")
+              f"all {np.median(rows['all']) / base:.1f}×; selection = 'costs' (hard filters, J_Γ in time) "
+              f"{np.median(rows['costs']) / base:.1f}×")
 
     print("2. selection core (costs + f = w·J + argmin), tiled candidates, ms")
     print(f"{'m':>6s} | {'prepared p50':>12s} {'p99':>6s} | {'per-call p50':>12s} {'p99':>6s} | per-call / prepared")

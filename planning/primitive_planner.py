@@ -31,8 +31,10 @@ from perception.grid_geometry import GridGeometry
 from perception.map_config import GridConfig
 from planning.candidate_cache import PreparedClusterCache
 from planning.candidate_stages import STANDING_MPS, StageContext, least_cost, run_stages
+from planning.hard_filters import run_hard_filters
 from planning.clusters import BehaviourClusters, ClusterConfig
 from planning.costs import CostConfig, CostInputError, CostLayers, checked_layers, evaluate_costs
+from planning.costs.deviation_in_time import TimedReference
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
 from planning.costs.prepared_candidates import half_gauge_cross_slope, track_samplers
 from planning.costs.route_window import RouteWindowLookup
@@ -60,6 +62,7 @@ PIVOT_ROLL_STEP_RAD = float(np.deg2rad(10.0))  # the turn's headings checked aga
 # The planner's behaviour clusters: segments from every 0.1 s of a primitive, with their start point (the
 # configuration whose farthest-point orders ship with the package: planning/clusters/segment_orders.py).
 PLANNER_CLUSTERS = ClusterConfig(start_step_s=0.1, include_start_point=True)
+SELECTIONS = ("stages", "costs")  # how the candidates a plan chooses from are narrowed (__init__'s selection)
 
 
 class PrimitivePlanner:
@@ -68,7 +71,7 @@ class PrimitivePlanner:
                  grid: GridConfig = GridConfig(), reference_config: RoutePlannerConfig = RoutePlannerConfig(),
                  corridor_m: float = 3.0, clusters: BehaviourClusters | None = None, max_roll_deg: float = 15.0,
                  track_gauge_m: float = 2.0, cost_every_candidate: bool = False, stitch: bool = True,
-                 pivot_turns: bool = True, cache_dir=None):
+                 pivot_turns: bool = True, cache_dir=None, selection: str = "stages", obstacle_filter: bool = False):
         """``clusters``: warmed-up clusters of this library and configuration to share between planners
         (building all bins takes seconds); None builds them, their farthest-point orders from the shipped
         files or ``cache_dir`` where they are there (and into ``cache_dir`` where not: segment_orders.py). ``track_gauge_m``: where the roll limit
@@ -77,7 +80,16 @@ class PrimitivePlanner:
         ``stitch``: start from the previous plan where the vehicle follows it (onboard); False: every plan
         from the measured state, with κ = yaw rate / speed (replay of a run someone else drove: every
         planner then sees the same candidates in a frame). ``pivot_turns``: standing and facing far from the
-        route, turn on the spot first (planning/pivot_turn.py; mode "pivot", no candidates)."""
+        route, turn on the spot first (planning/pivot_turn.py; mode "pivot", no candidates). ``selection``:
+        "stages" — the stage cascade narrows the candidates and J_Γ is measured along the route
+        (planning/candidate_stages.py); "costs" — only the hard filters (planning/hard_filters.py), every
+        selectable candidate costed, J_Γ against the timed reference in time (the costs choose the speed).
+        ``obstacle_filter``: with "costs", keep candidates off M_o's cells too (off by default: M_o marks the
+        35° wave flanks of ``undulate``, which the vehicle drives, and the filter kept it standing at the start)."""
+        if selection not in SELECTIONS:
+            raise ValueError(f"selection {selection!r} is not one of {', '.join(SELECTIONS)}")
+        self.selection = selection
+        self.obstacle_filter = obstacle_filter
         if clusters is not None and (clusters.config != cluster_config or not np.array_equal(
                 clusters.library.states, library.states, equal_nan=True)):
             raise ValueError("shared clusters must be of this library and cluster configuration")
@@ -149,15 +161,23 @@ class PrimitivePlanner:
                            stopping=ref.speed_mps[-1] < STANDING_MPS,
                            goal_in_reach=to_go <= float(cands.length_m.max()), goal_xy_m=goal,
                            finish_direction=finish, end_offset_m=end_offset, corridor_m=self.corridor_m)
-        drivable, alive = run_stages(cands.valid.copy(), ctx)
+        reference = None
+        if self.selection == "costs":
+            obstacle = getattr(layers, "obstacle", None) if self.obstacle_filter else None
+            drivable, alive = run_hard_filters(cands.valid.copy(), ctx, obstacle)
+            reference = self._timed_reference(ref, start, cands.coordinates.shape[2])
+        else:
+            drivable, alive = run_stages(cands.valid.copy(), ctx)
         # The costs of the survivors (of all: cost_every_candidate), and of up to learner_sample more drivable
         # ones for the weight learner's frame (never chosen).
-        costed = np.arange(len(cands)) if self.cost_every_candidate else np.union1d(
+        # With selection "costs" nearly every row is selectable: all are costed (cheaper than copying the subset).
+        costed = np.arange(len(cands)) if self.cost_every_candidate or self.selection == "costs" else np.union1d(
             np.flatnonzero(alive), spread_sample(np.flatnonzero(drivable & ~alive), self.learner_sample))
         try:
-            choice = least_cost(alive, ctx, lambda rows: evaluate_costs(cands.take(rows), layers, route,
-                                                                        self.cost_config).costs,
-                                self.weights, costed)
+            # every row costed (rows are sorted and unique): the prepared set itself, no copy of its samplers
+            choice = least_cost(alive, ctx, lambda rows: evaluate_costs(
+                cands if len(rows) == len(cands) else cands.take(rows), layers, route, self.cost_config,
+                reference).costs, self.weights, costed)
         except CostInputError:
             return None
         if choice.chosen < 0:
@@ -266,6 +286,13 @@ class PrimitivePlanner:
             return StartState(inputs.x_m, inputs.y_m, inputs.yaw_rad, max(0.0, float(inputs.speed_mps)),
                               planned.curvature_per_m, False)
         return planned
+
+    def _timed_reference(self, ref: TimedTrajectory, start: "StartState", points: int) -> TimedReference:
+        """The route planner's reference in the start frame at the candidates' ``points`` time steps."""
+        c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
+        dx, dy = ref.x_m - start.x_m, ref.y_m - start.y_m
+        return TimedReference.at_times(ref.t_s, c * dx + s * dy, -s * dx + c * dy, ref.yaw_rad - start.yaw_rad,
+                                       points, self._dt)
 
     def _goal_in(self, start: "StartState") -> tuple[np.ndarray, np.ndarray]:
         """The route's end and its direction of travel there, in the start frame."""

@@ -51,6 +51,7 @@ class Drive:
     max_s: float
     logs: str | None  # where the drive's MCAP goes (None: a temporary directory, deleted)
     learner: dict | None = None  # WeightConfig.model_dump() of the adaptive drives (None: the onboard default)
+    selection: str | None = None  # [planner] selection of the drives (None: PlannerConfig's default)
 
 
 def all_planners() -> list[str]:
@@ -71,7 +72,7 @@ def drive(d: Drive) -> dict:
     with tempfile.TemporaryDirectory(prefix="offroad-closedloop-") as tmp:
         s = run_demo(scenario, config, d.logs or tmp, max_s=d.max_s, progress=False, prefix=prefix,
                      weight_mode="adaptive" if kind == "adaptive" else "fixed", fixed_weights=weights,
-                     learner=WeightConfig(**d.learner) if d.learner is not None else None)
+                     learner=WeightConfig(**d.learner) if d.learner is not None else None, selection=d.selection)
     return {"scenario": d.scenario, "planner": d.planner, "goal_reached": s.goal_reached_s is not None,
             "time_to_goal_s": s.goal_reached_s, "distance_m": s.distance_m,
             "mean_deviation_m": s.mean_route_deviation_m, "rms_vertical_accel_mps2": s.rms_vertical_accel_mps2,
@@ -89,9 +90,10 @@ def drive_name(d: Drive) -> str:
 
 def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s: float, jobs: int = 1,
                     logs: Path | None = None, progress: bool = True, learner=None, rows_dir: Path | None = None,
-                    ray_address: str | None = None, resume: bool = False) -> list[dict]:
+                    ray_address: str | None = None, resume: bool = False, selection: str | None = None) -> list[dict]:
     """Every (scenario, planner) driven; rows in the order asked; ``learner``: the WeightConfig of the
-    adaptive drives (None: the onboard default). Each drive's row is a file in ``rows_dir`` (None: a
+    adaptive drives (None: the onboard default); ``selection``: the planner's candidate selection (None: its
+    default). Each drive's row is a file in ``rows_dir`` (None: a
     temporary directory); ``resume`` keeps the rows already there; ``ray_address``: the drives as Ray
     tasks (lab/cluster/sweep.py). ``ValueError`` on an unknown scenario or planner (before anything is
     driven) or ``jobs`` < 1."""
@@ -108,7 +110,8 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
         logs.mkdir(parents=True, exist_ok=True)
     learner_dump = learner.model_dump() if learner is not None else None
     logs_at = str(logs.resolve()) if logs is not None else None  # a Ray worker's directory is not ours
-    drives = [Drive(s, p, sim_config.model_dump(), max_s, logs_at, learner_dump) for s in scenarios for p in planners]
+    drives = [Drive(s, p, sim_config.model_dump(), max_s, logs_at, learner_dump, selection)
+              for s in scenarios for p in planners]
     bar = tqdm(total=len(drives), disable=not progress, desc="closed loop", unit="drive")
     with tempfile.TemporaryDirectory(prefix="offroad-closedloop-rows-") as tmp:
         rows = run_tasks(drive, drives, Path(rows_dir).resolve() if rows_dir is not None else Path(tmp), drive_name,

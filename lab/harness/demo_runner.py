@@ -117,16 +117,20 @@ class DemoSummary:
 
 def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
                 fixed_weights: tuple[float, float, float, float] | None = None,
-                learner: WeightConfig | None = None, maps: MapConfig | None = None) -> RuntimeConfig:
+                learner: WeightConfig | None = None, maps: MapConfig | None = None,
+                selection: str | None = None) -> RuntimeConfig:
     """The runtime configuration of the demo: defaults, engaged once ready, the named planner; weights
     learned from the network's prediction (auto / adaptive) by ``learner`` (None: the onboard default
     WeightConfig) or fixed ones (``fixed_weights``, default the configuration's: the paper's base row);
-    the onboard map builder's ``maps`` (None: the default MapConfig)."""
+    the onboard map builder's ``maps`` (None: the default MapConfig); the primitive planner's candidate
+    ``selection`` ("stages" / "costs"; None: PlannerConfig's default)."""
     if planner_name not in ("primitives", "route"):
         raise ValueError(f"unknown planner {planner_name!r}; planners: primitives, route")
     weights = {} if fixed_weights is None else {"weights": tuple(fixed_weights)}
     if learner is not None:
         weights["learner"] = learner
+    if selection is not None:
+        weights["selection"] = selection
     extra = {} if maps is None else {"maps": maps}
     return RuntimeConfig(route=RouteConfig(file="scenario-route"), safety=SafetyConfig(engage_when_ready=True),
                          planner=PlannerConfig(kind=planner_name, weight_mode=weight_mode, **weights), **extra)
@@ -137,7 +141,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
              planner_name: str = "primitives", clusters=None, human=None, prefix: str = "demo",
              weight_mode: str = "fixed", fixed_weights: tuple[float, float, float, float] | None = None,
              learner: WeightConfig | None = None, figure: bool = False,
-             stop: threading.Event | None = None, live=None) -> DemoSummary:
+             stop: threading.Event | None = None, live=None, selection: str | None = None) -> DemoSummary:
     """Driven in the onboard process's BLAS setup, one thread (``offroad run`` sets it process-wide:
     vehicle/runtime/realtime_loop.py), so the controller is timed as it runs onboard; the drives are the
     same either way (all 42 closed-loop drives of docs/RESULTS.md compare equal to the digit).
@@ -155,7 +159,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     ``live``: a LiveView (foundation/mcap/live_view.py) that serves the log's channels as they are written."""
     db = load_database()
     frame = LocalUtmFrame(scenario.origin_lat_deg, scenario.origin_lon_deg)
-    config = demo_config(planner_name, weight_mode, fixed_weights, learner, sim_config.maps)  # [maps]: the onboard maps'
+    config = demo_config(planner_name, weight_mode, fixed_weights, learner, sim_config.maps, selection)  # [maps]: the onboard maps'
     if human is not None:
         config = config.model_copy(update={"safety": SafetyConfig(engage_when_ready=False)})
     log = RuntimeLog(out_dir, prefix=file_name_part(f"{prefix}_{scenario.name}"), fsync=False, live=live)

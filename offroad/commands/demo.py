@@ -58,6 +58,8 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                         "fixed: the configured weights (the paper's base row)")
     p.add_argument("--learner", type=Path, help="WeightConfig TOML: the weight learner of --weights adaptive "
                                                 "(default: the onboard one; e.g. candidate_set = \"drivable\")")
+    p.add_argument("--selection", choices=["stages", "costs"],
+                   help="the primitive planner's candidate selection ([planner] selection; default: its default)")
     p.add_argument("--no-progress", action="store_true")
     p.add_argument("--live", action="store_true", help="serve the log's channels live over the Foxglove WebSocket "
                                                        "protocol at the configuration's [live] host:port "
@@ -93,7 +95,7 @@ def run(args: argparse.Namespace) -> int:
     if args.all and dem_options:
         raise ValueError(f"{', '.join(dem_options)} apply to a DEM file (--scenario FILE), not to --all")
     origin = parse_origin(args.origin) if args.origin is not None else None
-    runtime = demo_config(args.planner, args.weights)  # its roll limit and track gauge, for the route check
+    runtime = demo_config(args.planner, args.weights, selection=args.selection)  # its roll limit and track gauge, for the route check
     names = list(SCENARIO_NAMES) if args.all else [args.scenario]
     scenarios = {}
     for name in names:  # every scenario loaded and checked before the first drive: a refusal costs no drive
@@ -122,11 +124,12 @@ def run(args: argparse.Namespace) -> int:
                 break
             scenario = scenarios[name]
             if clusters is None and len(names) > 1:  # warm the primitive planner's clusters once for all runs
-                clusters = shared_clusters(demo_config(args.planner, args.weights), scenario.route_xy_m)
+                clusters = shared_clusters(runtime, scenario.route_xy_m)
             summary = run_demo(scenario, config, args.out, max_s=args.max_time, progress=not args.no_progress,
                                planner_name=args.planner, clusters=clusters,
                                weight_mode=args.weights if args.planner == "primitives" else "fixed",
-                               learner=learner, figure=True, stop=signals.stop, live=live)
+                               learner=learner, figure=True, stop=signals.stop, live=live,
+                               selection=args.selection)
             print(summary.line() + f"; log {', '.join(summary.log_files)}; picture {summary.figure}")
             ok &= summary.goal_reached_s is not None and not summary.stopped_by_safety
             if summary.stopped:

@@ -28,6 +28,7 @@ import numpy as np
 from perception.grid_geometry import GridGeometry
 from planning.costs.cost_config import CostConfig, CostInputError
 from planning.costs.deviation_cost import deviation_cost_at
+from planning.costs.deviation_in_time import TimedReference, deviation_in_time_at
 from planning.costs.height_cost import height_cost_from_chords
 from planning.costs.normalisation import normalise
 from planning.costs.prepared_candidates import PreparedCandidates
@@ -45,6 +46,7 @@ class CostLayers:
     elevation_m: np.ndarray  # M_h
     roughness_m2: np.ndarray  # M_r
     built_at: tuple[float, float, float] | None = None  # world (x, y, yaw) of the ego frame they are in (None: now)
+    obstacle: np.ndarray | None = None  # M_o (0 / 1) where known: the hard filters keep candidates off it
 
 
 @dataclass(frozen=True)
@@ -60,9 +62,11 @@ class CostReport:
         return int(np.count_nonzero(~self.valid))
 
 
-def evaluate_costs(candidates, layers, route, config: CostConfig = CostConfig()) -> CostReport:
+def evaluate_costs(candidates, layers, route, config: CostConfig = CostConfig(),
+                   reference: TimedReference | None = None) -> CostReport:
     """``candidates``: raw candidate arrays or a PreparedCandidates for the layers' grid; ``route``: the
-    route polyline (M × 2) in the map frame, or a prepared lookup with ``query`` (route_window.py)."""
+    route polyline (M × 2) in the map frame, or a prepared lookup with ``query`` (route_window.py);
+    ``reference``: the timed reference — J_Γ then in time (deviation_in_time.py), the route unused."""
     geometry = layers.geometry
     elevation, roughness = checked_layers(layers)
     if isinstance(candidates, PreparedCandidates):
@@ -73,23 +77,33 @@ def evaluate_costs(candidates, layers, route, config: CostConfig = CostConfig())
                                  f"{config.deviation.points}")
     else:
         prepared = PreparedCandidates.build(candidates, geometry, config)
-    return evaluate_prepared(prepared, elevation, roughness, _route_lookup(route, geometry, config), config)
+    lookup = None if reference is not None else _route_lookup(route, geometry, config)
+    return evaluate_prepared(prepared, elevation, roughness, lookup, config, reference)
 
 
 def evaluate_prepared(prepared: PreparedCandidates, elevation_m: np.ndarray, roughness_m2: np.ndarray, route,
-                      config: CostConfig = CostConfig()) -> CostReport:
+                      config: CostConfig = CostConfig(), reference: TimedReference | None = None) -> CostReport:
     """The costs of prepared candidates on two checked layers and a route lookup: per step only the layer
-    samples (J_h, J_r) and the route query (J_Γ) are computed; J_s and the geometry come prepared."""
+    samples (J_h, J_r) and the route query (J_Γ) are computed; J_s and the geometry come prepared. With a
+    timed ``reference``, J_Γ is measured against it at the same time steps (``route`` unused)."""
     sampler = prepared.sampler
     raw = np.empty((len(prepared), 4))
     raw[:, 0] = height_cost_from_chords(sampler.sample(elevation_m), prepared.chord_m, config.height)
     raw[:, 1] = roughness_cost(sampler.sample(roughness_m2))
-    raw[:, 2] = deviation_cost_at(*prepared.equidistant_xy_theta, route, config.deviation)
+    if reference is None:
+        raw[:, 2] = deviation_cost_at(*prepared.equidistant_xy_theta, route, config.deviation)
+    else:
+        h = prepared.coordinates.shape[2]
+        if len(reference.x_m) != h:
+            raise CostInputError(f"a timed reference of {len(reference.x_m)} points for candidates of {h}")
+        idx, ex, ey, eth = prepared.timed_xy_theta()
+        raw[:, 2] = deviation_in_time_at(ex, ey, eth, reference, idx, config.deviation)
     raw[:, 3] = prepared.smoothness_raw
     valid = prepared.valid
     raw[~valid] = np.nan
     outside = np.where(valid, sampler.outside.sum(axis=1), 0)
-    return CostReport(raw, normalise(raw, valid, config.normalisation), valid, outside, bool(route.fallback))
+    fallback = bool(route.fallback) if route is not None else False
+    return CostReport(raw, normalise(raw, valid, config.normalisation), valid, outside, fallback)
 
 
 def cost_matrix(candidates, layers, route_map_xy: np.ndarray, config: CostConfig = CostConfig()) -> np.ndarray:

@@ -26,6 +26,7 @@ import numpy as np
 
 from perception.grid_geometry import GridGeometry
 from planning.costs.cost_config import CostConfig, CostInputError
+from planning.costs.deviation_in_time import time_indices
 from planning.costs.equidistant import equidistant_points
 from planning.costs.height_cost import chord_lengths
 from planning.costs.map_sampling import BilinearSampler
@@ -112,6 +113,20 @@ class PreparedCandidates:
     def at_point(self, field: str, point: int) -> np.ndarray:
         """One field (``x_m`` … ``curvature_per_m``) of every candidate at one point index, (m,)."""
         return self.coordinates[FIELD_INDEX[field]][self.rows, point]
+
+    def at_points(self, field: str, points: np.ndarray) -> np.ndarray:
+        """One field of every candidate at the point indices ``points``, (m, len(points))."""
+        return self.coordinates[FIELD_INDEX[field]][np.ix_(self.rows, points)]
+
+    def timed_xy_theta(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(indices, x, y, θ) at the N_p + 1 equally spaced times of J_Γ in time (deviation_in_time.py), each
+        (m, N_p + 1): geometry only, so computed on the first call and kept (a bin's set is costed every plan)."""
+        cached = self.__dict__.get("_timed")
+        if cached is None:
+            idx = time_indices(self.coordinates.shape[2], self.deviation_points)
+            cached = (idx, *(self.at_points(f, idx) for f in ("x_m", "y_m", "theta_rad")))
+            self.__dict__["_timed"] = cached
+        return cached
 
     def row(self, k: int) -> np.ndarray:
         """Candidate k's (5, H) x, y, θ, v, κ."""

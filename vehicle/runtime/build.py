@@ -7,12 +7,13 @@ from foundation.geo.local_utm import LocalUtmFrame
 from foundation.rates import rate
 from perception.grid_geometry import GridGeometry
 from planning.route.reference_planner import RoutePlannerConfig, RouteTrajectoryPlanner
+from planning.weights.weight_config import WeightConfig
 from vehicle.control.track_speed_retimer import TrackSpeedRetimer
 from vehicle.control.trajectory_tracker import TrajectoryTracker
 from vehicle.estimation import EstimatorConfig, StateEstimator
 from vehicle.runtime.controller import Controller
 from vehicle.runtime.planner_slot import PlannerSlot
-from vehicle.runtime.runtime_config import RuntimeConfig, plan_timeout_ns
+from vehicle.runtime.runtime_config import PlannerConfig, RuntimeConfig, plan_timeout_ns
 from vehicle.safety.gate import SafetyGate
 from vehicle.safety.immobilisation import ImmobilisationMonitor
 
@@ -65,7 +66,7 @@ def build_planner(config: RuntimeConfig, route_xy_m, clusters=None):
     return PrimitivePlanner(library, route_xy_m, weights=p.weights, grid=config.maps.grid,
                             reference_config=route_planner(config, route_xy_m).config, corridor_m=p.corridor_m,
                             max_roll_deg=p.max_roll_deg, track_gauge_m=config.vehicle.geometry.track_gauge_m,
-                            clusters=clusters, cache_dir=cache_directory())
+                            clusters=clusters, cache_dir=cache_directory(), selection=p.selection)
 
 
 def adaptive_weights(config: RuntimeConfig, maps: bool) -> bool:
@@ -100,7 +101,15 @@ def human_like_planner(config: RuntimeConfig, inner, log=None, threaded: bool | 
     if tuple(predictor.config.map_shape) != tuple(grid.shape):
         raise ValueError(f"[planner] model {p.model or 'shipped'}: made for maps of {tuple(predictor.config.map_shape)} "
                          f"cells, [maps] gives {tuple(grid.shape)}")
-    return HumanLikePlanner(inner, predictor, WeightLearner(p.learner, threaded=threaded), log=log)
+    return HumanLikePlanner(inner, predictor, WeightLearner(learner_config(p), threaded=threaded), log=log)
+
+
+def learner_config(p: PlannerConfig) -> WeightConfig:
+    """``[planner.learner]``, with eq. 16 compared in time where the costs choose the speed (``selection =
+    "costs"``) and the file does not name an ``alignment``: the speed is then something the weights change."""
+    if p.selection == "costs" and "alignment" not in p.learner.model_fields_set:
+        return p.learner.model_copy(update={"alignment": "time"})
+    return p.learner
 
 
 def shared_clusters(config: RuntimeConfig, route_xy_m):

@@ -106,7 +106,15 @@ class PlannerConfig(StrictModel):
     library: Path | None = Field(None, description="primitive library .npz (default: the one shipped for `vehicle`)")
     weights: tuple[float, float, float, float] = Field(
         PAPER_WEIGHTS["base"], description="fixed cost weights (w_h, w_r, w_Γ, w_s), eq. 15; default: the paper's base row")
-    corridor_m: float = Field(3.0, gt=0.0, le=50.0, description="candidate end points farther off the route are out")
+    selection: Literal["stages", "costs"] = Field(
+        "stages", description="how the primitive planner narrows its candidates before the costs: 'stages' — the "
+                              "stage cascade (drivable, stop, keep moving, goal, progress, corridor; J_Γ along the "
+                              "route; speed the reference's); 'costs' — only what must never be driven is filtered "
+                              "(not drivable, over the roll limit, off the map, on an obstacle, past the goal) and "
+                              "J_Γ is measured against the timed reference at the same time steps, so the weights "
+                              "choose among hundreds of candidates and set the speed (planning/hard_filters.py)")
+    corridor_m: float = Field(3.0, gt=0.0, le=50.0, description="'stages': candidate end points farther off the "
+                                                                "route are out")
     max_roll_deg: float = Field(15.0, gt=0.0, le=45.0,
                                 description="candidates whose tracks straddle a steeper cross slope are out")
     cruise_speed_mps: float = Field(5.0, gt=0.0, le=12.0)

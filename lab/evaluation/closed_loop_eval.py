@@ -33,9 +33,10 @@ DEFAULT_SIM_CONFIG = Path(__file__).parent / "configs" / "closedloop_sim.toml"  
 CLOSED_LOOP_KEY = {"base": "mean_deviation_m", "long_curve": "mean_deviation_m",
                    "ramp": "rms_vertical_accel_mps2", "undulate": "rms_vertical_accel_mps2",
                    "rough": "rms_vertical_accel_mps2", "cross": "rms_vertical_accel_mps2"}
-KEYS = ["scenario", "planner", "goal_reached", "time_to_goal_s", "distance_m", "mean_deviation_m",
+TABLE_KEYS = ["scenario", "planner", "goal_reached", "time_to_goal_s", "distance_m", "mean_deviation_m",
         "rms_vertical_accel_mps2", "max_roll_deg", "max_pitch_deg", "safety_stops", "engaged_fraction",
         "mean_learned_weights", "simulated_s", "wall_s"]
+KEYS = TABLE_KEYS[:2] + ["draw", "seed"] + TABLE_KEYS[2:]  # closedloop.csv: each drive's terrain draw and seed
 HEADERS = ["scenario", "planner", "goal", "time to goal (s)", "distance (m)", "mean deviation (m)",
            "RMS vertical accel (m/s²)", "max roll (°)", "max pitch (°)", "safety stops", "engaged",
            "learned, mean over the plans (w_h, w_r, w_Γ, w_s)", "simulated (s)", "wall (s)"]
@@ -52,6 +53,7 @@ class Drive:
     logs: str | None  # where the drive's MCAP goes (None: a temporary directory, deleted)
     learner: dict | None = None  # WeightConfig.model_dump() of the adaptive drives (None: the onboard default)
     selection: str | None = None  # [planner] selection of the drives (None: PlannerConfig's default)
+    draw: int = 0  # the terrain draw: the scenario and the simulator seeded with sim_config's seed + draw
 
 
 def all_planners() -> list[str]:
@@ -67,13 +69,16 @@ def drive(d: Drive) -> dict:
 
     kind, weights = parse_planner(d.planner)
     config = SimConfig(**d.sim_config)
+    if d.draw:
+        config = config.model_copy(update={"seed": config.seed + d.draw})
     scenario = load_scenario(d.scenario, config.terrain, config.seed)
     prefix = "closedloop_" + d.planner.replace(":", "_")
     with tempfile.TemporaryDirectory(prefix="offroad-closedloop-") as tmp:
         s = run_demo(scenario, config, d.logs or tmp, max_s=d.max_s, progress=False, prefix=prefix,
                      weight_mode="adaptive" if kind == "adaptive" else "fixed", fixed_weights=weights,
                      learner=WeightConfig(**d.learner) if d.learner is not None else None, selection=d.selection)
-    return {"scenario": d.scenario, "planner": d.planner, "goal_reached": s.goal_reached_s is not None,
+    return {"scenario": d.scenario, "planner": d.planner, "draw": d.draw, "seed": config.seed,
+            "goal_reached": s.goal_reached_s is not None,
             "time_to_goal_s": s.goal_reached_s, "distance_m": s.distance_m,
             "mean_deviation_m": s.mean_route_deviation_m, "rms_vertical_accel_mps2": s.rms_vertical_accel_mps2,
             "max_roll_deg": s.max_roll_deg, "max_pitch_deg": s.max_pitch_deg, "safety_stops": len(s.safety_stops),
@@ -85,15 +90,17 @@ def drive(d: Drive) -> dict:
 
 def drive_name(d: Drive) -> str:
     """The name of a drive's row file: scenario and planner (``fixed:ramp`` → ``fixed_ramp``)."""
-    return f"{d.scenario}__{d.planner.replace(':', '_')}"
+    return f"{d.scenario}__{d.planner.replace(':', '_')}" + (f"__draw{d.draw}" if d.draw else "")
 
 
 def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s: float, jobs: int = 1,
                     logs: Path | None = None, progress: bool = True, learner=None, rows_dir: Path | None = None,
-                    ray_address: str | None = None, resume: bool = False, selection: str | None = None) -> list[dict]:
+                    ray_address: str | None = None, resume: bool = False, selection: str | None = None,
+                    draws: int = 1) -> list[dict]:
     """Every (scenario, planner) driven; rows in the order asked; ``learner``: the WeightConfig of the
     adaptive drives (None: the onboard default); ``selection``: the planner's candidate selection (None: its
-    default). Each drive's row is a file in ``rows_dir`` (None: a
+    default); ``draws``: terrain draws per (scenario, planner), draw k seeded with the configuration's seed + k
+    (every planner drives the same draws). Each drive's row is a file in ``rows_dir`` (None: a
     temporary directory); ``resume`` keeps the rows already there; ``ray_address``: the drives as Ray
     tasks (lab/cluster/sweep.py). ``ValueError`` on an unknown scenario or planner (before anything is
     driven) or ``jobs`` < 1."""
@@ -104,14 +111,16 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
         parse_planner(p)
     if jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {jobs}")
+    if draws < 1:
+        raise ValueError(f"--draws must be >= 1, got {draws}")
     if not (math.isfinite(max_s) and max_s > 0):
         raise ValueError(f"--seconds must be a positive number, got {max_s}")
     if logs is not None:
         logs.mkdir(parents=True, exist_ok=True)
     learner_dump = learner.model_dump() if learner is not None else None
     logs_at = str(logs.resolve()) if logs is not None else None  # a Ray worker's directory is not ours
-    drives = [Drive(s, p, sim_config.model_dump(), max_s, logs_at, learner_dump, selection)
-              for s in scenarios for p in planners]
+    drives = [Drive(s, p, sim_config.model_dump(), max_s, logs_at, learner_dump, selection, k)
+              for s in scenarios for p in planners for k in range(draws)]
     bar = tqdm(total=len(drives), disable=not progress, desc="closed loop", unit="drive")
     with tempfile.TemporaryDirectory(prefix="offroad-closedloop-rows-") as tmp:
         rows = run_tasks(drive, drives, Path(rows_dir).resolve() if rows_dir is not None else Path(tmp), drive_name,
@@ -132,13 +141,18 @@ def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str
 
 
 def closed_loop_report(rows: list[dict], out: Path, figures: bool = True) -> tuple[str, list[str]]:
-    """closedloop.csv, the Markdown (one table per scenario) and a verdict line per scenario."""
-    write_table_csv(rows, KEYS, out / "closedloop.csv")
+    """closedloop.csv, the Markdown (one table per scenario) and a verdict line per scenario; with several
+    terrain draws, the summary over them with intervals instead (closed_loop_draws.py)."""
+    write_table_csv([{"draw": 0, "seed": None} | r for r in rows], KEYS, out / "closedloop.csv")
+    if len({r.get("draw", 0) for r in rows}) > 1:
+        from lab.evaluation.closed_loop_draws import draw_summary
+
+        return draw_summary(rows)
     parts, verdicts = [], []
     for scenario in dict.fromkeys(r["scenario"] for r in rows):
         mine = [r for r in rows if r["scenario"] == scenario]
         rank, done, metric = adaptive_rank(rows, scenario)
-        parts.append(f"**{scenario}** (key metric: {metric}):\n\n" + markdown_table(mine, KEYS, HEADERS, digits=2))
+        parts.append(f"**{scenario}** (key metric: {metric}):\n\n" + markdown_table(mine, TABLE_KEYS, HEADERS, digits=2))
         if any(r["planner"] == "adaptive" for r in mine):
             verdicts.append(f"closed loop {scenario}: adaptive " + (
                 f"reached the goal, {metric} rank {rank} of {done} planners that did" if rank is not None

@@ -30,6 +30,9 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
     e.add_argument(f"--{prefix}logs", type=Path, help="keep every drive's MCAP here (default: not kept)")
     e.add_argument(f"--{prefix}selection", choices=["stages", "costs"],
                    help="the primitive planner's candidate selection ([planner] selection; default: its default)")
+    e.add_argument(f"--{prefix}draws", type=positive_int, default=1,
+                   help="terrain draws per scenario and planner (draw k: the simulator configuration's seed + k); "
+                        "more than one reports each planner over the draws with 95 %% intervals")
     e.add_argument("--jobs", type=positive_int, default=1, help="drives at once, each in its own process")
     add_ray_option(e)
 
@@ -71,7 +74,8 @@ def closed_loop_part(args: argparse.Namespace, out: Path, prefix: str = "") -> t
     learner = load_config(args.learner, WeightConfig) if getattr(args, "learner", None) else None  # eval all's too
     rows = run_closed_loop(scenarios, planners, sim_config, opt("seconds"), args.jobs, opt("logs"),
                            progress=not args.no_progress, learner=learner, rows_dir=out / "closedloop_drives",
-                           ray_address=args.ray, resume=getattr(args, "resume", False), selection=opt("selection"))
+                           ray_address=args.ray, resume=getattr(args, "resume", False), selection=opt("selection"),
+                           draws=opt("draws"))
     out.mkdir(parents=True, exist_ok=True)
     md, verdicts = closed_loop_report(rows, out, figures=not args.no_figures)
     atomic_write_text(out / "closedloop.md", md + "\n")

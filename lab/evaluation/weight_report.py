@@ -7,6 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from foundation.output_file import save_figure
+from lab.evaluation.selection_bound import selection_bound
 from lab.evaluation.tables import markdown_table, write_table_csv
 from lab.evaluation.weight_experiments import COST_NAMES, SCENARIOS, candidates, learned_weights, recovery, selection
 
@@ -86,14 +87,17 @@ def selection_report(runs, out: Path, figures: bool = True, pooled=None) -> tupl
     """``pooled``: as recovery_report's — the selection its per-class pooled weights make, beside ours."""
     rows, series = selection(runs)
     by_pooled = {r["scenario"]: r for r in selection(pooled)[0]} if pooled is not None else {}
+    bounds = {b["scenario"]: b for b in selection_bound(runs)}
     for r in rows:
         r["paper_pct"] = PAPER_SELECTION_PCT[r["scenario"]]
+        b = bounds[r["scenario"]]
+        r.update({k: b[k] for k in ("single_pct", "single_w", "per_frame_pct") if k in b})
         if by_pooled.get(r["scenario"], {}).get("frames"):
             r["pooled_is_optimal_pct"] = by_pooled[r["scenario"]]["ours_is_optimal_pct"]
     keys = ["scenario", "key_metric", "compared", "frames", "optimal", "joint_optimal", "non_optimal", "optimal_pct",
             "joint_pct", "ours_is_optimal_pct", "optimal_all", "joint_optimal_all", "non_optimal_all",
             "ours_is_optimal_pct_all", "hidden_frames", "hidden_is_optimal_pct", "hidden_is_optimal_pct_all",
-            "pooled_is_optimal_pct", "paper_pct"]
+            "pooled_is_optimal_pct", "single_pct", "single_w", "per_frame_pct", "paper_pct"]
     write_table_csv(rows, keys, out / "selection.csv")
     if figures:
         for scenario, s in series.items():
@@ -109,6 +113,9 @@ def selection_report(runs, out: Path, figures: bool = True, pooled=None) -> tupl
                    + (f"; the learner's own frames, pooled per human terrain class, support "
                       f"{r['pooled_is_optimal_pct']:.1f} %"
                       if "pooled_is_optimal_pct" in r else "")
+                   + (f"; strictly better: ours {r['optimal_pct']:.1f} %, the bound — the best single weight "
+                      f"vector {r['single_pct']:.1f} % {r['single_w']}, a per-frame choice of weights "
+                      f"{r['per_frame_pct']:.1f} %" if "single_pct" in r else "")
                    if r["frames"] else "no frames — NOT measured") for r in rows]
     md = ("Per frame, the scenario's key metric of the adaptive planner's choice against the choices of the fixed-weight "
           "planners on the same candidates (paper §5.3.4) — the rows the paper compares in each scenario's "
@@ -116,13 +123,19 @@ def selection_report(runs, out: Path, figures: bool = True, pooled=None) -> tupl
           "weights': the same for the candidate the simulated human's hidden weights choose among the same candidates "
           "(frames where they are known) — what a learner that recovered them exactly would score; 'pooled': the "
           "choices of the learner's objective solved once per human terrain class (lab/evaluation/pooled_bound.py), "
-          "what the learner's own frames support:\n\n"
+          "what the learner's own frames support — a likelihood solve, not a bound on selection. The bound "
+          "(lab/evaluation/selection_bound.py, a search over the weight simplex in steps of 0.05), for the strictly "
+          "better share ('optimal %'; optimal + joint is no bound where one row is compared — its own weights tie it "
+          "on every frame): 'best single w' — the most frames one fixed weight vector makes optimal, and that "
+          "vector; 'per-frame w' — the frames where some vector chooses better than the compared rows' best, the "
+          "most any learner choosing new weights every frame reaches on these candidates:\n\n"
           + markdown_table(rows, keys[:10] + ["ours_is_optimal_pct_all", "hidden_is_optimal_pct",
-                                              "hidden_is_optimal_pct_all", "pooled_is_optimal_pct", "paper_pct"],
+                                              "hidden_is_optimal_pct_all", "pooled_is_optimal_pct", "single_pct",
+                                              "single_w", "per_frame_pct", "paper_pct"],
                            ["scenario", "key metric", "compared", "frames", "optimal", "joint", "non-optimal",
                             "optimal %", "joint %", "ours optimal %", "ours optimal %, every other row",
                             "human's weights optimal %", "human's weights, every other row", "pooled optimal %",
-                            "paper %"],
+                            "best single w optimal %", "best single w", "per-frame w optimal %", "paper %"],
                            digits=1))
     return md, verdicts
 

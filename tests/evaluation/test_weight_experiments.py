@@ -165,10 +165,12 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     for name in ("weights.csv", "recovery.csv", "selection.csv", "candidates_base.csv", "RESULTS.md", "weights.png",
                  "selection_base.png", "timing.csv", "closedloop.csv", "closedloop.md", "closedloop.png"):
         assert (out / name).exists(), name
-    closed = list(csv.reader((out / "closedloop.csv").read_text().splitlines()[1:]))
-    # two drives of base, 5 s each: too short for the ~60 m route, so neither reaches the goal
-    assert [(r[0], r[1], r[2]) for r in closed] == [("base", "adaptive", "False"), ("base", "fixed:rough", "False")]
-    assert all(float(r[12]) == pytest.approx(5.0, abs=0.011) for r in closed)  # simulated s: 500 cycles of 10 ms
+    closed = list(csv.DictReader((out / "closedloop.csv").read_text().splitlines()))
+    # two drives of base, 5 s each, on the first terrain draw: too short for the ~60 m route, so neither
+    # reaches the goal
+    assert [(r["scenario"], r["planner"], r["draw"], r["goal_reached"]) for r in closed] == [
+        ("base", "adaptive", "0", "False"), ("base", "fixed:rough", "0", "False")]
+    assert all(float(r["simulated_s"]) == pytest.approx(5.0, abs=0.011) for r in closed)  # 500 cycles of 10 ms
     timing = {r.split(",")[0]: r.split(",") for r in (out / "timing.csv").read_text().splitlines()[1:]}
     # 4 s of control at 100 Hz: 400 cycles, 40 of them planning; the network ticks once per map stack
     assert int(timing["control cycle (no plan)"][1]) + int(timing["planning cycle (maps → command)"][1]) == 400

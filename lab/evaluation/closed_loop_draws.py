@@ -89,7 +89,10 @@ def draw_summary(rows: list[dict]) -> tuple[str, list[str]]:
             continue
         goals = sum(d["goal_reached"] for d in adaptive.values())
         stops = sum(int(d["safety_stops"]) for d in adaptive.values())
-        line = f"closed loop {scenario} over {len(adaptive)} draws: adaptive reached {goals} goals, {stops} safety stops"
+        solves = sum(int(d.get("weight_solves") or 0) for d in adaptive.values())
+        refused = sum(int(d.get("weight_refused") or 0) for d in adaptive.values())
+        line = (f"closed loop {scenario} over {len(adaptive)} draws: adaptive reached {goals} goals, {stops} safety "
+                f"stops, {refused} of {solves} weight solves refused")
         if comparisons:
             best = min(comparisons, key=lambda p: comparisons[p][2])
             line += f"; against the best fixed row ({best}) {comparisons[best][0]}"

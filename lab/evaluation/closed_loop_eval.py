@@ -36,7 +36,8 @@ CLOSED_LOOP_KEY = {"base": "mean_deviation_m", "long_curve": "mean_deviation_m",
 TABLE_KEYS = ["scenario", "planner", "goal_reached", "time_to_goal_s", "distance_m", "mean_deviation_m",
         "rms_vertical_accel_mps2", "max_roll_deg", "max_pitch_deg", "safety_stops", "engaged_fraction",
         "mean_learned_weights", "simulated_s", "wall_s"]
-KEYS = TABLE_KEYS[:2] + ["draw", "seed"] + TABLE_KEYS[2:]  # closedloop.csv: each drive's terrain draw and seed
+# closedloop.csv: each drive's terrain draw and seed, and the weight learner's solves and refusals by cause
+KEYS = TABLE_KEYS[:2] + ["draw", "seed"] + TABLE_KEYS[2:] + ["weight_solves", "weight_refused", "weight_refused_by_cause"]
 HEADERS = ["scenario", "planner", "goal", "time to goal (s)", "distance (m)", "mean deviation (m)",
            "RMS vertical accel (m/s²)", "max roll (°)", "max pitch (°)", "safety stops", "engaged",
            "learned, mean over the plans (w_h, w_r, w_Γ, w_s)", "simulated (s)", "wall (s)"]
@@ -85,6 +86,8 @@ def drive(d: Drive) -> dict:
             "engaged_fraction": s.engaged_fraction,
             "mean_learned_weights": ("(" + ", ".join(f"{w:.2f}" for w in s.mean_learned_weights) + ")")
             if s.mean_learned_weights is not None else None,
+            "weight_solves": s.weight_solves, "weight_refused": s.weight_failures,
+            "weight_refused_by_cause": "; ".join(f"{c}: {n}" for c, n in sorted(s.weight_refusals.items())) or None,
             "simulated_s": s.simulated_s, "wall_s": s.wall_s}
 
 
@@ -143,7 +146,8 @@ def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str
 def closed_loop_report(rows: list[dict], out: Path, figures: bool = True) -> tuple[str, list[str]]:
     """closedloop.csv, the Markdown (one table per scenario) and a verdict line per scenario; with several
     terrain draws, the summary over them with intervals instead (closed_loop_draws.py)."""
-    write_table_csv([{"draw": 0, "seed": None} | r for r in rows], KEYS, out / "closedloop.csv")
+    write_table_csv([{"draw": 0, "seed": None, "weight_solves": None, "weight_refused": None,
+                      "weight_refused_by_cause": None} | r for r in rows], KEYS, out / "closedloop.csv")
     if len({r.get("draw", 0) for r in rows}) > 1:
         from lab.evaluation.closed_loop_draws import draw_summary
 

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import threading
 import time
+from collections import Counter
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -37,6 +38,7 @@ from perception.map_config import MapConfig
 from planning.human_like_planner import HumanLikePlanner
 from planning.primitive_planner import distance_to_polyline
 from planning.weights.weight_config import WeightConfig
+from planning.weights.weight_solver import refusal_cause
 from sim_bridge.human.ground_truth import write_decision
 from sim_bridge.recording import channels
 from sim_bridge.sim_config import SimConfig
@@ -76,6 +78,7 @@ class DemoSummary:
     weights: str = "fixed"  # "adaptive": learned from the network's prediction (paper §4.2)
     weight_solves: int = 0
     weight_failures: int = 0
+    weight_refusals: dict = field(default_factory=dict)  # refused solves by cause (weight_solver.refusal_cause)
     learned_weights: tuple | None = None  # the last good solution's w/Σw (w_h, w_r, w_Γ, w_s)
     mean_learned_weights: tuple | None = None  # the mean of the learned w/Σw the plans were made with
     weight_ms_p50: float = 0.0
@@ -112,7 +115,11 @@ class DemoSummary:
         mean = ", ".join(f"{x:.2f}" for x in self.mean_learned_weights) if self.mean_learned_weights else "none yet"
         return (f"; adaptive weights (w_h, w_r, w_Γ, w_s) = ({w}) last, ({mean}) mean over the plans, "
                 f"{self.weight_solves} solves "
-                f"({self.weight_failures} refused), {self.weight_ms_p50:.1f}/{self.weight_ms_p99:.1f} ms p50/p99")
+                f"({self._refused_text()}), {self.weight_ms_p50:.1f}/{self.weight_ms_p99:.1f} ms p50/p99")
+
+    def _refused_text(self) -> str:
+        causes = ", ".join(f"{n} {cause}" for cause, n in sorted(self.weight_refusals.items(), key=lambda kv: -kv[1]))
+        return f"{self.weight_failures} refused" + (f": {causes}" if causes else "")
 
 
 def demo_config(planner_name: str = "primitives", weight_mode: str = "fixed",
@@ -263,6 +270,8 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         weights="adaptive" if learner is not None else "fixed", stage_ms=stages, blas_threads=threads,
         weight_solves=learner.solves if learner is not None else 0,
         weight_failures=len(learner.events) if learner is not None else 0,
+        weight_refusals=dict(Counter(refusal_cause(reason) for _, reason in learner.events)) if learner is not None
+        else {},
         learned_weights=learned.weights if learned is not None else None,
         mean_learned_weights=inner.mean_learned_weights if isinstance(inner, HumanLikePlanner) else None,
         weight_ms_p50=_percentile(learner.solve_ms, 50) if learner is not None else 0.0,

@@ -169,3 +169,20 @@ class WeightSolver:
         except (ValueError, FloatingPointError, np.linalg.LinAlgError) as exc:
             return np.full(4, np.nan), np.nan, 0, 0, f"L-BFGS-B failed: {type(exc).__name__}: {exc}"
         return np.asarray(res.x, dtype=np.float64), float(res.fun), int(res.nit), int(res.nfev), ""
+
+
+REFUSAL_CAUSES = ("not confident", "ended worse", "no direction", "optimiser failed")
+
+
+def refusal_cause(reason: str) -> str:
+    """The cause of a refused solve, from its reason (one of REFUSAL_CAUSES): its Σw below min_scale (the
+    costs do not explain the prediction), an end worse than its warm start, a non-finite end or no
+    direction left, or L-BFGS-B itself failing."""
+    if reason.startswith("not confident"):
+        return "not confident"
+    if reason.startswith("ended worse"):
+        return "ended worse"
+    if reason.startswith("non-finite"):
+        return "no direction"
+    return "optimiser failed"
+

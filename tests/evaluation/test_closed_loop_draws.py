@@ -50,11 +50,22 @@ def test_the_summary_names_the_best_fixed_row_and_the_base_row():
     md, verdicts = draw_summary(rows)
     # fixed:ramp has the lowest mean (1.02): adaptive (2.01) is 0.99 above it on every draw — worse; against
     # fixed:base (3.01) 1.0 below on every draw — better
-    assert verdicts == ["closed loop ramp over 3 draws: adaptive reached 3 goals, 0 safety stops; against the "
-                        "best fixed row (fixed:ramp) worse; against fixed:base better"]
+    assert verdicts == ["closed loop ramp over 3 draws: adaptive reached 3 goals, 0 safety stops, 0 of 0 weight "
+                        "solves refused; against the best fixed row (fixed:ramp) worse; against fixed:base better"]
     assert "| fixed:base | 3 | 3 | 1 |" in md and "lower is better" in md
 
 
 def test_each_draw_is_a_drive_of_its_own_name():
     first, later = (Drive("ramp", "fixed:base", {}, 10.0, None, draw=k) for k in (0, 3))
     assert drive_name(first) == "ramp__fixed_base" and drive_name(later) == "ramp__fixed_base__draw3"
+
+
+def test_a_refused_solve_is_named_by_its_cause():
+    from planning.weights.weight_solver import REFUSAL_CAUSES, refusal_cause
+
+    # the reasons WeightSolver.solve writes, each to one cause
+    assert refusal_cause("not confident: the fitted scale Σw = 2.1 is below min_scale 5") == "not confident"
+    assert refusal_cause("ended worse than it started (0.5 nats > 0.4 nats)") == "ended worse"
+    assert refusal_cause("non-finite solution or no direction left") == "no direction"
+    assert refusal_cause("L-BFGS-B failed: ValueError: x") == "optimiser failed"
+    assert len(REFUSAL_CAUSES) == 4

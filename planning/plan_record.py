@@ -33,7 +33,8 @@ PLAN_RGBA = (0.1, 0.9, 0.2, 1.0)
 _NUM = {"type": "number"}
 PLAN_SCHEMA = {"title": "offroad.PlanRecord", "type": "object", "properties": {
     "stamp_ns": {"type": "integer"}, "mode": {"type": "string"}, "bin": {"type": "array", "items": {"type": "integer"}},
-    "candidates": {"type": "integer"}, "costed": {"type": "integer"}, "chosen": {"type": "integer"},
+    "candidates": {"type": "integer"}, "costed": {"type": "integer"}, "selectable": {"type": "integer"},
+    "chosen": {"type": "integer"},
     "chosen_costs": {"type": "array", "items": _NUM}, "chosen_total": _NUM,
     "weights": {"type": "array", "items": _NUM}, "reference_distance_m": _NUM, "plan_ms": _NUM,
     "map_age_ms": _NUM}}
@@ -71,7 +72,9 @@ def write_plan(log, record: PlanRecord, plan_ms: float, map_age_ms: float | None
     total = record.total[chosen] if record.total is not None and chosen >= 0 else None
     log.write_json(PLAN, "offroad.PlanRecord", PLAN_SCHEMA, {
         "stamp_ns": int(now_ns), "mode": record.mode, "bin": [int(b) for b in record.bin],
-        "candidates": int(record.candidates), "costed": int(record.costed), "chosen": int(chosen), "chosen_costs": [_num(c) for c in costs],
+        "candidates": int(record.candidates), "costed": int(record.costed),
+        "selectable": int(np.count_nonzero(np.isfinite(record.total))) if record.total is not None else 0,
+        "chosen": int(chosen), "chosen_costs": [_num(c) for c in costs],
         "chosen_total": _num(total), "weights": [float(w) for w in record.weights],
         "reference_distance_m": _num(record.reference_distance_m), "plan_ms": float(plan_ms),
         "map_age_ms": _num(map_age_ms)}, now_ns)

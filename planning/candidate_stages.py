@@ -53,7 +53,7 @@ class StageContext:
     goal_in_reach: bool  # the route left is shorter than the longest candidate
     goal_xy_m: np.ndarray  # the route's end (2,)
     finish_direction: np.ndarray  # the route's last direction of travel, unit (2,)
-    end_offset_m: np.ndarray  # (m,) each candidate's end point's distance to the route
+    end_offset_m: np.ndarray  # (m,) each candidate's end point's distance to the route (NaN: not measured, selection "costs")
     corridor_m: float
 
     @cached_property

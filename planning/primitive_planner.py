@@ -156,7 +156,9 @@ class PrimitivePlanner:
         if pivot is not None:
             return pivot
         goal, finish = self._goal_in(start)
-        end_offset, _ = route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))
+        # the stages' goal and corridor read each end point's offset from the route; the hard filters do not
+        end_offset = (np.full(len(cands), np.nan) if self.selection == "costs"
+                      else route.query(cands.at_point("x_m", -1), cands.at_point("y_m", -1))[0])
         ctx = StageContext(cands, start.speed_mps, elevation, self._max_cross_slope, ref_distance,
                            stopping=ref.speed_mps[-1] < STANDING_MPS,
                            goal_in_reach=to_go <= float(cands.length_m.max()), goal_xy_m=goal,
@@ -320,7 +322,7 @@ class PrimitivePlanner:
         dx, dy, dyaw = relative_pose(built, now)
         if np.hypot(dx, dy) < SAME_POSE_M and abs(dyaw) < SAME_POSE_RAD:
             return maps
-        return layers_in_current_frame(maps, built, now)
+        return layers_in_current_frame(maps, built, now, obstacle=self.obstacle_filter and self.selection == "costs")
 
 
 @dataclass(frozen=True)

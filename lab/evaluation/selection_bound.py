@@ -26,10 +26,10 @@ from lab.evaluation.weight_experiments import (
     SCENARIOS,
     TIE_TOLERANCE,
     _evaluated_frames,
+    candidate_metrics,
     fixed_choice,
     key_metric,
 )
-from planning.costs.cost_config import NormalisationConfig
 from planning.paper_weights import PAPER_WEIGHTS
 
 STEP = 0.05
@@ -42,17 +42,6 @@ def simplex_grid(step: float = STEP) -> np.ndarray:
         raise ValueError(f"the simplex grid step must divide 1, got {step}")
     rows = [(a, b, c, n - a - b - c) for a, b, c in itertools.product(range(n + 1), repeat=3) if a + b + c <= n]
     return np.array(rows, dtype=np.float64) / n
-
-
-def _candidate_metric(run, k: int, metric: str) -> np.ndarray:
-    """The key metric of every candidate of frame k, (m,) — key_metric for all at once."""
-    s = run.frame(k)
-    scales = NormalisationConfig().scales
-    if metric == "height":
-        return run.costs[s][:, 0] * scales[0]
-    if metric == "roughness":
-        return run.costs[s][:, 1] * scales[1]
-    return np.asarray(run.route_offset_m[s], dtype=np.float64)
 
 
 def selection_bound(runs, compared: dict[str, tuple[str, ...]] = PAPER_COMPARED, step: float = STEP) -> list[dict]:
@@ -71,7 +60,7 @@ def selection_bound(runs, compared: dict[str, tuple[str, ...]] = PAPER_COMPARED,
                 s = r.frame(k)
                 best = min(key_metric(r, k, fixed_choice(r, k, PAPER_WEIGHTS[c]), metric) for c in compared[scenario])
                 choices = np.argmin(r.costs[s] @ grid.T + r.offsets[s][:, None], axis=0)  # (n,) each vector's pick
-                good = _candidate_metric(r, k, metric)[choices] < best - TIE_TOLERANCE
+                good = candidate_metrics(r, k, metric)[choices] < best - TIE_TOLERANCE
                 good_by_w += good
                 any_good += bool(good.any())
                 frames += 1

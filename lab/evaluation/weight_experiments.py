@@ -56,14 +56,20 @@ def fixed_choice(run, k: int, weights) -> int:
     return int(np.argmin(run.costs[s] @ _rows(weights) + run.offsets[s]))
 
 
-def key_metric(run, k: int, candidate: int, metric: str) -> float:
+def candidate_metrics(run, k: int, metric: str) -> np.ndarray:
+    """The key metric of every candidate of frame k, (m,): J_h or J_r in their physical units, or the metres
+    off the route."""
     s = run.frame(k)
     scales = NormalisationConfig().scales
     if metric == "height":
-        return float(run.costs[s][candidate, 0] * scales[0])
+        return run.costs[s][:, 0] * scales[0]
     if metric == "roughness":
-        return float(run.costs[s][candidate, 1] * scales[1])
-    return float(run.route_offset_m[s][candidate])
+        return run.costs[s][:, 1] * scales[1]
+    return np.asarray(run.route_offset_m[s], dtype=np.float64)
+
+
+def key_metric(run, k: int, candidate: int, metric: str) -> float:
+    return float(candidate_metrics(run, k, metric)[candidate])
 
 
 def _evaluated_frames(run) -> np.ndarray:

@@ -96,7 +96,7 @@ def evaluate_prepared(prepared: PreparedCandidates, elevation_m: np.ndarray, rou
         h = prepared.coordinates.shape[2]
         if len(reference.x_m) != h:
             raise CostInputError(f"a timed reference of {len(reference.x_m)} points for candidates of {h}")
-        idx, ex, ey, eth = prepared.timed_xy_theta()
+        idx, ex, ey, eth = prepared.timed_xy_theta
         raw[:, 2] = deviation_in_time_at(ex, ey, eth, reference, idx, config.deviation)
     raw[:, 3] = prepared.smoothness_raw
     valid = prepared.valid

@@ -26,15 +26,14 @@ def relative_pose(from_xy_yaw, to_xy_yaw) -> tuple[float, float, float]:
     return float(c * wx + s * wy), float(-s * wx + c * wy), float(np.angle(np.exp(1j * (yaw1 - yaw0))))
 
 
-def layers_in_current_frame(layers, built_at_xy_yaw, now_xy_yaw) -> CostLayers:
-    """M_h and M_r (and M_o, where it marks any cell) of ``layers`` (built in the frame of the ego pose
-    ``built_at``) on the same grid in the frame of the ego pose ``now``."""
+def layers_in_current_frame(layers, built_at_xy_yaw, now_xy_yaw, obstacle: bool = False) -> CostLayers:
+    """M_h and M_r (and M_o with ``obstacle``, where it marks any cell) of ``layers`` (built in the frame of the
+    ego pose ``built_at``) on the same grid in the frame of the ego pose ``now``."""
     g = layers.geometry
     dx, dy, dyaw = relative_pose(built_at_xy_yaw, now_xy_yaw)
     x, y = g.centres_xy  # cell centres of the current frame
     c, s = np.cos(dyaw), np.sin(dyaw)
     sampler = BilinearSampler(g, c * x - s * y + dx, s * x + c * y + dy)  # … in the stack's frame
-    obstacle = getattr(layers, "obstacle", None)
+    m_o = getattr(layers, "obstacle", None) if obstacle else None
     return CostLayers(g, sampler.sample(np.asarray(layers.elevation_m)), sampler.sample(np.asarray(layers.roughness_m2)),
-                      obstacle=None if obstacle is None or not np.any(obstacle)
-                      else sampler.sample(np.asarray(obstacle, dtype=np.float64)))
+                      obstacle=None if m_o is None or not np.any(m_o) else sampler.sample(np.asarray(m_o, dtype=np.float64)))

@@ -21,6 +21,7 @@ marked invalid; the cost matrix rejects it (+inf), as it does for raw candidates
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 
@@ -118,15 +119,12 @@ class PreparedCandidates:
         """One field of every candidate at the point indices ``points``, (m, len(points))."""
         return self.coordinates[FIELD_INDEX[field]][np.ix_(self.rows, points)]
 
+    @cached_property
     def timed_xy_theta(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(indices, x, y, θ) at the N_p + 1 equally spaced times of J_Γ in time (deviation_in_time.py), each
-        (m, N_p + 1): geometry only, so computed on the first call and kept (a bin's set is costed every plan)."""
-        cached = self.__dict__.get("_timed")
-        if cached is None:
-            idx = time_indices(self.coordinates.shape[2], self.deviation_points)
-            cached = (idx, *(self.at_points(f, idx) for f in ("x_m", "y_m", "theta_rad")))
-            self.__dict__["_timed"] = cached
-        return cached
+        (m, N_p + 1): geometry only, so computed on first use and kept (a bin's set is costed every plan)."""
+        idx = time_indices(self.coordinates.shape[2], self.deviation_points)
+        return (idx, *(self.at_points(f, idx) for f in ("x_m", "y_m", "theta_rad")))
 
     def row(self, k: int) -> np.ndarray:
         """Candidate k's (5, H) x, y, θ, v, κ."""

@@ -8,10 +8,19 @@ import pytest
 from lab.vcan.uml_guest import host_has_vcan
 from sim_bridge.terrain.heightmap import Heightmap
 from sim_bridge.terrain.scenario import Scenario, StartPose
+from tests.exclusive_lock import MARKER, held
+from tests.shared_fixture import made_once
 
 # The SocketCAN tier needs a kernel with vcan: inside the user-mode Linux guest tests/test_socketcan_guest.py
 # boots, or on a Linux host with vcan0. Elsewhere that host test runs it in the guest.
 collect_ignore = [] if host_has_vcan() else ["socketcan"]
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """On several workers, an ``exclusive`` test runs with no other beside it (tests/exclusive_lock.py)."""
+    with held(item.get_closest_marker(MARKER) is not None):
+        yield
 
 
 def plane_scenario(size_samples: int = 301, cell_m: float = 0.2, cross_slope_deg: float = 0.0,
@@ -38,13 +47,13 @@ def manned_collection(tmp_path_factory):
     160 m of route (~45 s) in MANNED mode while the controller records. Returns the --out directory."""
     from offroad.main import main
 
-    root = tmp_path_factory.mktemp("collection")
-    sim = root / "sim.toml"
-    sim.write_text("[terrain]\nextent_m = 200.0\n[lidar]\nazimuth_steps = 256\n")
-    out = root / "logs"
-    assert main(["collect", "--scenarios", "base", "--minutes", "0.1", "--out", str(out), "--config", str(sim),
-                 "--no-progress"]) == 0
-    return out
+    def collect(root):
+        sim = root / "sim.toml"
+        sim.write_text("[terrain]\nextent_m = 200.0\n[lidar]\nazimuth_steps = 256\n")
+        assert main(["collect", "--scenarios", "base", "--minutes", "0.1", "--out", str(root / "logs"),
+                     "--config", str(sim), "--no-progress"]) == 0
+
+    return made_once(tmp_path_factory, "manned_collection", collect) / "logs"
 
 
 @pytest.fixture(scope="session")
@@ -54,7 +63,8 @@ def manned_dataset(manned_collection, tmp_path_factory):
     from lab.dataset.dataset_files import DatasetFiles
     from offroad.main import main
 
-    out = tmp_path_factory.mktemp("ds") / "ds"
-    assert main(["dataset", "build", str(manned_collection), "--out", str(out), "--block-s", "10",
-                 "--validation-fraction", "0.3", "--no-progress"]) == 0
-    return DatasetFiles(out)
+    def build(root):
+        assert main(["dataset", "build", str(manned_collection), "--out", str(root / "ds"), "--block-s", "10",
+                     "--validation-fraction", "0.3", "--no-progress"]) == 0
+
+    return DatasetFiles(made_once(tmp_path_factory, "manned_dataset", build) / "ds")

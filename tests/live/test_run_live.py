@@ -11,9 +11,12 @@ import sys
 import time
 from pathlib import Path
 
+import pytest
 from mcap.reader import make_reader
 
 from lab.viewer.live_client import BackgroundWatcher
+
+pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): frames sent at 100 Hz counted over a wall-clock window
 
 REPO = Path(__file__).resolve().parents[2]
 

@@ -4,6 +4,8 @@ import pytest
 
 from foundation.realtime.rate_keeper import RateKeeper
 
+pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): a real sleep measured against the clock
+
 
 class FakeClock:
     def __init__(self):

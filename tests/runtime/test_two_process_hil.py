@@ -54,7 +54,8 @@ def _namespace_available() -> str | None:
 
 
 SKIP = _namespace_available()
-pytestmark = pytest.mark.skipif(SKIP is not None, reason=SKIP or "")
+# Run alone (tests/exclusive_lock.py): its real-time factor and the production timeouts
+pytestmark = [pytest.mark.skipif(SKIP is not None, reason=SKIP or ""), pytest.mark.exclusive]
 
 
 def _hil(tmp_path: Path, body: str, timeout_s: float = 200) -> tuple[dict, dict, str]:

@@ -15,9 +15,12 @@ import time
 from pathlib import Path
 
 import can
+import pytest
 
 from vehicle.can_io.receiver import CanReceiveThread
 from vehicle.service.notifier import ServiceConfig, ServiceNotifier
+
+pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): thread deadlines of the running controller against the clock
 
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 

@@ -18,9 +18,17 @@ collect_ignore = [] if host_has_vcan() else ["socketcan"]
 
 @pytest.hookimpl(hookwrapper=True)
 def pytest_runtest_protocol(item, nextitem):
-    """On several workers, an ``exclusive`` test runs with no other beside it (tests/exclusive_lock.py)."""
-    with held(item.get_closest_marker(MARKER) is not None):
+    """On several workers, an ``exclusive`` test runs with no other beside it but its group's (tests/exclusive_lock.py)."""
+    marker = item.get_closest_marker(MARKER)
+    with held(marker is not None, marker.kwargs.get("group") if marker is not None else None):
         yield
+
+
+def pytest_collection_modifyitems(config, items):
+    """The tests of an exclusive group first, so that the workers' first files are theirs and they run side by
+    side (the rest keep their order)."""
+    grouped = lambda item: (m := item.get_closest_marker(MARKER)) is not None and "group" in m.kwargs  # noqa: E731
+    items[:] = [i for i in items if grouped(i)] + [i for i in items if not grouped(i)]
 
 
 def plane_scenario(size_samples: int = 301, cell_m: float = 0.2, cross_slope_deg: float = 0.0,

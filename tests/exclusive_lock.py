@@ -1,11 +1,17 @@
 """Tests that run alone while the suite runs on several workers (pytest-xdist).
 
 A test marked ``exclusive`` measures wall-clock timing (real-time factors, period errors, watchdog windows,
-timeouts in a guest kernel) or uses every core (a Ray cluster, DDP processes): a test beside it on the other
-worker would make its figures the machine's load, not the code's. Every test therefore runs under one
-lock file shared by the workers of a run: an exclusive test holds it exclusively, every other test holds it
-shared, for the whole of its setup, call and teardown (module and session fixtures included, which are made
-inside the first test that asks for them). Without xdist there is one process and no lock.
+frames counted over a time window): a test beside it on another worker would make its figures the machine's
+load, not the code's. Every test therefore runs under one lock file shared by the workers of a run: an
+exclusive test holds it exclusively, every other test holds it shared, for the whole of its setup, call and
+teardown (module and session fixtures included, which are made inside the first test that asks for them).
+
+``exclusive(group="NAME")`` runs alone but for the other tests of its group: the user-mode Linux guests each
+keep to one host CPU (a UML kernel is one process), so two guests run side by side on two cores, and no
+other test beside them. The first of a group to enter takes the lock exclusively for the group and marks
+it held (an owner file); the others enter while it is marked; the owner waits for the group's last test
+before it lets go. Without xdist there is one process and no lock. The locks are ``flock``s, so a worker
+that dies lets go of them.
 """
 
 from __future__ import annotations
@@ -20,24 +26,59 @@ from pathlib import Path
 MARKER = "exclusive"
 
 
-def lock_path() -> Path | None:
-    """The lock file of this xdist run (its workers share ``PYTEST_XDIST_TESTRUNUID``); None outside xdist."""
+def run_folder() -> Path | None:
+    """Where this xdist run's lock files are (its workers share ``PYTEST_XDIST_TESTRUNUID``); None outside xdist."""
     run_id = os.environ.get("PYTEST_XDIST_TESTRUNUID")
     if not run_id or "PYTEST_XDIST_WORKER" not in os.environ:
         return None
-    return Path(tempfile.gettempdir()) / f"offroad-tests-{run_id}.lock"
+    folder = Path(tempfile.gettempdir()) / f"offroad-tests-{run_id}"
+    folder.mkdir(exist_ok=True)
+    return folder
 
 
 @contextlib.contextmanager
-def held(exclusive: bool) -> Iterator[None]:
-    """Holds the run's lock, exclusively or shared, while the body runs; nothing outside xdist."""
-    path = lock_path()
-    if path is None:
-        yield
-        return
+def _flock(path: Path, mode: int) -> Iterator[object]:
     with open(path, "a") as f:
-        fcntl.flock(f, fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH)
+        fcntl.flock(f, mode)
         try:
-            yield
+            yield f
         finally:
             fcntl.flock(f, fcntl.LOCK_UN)
+
+
+@contextlib.contextmanager
+def held(exclusive: bool, group: str | None = None) -> Iterator[None]:
+    """Holds the run's lock while the body runs: shared (an ordinary test), exclusive, or exclusive for a group."""
+    folder = run_folder()
+    if folder is None:
+        yield
+    elif group is None:
+        with _flock(folder / "tests.lock", fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH):
+            yield
+    else:
+        with _group_held(folder, group):
+            yield
+
+
+@contextlib.contextmanager
+def _group_held(folder: Path, group: str) -> Iterator[None]:
+    tests, owner = open(folder / "tests.lock", "a"), folder / f"{group}.owner"
+    members = open(folder / f"{group}.members", "a")
+    owns = False
+    try:
+        with _flock(folder / "entry.lock", fcntl.LOCK_EX):  # one entrant at a time
+            fcntl.flock(members, fcntl.LOCK_SH)  # counted in: the owner waits for every member
+            if not owner.exists():  # no group holds the tests: take them for it (waits out the running tests)
+                fcntl.flock(tests, fcntl.LOCK_EX)
+                owner.touch()
+                owns = True
+        yield
+    finally:
+        fcntl.flock(members, fcntl.LOCK_UN)
+        if owns:
+            fcntl.flock(members, fcntl.LOCK_EX)  # the group's other members finish first
+            owner.unlink()
+            fcntl.flock(tests, fcntl.LOCK_UN)
+            fcntl.flock(members, fcntl.LOCK_UN)
+        tests.close()
+        members.close()

@@ -9,7 +9,8 @@ import pytest
 
 from lab.vcan.uml_guest import guest_unavailable, host_has_vcan, run_in_guest
 
-pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): the guest's timing windows (timeouts of 100–300 ms) are the host's CPU
+# Run alone but beside the other guest (tests/exclusive_lock.py): the guest's timing windows (timeouts of 100–300 ms) are the host's CPU
+pytestmark = pytest.mark.exclusive(group="guest kernel")
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -30,7 +30,8 @@ import pytest
 from lab.vcan.systemd_guest import run_systemd_guest, systemd_guest_unavailable, untraversable_dirs
 from lab.vcan.uml_guest import guest_unavailable
 
-pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): the guest's watchdog windows (2–3 s) are the host's CPU
+# Run alone but beside the other guest (tests/exclusive_lock.py): the guest's watchdog windows (2–3 s) are the host's CPU
+pytestmark = pytest.mark.exclusive(group="guest kernel")
 
 REPO = Path(__file__).resolve().parents[1]
 DEPLOY = REPO / "deploy"

@@ -16,8 +16,6 @@ from lab.dataset.dataset_files import DatasetFiles
 from offroad.main import main
 from tests.cluster.tiny_dataset import write_tiny_dataset
 
-pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): two training processes take every core
-
 ROOT = Path(__file__).resolve().parents[2]
 # 3 chunks of up to 4 samples a batch: two processes take 2 and 1 chunks (and chunks differ in length), so the
 # loss weighting by each process's share of the batch is what makes the averaged gradient the batch's mean

@@ -13,8 +13,6 @@ import pytest
 from tests.cluster.collections import TINY_SIM, assert_same_collection, collect
 from tests.cluster.local_ray_cluster import ROOT
 
-pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): a Ray head and worker node take every core
-
 # Ray's servers listen on every interface and a driver given 127.0.0.1 is sent to the host's own address:
 # in a network namespace with only the loopback device up, 127.0.0.1 is the only address there is.
 LOOPBACK_ONLY = ["unshare", "--net", "--", "sh", "-c", 'ip link set lo up && exec "$0" "$@"']

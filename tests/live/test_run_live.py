@@ -16,8 +16,6 @@ from mcap.reader import make_reader
 
 from lab.viewer.live_client import BackgroundWatcher
 
-pytestmark = pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): frames sent at 100 Hz counted over a wall-clock window
-
 REPO = Path(__file__).resolve().parents[2]
 
 
@@ -36,6 +34,7 @@ def _config(tmp_path: Path, port: int) -> Path:
     return f
 
 
+@pytest.mark.exclusive  # run alone (tests/exclusive_lock.py): frames sent at 100 Hz counted over a wall-clock window
 def test_a_client_of_a_running_controller_receives_what_its_log_records(tmp_path):
     port = _free_port()
     env = dict(os.environ, PYTHONUNBUFFERED="1")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from lab.evaluation.closed_loop_eval import CLOSED_LOOP_KEY
+from lab.evaluation.human_likeness import HUMAN
 from lab.evaluation.paired_difference import PairedDifference, paired_difference
 
 CONFIDENCE = 0.95
@@ -78,7 +79,9 @@ def draw_summary(rows: list[dict]) -> tuple[str, list[str]]:
             done = [d[metric] for d in drives.values() if d["goal_reached"]]
             stops = sum(int(d["safety_stops"]) for d in drives.values())
             cell, verdict = "—", "—"
-            if adaptive is not None and planner != "adaptive":
+            if planner == HUMAN:
+                verdict = "the reference (not ranked)"
+            elif adaptive is not None and planner != "adaptive":
                 verdict, diff, _ = compare(adaptive, drives, metric)
                 comparisons[planner] = (verdict, diff, float(np.mean(done)) if done else float("inf"))
                 cell = _fmt(diff)

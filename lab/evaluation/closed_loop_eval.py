@@ -3,6 +3,9 @@ CAN, to its goal — with the adaptive weights (the paper's planner: the CNN-LST
 and with each fixed-weight row of the paper's table. Per drive: goal reached and when, distance, mean
 deviation from the route, RMS vertical acceleration, max roll / pitch, safety stops (SOFT_STOP / ESTOP
 transitions of the gate), the share of cycles engaged and, for adaptive, the mean of the learned weights its plans used.
+The ``human`` drive is the simulated person driving the same draw and route (MANNED; the controller records
+and never engages): the reference of the human-likeness table (lab/evaluation/human_likeness.py), which
+compares every drive's path and speed profile (each row's ``path``, not in the CSV) with it.
 
 Each drive is the lockstep closed loop of `offroad demo` (lab/harness/demo_runner.py): deterministic for
 a scenario, seed and planner, one process per drive (pybullet keeps one world per process), ``jobs`` at
@@ -23,6 +26,7 @@ from tqdm import tqdm
 
 from foundation.output_file import save_figure
 from lab.cluster.run_tasks import run_tasks
+from lab.evaluation.human_likeness import HUMAN, distances_to_human, likeness_report
 from lab.evaluation.tables import markdown_table, write_table_csv
 from lab.replay.replay_runner import parse_planner
 from planning.paper_weights import PAPER_WEIGHTS
@@ -45,7 +49,8 @@ HEADERS = ["scenario", "planner", "goal", "time to goal (s)", "distance (m)", "m
 
 @dataclass(frozen=True)
 class Drive:
-    """One closed-loop drive: ``planner`` is "adaptive" or "fixed:SCENARIO" (that scenario's paper row)."""
+    """One closed-loop drive: ``planner`` is "adaptive", "fixed:SCENARIO" (that scenario's paper row) or
+    "human" (the simulated person drives, seeded with the draw's seed)."""
 
     scenario: str
     planner: str
@@ -58,7 +63,17 @@ class Drive:
 
 
 def all_planners() -> list[str]:
-    return ["adaptive"] + [f"fixed:{s}" for s in PAPER_WEIGHTS]
+    """The adaptive planner, every fixed row of the paper's table, and the human they are measured against."""
+    return ["adaptive"] + [f"fixed:{s}" for s in PAPER_WEIGHTS] + [HUMAN]
+
+
+def check_planner(spec: str) -> None:
+    """ValueError naming the choices for a planner that is none of adaptive, fixed:SCENARIO, human."""
+    if spec != HUMAN:
+        try:
+            parse_planner(spec)
+        except ValueError as e:
+            raise ValueError(f"{e}, or '{HUMAN}'") from None
 
 
 def drive(d: Drive) -> dict:
@@ -68,16 +83,21 @@ def drive(d: Drive) -> dict:
     from sim_bridge.scenario_source import load_scenario
     from sim_bridge.sim_config import SimConfig
 
-    kind, weights = parse_planner(d.planner)
+    from sim_bridge.human.human_config import HumanConfig
+    from sim_bridge.human.human_driver import HumanDriver
+
+    kind, weights = (HUMAN, None) if d.planner == HUMAN else parse_planner(d.planner)
     config = SimConfig(**d.sim_config)
     if d.draw:
         config = config.model_copy(update={"seed": config.seed + d.draw})
     scenario = load_scenario(d.scenario, config.terrain, config.seed)
+    human = HumanDriver(scenario, HumanConfig(seed=config.seed)) if kind == HUMAN else None
     prefix = "closedloop_" + d.planner.replace(":", "_")
     with tempfile.TemporaryDirectory(prefix="offroad-closedloop-") as tmp:
         s = run_demo(scenario, config, d.logs or tmp, max_s=d.max_s, progress=False, prefix=prefix,
                      weight_mode="adaptive" if kind == "adaptive" else "fixed", fixed_weights=weights,
-                     learner=WeightConfig(**d.learner) if d.learner is not None else None, selection=d.selection)
+                     learner=WeightConfig(**d.learner) if d.learner is not None else None, selection=d.selection,
+                     human=human)
     return {"scenario": d.scenario, "planner": d.planner, "draw": d.draw, "seed": config.seed,
             "goal_reached": s.goal_reached_s is not None,
             "time_to_goal_s": s.goal_reached_s, "distance_m": s.distance_m,
@@ -88,12 +108,15 @@ def drive(d: Drive) -> dict:
             if s.mean_learned_weights is not None else None,
             "weight_solves": s.weight_solves, "weight_refused": s.weight_failures,
             "weight_refused_by_cause": "; ".join(f"{c}: {n}" for c, n in sorted(s.weight_refusals.items())) or None,
-            "simulated_s": s.simulated_s, "wall_s": s.wall_s}
+            "simulated_s": s.simulated_s, "wall_s": s.wall_s,
+            "path": [[round(v, 3) for v in p] for p in s.trace], "route": scenario.route_xy_m.round(3).tolist()}
 
 
 def drive_name(d: Drive) -> str:
-    """The name of a drive's row file: scenario and planner (``fixed:ramp`` → ``fixed_ramp``)."""
-    return f"{d.scenario}__{d.planner.replace(':', '_')}" + (f"__draw{d.draw}" if d.draw else "")
+    """The name of a drive's row file: scenario and planner (``fixed:ramp`` → ``fixed_ramp``), the draw past the
+    first, and the selection where one was asked for (so ``--resume`` never mixes two selections' drives)."""
+    return (f"{d.scenario}__{d.planner.replace(':', '_')}" + (f"__draw{d.draw}" if d.draw else "")
+            + (f"__{d.selection}" if d.selection else ""))
 
 
 def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s: float, jobs: int = 1,
@@ -111,7 +134,7 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
     if unknown:
         raise ValueError(f"unknown scenario(s) {', '.join(unknown)}; scenarios: {', '.join(PAPER_WEIGHTS)}")
     for p in planners:
-        parse_planner(p)
+        check_planner(p)
     if jobs < 1:
         raise ValueError(f"--jobs must be >= 1, got {jobs}")
     if draws < 1:
@@ -136,7 +159,7 @@ def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str
     """(rank of the adaptive drive on the scenario's key metric among the drives that reached the goal —
     1 = best —, how many reached it, the metric); rank None when the adaptive drive did not reach it."""
     metric = CLOSED_LOOP_KEY[scenario]
-    done = [r for r in rows if r["scenario"] == scenario and r["goal_reached"]]
+    done = [r for r in rows if r["scenario"] == scenario and r["goal_reached"] and r["planner"] != HUMAN]
     ours = [r for r in done if r["planner"] == "adaptive"]
     if not ours:
         return None, len(done), metric
@@ -145,13 +168,27 @@ def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str
 
 def closed_loop_report(rows: list[dict], out: Path, figures: bool = True) -> tuple[str, list[str]]:
     """closedloop.csv, the Markdown (one table per scenario) and a verdict line per scenario; with several
-    terrain draws, the summary over them with intervals instead (closed_loop_draws.py)."""
+    terrain draws, the summary over them with intervals instead (closed_loop_draws.py); where a human drove,
+    the human-likeness tables after them (human_likeness.py)."""
     write_table_csv([{"draw": 0, "seed": None, "weight_solves": None, "weight_refused": None,
                       "weight_refused_by_cause": None} | r for r in rows], KEYS, out / "closedloop.csv")
     if len({r.get("draw", 0) for r in rows}) > 1:
         from lab.evaluation.closed_loop_draws import draw_summary
 
-        return draw_summary(rows)
+        md, verdicts = draw_summary(rows)
+    else:
+        md, verdicts = _single_draw_report(rows)
+        if figures and rows:
+            closed_loop_figure(rows, out / "closedloop.png")  # beside the tables; RESULTS.md links it
+    distances = distances_to_human(rows)
+    if distances:
+        like_md, like_verdicts = likeness_report(distances)
+        md += "\n\n**Human-likeness** (the paper's thesis): " + like_md
+        verdicts += like_verdicts
+    return md, verdicts
+
+
+def _single_draw_report(rows: list[dict]) -> tuple[str, list[str]]:
     parts, verdicts = [], []
     for scenario in dict.fromkeys(r["scenario"] for r in rows):
         mine = [r for r in rows if r["scenario"] == scenario]
@@ -160,11 +197,12 @@ def closed_loop_report(rows: list[dict], out: Path, figures: bool = True) -> tup
         if any(r["planner"] == "adaptive" for r in mine):
             verdicts.append(f"closed loop {scenario}: adaptive " + (
                 f"reached the goal, {metric} rank {rank} of {done} planners that did" if rank is not None
-                else f"did NOT reach the goal ({done} of {len(mine) - 1} fixed rows did)"))
+                else f"did NOT reach the goal ({done} of {sum(r['planner'].startswith('fixed:') for r in mine)} "
+                     f"fixed rows did)"))
     md = ("Each scenario driven in the simulator over CAN (lockstep, `offroad demo`) with the adaptive weights "
-          "and with each fixed row of the paper's table (`fixed:X` = scenario X's row):\n\n" + "\n\n".join(parts))
-    if figures and rows:
-        closed_loop_figure(rows, out / "closedloop.png")  # beside the tables; RESULTS.md links it
+          "and with each fixed row of the paper's table (`fixed:X` = scenario X's row)"
+          + (", and by the simulated human (`human`, the reference, not ranked)" if any(r["planner"] == HUMAN for r in rows)
+             else "") + ":\n\n" + "\n\n".join(parts))
     return md, verdicts
 
 

@@ -87,6 +87,7 @@ class DemoSummary:
     blas_threads: int | None = None  # the BLAS thread limit the drive ran under (None: no BLAS loaded)
     figure: str | None = None  # the PNG of the drive (lab/harness/drive_figure.py), where one was asked for
     stopped: bool = False  # ended by the stop event before the goal or the time limit
+    trace: list = field(default_factory=list)  # (t s, x m, y m, speed m/s) of the vehicle's truth every 0.1 s
 
     @property
     def safety_stops(self) -> list[str]:
@@ -191,7 +192,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []
-        trace: list[tuple[float, float, float, float]] = []  # (x, y, speed, t) every 0.1 s, for the figure
+        trace: list[tuple[float, float, float, float]] = []  # (x, y, speed, t) every 0.1 s: the path driven
         snapshots: list[tuple[int, object, object]] = []  # (time, map stack, plan) every 2 s, for the figure
         last_vz, distance, last_xy = None, 0.0, vehicle.truth().position_m[:2].copy()
         goal_s = None
@@ -227,8 +228,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
             last_xy = xy.copy()
             if k % 10 == 0:
                 deviations.append(float(distance_to_polyline(route, xy[None, :])[0]))
-                if figure:
-                    trace.append((float(xy[0]), float(xy[1]), float(np.hypot(*truth.velocity_mps[:2])), now / 1e9))
+                trace.append((float(xy[0]), float(xy[1]), float(np.hypot(*truth.velocity_mps[:2])), now / 1e9))
             if figure and k % 200 == 0 and planner.last_stack is not None:
                 latest = controller.planner.latest()
                 snapshots.append((now, planner.last_stack, latest[0] if latest is not None else None))
@@ -283,7 +283,8 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         max_pitch_deg=float(np.rad2deg(np.max(np.abs(pitches), initial=0.0))),
         rms_vertical_accel_mps2=float(np.sqrt(np.mean(np.square(vz_acc)))) if vz_acc else 0.0,
         safety_events=events, engaged_fraction=controller.stats.states["ENGAGED"] / max(1, controller.stats.cycles), rx_rejections=rejections,
-        log_files=[str(f) for f in log.files], figure=figure_path, stopped=stopped, plan_ms_p50=_percentile(planner.plan_ms, 50),
+        log_files=[str(f) for f in log.files], figure=figure_path, stopped=stopped,
+        trace=[(t, x, y, v) for x, y, v, t in trace], plan_ms_p50=_percentile(planner.plan_ms, 50),
         plan_ms_p99=_percentile(planner.plan_ms, 99), map_ms_p50=_percentile(planner.map_ms, 50))
 
 

@@ -19,7 +19,8 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
     """The drive options; ``prefix`` "closedloop-" in `eval all` (where --sim-config is the timing run's)."""
     e.add_argument(f"--{prefix}scenarios", default="all", help="comma-separated scenarios, or all (default)")
     e.add_argument(f"--{prefix}planners", default="all",
-                   help="comma-separated planners (adaptive, fixed:SCENARIO), or all (default: adaptive and every row)")
+                   help="comma-separated planners (adaptive, fixed:SCENARIO, human: the simulated person, the reference of "
+                        "the human-likeness table), or all (default: adaptive, every row and human)")
     # within `eval all` (a prefix) 0 skips the closed loop; alone, a drive needs time
     e.add_argument(f"--{prefix}seconds", type=non_negative_float if prefix else positive_float,
                    default=DEFAULT_SECONDS,

@@ -58,6 +58,8 @@ def test_the_summary_names_the_best_fixed_row_and_the_base_row():
 def test_each_draw_is_a_drive_of_its_own_name():
     first, later = (Drive("ramp", "fixed:base", {}, 10.0, None, draw=k) for k in (0, 3))
     assert drive_name(first) == "ramp__fixed_base" and drive_name(later) == "ramp__fixed_base__draw3"
+    costs = Drive("ramp", "fixed:base", {}, 10.0, None, selection="costs", draw=3)
+    assert drive_name(costs) == "ramp__fixed_base__draw3__costs"  # a resume never takes another selection's drive
 
 
 def test_a_refused_solve_is_named_by_its_cause():

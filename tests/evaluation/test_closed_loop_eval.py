@@ -39,9 +39,25 @@ def test_report_writes_a_table_per_scenario_and_a_verdict_each(tmp_path):
     assert (tmp_path / "closedloop.png").stat().st_size > 10_000
 
 
-def test_every_planner_is_adaptive_and_the_six_paper_rows():
+def test_every_planner_is_adaptive_the_six_paper_rows_and_the_human():
     assert all_planners() == ["adaptive", "fixed:base", "fixed:ramp", "fixed:cross", "fixed:long_curve",
-                              "fixed:undulate", "fixed:rough"]
+                              "fixed:undulate", "fixed:rough", "human"]
+
+
+def test_the_human_is_the_reference_not_a_ranked_planner_and_its_likeness_table_follows(tmp_path):
+    line = [[0.1 * k, 0.4 * k, 0.0, 4.0] for k in range(151)]  # 60 m along y = 0 at 4 m/s
+    route = [[0.0, 0.0], [60.0, 0.0]]
+    rows = [_row("base", "adaptive", True, deviation=0.5) | {"path": [[t, x, 1.0, v] for t, x, _, v in line]},
+            _row("base", "fixed:base", True, deviation=0.6) | {"path": [[t, x, 2.0, v] for t, x, _, v in line]},
+            _row("base", "human", True, deviation=0.1) | {"path": line, "route": route}]
+    md, verdicts = closed_loop_report(rows, tmp_path, figures=False)
+    # the human's 0.1 m deviation is the best but the human is not ranked: adaptive 0.5 < 0.6 → rank 1 of 2
+    assert verdicts[0] == "closed loop base: adaptive reached the goal, mean_deviation_m rank 1 of 2 planners that did"
+    # 1 m and 2 m beside the human's path, at its speed everywhere
+    assert verdicts[1] == ("human-likeness base: path: adaptive closest (1.00; next fixed:base 2.00); speed profile: "
+                           "adaptive tied closest with fixed:base (0.00)")  # both at the human's speed: a tie, not a win
+    assert "**Human-likeness** (the paper's thesis)" in md and "| fixed:base | 1 | 2.00 |" in md
+    assert "path" not in (tmp_path / "closedloop.csv").read_text().splitlines()[0].split(",")  # the paths stay out
 
 
 @pytest.mark.parametrize("scenarios, planners, jobs, message", [

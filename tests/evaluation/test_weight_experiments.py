@@ -160,16 +160,16 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     sim.write_text("[terrain]\nextent_m = 100.0\n[lidar]\nazimuth_steps = 256\n")
     assert main(["eval", "all", "--logs", str(manned_collection), "--out", str(out), "--max-frames", "40",
                  "--timing-seconds", "4", "--sim-config", str(sim), "--closedloop-scenarios", "base",
-                 "--closedloop-planners", "adaptive,fixed:rough", "--closedloop-seconds", "5",
+                 "--closedloop-planners", "adaptive,fixed:rough,human", "--closedloop-seconds", "5",
                  "--closedloop-sim-config", str(sim), "--jobs", "2", "--no-progress"]) == 0
     for name in ("weights.csv", "recovery.csv", "selection.csv", "candidates_base.csv", "RESULTS.md", "weights.png",
                  "selection_base.png", "timing.csv", "closedloop.csv", "closedloop.md", "closedloop.png"):
         assert (out / name).exists(), name
     closed = list(csv.DictReader((out / "closedloop.csv").read_text().splitlines()))
-    # two drives of base, 5 s each, on the first terrain draw: too short for the ~60 m route, so neither
-    # reaches the goal
+    # three drives of base, 5 s each, on the first terrain draw: too short for the ~60 m route, so none
+    # reaches the goal; the simulated human drove the third
     assert [(r["scenario"], r["planner"], r["draw"], r["goal_reached"]) for r in closed] == [
-        ("base", "adaptive", "0", "False"), ("base", "fixed:rough", "0", "False")]
+        ("base", "adaptive", "0", "False"), ("base", "fixed:rough", "0", "False"), ("base", "human", "0", "False")]
     assert all(float(r["simulated_s"]) == pytest.approx(5.0, abs=0.011) for r in closed)  # 500 cycles of 10 ms
     timing = {r.split(",")[0]: r.split(",") for r in (out / "timing.csv").read_text().splitlines()[1:]}
     # 4 s of control at 100 Hz: 400 cycles, 40 of them planning; the network ticks once per map stack
@@ -178,7 +178,11 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     text = (out / "RESULTS.md").read_text()
     assert "## Selection statistics (paper §5.3.4)" in text and "![weights.png](weights.png)" in text
     assert "## Closed loop (beyond the paper" in text and "![closedloop.png](closedloop.png)" in text
-    assert "--closedloop-scenarios base --closedloop-planners adaptive,fixed:rough --closedloop-seconds 5" in text
+    assert "--closedloop-scenarios base --closedloop-planners adaptive,fixed:rough,human --closedloop-seconds 5" in text
+    # both controller drives measured against the human's: a path distance in metres, finite
+    likeness = [line for line in text.splitlines() if line.startswith("| fixed:rough | 1 | ")]
+    assert likeness and float(likeness[0].split("|")[3]) >= 0.0, likeness
+    assert "human-likeness base: path: adaptive " in text
     from importlib.metadata import version
 
     # the page says what it ran on: the drives follow the libraries' last bits (library_versions.py)

@@ -8,42 +8,18 @@ has only the schema's fields); every frame id any message uses resolves to `map`
 from __future__ import annotations
 
 import json
-import pkgutil
 from pathlib import Path
 
-import foxglove_schemas_protobuf
 import pytest
 from foxglove_schemas_protobuf.FrameTransform_pb2 import FrameTransform
-from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
-from google.protobuf.message import Message
-from mcap.reader import make_reader
 
 from lab.harness.demo_runner import run_demo
 from offroad.main import main
 from sim_bridge.sim_config import LidarConfig, SimConfig, TerrainConfig
 from sim_bridge.terrain.registry import make_scenario
+from tests.logging.foxglove_checks import TransformTree, check_log, decoded, read_log
 
-DOCS = Path(__file__).resolve().parents[2] / "docs" / "foxglove.md"
 LAYOUT = Path(__file__).resolve().parents[2] / "deploy" / "foxglove" / "offroad.json"
-FOXGLOVE = {}
-for module in pkgutil.iter_modules(foxglove_schemas_protobuf.__path__):
-    if module.name.endswith("_pb2"):
-        mod = __import__(f"foxglove_schemas_protobuf.{module.name}", fromlist=["x"])
-        cls = getattr(mod, module.name[:-4], None)
-        if isinstance(cls, type) and issubclass(cls, Message):
-            FOXGLOVE[cls.DESCRIPTOR.full_name] = cls
-JSON_TYPES = {"number": (int, float, type(None)), "integer": (int,), "string": (str,), "boolean": (bool,),
-              "array": (list,), "object": (dict,), "null": (type(None),)}
-
-
-def _read(path):
-    """{topic: (encoding, schema name, schema data, [messages])} of one MCAP file."""
-    out = {}
-    with open(path, "rb") as fh:
-        for schema, channel, message in make_reader(fh).iter_messages(log_time_order=True):
-            entry = out.setdefault(channel.topic, (channel.message_encoding, schema.name, schema.data, []))
-            entry[3].append(message)
-    return out
 
 
 @pytest.fixture(scope="module")
@@ -53,7 +29,7 @@ def demo_log(tmp_path_factory):
     summary = run_demo(make_scenario("ramp", extent_m=100.0), cfg, out, max_s=6.0, progress=False,
                        weight_mode="adaptive")
     assert len(summary.log_files) == 1
-    return _read(summary.log_files[0])
+    return read_log(summary.log_files[0])
 
 
 @pytest.fixture(scope="module")
@@ -67,7 +43,7 @@ def run_log(tmp_path_factory):
     assert main(["run", "--config", str(cfg), "--duration", "0.3"]) == 0
     files = sorted((tmp / "logs").glob("*.mcap"))
     assert len(files) == 1
-    return _read(files[0])
+    return read_log(files[0])
 
 
 @pytest.fixture(scope="module")
@@ -77,85 +53,11 @@ def sim_log(tmp_path_factory):
     out = tmp / "sim.mcap"
     assert main(["sim", "--scenario", "ramp", "--duration", "1", "--out", str(out), "--config",
                  str(tmp / "small.toml"), "--no-progress"]) == 0
-    return _read(out)
-
-
-def _decoded(encoding, schema_name, message):
-    if encoding == "protobuf":
-        return FOXGLOVE[schema_name].FromString(message.data)
-    return json.loads(message.data)
-
-
-def _stamp_ns(msg, log_time_ns: int) -> int:
-    stamp = getattr(msg, "timestamp", None)
-    return stamp.seconds * 1_000_000_000 + stamp.nanos if stamp is not None and stamp.ByteSize() else log_time_ns
-
-
-def _frames_used(msg, log_time_ns: int) -> list[tuple[str, int]]:
-    """(frame id, time) of every frame a Foxglove message is drawn in (a transform is drawn in none: it
-    makes the tree the others resolve through)."""
-    if isinstance(msg, (FrameTransform, FrameTransforms)):
-        return []
-    if hasattr(msg, "entities"):
-        return [(e.frame_id, _stamp_ns(e, log_time_ns)) for e in msg.entities]
-    if isinstance(msg, Message) and "frame_id" in msg.DESCRIPTOR.fields_by_name:
-        return [(msg.frame_id, _stamp_ns(msg, log_time_ns))]
-    return []
-
-
-class TransformTree:
-    def __init__(self, log):
-        self.edges: dict[str, list[tuple[int, str]]] = {}  # child -> [(time, parent)]
-        for topic in ("/tf", "/tf_static"):
-            encoding, name, _, messages = log.get(topic, ("", "", b"", []))
-            for m in messages:
-                msg = _decoded(encoding, name, m)
-                for t in msg.transforms if isinstance(msg, FrameTransforms) else [msg]:
-                    self.edges.setdefault(t.child_frame_id, []).append((_stamp_ns(t, m.log_time), t.parent_frame_id))
-
-    def resolves(self, frame: str, t_ns: int) -> bool:
-        seen = set()
-        while frame != "map":
-            if frame in seen:
-                return False
-            seen.add(frame)
-            known = [parent for stamp, parent in self.edges.get(frame, []) if stamp <= t_ns]
-            if not known:
-                return False
-            frame = known[-1]
-        return True
-
-
-def _check_log(log) -> dict[str, int]:
-    """Checks every channel of ``log``; {frame id: messages drawn in it}."""
-    documented = DOCS.read_text()
-    tree, used = TransformTree(log), {}
-    for topic, (encoding, name, schema, messages) in log.items():
-        if encoding == "protobuf":
-            assert name in FOXGLOVE, f"{topic}: {name} is not a Foxglove schema"
-            assert FOXGLOVE[name].FromString(messages[0].data).ByteSize() > 0  # decodes, not empty
-        else:
-            assert encoding == "json", topic
-            parsed = json.loads(schema)
-            assert parsed["title"] == name and f"`{name}`" in documented, f"{topic}: {name} undocumented"
-            record = json.loads(messages[0].data)
-            props = parsed.get("properties")
-            if props:  # an open object (offroad.MapConfig, the decoded CAN signals) has none to check against
-                assert set(record) <= set(props), f"{topic}: fields {set(record) - set(props)} not in {name}"
-                for key, value in record.items():
-                    kinds = props[key].get("type")
-                    kinds = kinds if isinstance(kinds, list) else [kinds] if kinds else []
-                    assert not kinds or isinstance(value, tuple(t for k in kinds for t in JSON_TYPES[k])), (topic, key)
-        for m in messages:
-            msg = _decoded(encoding, name, m)
-            for frame, t_ns in _frames_used(msg, m.log_time):
-                assert tree.resolves(frame, t_ns), f"{topic}: frame {frame!r} does not resolve to map at {t_ns} ns"
-                used[frame] = used.get(frame, 0) + 1
-    return used
+    return read_log(out)
 
 
 def test_a_demo_log_draws_the_vehicle_maps_plan_candidates_and_prediction(demo_log):
-    used = _check_log(demo_log)
+    used = check_log(demo_log)
     schemas = {topic: entry[1] for topic, entry in demo_log.items()}
     expected = {"/tf": "foxglove.FrameTransforms", "/tf_static": "foxglove.FrameTransform",
                 "/gnss/fix": "foxglove.LocationFix", "/lidar/points": "foxglove.PointCloud",
@@ -173,7 +75,7 @@ def test_a_demo_log_draws_the_vehicle_maps_plan_candidates_and_prediction(demo_l
     assert len(demo_log["/tf"][3]) == len(demo_log["/estimator/pose"][3]) > 100  # > 1 s of 100 Hz cycles
     # one cloud per map stack the planner built (point_cloud_every = 1 in the demo)
     assert len(demo_log["/lidar/points"][3]) == len(demo_log["/perception/maps"][3])
-    candidates = _decoded("protobuf", "foxglove.SceneUpdate", demo_log["/planning/candidates"][3][-1])
+    candidates = decoded("protobuf", "foxglove.SceneUpdate", demo_log["/planning/candidates"][3][-1])
     lines = candidates.entities[0].lines
     assert 1 < len(lines) <= 120  # the lowest-cost ones, at most MAX_DRAWN_CANDIDATES
     assert (lines[0].color.r, lines[0].color.g) == (0.0, 1.0)  # the lowest f: green
@@ -183,7 +85,7 @@ def test_a_demo_log_draws_the_vehicle_maps_plan_candidates_and_prediction(demo_l
 
 
 def test_a_run_log_carries_the_frames_and_the_route(run_log):
-    used = _check_log(run_log)
+    used = check_log(run_log)
     schemas = {topic: entry[1] for topic, entry in run_log.items()}
     assert schemas["/tf_static"] == "foxglove.FrameTransform" and schemas["/route/scene"] == "foxglove.SceneUpdate"
     statics = {(m.parent_frame_id, m.child_frame_id) for m in
@@ -193,7 +95,7 @@ def test_a_run_log_carries_the_frames_and_the_route(run_log):
 
 
 def test_a_sim_log_resolves_every_frame(sim_log):
-    used = _check_log(sim_log)
+    used = check_log(sim_log)
     assert set(used) == {"map", "lidar", "gnss"}
     assert len(sim_log["/tf"][3]) == 100  # the true pose at 100 Hz for 1 s
 

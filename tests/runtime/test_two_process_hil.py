@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
-from tests.logging.test_foxglove_logs import _check_log as check_foxglove_log
-from tests.logging.test_foxglove_logs import _read as read_log
+from tests.logging.foxglove_checks import check_log as check_foxglove_log
+from tests.logging.foxglove_checks import read_log
 from vehicle.runtime.runtime_config import PlannerConfig
 
 OFFROAD = str(Path(sys.executable).with_name("offroad"))

@@ -8,10 +8,11 @@ teardown (module and session fixtures included, which are made inside the first 
 
 ``exclusive(group="NAME")`` runs alone but for the other tests of its group: the user-mode Linux guests each
 keep to one host CPU (a UML kernel is one process), so two guests run side by side on two cores, and no
-other test beside them. The first of a group to enter takes the lock exclusively for the group and marks
-it held (an owner file); the others enter while it is marked; the owner waits for the group's last test
-before it lets go. Without xdist there is one process and no lock. The locks are ``flock``s, so a worker
-that dies lets go of them.
+other test beside them. The first of a group to enter takes the lock exclusively for the group and holds
+an owner lock while it does; the others enter while the owner lock is held; the owner waits for the group's
+last test before it lets go. Without xdist there is one process and no lock. Every lock is an ``flock``, so
+a worker that dies lets go of what it held. With more than two workers an exclusive test may wait long
+(flock does not favour a waiting exclusive lock); two workers never starve it.
 """
 
 from __future__ import annotations
@@ -62,23 +63,29 @@ def held(exclusive: bool, group: str | None = None) -> Iterator[None]:
 
 @contextlib.contextmanager
 def _group_held(folder: Path, group: str) -> Iterator[None]:
-    tests, owner = open(folder / "tests.lock", "a"), folder / f"{group}.owner"
+    tests, owner = open(folder / "tests.lock", "a"), open(folder / f"{group}.owner", "a")
     members = open(folder / f"{group}.members", "a")
     owns = False
     try:
         with _flock(folder / "entry.lock", fcntl.LOCK_EX):  # one entrant at a time
             fcntl.flock(members, fcntl.LOCK_SH)  # counted in: the owner waits for every member
-            if not owner.exists():  # no group holds the tests: take them for it (waits out the running tests)
+            try:  # the owner holds its file's lock exclusively while the group holds the tests
+                fcntl.flock(owner, fcntl.LOCK_SH | fcntl.LOCK_NB)
+                fcntl.flock(owner, fcntl.LOCK_UN)
+                owned = False
+            except BlockingIOError:
+                owned = True
+            if not owned:  # take the tests for the group (waits out the running tests)
                 fcntl.flock(tests, fcntl.LOCK_EX)
-                owner.touch()
+                fcntl.flock(owner, fcntl.LOCK_EX)
                 owns = True
         yield
     finally:
         fcntl.flock(members, fcntl.LOCK_UN)
         if owns:
             fcntl.flock(members, fcntl.LOCK_EX)  # the group's other members finish first
-            owner.unlink()
+            fcntl.flock(owner, fcntl.LOCK_UN)
             fcntl.flock(tests, fcntl.LOCK_UN)
             fcntl.flock(members, fcntl.LOCK_UN)
-        tests.close()
-        members.close()
+        for f in (tests, owner, members):
+            f.close()

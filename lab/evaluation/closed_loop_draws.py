@@ -104,6 +104,7 @@ def draw_summary(rows: list[dict]) -> tuple[str, list[str]]:
         verdicts.append(line)
     md = ("Each scenario driven in the simulator over CAN (lockstep, `offroad demo`) on several terrain draws "
           "(draw k: the configuration's seed + k; every planner drives the same draws), with the adaptive weights "
-          "and with fixed rows of the paper's table. Intervals: 95 % percentile bootstrap over the draws; the "
+          "and with fixed rows of the paper's table (and `human`, the simulated person: the reference, not "
+          "ranked). Intervals: 95 % percentile bootstrap over the draws; the "
           "adaptive planner's difference is paired by draw:\n\n" + "\n\n".join(parts))
     return md, verdicts

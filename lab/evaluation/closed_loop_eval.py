@@ -166,6 +166,15 @@ def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str
     return 1 + sum(r[metric] < ours[0][metric] for r in done if r["planner"] != "adaptive"), len(done), metric
 
 
+def adaptive_ties(rows: list[dict], scenario: str) -> int:
+    """How many other planners that reached the goal have the adaptive drive's key metric exactly (a shared
+    rank is a tie, not a win)."""
+    metric = CLOSED_LOOP_KEY[scenario]
+    done = [r for r in rows if r["scenario"] == scenario and r["goal_reached"] and r["planner"] != HUMAN]
+    ours = [r for r in done if r["planner"] == "adaptive"]
+    return sum(r[metric] == ours[0][metric] for r in done if r["planner"] != "adaptive") if ours else 0
+
+
 def closed_loop_report(rows: list[dict], out: Path, figures: bool = True) -> tuple[str, list[str]]:
     """closedloop.csv, the Markdown (one table per scenario) and a verdict line per scenario; with several
     terrain draws, the summary over them with intervals instead (closed_loop_draws.py); where a human drove,
@@ -193,10 +202,12 @@ def _single_draw_report(rows: list[dict]) -> tuple[str, list[str]]:
     for scenario in dict.fromkeys(r["scenario"] for r in rows):
         mine = [r for r in rows if r["scenario"] == scenario]
         rank, done, metric = adaptive_rank(rows, scenario)
+        tied = adaptive_ties(rows, scenario) if rank is not None else 0
         parts.append(f"**{scenario}** (key metric: {metric}):\n\n" + markdown_table(mine, TABLE_KEYS, HEADERS, digits=2))
         if any(r["planner"] == "adaptive" for r in mine):
             verdicts.append(f"closed loop {scenario}: adaptive " + (
-                f"reached the goal, {metric} rank {rank} of {done} planners that did" if rank is not None
+                f"reached the goal, {metric} rank {rank} of {done} planners that did"
+                + (f" (tied with {tied})" if tied else "") if rank is not None
                 else f"did NOT reach the goal ({done} of {sum(r['planner'].startswith('fixed:') for r in mine)} "
                      f"fixed rows did)"))
     md = ("Each scenario driven in the simulator over CAN (lockstep, `offroad demo`) with the adaptive weights "
@@ -229,13 +240,15 @@ def closed_loop_figure(rows: list[dict], path: Path) -> Path:
                 if r is None:
                     continue
                 value = r[key] if r[key] is not None else r["simulated_s"]
-                ax.bar(i + (j - (len(planners) - 1) / 2) * width, value, width, color=colours(j % 10),
-                       hatch=None if r["goal_reached"] else "//", edgecolor="black", linewidth=0.3,
-                       label=p if i == 0 else None)
+                ax.bar(i + (j - (len(planners) - 1) / 2) * width, value, width,
+                       color="0.75" if p == HUMAN else colours(j % 10), hatch=None if r["goal_reached"] else "//",
+                       edgecolor="black", linewidth=0.3,
+                       label=("human (the reference)" if p == HUMAN else p) if i == 0 else None)
         ax.set_xticks(np.arange(len(scenarios)), scenarios)
         ax.set_ylabel(label)
     axes.flat[0].legend(fontsize=7, ncol=2, title="hatched: goal missed", title_fontsize=7)
-    fig.suptitle("closed loop: adaptive vs fixed-weight rows")
+    fig.suptitle("closed loop: adaptive vs fixed-weight rows" + (" (grey: the simulated human, the reference)"
+                                                                 if HUMAN in planners else ""))
     fig.tight_layout()
     save_figure(fig, path, dpi=110)
     plt.close(fig)

@@ -26,11 +26,13 @@ import numpy as np
 
 from lab.evaluation.paired_difference import PairedDifference, paired_difference
 from planning.primitive_planner import distance_to_polyline
+from planning.route.localisation import earliest_nearest
 from planning.route.resample import resample_route
 
 HUMAN = "human"
 PATH_STEP_M = 0.5  # the driven paths resampled by arc length before their distance (≤ 0.5 m between samples)
 PROGRESS_BIN_M = 1.0  # speed-profile bins of route progress (at ≤ 8 m/s and 0.1 s samples every bin is hit)
+SEARCH_AHEAD_M = 25.0  # route progress searched this far ahead of the last (0.1 s samples move ≤ 1 m)
 CONFIDENCE, RESAMPLES = 0.95, 4000
 
 
@@ -57,31 +59,49 @@ def path_distance(a_xy: np.ndarray, b_xy: np.ndarray) -> float:
 
 
 def route_progress(route_xy: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """Arc length along the route (m) of each point's closest route point, never decreasing along the drive."""
+    """Arc length along the route (m) of each point's closest route point, searched forward of the last one
+    only (``SEARCH_AHEAD_M``), and there on the earliest pass as near as the nearest (within 2 m of it:
+    planning/route/localisation.py), so a route that comes back near itself is not skipped along."""
     s, samples = resample_route(route_xy, 0.25)
-    d = np.hypot(xy[:, None, 0] - samples[None, :, 0], xy[:, None, 1] - samples[None, :, 1])
-    return np.maximum.accumulate(s[np.argmin(d, axis=1)])
+    out = np.empty(len(xy))
+    k = earliest_nearest(np.hypot(samples[:, 0] - xy[0, 0], samples[:, 1] - xy[0, 1]))
+    for i, (x, y) in enumerate(xy):
+        hi = int(np.searchsorted(s, s[k] + SEARCH_AHEAD_M)) + 1
+        k += earliest_nearest(np.hypot(samples[k:hi, 0] - x, samples[k:hi, 1] - y))  # the nearest of the first pass
+        out[i] = s[k]
+    return out
 
 
-def speed_profile(route_xy: np.ndarray, path: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(bin starts (m), mean speed (m/s) per bin) of a drive's ``path`` (n × 4: t, x, y, speed) over route
-    progress; a bin no sample fell in takes the speed interpolated between its neighbours."""
+def speed_profile(route_xy: np.ndarray, path: np.ndarray) -> np.ndarray:
+    """Mean speed (m/s) per ``PROGRESS_BIN_M`` bin of route progress from the start, up to the bin the drive
+    ended in, of a drive's ``path`` (n × 4: t, x, y, speed); a bin no sample fell in takes the speed
+    interpolated between its neighbours. Speed is unsigned: reversing counts in the bin progress holds."""
     progress = route_progress(route_xy, path[:, 1:3])
-    edges = np.arange(0.0, progress[-1] + PROGRESS_BIN_M, PROGRESS_BIN_M)
-    index = np.clip(np.digitize(progress, edges) - 1, 0, len(edges) - 1)
-    sums, counts = np.bincount(index, path[:, 3], len(edges)), np.bincount(index, minlength=len(edges))
+    index = (progress // PROGRESS_BIN_M).astype(np.intp)
+    bins = int(index[-1]) + 1
+    sums, counts = np.bincount(index, path[:, 3], bins), np.bincount(index, minlength=bins)
     hit = counts > 0
-    return edges, np.interp(edges, edges[hit], sums[hit] / counts[hit])
+    centres = np.arange(bins)
+    return np.interp(centres, centres[hit], sums[hit] / counts[hit])
 
 
 def speed_profile_distance(route_xy: np.ndarray, a_path: np.ndarray, b_path: np.ndarray) -> float:
-    """RMS (m/s) of the speed difference over the route progress both drives covered (NaN: none shared)."""
-    sa, va = speed_profile(route_xy, np.asarray(a_path, dtype=np.float64))
-    sb, vb = speed_profile(route_xy, np.asarray(b_path, dtype=np.float64))
-    n = min(len(sa), len(sb))
-    if n == 0:
-        return float("nan")
-    return float(np.sqrt(np.mean(np.square(va[:n] - vb[:n]))))
+    """RMS (m/s) of the speed difference over route progress up to the farther of the two drives' ends; past a
+    drive's end its speed is 0 (a drive that stopped short pays for the stretch it never drove)."""
+    va = speed_profile(route_xy, np.asarray(a_path, dtype=np.float64))
+    vb = speed_profile(route_xy, np.asarray(b_path, dtype=np.float64))
+    n = max(len(va), len(vb))
+    va, vb = np.pad(va, (0, n - len(va))), np.pad(vb, (0, n - len(vb)))
+    return float(np.sqrt(np.mean(np.square(va - vb))))
+
+
+def _finite_path(row: dict) -> np.ndarray:
+    """The row's path as an (n, 4) array; ValueError naming the drive for one that is empty or not finite."""
+    path = np.asarray(row["path"], dtype=np.float64)
+    if path.ndim != 2 or path.shape[1] != 4 or len(path) == 0 or not np.all(np.isfinite(path)):
+        raise ValueError(f"closed-loop drive {row['scenario']} / {row['planner']} / draw {row.get('draw', 0)}: "
+                         f"its path must be finite (t, x, y, speed) rows, got shape {path.shape}")
+    return path
 
 
 def distances_to_human(rows: list[dict]) -> list[dict]:
@@ -93,7 +113,7 @@ def distances_to_human(rows: list[dict]) -> list[dict]:
         key = (r["scenario"], int(r.get("draw", 0)))
         if r["planner"] == HUMAN or key not in humans or not r.get("path"):
             continue
-        h, mine = np.asarray(humans[key]["path"], dtype=np.float64), np.asarray(r["path"], dtype=np.float64)
+        h, mine = _finite_path(humans[key]), _finite_path(r)
         out.append({"scenario": key[0], "planner": r["planner"], "draw": key[1],
                     "path_m": path_distance(mine[:, 1:3], h[:, 1:3]),
                     "speed_mps": speed_profile_distance(np.asarray(humans[key]["route"], dtype=np.float64), mine, h),
@@ -103,8 +123,7 @@ def distances_to_human(rows: list[dict]) -> list[dict]:
 
 def _interval(values: list[float]) -> PairedDifference:
     v = np.asarray(values, dtype=np.float64)
-    return paired_difference(v, np.zeros_like(v), np.arange(len(v)), block=1, confidence=CONFIDENCE,
-                             resamples=RESAMPLES, seed=0)
+    return _bootstrap(v, np.zeros_like(v))
 
 
 def _cell(d: PairedDifference | None) -> str:
@@ -119,11 +138,55 @@ def _verdict(d: PairedDifference | None) -> str:
     return "closer" if d.high < 0 else "farther" if d.low > 0 else "tie"
 
 
+def _paired(per: dict, a: str, b: str, key: str) -> PairedDifference | None:
+    """a − b on ``key`` paired by draw over the draws both have finite (None: no such draw)."""
+    shared = [k for k in per[b] if k in per[a] and np.isfinite(per[a][k][key]) and np.isfinite(per[b][k][key])]
+    if not shared:
+        return None
+    return _bootstrap(np.array([per[a][k][key] for k in shared]), np.array([per[b][k][key] for k in shared]))
+
+
+def _bootstrap(a: np.ndarray, b: np.ndarray) -> PairedDifference:
+    """Mean of a − b with its 95 % bootstrap interval over the draws; the same difference on every one of two or
+    more draws is its own interval (the bootstrap of a constant is degenerate and would give none)."""
+    diff = a - b
+    if len(diff) >= 2 and np.ptp(diff) == 0:
+        return PairedDifference(float(diff[0]), float(diff[0]), float(diff[0]))
+    return paired_difference(a, b, np.arange(len(diff)), block=1, confidence=CONFIDENCE, resamples=RESAMPLES, seed=0)
+
+
+def _closest(per: dict, planners: list[str], key: str, what: str) -> tuple[str, str]:
+    """(outcome, text) for the adaptive planner on ``key``: "win" (the lowest mean, and below the runner-up
+    beyond the paired interval), "tie" (the lowest or an equal mean, but the interval holds 0 or there is no
+    interval — one draw: closest by the mean only), or "rank" (another is lower). Means over the draws every
+    planner has."""
+    draws = set.intersection(*(set(k for k, d in per[p].items() if np.isfinite(d[key])) for p in planners))
+    if not draws:
+        return "none", f"{what}: no draw every planner drove"
+    means = {p: float(np.mean([per[p][k][key] for k in draws])) for p in planners}
+    ours = means["adaptive"]
+    runner = min((p for p in planners if p != "adaptive"), key=lambda p: means[p])
+    if ours > means[runner]:
+        order = sorted(planners, key=lambda p: means[p])
+        return "rank", (f"{what}: adaptive rank {order.index('adaptive') + 1} of {len(order)} ({ours:.2f}; closest "
+                        f"{order[0]} {means[order[0]]:.2f})")
+    d = _paired(per, "adaptive", runner, key)
+    if ours < means[runner] and d is not None and np.isfinite(d.high) and d.high < 0:
+        return "win", f"{what}: adaptive closest ({ours:.2f}; next {runner} {means[runner]:.2f}, beyond the interval)"
+    why = "one draw, no interval" if d is None or not np.isfinite(d.high) else "the interval holds 0"
+    if ours == means[runner]:
+        return "tie", f"{what}: adaptive tied closest with {runner} ({ours:.2f}; {why})"
+    return "tie", (f"{what}: adaptive closest by the mean only ({ours:.2f}; next {runner} {means[runner]:.2f}; "
+                   f"{why})")
+
+
 def likeness_report(distances: list[dict]) -> tuple[str, list[str]]:
     """The Markdown (a table per scenario: each planner's distances to the human, adaptive − planner paired by
     draw) and a verdict line per scenario, plus one over the scenarios: on how many the adaptive planner is
-    closest to the human (by mean path distance, and by speed profile)."""
-    parts, verdicts, closest, tied = [], [], {"path_m": 0, "speed_mps": 0}, {"path_m": 0, "speed_mps": 0}
+    the closest to the human beyond the interval, and on how many it is tied closest (by path distance, and by
+    speed profile) — a tie is never counted as a win."""
+    parts, verdicts = [], []
+    counts = {key: {"win": 0, "tie": 0} for key in ("path_m", "speed_mps")}
     scenarios = list(dict.fromkeys(d["scenario"] for d in distances))
     for scenario in scenarios:
         mine = [d for d in distances if d["scenario"] == scenario]
@@ -131,21 +194,11 @@ def likeness_report(distances: list[dict]) -> tuple[str, list[str]]:
         per = {p: {d["draw"]: d for d in mine if d["planner"] == p} for p in planners}
         lines = ["| planner | draws | path distance to the human (m) | adaptive − planner (m) | path | "
                  "speed-profile distance (m/s) | adaptive − planner (m/s) | speed |", "|---|---|---|---|---|---|---|---|"]
-        means = {}
         for p in planners:
             cells = []
             for key in ("path_m", "speed_mps"):
                 values = [d[key] for d in per[p].values() if np.isfinite(d[key])]
-                means.setdefault(key, {})[p] = float(np.mean(values)) if values else float("inf")
-                diff = None
-                if p != "adaptive" and "adaptive" in per:
-                    shared = [k for k in per[p] if k in per["adaptive"] and np.isfinite(per[p][k][key])
-                              and np.isfinite(per["adaptive"][k][key])]
-                    if shared:
-                        a = np.array([per["adaptive"][k][key] for k in shared])
-                        b = np.array([per[p][k][key] for k in shared])
-                        diff = paired_difference(a, b, np.arange(len(shared)), block=1, confidence=CONFIDENCE,
-                                                 resamples=RESAMPLES, seed=0)
+                diff = _paired(per, "adaptive", p, key) if p != "adaptive" and "adaptive" in per else None
                 cells += [_cell(_interval(values)) if values else "—", _cell(diff), _verdict(diff)]
             lines.append(f"| {p} | {len(per[p])} | " + " | ".join(cells) + " |")
         parts.append(f"**{scenario}**:\n\n" + "\n".join(lines))
@@ -153,26 +206,19 @@ def likeness_report(distances: list[dict]) -> tuple[str, list[str]]:
             continue
         said = []
         for key, what in (("path_m", "path"), ("speed_mps", "speed profile")):
-            ours = means[key]["adaptive"]
-            order = sorted((p for p in planners if p != "adaptive"), key=lambda p: means[key][p])
-            if ours < means[key][order[0]]:
-                closest[key] += 1
-                said.append(f"{what}: adaptive closest ({ours:.2f}; next {order[0]} {means[key][order[0]]:.2f})")
-            elif ours == means[key][order[0]]:
-                tied[key] += 1
-                said.append(f"{what}: adaptive tied closest with {order[0]} ({ours:.2f})")
-            else:
-                order = sorted(planners, key=lambda p: means[key][p])
-                said.append(f"{what}: adaptive rank {order.index('adaptive') + 1} of {len(order)} "
-                            f"({means[key]['adaptive']:.2f}; closest {order[0]} {means[key][order[0]]:.2f})")
+            outcome, text = _closest(per, planners, key, what)
+            counts[key][outcome] = counts[key].get(outcome, 0) + 1
+            said.append(text)
         verdicts.append(f"human-likeness {scenario}: " + "; ".join(said))
     if any("adaptive" in {d["planner"] for d in distances if d["scenario"] == s} for s in scenarios):
-        verdicts.append(f"human-likeness over {len(scenarios)} scenarios: adaptive closest to the human on "
-                        f"{closest['path_m']} by path, {closest['speed_mps']} by speed profile (tied closest on "
-                        f"{tied['path_m']} and {tied['speed_mps']})")
+        verdicts.append(f"human-likeness over {len(scenarios)} scenarios: adaptive closest to the human beyond the "
+                        f"interval on {counts['path_m']['win']} by path, {counts['speed_mps']['win']} by speed profile; "
+                        f"closest by the mean only or tied (not beyond the interval) on {counts['path_m']['tie']} and "
+                        f"{counts['speed_mps']['tie']}")
     md = ("Each planner's drive against the simulated human's on the same terrain draw and route (the human: "
           "sim_bridge/human, driving in MANNED mode). Path distance: symmetric mean closest-point distance "
           "between the two paths by arc length; speed-profile distance: RMS speed difference over route progress "
-          "both covered. Lower is more human-like; intervals: 95 % bootstrap over the draws, adaptive − planner "
-          "paired by draw (closer / farther where the interval excludes 0):\n\n" + "\n\n".join(parts))
+          "up to the farther drive's end (0 m/s past a drive's own end). Lower is more human-like; intervals: 95 % "
+          "bootstrap over the draws, adaptive − planner paired by draw (closer / farther where the interval "
+          "excludes 0; a tie otherwise):\n\n" + "\n\n".join(parts))
     return md, verdicts

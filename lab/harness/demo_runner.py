@@ -87,7 +87,7 @@ class DemoSummary:
     blas_threads: int | None = None  # the BLAS thread limit the drive ran under (None: no BLAS loaded)
     figure: str | None = None  # the PNG of the drive (lab/harness/drive_figure.py), where one was asked for
     stopped: bool = False  # ended by the stop event before the goal or the time limit
-    trace: list = field(default_factory=list)  # (t s, x m, y m, speed m/s) of the vehicle's truth every 0.1 s
+    trace: list = field(default_factory=list)  # (t s, x m, y m, speed m/s) of the vehicle's truth every 10th cycle (0.1 s)
 
     @property
     def safety_stops(self) -> list[str]:
@@ -192,7 +192,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []
-        trace: list[tuple[float, float, float, float]] = []  # (x, y, speed, t) every 0.1 s: the path driven
+        trace: list[tuple[float, float, float, float]] = []  # (x, y, speed, t) every 10th cycle: the path driven
         snapshots: list[tuple[int, object, object]] = []  # (time, map stack, plan) every 2 s, for the figure
         last_vz, distance, last_xy = None, 0.0, vehicle.truth().position_m[:2].copy()
         goal_s = None

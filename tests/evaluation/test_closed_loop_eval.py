@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import pytest
 
-from lab.evaluation.closed_loop_eval import adaptive_rank, all_planners, closed_loop_report, run_closed_loop
+from lab.evaluation.closed_loop_eval import (adaptive_rank, adaptive_ties, all_planners, closed_loop_report,
+                                            run_closed_loop)
 from sim_bridge.sim_config import SimConfig
 
 
@@ -26,6 +27,16 @@ def test_adaptive_rank_counts_the_drives_that_reached_the_goal_with_a_better_key
     assert adaptive_rank(rows, "base") == (2, 3, "mean_deviation_m")
     assert adaptive_rank(rows, "ramp") == (1, 2, "rms_vertical_accel_mps2")  # 2.0 < 2.5 m/s²
     assert adaptive_rank(rows, "cross") == (None, 1, "rms_vertical_accel_mps2")
+
+
+def test_a_shared_rank_is_reported_as_a_tie(tmp_path):
+    rows = [_row("base", "adaptive", True, deviation=0.4), _row("base", "fixed:base", True, deviation=0.4),
+            _row("base", "fixed:ramp", True, deviation=0.9)]
+    # 0.4 = 0.4: no row is better (rank 1), but fixed:base is as good — said, never a bare "rank 1"
+    assert adaptive_rank(rows, "base") == (1, 3, "mean_deviation_m") and adaptive_ties(rows, "base") == 1
+    _, verdicts = closed_loop_report(rows, tmp_path, figures=False)
+    assert verdicts == ["closed loop base: adaptive reached the goal, mean_deviation_m rank 1 of 3 planners that did "
+                        "(tied with 1)"]
 
 
 def test_report_writes_a_table_per_scenario_and_a_verdict_each(tmp_path):
@@ -54,8 +65,10 @@ def test_the_human_is_the_reference_not_a_ranked_planner_and_its_likeness_table_
     # the human's 0.1 m deviation is the best but the human is not ranked: adaptive 0.5 < 0.6 → rank 1 of 2
     assert verdicts[0] == "closed loop base: adaptive reached the goal, mean_deviation_m rank 1 of 2 planners that did"
     # 1 m and 2 m beside the human's path, at its speed everywhere
-    assert verdicts[1] == ("human-likeness base: path: adaptive closest (1.00; next fixed:base 2.00); speed profile: "
-                           "adaptive tied closest with fixed:base (0.00)")  # both at the human's speed: a tie, not a win
+    # one draw: closer by the mean, but no interval to say it beyond the noise; at the human's speed both: a tie
+    assert verdicts[1] == ("human-likeness base: path: adaptive closest by the mean only (1.00; next fixed:base 2.00; "
+                           "one draw, no interval); speed profile: adaptive tied closest with fixed:base (0.00; one "
+                           "draw, no interval)")
     assert "**Human-likeness** (the paper's thesis)" in md and "| fixed:base | 1 | 2.00 |" in md
     assert "path" not in (tmp_path / "closedloop.csv").read_text().splitlines()[0].split(",")  # the paths stay out
 

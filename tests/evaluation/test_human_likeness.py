@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lab.evaluation.human_likeness import (distances_to_human, likeness_report, path_distance,
+from lab.evaluation.human_likeness import (distances_to_human, likeness_report, path_distance, route_progress,
                                            speed_profile_distance)
 
 ROUTE = np.array([[0.0, 0.0], [100.0, 0.0]])
@@ -50,6 +50,30 @@ def test_speed_is_compared_in_the_same_place_not_at_the_same_time():
     assert speed_profile_distance(ROUTE, two_speeds(0.1), two_speeds(0.05)) == pytest.approx(0.0, abs=1e-9)
 
 
+def test_a_drive_that_stopped_short_pays_for_the_stretch_it_never_drove_in_speed_too():
+    # the human drives 100 m at 4 m/s: bins 0–100 of progress (101); the stub the first 30 m at the same speed:
+    # bins 0–30, then 0 m/s → 70 bins 4 m/s apart: RMS = 4·√(70/101) = 3.330 m/s
+    stub, human = straight(4.0, length_m=30.0), straight(4.0)
+    assert speed_profile_distance(ROUTE, stub, human) == pytest.approx(4.0 * np.sqrt(70 / 101), abs=1e-6)
+
+
+def test_progress_is_searched_forward_so_a_route_that_comes_back_beside_itself_is_not_skipped_along():
+    # out 50 m along y = 0, 5 m across, back along y = 5: a drive at y = 2.6 is nearer the way back (2.4 m)
+    # than the way out (2.6 m), but it is on the way out: progress 0 → 40 m, not 105 m + (50 + 5 + 50 − x)
+    hairpin = np.array([[0.0, 0.0], [50.0, 0.0], [50.0, 5.0], [0.0, 5.0]])
+    x = np.linspace(0.0, 40.0, 81)
+    progress = route_progress(hairpin, np.column_stack([x, np.full_like(x, 2.6)]))
+    assert progress[-1] == pytest.approx(40.0, abs=0.25)  # the route sampled every 0.25 m
+    assert np.all(np.diff(progress) >= 0)
+
+
+def test_a_path_that_is_not_finite_is_refused_naming_the_drive():
+    bad = straight(4.0)
+    bad[10, 1] = np.nan
+    with pytest.raises(ValueError, match=r"base / adaptive / draw 0: its path must be finite"):
+        distances_to_human([_row("human", 0, straight(4.0)), _row("adaptive", 0, bad)])
+
+
 def _row(planner, draw, path, goal=True):
     return {"scenario": "base", "planner": planner, "draw": draw, "goal_reached": goal,
             "path": path.tolist(), "route": ROUTE.tolist()}
@@ -88,9 +112,14 @@ def test_the_report_ranks_adaptive_and_calls_a_difference_only_beyond_its_interv
     assert base[:2] == ["fixed:base", "8"] and base[2].startswith("2.87 [")  # 2.5 + 0.35 + 0.02
     assert base[3].startswith("-2.02 [") and base[4] == "closer" and base[5].startswith("0.35 [") and base[7] == "tie"
     assert ramp[3].startswith("0.23 [") and ramp[4] == "farther"  # 0.2 + 0.01·3.5 = 0.235 beyond 0 every draw
-    assert verdicts[0] == ("human-likeness base: path: adaptive closest (0.85; next fixed:base 2.87); speed profile: "
-                           "adaptive closest (0.30; next fixed:base 0.35)")
+    # closest by the mean and beyond the interval on base's path; on its speed by the mean only (the paired
+    # interval of −0.05 ± 0.1 holds 0): not counted as a win
+    assert verdicts[0] == ("human-likeness base: path: adaptive closest (0.85; next fixed:base 2.87, beyond the "
+                           "interval); speed profile: adaptive closest by the mean only (0.30; next fixed:base 0.35; "
+                           "the interval holds 0)")
+    # ramp's speed: adaptive 0.1 m/s closer on every draw — the same difference each time is its own interval
     assert verdicts[1] == ("human-likeness ramp: path: adaptive rank 2 of 2 (1.27; closest fixed:ramp 1.03); "
-                           "speed profile: adaptive closest (0.50; next fixed:ramp 0.60)")
-    assert verdicts[2] == ("human-likeness over 2 scenarios: adaptive closest to the human on 1 by path, "
-                           "2 by speed profile (tied closest on 0 and 0)")
+                           "speed profile: adaptive closest (0.50; next fixed:ramp 0.60, beyond the interval)")
+    assert verdicts[2] == ("human-likeness over 2 scenarios: adaptive closest to the human beyond the interval on 1 "
+                           "by path, 1 by speed profile; closest by the mean only or tied (not beyond the interval) "
+                           "on 0 and 1")

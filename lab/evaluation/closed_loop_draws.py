@@ -17,19 +17,10 @@ import numpy as np
 
 from lab.evaluation.closed_loop_eval import CLOSED_LOOP_KEY
 from lab.evaluation.human_likeness import HUMAN
-from lab.evaluation.paired_difference import PairedDifference, paired_difference
+from lab.evaluation.paired_difference import PairedDifference, mean_interval, paired_difference
 
 CONFIDENCE = 0.95
 RESAMPLES = 4000
-
-
-def mean_interval(values: list[float], seed: int = 0) -> PairedDifference:
-    """Mean of ``values`` with its percentile bootstrap interval (NaN bounds for fewer than two)."""
-    v = np.asarray(values, dtype=np.float64)
-    if len(v) == 0:
-        return PairedDifference(float("nan"), float("nan"), float("nan"))
-    return paired_difference(v, np.zeros_like(v), np.arange(len(v)), block=1, confidence=CONFIDENCE,
-                             resamples=RESAMPLES, seed=seed)
 
 
 def compare(adaptive: dict[int, dict], fixed: dict[int, dict], metric: str) -> tuple[str, PairedDifference | None, int]:

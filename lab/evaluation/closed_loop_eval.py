@@ -155,24 +155,28 @@ def run_closed_loop(scenarios: list[str], planners: list[str], sim_config, max_s
     return rows
 
 
+def _ranked(rows: list[dict], scenario: str) -> tuple[list[dict], dict | None, str]:
+    """(the planners' drives of ``scenario`` that reached the goal — the human is the reference, not one —, the
+    adaptive one among them or None, the key metric)."""
+    metric = CLOSED_LOOP_KEY[scenario]
+    done = [r for r in rows if r["scenario"] == scenario and r["goal_reached"] and r["planner"] != HUMAN]
+    return done, next((r for r in done if r["planner"] == "adaptive"), None), metric
+
+
 def adaptive_rank(rows: list[dict], scenario: str) -> tuple[int | None, int, str]:
     """(rank of the adaptive drive on the scenario's key metric among the drives that reached the goal —
     1 = best —, how many reached it, the metric); rank None when the adaptive drive did not reach it."""
-    metric = CLOSED_LOOP_KEY[scenario]
-    done = [r for r in rows if r["scenario"] == scenario and r["goal_reached"] and r["planner"] != HUMAN]
-    ours = [r for r in done if r["planner"] == "adaptive"]
-    if not ours:
+    done, ours, metric = _ranked(rows, scenario)
+    if ours is None:
         return None, len(done), metric
-    return 1 + sum(r[metric] < ours[0][metric] for r in done if r["planner"] != "adaptive"), len(done), metric
+    return 1 + sum(r[metric] < ours[metric] for r in done if r is not ours), len(done), metric
 
 
 def adaptive_ties(rows: list[dict], scenario: str) -> int:
     """How many other planners that reached the goal have the adaptive drive's key metric exactly (a shared
     rank is a tie, not a win)."""
-    metric = CLOSED_LOOP_KEY[scenario]
-    done = [r for r in rows if r["scenario"] == scenario and r["goal_reached"] and r["planner"] != HUMAN]
-    ours = [r for r in done if r["planner"] == "adaptive"]
-    return sum(r[metric] == ours[0][metric] for r in done if r["planner"] != "adaptive") if ours else 0
+    done, ours, metric = _ranked(rows, scenario)
+    return sum(r[metric] == ours[metric] for r in done if r is not ours) if ours is not None else 0
 
 
 def closed_loop_report(rows: list[dict], out: Path, figures: bool = True) -> tuple[str, list[str]]:

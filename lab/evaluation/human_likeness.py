@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from lab.evaluation.paired_difference import PairedDifference, paired_difference
+from lab.evaluation.paired_difference import PairedDifference, mean_interval, paired_difference
 from planning.primitive_planner import distance_to_polyline
 from planning.route.localisation import earliest_nearest
 from planning.route.resample import resample_route
@@ -106,7 +106,7 @@ def _finite_path(row: dict) -> np.ndarray:
 
 def distances_to_human(rows: list[dict]) -> list[dict]:
     """Per controller drive with a human drive of the same scenario and draw: (scenario, planner, draw,
-    path_m, speed_mps, both_goals); the route is the human row's ``route`` (the scenario's polyline)."""
+    path_m, speed_mps); the route is the human row's ``route`` (the scenario's polyline)."""
     humans = {(r["scenario"], int(r.get("draw", 0))): r for r in rows if r["planner"] == HUMAN and r.get("path")}
     out = []
     for r in rows:
@@ -116,14 +116,8 @@ def distances_to_human(rows: list[dict]) -> list[dict]:
         h, mine = _finite_path(humans[key]), _finite_path(r)
         out.append({"scenario": key[0], "planner": r["planner"], "draw": key[1],
                     "path_m": path_distance(mine[:, 1:3], h[:, 1:3]),
-                    "speed_mps": speed_profile_distance(np.asarray(humans[key]["route"], dtype=np.float64), mine, h),
-                    "both_goals": bool(r["goal_reached"] and humans[key]["goal_reached"])})
+                    "speed_mps": speed_profile_distance(np.asarray(humans[key]["route"], dtype=np.float64), mine, h)})
     return out
-
-
-def _interval(values: list[float]) -> PairedDifference:
-    v = np.asarray(values, dtype=np.float64)
-    return _bootstrap(v, np.zeros_like(v))
 
 
 def _cell(d: PairedDifference | None) -> str:
@@ -143,16 +137,8 @@ def _paired(per: dict, a: str, b: str, key: str) -> PairedDifference | None:
     shared = [k for k in per[b] if k in per[a] and np.isfinite(per[a][k][key]) and np.isfinite(per[b][k][key])]
     if not shared:
         return None
-    return _bootstrap(np.array([per[a][k][key] for k in shared]), np.array([per[b][k][key] for k in shared]))
-
-
-def _bootstrap(a: np.ndarray, b: np.ndarray) -> PairedDifference:
-    """Mean of a − b with its 95 % bootstrap interval over the draws; the same difference on every one of two or
-    more draws is its own interval (the bootstrap of a constant is degenerate and would give none)."""
-    diff = a - b
-    if len(diff) >= 2 and np.ptp(diff) == 0:
-        return PairedDifference(float(diff[0]), float(diff[0]), float(diff[0]))
-    return paired_difference(a, b, np.arange(len(diff)), block=1, confidence=CONFIDENCE, resamples=RESAMPLES, seed=0)
+    return paired_difference(np.array([per[a][k][key] for k in shared]), np.array([per[b][k][key] for k in shared]),
+                             np.arange(len(shared)), block=1, confidence=CONFIDENCE, resamples=RESAMPLES, seed=0)
 
 
 def _closest(per: dict, planners: list[str], key: str, what: str) -> tuple[str, str]:
@@ -199,7 +185,8 @@ def likeness_report(distances: list[dict]) -> tuple[str, list[str]]:
             for key in ("path_m", "speed_mps"):
                 values = [d[key] for d in per[p].values() if np.isfinite(d[key])]
                 diff = _paired(per, "adaptive", p, key) if p != "adaptive" and "adaptive" in per else None
-                cells += [_cell(_interval(values)) if values else "—", _cell(diff), _verdict(diff)]
+                mean = mean_interval(values, CONFIDENCE, RESAMPLES) if values else None
+                cells += [_cell(mean), _cell(diff), _verdict(diff)]
             lines.append(f"| {p} | {len(per[p])} | " + " | ".join(cells) + " |")
         parts.append(f"**{scenario}**:\n\n" + "\n".join(lines))
         if "adaptive" not in per or len(planners) < 2:

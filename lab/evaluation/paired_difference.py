@@ -50,6 +50,8 @@ def paired_difference(a: np.ndarray, b: np.ndarray, runs: np.ndarray, block: int
     mean = float(sums.sum() / counts.sum())
     if len(sums) < 2:  # one block: nothing to resample
         return PairedDifference(mean, float("nan"), float("nan"))
+    if np.ptp(sums / counts) == 0:  # every block the same mean: every resample is it (scipy calls this degenerate)
+        return PairedDifference(mean, mean, mean)
     res = bootstrap((sums, counts), lambda s, c, axis=-1: s.sum(axis=axis) / c.sum(axis=axis), paired=True,
                     vectorized=True, n_resamples=resamples, confidence_level=confidence, method="percentile",
                     random_state=np.random.default_rng(seed))
@@ -88,3 +90,13 @@ def difference_over_seeds(a: np.ndarray, b: np.ndarray, runs: np.ndarray, block:
     tail = (1.0 - confidence) / 2.0 * 100.0
     low, high = np.percentile(stats, [tail, 100.0 - tail])
     return PairedDifference(mean, float(low), float(high))
+
+
+def mean_interval(values, confidence: float = 0.95, resamples: int = 4000, seed: int = 0) -> PairedDifference:
+    """Mean of independent ``values`` (one per terrain draw, say) with its percentile bootstrap interval; NaN
+    bounds for fewer than two, NaN throughout for none."""
+    v = np.asarray(values, dtype=np.float64)
+    if len(v) == 0:
+        return PairedDifference(float("nan"), float("nan"), float("nan"))
+    return paired_difference(v, np.zeros_like(v), np.arange(len(v)), block=1, confidence=confidence,
+                             resamples=resamples, seed=seed)

@@ -192,7 +192,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         route = scenario.route_xy_m
         goal = route[-1]
         rolls, pitches, vz_acc, deviations = [], [], [], []
-        trace: list[tuple[float, float, float, float]] = []  # (x, y, speed, t) every 10th cycle: the path driven
+        trace: list[tuple[float, float, float, float]] = []  # (t, x, y, speed) every 10th cycle: the path driven
         snapshots: list[tuple[int, object, object]] = []  # (time, map stack, plan) every 2 s, for the figure
         last_vz, distance, last_xy = None, 0.0, vehicle.truth().position_m[:2].copy()
         goal_s = None
@@ -228,7 +228,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
             last_xy = xy.copy()
             if k % 10 == 0:
                 deviations.append(float(distance_to_polyline(route, xy[None, :])[0]))
-                trace.append((float(xy[0]), float(xy[1]), float(np.hypot(*truth.velocity_mps[:2])), now / 1e9))
+                trace.append((now / 1e9, float(xy[0]), float(xy[1]), float(np.hypot(*truth.velocity_mps[:2]))))
             if figure and k % 200 == 0 and planner.last_stack is not None:
                 latest = controller.planner.latest()
                 snapshots.append((now, planner.last_stack, latest[0] if latest is not None else None))
@@ -255,7 +255,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
     if figure:
         from lab.harness.drive_figure import DriveTrace, drive_figure
 
-        xs, ys, vs, ts = (np.array(c) for c in zip(*trace)) if trace else (np.zeros(0),) * 4
+        ts, xs, ys, vs = (np.array(c) for c in zip(*trace)) if trace else (np.zeros(0),) * 4
         _, stack, plan = min(snapshots, key=lambda s: abs(s[0] - hil.now_ns / 2)) if snapshots else (0, None, None)
         plan_xy = np.column_stack([plan.x_m, plan.y_m]) if plan is not None else None
         goal_text = f"goal at {goal_s:.1f} s" if goal_s is not None else "goal NOT reached"
@@ -284,7 +284,7 @@ def run_demo(scenario: Scenario, sim_config: SimConfig, out_dir, max_s: float = 
         rms_vertical_accel_mps2=float(np.sqrt(np.mean(np.square(vz_acc)))) if vz_acc else 0.0,
         safety_events=events, engaged_fraction=controller.stats.states["ENGAGED"] / max(1, controller.stats.cycles), rx_rejections=rejections,
         log_files=[str(f) for f in log.files], figure=figure_path, stopped=stopped,
-        trace=[(t, x, y, v) for x, y, v, t in trace], plan_ms_p50=_percentile(planner.plan_ms, 50),
+        trace=trace, plan_ms_p50=_percentile(planner.plan_ms, 50),
         plan_ms_p99=_percentile(planner.plan_ms, 99), map_ms_p50=_percentile(planner.map_ms, 50))
 
 

@@ -88,7 +88,7 @@ def test_each_drive_is_measured_against_the_humans_drive_of_its_own_draw():
     assert got["adaptive", 0]["path_m"] == pytest.approx(0.5) and got["adaptive", 0]["speed_mps"] == pytest.approx(0.0)
     # draw 1's human drives at y = 1: 0.5 m off; 4 against 3 m/s → 1 m/s
     assert got["adaptive", 1]["path_m"] == pytest.approx(0.5) and got["adaptive", 1]["speed_mps"] == pytest.approx(1.0)
-    assert got["fixed:base", 0]["path_m"] == pytest.approx(3.0) and not got["fixed:base", 0]["both_goals"]
+    assert got["fixed:base", 0]["path_m"] == pytest.approx(3.0)  # 3 m beside it, its goal missed or not
 
 
 def test_the_report_ranks_adaptive_and_calls_a_difference_only_beyond_its_interval():

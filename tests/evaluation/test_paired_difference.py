@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from lab.evaluation.paired_difference import block_sums, difference_over_seeds, paired_difference
+from lab.evaluation.paired_difference import PairedDifference, block_sums, difference_over_seeds, paired_difference
 from lab.evaluation.prediction_eval import check_targets
 
 
@@ -94,3 +94,10 @@ def test_seeds_that_disagree_widen_the_interval_to_their_spread():
     flip = np.stack([full + 0.04, full - 0.02]) + rng.normal(0.0, 0.1, (2, runs.size))
     d = difference_over_seeds(flip, full[None], runs)
     assert d.mean == pytest.approx(0.01, abs=0.003) and d.low < 0.0 < d.high
+
+
+def test_the_same_difference_in_every_block_is_its_own_interval():
+    # a − b = 0.25 on each of 4 single-sample blocks: every resample's mean is 0.25 (scipy calls the
+    # distribution degenerate and gives no interval) → [0.25, 0.25], beyond 0
+    a, b = np.array([1.25, 2.25, 3.25, 4.25]), np.array([1.0, 2.0, 3.0, 4.0])
+    assert paired_difference(a, b, np.arange(4), block=1) == PairedDifference(0.25, 0.25, 0.25)

@@ -36,6 +36,7 @@ from lab.dataset.dataset_files import DatasetFiles
 from lab.dataset.drive_mode import RawStatusReader, status_hold_ns
 from lab.dataset.run_logs import discover_runs
 from lab.dataset.run_reader import read_run
+from lab.plots.log_plot import log_series
 from offroad.main import main
 from tests.runtime.protocol_hil_rig import COMMA_BODY_DBC, ProtocolHil
 from vehicle.pointcloud.laser_calibration import load_calibration
@@ -284,3 +285,29 @@ def test_the_dataset_keeps_the_manned_stretch_only(drive):
     assert m["mode_s"] == {"MANNED": 12.0, "UNMANNED": 17.99, "ESTOP": 0.0, "unknown": 0.0}
     # the dataset's frames are the map stacks the controller built from the packets, as it logged them
     assert drive.rig.planner.maps_built == m["runs"][0]["frames"]
+
+
+def test_the_log_plot_reads_the_vehicles_own_frames_through_the_recorded_protocol(drive, tmp_path):
+    rig = drive.rig
+    [log_file] = rig.log.files
+    series = log_series(log_file)
+    # Commands: the 3000 TORQUE_CMD frames, one a cycle, each taken by the body's own check (checksum, counter),
+    # TORQUE / 100 m/s: the gate's track speeds on the signal's 0.01 m/s grid
+    assert len(series.commanded.t_s) == CYCLES
+    for k, c in enumerate(rig.cycles):
+        assert abs(series.commanded.left_mps[k] - c.left_mps) <= 0.005 + 1e-9, k
+        assert abs(series.commanded.right_mps[k] - c.right_mps) <= 0.005 + 1e-9, k
+    assert series.command_enabled.all()  # the body has no enable bit: the map's constant ACTIVE
+    # Measurements: VEHICLE_STATUS as the controller received it, MOTORS_DATA every 20 ms joined to VAR_VALUES:
+    # 1500, the same count the controller accepted
+    assert len(series.measured.t_s) == rig.controller.rx.accepted["VEHICLE_STATUS"] == 1500
+    # MOTORS_DATA's SPEED_L / 116.455 rpm per m/s, on the signal's 1 rpm grid (≤ 0.5 / 116.455 = 0.0043 m/s):
+    # the measured speed in cruise around 5 m/s at 12 s, as the person drove it
+    at_12 = int(np.searchsorted(series.measured.t_s, HANDOVER_S - 0.01))
+    assert 3.0 < series.measured.left_mps[at_12] < 6.0
+    # the safety state every cycle; the plot itself is written
+    assert len(series.safety_t_s) == CYCLES and set(series.safety_names.values()) == {"DISENGAGED", "ENGAGED",
+                                                                                        "SOFT_STOP"}
+    out = tmp_path / "speeds.png"
+    assert main(["log", "info", str(log_file), "--plot", str(out)]) == 0
+    assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

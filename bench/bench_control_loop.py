@@ -11,6 +11,12 @@ OS alone). Targets: p99 period error ≤ 1 ms (idle machine), ≤ 1 ms CPU per c
 
 ``--live`` adds two rows: the same controller with the live view serving its log (foundation/mcap/live_view.py)
 and no client, and with a Foxglove WebSocket client subscribed to every channel (lab/viewer/live_client.py).
+
+``--back-to-back`` adds two rows that split the cycle's CPU into what its code costs and what the wake-up
+after the idle part of each period costs: the same controller (planner and log threads running) stepped
+on the same frames, grouped into their 10 ms cycles, from this thread — once paced (a sleep to each
+period's start, as the rate keeper does) and once back to back (no sleep: the next cycle starts on a warm
+core and warm caches). No period error is measured there (no rate keeper, no CAN buses).
 """
 
 from __future__ import annotations
@@ -97,6 +103,35 @@ def controller_row(run, frames, seconds: float, allowed, live=None):
     return row
 
 
+def stepped_row(run, frames, seconds: float, paced: bool):
+    """The controller's ``step`` on ``frames`` grouped into 10 ms cycles, called from this thread: paced to
+    the period (sleeping to each cycle's start) or back to back. (no period errors, loop CPU µs per cycle,
+    0 overruns, whole-process CPU µs per cycle)."""
+    t0 = frames[0][0]
+    cycles: dict[int, list] = {}
+    for t, msg in frames:
+        cycles.setdefault((t - t0) // CYCLE_NS, []).append(msg)
+    n = min(max(cycles) + 1, int(round(seconds * 1e9 / CYCLE_NS)))
+    with tempfile.TemporaryDirectory() as tmp:
+        log = RuntimeLog(tmp, fsync=True)
+        controller = build_controller(run.config, run.db, run.scenario.route_xy_m, run.controller.estimator.frame,
+                                      log=log, threaded=True)
+        cpu = []
+        process_0, start = time.process_time_ns(), time.monotonic_ns()
+        for k in range(n):
+            if paced:
+                delay = (start + k * CYCLE_NS - time.monotonic_ns()) / 1e9
+                if delay > 0:
+                    time.sleep(delay)
+            t = time.thread_time_ns()
+            controller.step(cycles.get(k, []), t0 + k * CYCLE_NS)  # the recorded clock, paced or not
+            cpu.append(time.thread_time_ns() - t)
+        process_us = (time.process_time_ns() - process_0) / 1e3 / n
+        controller.planner.close()
+        log.close()
+    return np.zeros(0), np.array(cpu[1:]) / 1e3, 0, process_us
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--seconds", type=float, default=10.0)
@@ -104,6 +139,8 @@ def main() -> None:
     ap.add_argument("--policy", choices=("none", "fifo"), default="none",
                     help="[realtime] policy as onboard: fifo puts the loop at 40, CAN receive at 45, the rest "
                          "SCHED_RR 5 (needs root or RLIMIT_RTPRIO)")
+    ap.add_argument("--back-to-back", action="store_true",
+                    help="also the controller stepped from this thread, paced and back to back (the wake-up's cost)")
     ap.add_argument("--live-rate", type=float, help="the live view's max_topic_rate_hz (default: [live]'s; 0: all)")
     args = ap.parse_args()
     use_realtime_switch_interval()  # as `offroad run` does: 0.2 ms GIL hand-over, one BLAS thread
@@ -120,6 +157,9 @@ def main() -> None:
     allowed = allowed_ids_for_sender(run.db)
     rows.append(("idle loop (peer)", *measure(IdleController(), frames, args.seconds, allowed)))
     rows.append(("controller + log", *controller_row(run, frames, args.seconds, allowed)))
+    if args.back_to_back:
+        rows.append(("stepped, paced", *stepped_row(run, frames, args.seconds, paced=True)))
+        rows.append(("stepped, back2back", *stepped_row(run, frames, args.seconds, paced=False)))
     if args.live:
         from foundation.mcap.live_view import LiveConfig, LiveView
 
@@ -138,8 +178,8 @@ def main() -> None:
     print(f"{'loop':18s} {'period err p50':>14s} {'p99 µs':>8s} {'loop cpu/cycle p50':>18s} {'p99 µs':>8s} "
           f"{'process cpu/cycle':>17s} {'overruns':>9s}")
     for name, err, cpu, over, process in rows:
-        print(f"{name:18s} {np.median(err):14.0f} {np.percentile(err, 99):8.0f} {np.median(cpu):18.0f} "
-              f"{np.percentile(cpu, 99):8.0f} {process:17.0f} {over:9d}")
+        errors = f"{np.median(err):14.0f} {np.percentile(err, 99):8.0f}" if len(err) else f"{'-':>14s} {'-':>8s}"
+        print(f"{name:18s} {errors} {np.median(cpu):18.0f} {np.percentile(cpu, 99):8.0f} {process:17.0f} {over:9d}")
     print(f"work/idle cpu ratio {np.median(rows[1][2]) / max(1e-9, np.median(rows[0][2])):.0f}×; "
           f"{len(rows[1][2])} cycles at 100 Hz")
 

@@ -19,7 +19,7 @@ import time
 
 import numpy as np
 
-import bench.bench_control_loop as loop_bench
+import bench_control_loop as loop_bench
 from vehicle.can_io import receiver as receiver_module
 from vehicle.can_io import transmitter as transmitter_module
 from vehicle.logging import record_batch

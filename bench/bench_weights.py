@@ -5,7 +5,7 @@ by finite differences (scipy's default without ``jac``; 2 × 4 more loss evaluat
 p50 / p99 in ms; target ≤ 10 ms p99 at N = 10, m ≥ 1,000.
 
 Frames: seeded, each a chooser's argmin under fixed weights as the prediction and d = 3 ‖J_k − J_k*‖
-(tests/weights/test_weight_solver.py), or recorded frames (``--frames FILE.pkl``, a list of WeightFrame).
+(tests/weights/chooser_frames.py), or recorded frames (``--frames FILE.pkl``, a list of WeightFrame).
 
     python bench/bench_weights.py [--frames-per-window 10] [--candidates 1000] [--solves 300]
                                   [--objective expected_distance|likelihood]

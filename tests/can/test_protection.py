@@ -14,6 +14,7 @@ from can_dbc.database import load_database
 from can_dbc.e2e import CRC_BYTE, frame_crc
 from can_dbc.packer import CanPacker
 from can_dbc.protection import MessageProtection, checksum
+from tests.can.round_trip_values import ROUND_TRIPS
 
 OPENDBC = Path(__file__).resolve().parents[1] / "data" / "third_party" / "opendbc"
 VECTORS = json.loads((OPENDBC / "checksum_vectors.json").read_text())
@@ -23,8 +24,6 @@ def test_the_builtin_scheme_is_the_protocols_crc_on_every_message():
     db = load_database()
     packer = CanPacker(db)
     builtin = MessageProtection()  # crc8_sae_j1850 over 2 id bytes and every byte but the CRC's (7)
-    from tests.can.test_packer import ROUND_TRIPS
-
     for name, (values, _) in ROUND_TRIPS.items():
         msg = packer.pack(name, values)
         data = bytearray(msg.data)

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from lab.evaluation.selection_bound import selection_bound, simplex_grid
-from tests.evaluation.test_weight_experiments import _run
+from tests.evaluation.hand_made_runs import hand_made_run
 
 
 def test_the_grid_covers_the_simplex():
@@ -29,7 +29,7 @@ def test_one_vector_can_not_win_frames_that_need_opposite_weights():
     a, b, c = [0.0, 1.0, 0.2, 0.0], [0.0, 0.0, 1.0, 0.0], [1.0, 0.0, 0.2, 0.0]
     frames = [np.array([a, b, c])] * 5
     offsets = [np.array([0.2, 3.0, 5.0])] * 3 + [np.array([5.0, 3.0, 0.2])] * 2  # frame 0: the first solve
-    rows = selection_bound([_run("base", frames, [0] * 5, offsets)])
+    rows = selection_bound([hand_made_run("base", frames, [0] * 5, offsets)])
     base = next(r for r in rows if r["scenario"] == "base")
     assert base["frames"] == 4
     assert base["single_pct"] == pytest.approx(50.0)  # 2 of 4

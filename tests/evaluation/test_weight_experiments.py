@@ -17,18 +17,7 @@ from lab.replay.replay_runner import replay
 from offroad.main import main
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.primitives.library import PrimitiveLibrary, default_library_path
-
-
-def _run(scenario, costs_per_frame, chosen, route_offsets, hidden=(0.2, 0.5, 0.2, 0.1), used=(0.1, 0.6, 0.2, 0.1)):
-    """A replayed run of hand-made frames: frame 0 is the first solve, frames 1… are evaluated."""
-    n = len(costs_per_frame)
-    counts = np.array([len(c) for c in costs_per_frame])
-    return ReplayedRun(
-        "run000_" + scenario, scenario, np.arange(n, dtype=np.int64) * 100_000_000, np.ones(n, bool),
-        np.asarray(chosen), np.tile(used, (n, 1)), np.r_[True, np.zeros(n - 1, bool)], np.full(n, 1.0),
-        np.ones(n, bool), np.tile(hidden, (n, 1)), np.zeros(n, int), counts,
-        np.concatenate(costs_per_frame), np.zeros(counts.sum()), np.concatenate(route_offsets),
-        np.zeros(counts.sum()), np.zeros(n, int), np.zeros((0, 4)), np.zeros(0))
+from tests.evaluation.hand_made_runs import hand_made_run
 
 
 def test_selection_counts_optimal_joint_and_non_optimal_frames():
@@ -40,7 +29,7 @@ def test_selection_counts_optimal_joint_and_non_optimal_frames():
     offsets = [np.array([0.5, 2.0])] * 4  # metres from the route
     # frame 0: the first solve (not counted); frames 1, 2: adaptive chose A as all others → joint optimal;
     # frame 3: adaptive chose B (2.0 m) while the others chose A (0.5 m) → non-optimal
-    rows, _ = selection([_run("base", frames, [0, 0, 0, 1], offsets)])
+    rows, _ = selection([hand_made_run("base", frames, [0, 0, 0, 1], offsets)])
     base = next(r for r in rows if r["scenario"] == "base")
     assert base["compared"] == "ramp"  # the paper's Straight table: Base against Ramp
     assert (base["frames"], base["optimal"], base["joint_optimal"], base["non_optimal"]) == (3, 0, 2, 1)
@@ -49,7 +38,7 @@ def test_selection_counts_optimal_joint_and_non_optimal_frames():
     # strictly better than every other row: C costs more than A in J_Γ and J_s, so every row picks A
     # (0.5 m off the route); adaptive picks C, 0.2 m off → optimal
     c = [0.0, 0.0, 0.2, 0.5]
-    rows, _ = selection([_run("base", [np.array([a, c])] * 2, [0, 1], [np.array([0.5, 0.2])] * 2)])
+    rows, _ = selection([hand_made_run("base", [np.array([a, c])] * 2, [0, 1], [np.array([0.5, 0.2])] * 2)])
     base = next(r for r in rows if r["scenario"] == "base")
     assert (base["frames"], base["optimal"], base["optimal_all"]) == (1, 1, 1)
 
@@ -64,7 +53,7 @@ def test_selection_against_the_papers_rows_and_against_every_other_row_differ_wh
     frames = [np.array([r_cand, s_cand])] * 3
     # adaptive picks S: as good as the paper's compared row (base: S) → joint optimal; but rough's row
     # picks R (J_r 0.2 < 0.5) → against every other row non-optimal
-    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3)])
+    rows, _ = selection([hand_made_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3)])
     cross = next(r for r in rows if r["scenario"] == "cross")
     assert cross["compared"] == "base"  # the paper's Cross table: Base against Cross
     assert (cross["frames"], cross["joint_optimal"], cross["non_optimal"]) == (2, 2, 0)
@@ -80,24 +69,24 @@ def test_selection_grades_the_humans_hidden_weights_on_the_same_candidates():
     # = 0.210, f_S = 0.8·0.5 + 0.05·0.1 = 0.405 → R, J_r 0.2 < S's 0.5 → optimal, strictly, in both frames.
     r_cand, s_cand = [0.0, 0.2, 1.0, 0.0], [0.0, 0.5, 0.1, 0.0]
     frames = [np.array([r_cand, s_cand])] * 3
-    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(0.1, 0.8, 0.05, 0.05))])
+    rows, _ = selection([hand_made_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(0.1, 0.8, 0.05, 0.05))])
     cross = next(r for r in rows if r["scenario"] == "cross")
     assert cross["hidden_frames"] == 2 and cross["hidden_is_optimal_pct"] == pytest.approx(100.0)
     # against every other row too: rough's row picks R as well (J_r 0.2 = 0.2) → joint optimal, 100 %
     assert cross["hidden_is_optimal_pct_all"] == pytest.approx(100.0)
     # hidden weights all on J_Γ (0, 0, 1, 0): f_S 0.1 < f_R 1.0 → S, J_r 0.5 — as base's S: joint (100 %),
     # and worse than rough's R (0.2) → non-optimal against every other row (0 %)
-    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(0.0, 0.0, 1.0, 0.0))])
+    rows, _ = selection([hand_made_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(0.0, 0.0, 1.0, 0.0))])
     cross = next(r for r in rows if r["scenario"] == "cross")
     assert cross["hidden_is_optimal_pct"] == pytest.approx(100.0) and cross["hidden_is_optimal_pct_all"] == pytest.approx(0.0)
     # frames before the human's first decision (hidden NaN) are not graded: no frame, no percentage
-    rows, _ = selection([_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(np.nan,) * 4)])
+    rows, _ = selection([hand_made_run("cross", frames, [1, 1, 1], [np.zeros(2)] * 3, hidden=(np.nan,) * 4)])
     cross = next(r for r in rows if r["scenario"] == "cross")
     assert cross["frames"] == 2 and cross["hidden_frames"] == 0 and cross["hidden_is_optimal_pct"] is None
 
 
 def test_learned_and_recovered_weights_are_means_over_the_evaluated_frames():
-    run = _run("rough", [np.array([[0, 0, 0, 0], [1, 1, 1, 1.0]])] * 3, [0, 0, 0], [np.zeros(2)] * 3)
+    run = hand_made_run("rough", [np.array([[0, 0, 0, 0], [1, 1, 1, 1.0]])] * 3, [0, 0, 0], [np.zeros(2)] * 3)
     w = next(r for r in learned_weights([run]) if r["scenario"] == "rough")
     assert w["frames"] == 2 and w["w_r"] == pytest.approx(0.6) and w["largest"] == "w_r"
     assert w["paper_largest"] == "w_r"  # the paper's rough row: 0.797

@@ -1,17 +1,12 @@
 """Simulated scan -> packets -> decoder reproduces the scan within the format's quantisation."""
 
-import math
-
 import numpy as np
 import pytest
 
 from sim_bridge.lidar_packets import encode_scan
 from tests.pointcloud.conftest import SCAN_STAMP_NS, calibration_of
+from tests.pointcloud.packet_quantisation import AZIMUTH_QUANTUM_RAD, FLOAT32_SLACK_M, RANGE_QUANTUM_M
 from vehicle.pointcloud.hdl64_decoder import Hdl64Decoder
-
-RANGE_QUANTUM_M = 0.001  # half of the 2 mm distance unit
-AZIMUTH_QUANTUM_RAD = math.radians(0.005)  # half of the 0.01° rotational-position unit
-FLOAT32_SLACK_M = 1e-5  # float32 at ≤ 100 m: 2^-17 · 100 ≈ 8 µs
 
 
 def _decode(cfg, packets):

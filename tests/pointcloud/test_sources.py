@@ -8,7 +8,7 @@ import pytest
 
 from sim_bridge.lidar_packets import LidarUdpSender, encode_scan
 from tests.pointcloud.conftest import calibration_of
-from tests.pointcloud.test_round_trip import AZIMUTH_QUANTUM_RAD, FLOAT32_SLACK_M, RANGE_QUANTUM_M
+from tests.pointcloud.packet_quantisation import AZIMUTH_QUANTUM_RAD, FLOAT32_SLACK_M, RANGE_QUANTUM_M
 from vehicle.pointcloud import (
     Hdl64Decoder,
     InProcessPointCloudSource,

@@ -12,7 +12,7 @@ from pydantic import ValidationError
 from planning.weights import WeightConfig, WeightFrame, WeightSolver, mixture_loss
 from planning.weights.likelihood_loss import likelihood_loss, target_costs, target_probabilities
 from planning.weights.weight_frame import PackedFrames
-from tests.weights.test_weight_solver import W_TRUE, _cosine, _frames
+from tests.weights.chooser_frames import W_TRUE, chooser_frames, cosine
 
 TWO = np.array([[0.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0]])  # J_h = 0 and 1
 
@@ -70,8 +70,8 @@ def _likelihood(**kw) -> WeightConfig:
 def test_the_solver_finds_the_one_minimum_from_any_start():
     # convex: from equal weights and from (0.7, 0.1, 0.1, 0.1) the same solution to 1e-3
     # (measured (0.199, 0.449, 0.144, 0.208) both; the warm starts' objectives differ, 9.36 and 14.10 nats)
-    a = WeightSolver(_likelihood(initial_weights=(0.25, 0.25, 0.25, 0.25))).solve(_frames())
-    b = WeightSolver(_likelihood(initial_weights=(0.7, 0.1, 0.1, 0.1))).solve(_frames())
+    a = WeightSolver(_likelihood(initial_weights=(0.25, 0.25, 0.25, 0.25))).solve(chooser_frames())
+    b = WeightSolver(_likelihood(initial_weights=(0.7, 0.1, 0.1, 0.1))).solve(chooser_frames())
     assert a.ok and b.ok and a.objective == "likelihood"
     np.testing.assert_allclose(a.weights, b.weights, atol=1e-3)
     assert a.objective_value == pytest.approx(b.objective_value, abs=1e-6)
@@ -81,15 +81,16 @@ def test_the_solver_finds_the_one_minimum_from_any_start():
 
 
 def test_the_nearest_candidates_target_recovers_the_chooser_and_a_wider_target_a_softer_softmax():
-    # frames whose prediction is the candidate W_TRUE chooses, d = 3 ‖J − J*‖ (test_weight_solver.py)
-    sharp = WeightSolver(_likelihood(target_spread_m=0.0)).solve(_frames())
-    assert np.argmax(sharp.weights) == 1 and _cosine(sharp.weights, W_TRUE) >= 0.99  # measured 0.997
+    # frames whose prediction is the candidate W_TRUE chooses, d = 3 ‖J − J*‖ (chooser_frames.py)
+    sharp = WeightSolver(_likelihood(target_spread_m=0.0)).solve(chooser_frames())
+    assert np.argmax(sharp.weights) == 1 and cosine(sharp.weights, W_TRUE) >= 0.99  # measured 0.997
     assert sharp.loss_m < 0.05  # eq. 18 at the solution: P all but one-hot on the predicted candidate (0.000 m)
     solved_w = np.array(sharp.weights) * sharp.scale  # loss_m is eq. 18 (mixture_loss) at the solved w itself
-    assert sharp.loss_m == pytest.approx(mixture_loss(solved_w, PackedFrames.of(_frames()))[0], abs=1e-12)
+    packed = PackedFrames.of(chooser_frames())
+    assert sharp.loss_m == pytest.approx(mixture_loss(solved_w, packed)[0], abs=1e-12)
     # the scale is solved: σ = 0.3 m → Σw ≈ 24, σ = 1 m → ≈ 5.2 (measured): a target spread wider gives P as wide
-    mid = WeightSolver(_likelihood(target_spread_m=0.3)).solve(_frames())
-    wide = WeightSolver(_likelihood(target_spread_m=1.0)).solve(_frames())
+    mid = WeightSolver(_likelihood(target_spread_m=0.3)).solve(chooser_frames())
+    wide = WeightSolver(_likelihood(target_spread_m=1.0)).solve(chooser_frames())
     assert sharp.scale > mid.scale > 3 * wide.scale > 0
     assert np.argmax(mid.weights) == 1 and np.argmax(wide.weights) == 1
 
@@ -110,7 +111,7 @@ def test_a_cost_no_frame_tells_apart_keeps_the_weight_it_started_with():
 
 def test_a_non_finite_likelihood_solve_is_refused_and_the_last_weights_kept():
     solver = WeightSolver(_likelihood())
-    good = solver.solve(_frames())
+    good = solver.solve(chooser_frames())
     huge = np.full((2, 4), 1e308)  # w · J overflows to inf for both candidates: softmax(−inf, −inf) is NaN
     sol = solver.solve([WeightFrame.build(10_000_000_000 + i, huge, [2.0, 1.0]) for i in range(3)])
     assert not sol.ok and "non-finite" in sol.reason and sol.weights == good.weights
@@ -120,13 +121,13 @@ def test_a_non_finite_likelihood_solve_is_refused_and_the_last_weights_kept():
 def test_a_solution_too_flat_to_mean_anything_is_not_adopted():
     # σ = 1 m fits Σw ≈ 5.2 on these frames (above): below min_scale = 10 it is refused, the weights kept
     solver = WeightSolver(_likelihood(target_spread_m=1.0, min_scale=10.0))
-    sol = solver.solve(_frames())
+    sol = solver.solve(chooser_frames())
     assert not sol.ok and sol.reason.startswith("not confident: the fitted scale Σw = 5.") and solver.failures == 1
     assert 5.0 < sol.scale < 5.5  # the scale it reached is on record (the /planning/weights channel logs it)
     start = np.array(WeightConfig().initial_weights)
     np.testing.assert_allclose(sol.weights, start / start.sum())  # none adopted yet: the initial direction
     # σ = 0.3 m fits Σw ≈ 24 on the same frames: adopted
-    assert WeightSolver(_likelihood(target_spread_m=0.3, min_scale=10.0)).solve(_frames()).ok
+    assert WeightSolver(_likelihood(target_spread_m=0.3, min_scale=10.0)).solve(chooser_frames()).ok
 
 
 def test_the_likelihood_settings_are_checked():

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from lab.evaluation.paired_difference import paired_difference
 from planning.costs.cost_config import NormalisationConfig
 from planning.paper_weights import PAPER_WEIGHTS
 
@@ -102,31 +103,59 @@ def _cosine(a, b) -> float:
     return float(np.dot(a, b) / (np.linalg.norm(a) * np.linalg.norm(b)))
 
 
+EQUAL_WEIGHTS = np.full(4, 0.25)
+RECOVERY_BLOCK_FRAMES = 60  # bootstrap blocks of 60 consecutive frames (6 s at 10 Hz: one prediction horizon)
+
+
 def recovery(runs) -> list[dict]:
+    """Per scenario, the learned weights against the simulated human's hidden ones over the evaluated frames:
+    the cosine of the means, the argmax, the median cosine per frame — and the same per-frame cosine of equal
+    weights (¼ each, learned from nothing), paired frame by frame with the learner's, its mean difference and
+    95 % interval bootstrapped over blocks of ``RECOVERY_BLOCK_FRAMES`` frames within each run
+    (paired_difference). ``against_equal_weights`` says "better" only where that interval lies above 0,
+    "no better" where it holds 0, "worse" where it lies below."""
     out = []
     for scenario in SCENARIOS:
-        used, hidden = [], []
-        for r in runs:
+        used, hidden, run_ids = [], [], []
+        for j, r in enumerate(runs):
             if r.scenario == scenario:
                 k = _evaluated_frames(r)
                 k = k[np.all(np.isfinite(r.hidden[k]), axis=1)]
                 used.append(r.weights_used[k])
                 hidden.append(r.hidden[k])
+                run_ids.append(np.full(len(k), j))
         used = np.concatenate(used) if used else np.zeros((0, 4))
         hidden = np.concatenate(hidden) if hidden else np.zeros((0, 4))
+        run_ids = np.concatenate(run_ids) if run_ids else np.zeros(0, dtype=int)
         row = {"scenario": scenario, "frames": len(used)}
         if len(used):
             lw, hw = used.mean(axis=0), hidden.mean(axis=0)
-            per_frame = [_cosine(a, b) for a, b in zip(used, hidden)]
+            per_frame = np.array([_cosine(a, b) for a, b in zip(used, hidden)])
+            equal_per_frame = np.array([_cosine(EQUAL_WEIGHTS, b) for b in hidden])
+            versus = paired_difference(per_frame, equal_per_frame, run_ids, block=RECOVERY_BLOCK_FRAMES)
             row.update({"cosine": _cosine(lw, hw), "largest_learned": COST_NAMES[int(np.argmax(lw))],
                         "largest_hidden": COST_NAMES[int(np.argmax(hw))],
                         "argmax_agrees": bool(np.argmax(lw) == np.argmax(hw)),
                         "median_frame_cosine": float(np.median(per_frame)),
                         "uniform_cosine": _cosine(np.ones(4), hw),
+                        "equal_frame_cosine": float(np.mean(equal_per_frame)),
+                        "learned_frame_cosine": float(np.mean(per_frame)),
+                        "versus_equal": versus.mean, "versus_equal_low": versus.low, "versus_equal_high": versus.high,
+                        "against_equal_weights": _against_equal(versus),
                         **{f"hidden_{n}": float(hw[j]) for j, n in enumerate(COST_NAMES)},
                         **{f"learned_{n}": float(lw[j]) for j, n in enumerate(COST_NAMES)}})
         out.append(row)
     return out
+
+
+def _against_equal(versus) -> str:
+    if not np.isfinite(versus.low):
+        return "no interval (one block of frames)"
+    if versus.low > 0:
+        return "better"
+    if versus.high < 0:
+        return "worse"
+    return "no better"
 
 
 def selection(runs, compared: dict[str, tuple[str, ...]] = PAPER_COMPARED

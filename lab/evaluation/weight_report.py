@@ -27,6 +27,16 @@ def weights_report(runs, out: Path) -> str:
                 "scenario", "frames", *COST_NAMES, "largest", *[f"paper {n}" for n in COST_NAMES], "paper largest"]))
 
 
+def _versus_equal(r: dict) -> str:
+    """The learner against equal weights, frame by frame, in words: "no better" where the interval holds 0."""
+    interval = (f"[{r['versus_equal_low']:+.3f}, {r['versus_equal_high']:+.3f}]" if np.isfinite(r["versus_equal_low"])
+                else "(no interval)")
+    return (f"per frame, learned {r['learned_frame_cosine']:.3f} against equal weights {r['equal_frame_cosine']:.3f}, "
+            f"difference {r['versus_equal']:+.3f} {interval} — {r['against_equal_weights']} than equal weights"
+            if r["against_equal_weights"] in ("better", "worse", "no better")
+            else f"against equal weights: {r['against_equal_weights']}")
+
+
 def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, pooled=None) -> tuple[str, list[str]]:
     """``revealed``: human_identifiability.identifiability of the same collection — how much of its weights
     the human's driving reveals at all (the best any learner could recover), beside what ours did;
@@ -47,10 +57,16 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, po
                       **{f"influence_{n}": float(ml["influence"][j]) for j, n in enumerate(COST_NAMES)},
                       "influence": ", ".join(f"{x:.2f}" for x in ml["influence"])})
     keys = ["scenario", "frames", "cosine", "median_frame_cosine", "largest_learned", "largest_hidden", "argmax_agrees",
-            "uniform_cosine", *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES],
+            "uniform_cosine", "learned_frame_cosine", "equal_frame_cosine", "versus_equal", "versus_equal_low",
+            "versus_equal_high", "against_equal_weights", *[f"learned_{n}" for n in COST_NAMES], *[f"hidden_{n}" for n in COST_NAMES],
             "pooled_cosine", "pooled_argmax_agrees", *[f"pooled_{n}" for n in COST_NAMES], "human_decisions",
             "ml_cosine", "ml_argmax_agrees", *[f"ml_{n}" for n in COST_NAMES], *[f"influence_{n}" for n in COST_NAMES]]
     write_table_csv(rows, keys, out / "recovery.csv")
+    for r in rows:
+        if r["frames"]:
+            r["versus_equal_text"] = (f"{r['versus_equal']:+.3f} [{r['versus_equal_low']:+.3f}, "
+                                      f"{r['versus_equal_high']:+.3f}] {r['against_equal_weights']}"
+                                      if np.isfinite(r["versus_equal_low"]) else r["against_equal_weights"])
     verdicts = []
     for r in rows:
         if r["frames"] == 0:
@@ -63,7 +79,7 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, po
                     f"{'' if r['pooled_argmax_agrees'] else ' and not its largest weight'}" if "pooled_cosine" in r else "")
         verdicts.append(f"recovery {r['scenario']}: cosine {r['cosine']:.3f} (target ≥ {COSINE_TARGET}), largest "
                         f"learned {r['largest_learned']} vs hidden {r['largest_hidden']} — {'met' if ok else 'NOT met'}"
-                        + reveals + f"; equal weights score {r['uniform_cosine']:.3f}")
+                        + reveals + f"; equal weights score {r['uniform_cosine']:.3f}; " + _versus_equal(r))
     md = ("Learned weights against the simulated human's hidden weights over the same frames (beyond the paper), and "
           "how much of them the human's driving reveals at all: the maximum-likelihood weights of its own logged "
           "choices, re-made with its own lanes and its own feel of the true terrain (the best any learner could "
@@ -71,13 +87,17 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, po
           "(w_j · std J_j / T in nats, for w_h, w_r, w_Γ, w_s; near 0: no driving shows that weight). 'uniform "
           "cosine' is what equal weights (¼, ¼, ¼, ¼), learned from nothing, score against the same hidden means: "
           "any two positive weight vectors have cosine ≥ 0.5, so where it is near the target only the argmax "
-          "tells a learner from none. 'pooled': the learner's objective solved once over every frame of each of the "
+          "tells a learner from none. 'learned − equal per frame': each frame's cosine of the learned weights "
+          "against the hidden ones, less that of equal weights on the same frame, with its 95 % interval "
+          "bootstrapped over blocks of 6 s of frames within each run; the verdict says 'no better' where the "
+          "interval holds 0. 'pooled': the learner's objective solved once over every frame of each of the "
           "human's terrain classes instead of the last N (lab/evaluation/pooled_bound.py) — how much of the "
           "hidden weights the learner's own frames (prediction, candidates, map costs) reveal:\n\n"
-          + markdown_table(rows, keys[:8] + ["pooled_cosine", "pooled_argmax_agrees", "human_decisions", "ml_cosine",
+          + markdown_table(rows, keys[:8] + ["versus_equal_text", "pooled_cosine", "pooled_argmax_agrees", "human_decisions", "ml_cosine",
                                              "ml_argmax_agrees", "influence"],
                            ["scenario", "frames", "cosine (means)", "median cosine per frame", "largest learned",
-                            "largest hidden", "argmax agrees", "uniform cosine", "pooled cosine",
+                            "largest hidden", "argmax agrees", "uniform cosine", "learned − equal per frame",
+                            "pooled cosine",
                             "pooled argmax agrees", "human decisions", "human's ML cosine", "ML argmax agrees",
                             "influence (h, r, Γ, s)"]))
     return md, verdicts

@@ -98,6 +98,33 @@ def test_learned_and_recovered_weights_are_means_over_the_evaluated_frames():
     assert rec["uniform_cosine"] == pytest.approx(1.0 / (2 * np.sqrt(0.34)))
 
 
+def test_recovery_says_when_the_learner_is_no_better_than_equal_weights():
+    # 131 frames: frame 0 is the first solve, 130 are evaluated, in 3 blocks of ≤ 60 (60, 60, 10)
+    frames = [np.array([[0, 0, 0, 0], [1, 1, 1, 1.0]])] * 131
+    hidden = (0.2, 0.5, 0.2, 0.1)
+    # the learner at the hidden weights on every frame: cosine 1 against equal weights' 1 / (2 · √0.34) = 0.857,
+    # the same +0.143 on every frame, so every block's mean is it and so is the interval
+    exact = next(r for r in recovery([hand_made_run("rough", frames, [0] * 131, [np.zeros(2)] * 131, hidden=hidden,
+                                                    used=hidden)]) if r["scenario"] == "rough")
+    gain = 1.0 - 1.0 / (2 * np.sqrt(0.34))
+    assert exact["frames"] == 130 and exact["equal_frame_cosine"] == pytest.approx(1.0 / (2 * np.sqrt(0.34)))
+    assert (exact["versus_equal"], exact["versus_equal_low"], exact["versus_equal_high"]) == pytest.approx((gain,) * 3)
+    assert exact["against_equal_weights"] == "better"
+    # a learner that stays at equal weights: difference 0 on every frame, the interval [0, 0] holds 0 -> no better
+    flat = next(r for r in recovery([hand_made_run("rough", frames, [0] * 131, [np.zeros(2)] * 131, hidden=hidden,
+                                                   used=(0.25,) * 4)]) if r["scenario"] == "rough")
+    assert flat["versus_equal"] == pytest.approx(0.0) and flat["against_equal_weights"] == "no better"
+    # farther from the hidden weights than equal weights: cos((1, 0, 0, 0), hidden) = 0.2 / √0.34 = 0.343 < 0.857
+    off = next(r for r in recovery([hand_made_run("rough", frames, [0] * 131, [np.zeros(2)] * 131, hidden=hidden,
+                                                  used=(1.0, 0.0, 0.0, 0.0))]) if r["scenario"] == "rough")
+    assert off["versus_equal"] == pytest.approx(0.2 / np.sqrt(0.34) - 1.0 / (2 * np.sqrt(0.34)))
+    assert off["against_equal_weights"] == "worse"
+    # two frames are one block: no interval, said so
+    short = next(r for r in recovery([hand_made_run("rough", frames[:3], [0] * 3, [np.zeros(2)] * 3, hidden=hidden,
+                                                    used=hidden)]) if r["scenario"] == "rough")
+    assert short["against_equal_weights"] == "no interval (one block of frames)"
+
+
 def test_a_fixed_rows_choice_is_the_argmin_over_one_replays_candidates(manned_collection):
     lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
     run = read_recorded_run(sorted(manned_collection.glob("*.mcap")))

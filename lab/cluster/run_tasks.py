@@ -5,6 +5,10 @@ writes the JSON of its return value to ``resume_dir / name_of(item) + ".json"`` 
 renamed into place (foundation/output_file.py), so a file that exists is complete. The worker returns only
 the file's name: the driver reads the outputs from the shared directory, never through its own memory or
 Ray's object store. With ``resume`` the items whose file exists are not run again.
+
+`run_each` is the window under it, for tasks that write their own output (a replay's arrays, a model's
+directory) and return only its name: ``fn(*args)`` for each tuple of arguments, as many in flight as
+the sweep has slots.
 """
 
 from __future__ import annotations
@@ -39,19 +43,32 @@ def run_tasks(fn: Callable, items: Iterable, resume_dir: Path, name_of: Callable
         for name in names:
             (resume_dir / name).unlink(missing_ok=True)
     to_run = [i for i, name in enumerate(names) if not (resume_dir / name).exists()]
-    if to_run:
-        with Sweep(jobs, ray_address) as sweep:
-            queue = iter(to_run)
-            for i in queue:
-                sweep.submit(i, run_and_store, fn, items[i], str(resume_dir / names[i]))
-                if sweep.in_flight >= sweep.slots:
-                    break
-            while sweep.in_flight:
-                i, name = sweep.next_completed()
-                assert name == names[i], (name, names[i])
-                if on_done is not None:
-                    on_done(items[i])
-                nxt = next(queue, None)
-                if nxt is not None:
-                    sweep.submit(nxt, run_and_store, fn, items[nxt], str(resume_dir / names[nxt]))
+    run_each(run_and_store, [(fn, items[i], str(resume_dir / names[i])) for i in to_run], jobs, ray_address,
+             on_done=None if on_done is None else lambda k: on_done(items[to_run[k]]))
     return [json.loads((resume_dir / name).read_text()) for name in names]
+
+
+def run_each(fn: Callable, arguments: Iterable[tuple], jobs: int = 1, ray_address: str | None = None,
+             on_done: Callable[[int], None] | None = None) -> list:
+    """``fn(*args)`` for each tuple in ``arguments`` on a `Sweep` (``jobs`` at a time on the pool, or Ray
+    tasks), their small return values in the tuples' order; ``on_done(k)`` as the k-th finishes. Nothing
+    is started (not even Ray) when there is nothing to run."""
+    arguments = list(arguments)
+    results: list = [None] * len(arguments)
+    if not arguments:
+        return results
+    with Sweep(jobs, ray_address) as sweep:
+        queue = iter(range(len(arguments)))
+        for k in queue:
+            sweep.submit(k, fn, *arguments[k])
+            if sweep.in_flight >= sweep.slots:
+                break
+        while sweep.in_flight:
+            k, result = sweep.next_completed()
+            results[k] = result
+            if on_done is not None:
+                on_done(k)
+            nxt = next(queue, None)
+            if nxt is not None:
+                sweep.submit(nxt, fn, *arguments[nxt])
+    return results

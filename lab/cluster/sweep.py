@@ -67,6 +67,8 @@ class Sweep:
                     ray.init(address=self.ray_address, log_to_driver=False)
             except ConnectionError as e:
                 raise ClusterError(f"--ray {self.ray_address}: no Ray cluster there ({e})") from e
+            except ValueError as e:  # Ray's own refusal of the address ("Invalid address format")
+                raise ClusterError(f"--ray {self.ray_address}: {e}") from e
             self._started_ray = True
         return self
 

@@ -146,45 +146,76 @@ def replay_run(run: dict, library, clusters=None, model=None, max_frames: int | 
         learner_set_of(WeightConfig()), predictor, cost_source)  # replay()'s learner: the onboard default
 
 
+def _replay_library():
+    """The tracked vehicle's primitive library and its behaviour clusters, warmed up (a replay's planner)."""
+    from planning.clusters import BehaviourClusters, ClusterConfig
+    from planning.primitives.library import PrimitiveLibrary, default_library_path
+
+    library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
+    clusters.warm_up()
+    return library, clusters
+
+
+def replay_into_cache(collection: str | Path, run: dict, path: str | Path, model, max_frames: int | None,
+                      predictor: str, cost_source: str, library=None, clusters=None) -> str:
+    """Replay one run of ``collection`` and write it to ``path`` (through a temporary name, so a file in
+    the cache is a whole replay); the file's name. A task of its own on the pool or on Ray (lab/cluster),
+    where it loads the library itself; in-process the caller's ``library`` and ``clusters`` are reused."""
+    if library is None:
+        library, clusters = _replay_library()
+    frame_costs = None
+    if cost_source == "terrain":
+        from lab.evaluation.terrain_costs import terrain_costs_of
+
+        frame_costs = terrain_costs_of(collection, run)
+    replay_run(run, library, clusters, model, max_frames, predictor, frame_costs, cost_source).save(Path(path))
+    return Path(path).name
+
+
 def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | None = None,
-                  progress: bool = True, predictor: str = "network", cost_source: str = "maps") -> list[ReplayedRun]:
+                  progress: bool = True, predictor: str = "network", cost_source: str = "maps", jobs: int = 1,
+                  ray_address: str | None = None) -> list[ReplayedRun]:
     """Every run of ``collection`` replayed (or loaded from ``cache`` where already done); ``predictor``:
     what the learner learns from (replay_runner.PREDICTORS); ``cost_source``: "maps" (the planner's) or
     "terrain" (J_h, J_r felt on the regenerated true terrain: lab/evaluation/terrain_costs.py). A cached
-    replay of another kind is a ValueError naming the cache (one cache holds one kind)."""
+    replay of another kind is a ValueError naming the cache (one cache holds one kind). The runs not yet
+    cached are replayed here one after the other (``jobs`` 1, no ``ray_address``: one library for all),
+    else each is a task (`replay_into_cache`) on the process pool, ``jobs`` at a time, or on Ray — the
+    cache then a path every node shares; each task writes its own file and the driver reads them back."""
     if cost_source not in ("maps", "terrain"):
         raise ValueError(f"the learner's cost source must be 'maps' or 'terrain', got {cost_source!r}")
     from tqdm import tqdm
 
-    from planning.clusters import BehaviourClusters, ClusterConfig
-    from planning.primitives.library import PrimitiveLibrary, default_library_path
-
     cache = Path(cache)
     cache.mkdir(parents=True, exist_ok=True)
-    library, clusters, done = None, None, []
-    for run in tqdm(collection_runs(collection), disable=not progress, desc="replay runs", unit="run"):
-        path = cache / f"{run['name']}{'' if max_frames is None else f'_first{max_frames}'}.npz"
+    runs = collection_runs(collection)
+    paths = [cache / f"{run['name']}{'' if max_frames is None else f'_first{max_frames}'}.npz" for run in runs]
+    for path in paths:
         if path.exists():
             cached = ReplayedRun.load(path)
             if (cached.predictor, cached.cost_source) != (predictor, cost_source):
                 raise ValueError(f"{path}: replayed with the {cached.predictor!r} predictor and the learner's "
                                  f"{cached.cost_source!r} costs, asked for {predictor!r} and {cost_source!r} — "
                                  f"give another --cache")
-            done.append(cached)
-            continue
-        if library is None:
-            library = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
-            clusters = BehaviourClusters(library, ClusterConfig(start_step_s=0.1, include_start_point=True))
-            clusters.warm_up()
-        frame_costs = None
-        if cost_source == "terrain":
-            from lab.evaluation.terrain_costs import terrain_costs_of
+    missing = [k for k, path in enumerate(paths) if not path.exists()]
+    bar = tqdm(total=len(runs), initial=len(runs) - len(missing), disable=not progress, desc="replay runs",
+               unit="run")
+    with bar:
+        if missing and jobs == 1 and ray_address is None:
+            library, clusters = _replay_library()
+            for k in missing:
+                replay_into_cache(collection, runs[k], paths[k], model, max_frames, predictor, cost_source,
+                                  library, clusters)
+                bar.update(1)
+        elif missing:
+            from lab.cluster.run_tasks import run_each
 
-            frame_costs = terrain_costs_of(collection, run)
-        replayed = replay_run(run, library, clusters, model, max_frames, predictor, frame_costs, cost_source)
-        replayed.save(path)
-        done.append(replayed)
-    return done
+            shared = lambda p: None if p is None else str(Path(p).resolve())  # noqa: E731 (any worker's cwd)
+            tasks = [(shared(collection), {**runs[k], "files": [shared(f) for f in runs[k]["files"]]},
+                      shared(paths[k]), shared(model), max_frames, predictor, cost_source) for k in missing]
+            run_each(replay_into_cache, tasks, jobs, ray_address, on_done=lambda _: bar.update(1))
+    return [ReplayedRun.load(path) for path in paths]
 
 
 def relearn(run: ReplayedRun, config=None) -> ReplayedRun:

@@ -3,8 +3,10 @@
 `offroad eval prediction --dataset TEST_DS --models DIR --out OUT [--train TRAIN_DS]`: the paper's
 prediction table (full model, each map removed, LSTM-only, constant velocity) on TEST_DS's validation
 samples (a `--held-out` dataset: all of them), with a figure per scenario. Models come from DIR
-(lab/evaluation/prediction_methods.py); with --train the missing ones are trained first, and an
-interrupted training resumes from its checkpoint. Methods also trained with other seeds
+(lab/evaluation/prediction_methods.py); with --train the missing ones are trained first — one after the
+other, `--jobs N` at once on the process pool or as Ray tasks with `--ray local|HOST:PORT` (lab/cluster),
+each into a model directory of its own renamed into place when complete — and an interrupted training
+resumes from its checkpoint. Methods also trained with other seeds
 (DIR/<method>.seed<K>) are compared averaged over their seeds as well.
 
 Every subcommand writes its tables and figures into OUT, each file through a temporary name. OUT is never
@@ -20,6 +22,7 @@ import json
 from pathlib import Path
 
 from offroad.arg_types import positive_float, positive_int
+from offroad.commands.ray_option import add_ray_option
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:
@@ -35,6 +38,10 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                                                "or model only)")
     e.add_argument("--epochs", type=positive_int)
     e.add_argument("--max-minutes", type=positive_float, help="wall-time budget of each training")
+    e.add_argument("--jobs", type=positive_int, default=1,
+                   help="trainings at once, each in its own process on cores // N torch threads (at most the "
+                        "config's; default 1: one after the other, here)")
+    add_ray_option(e)
     e.add_argument("--no-figures", action="store_true")
     e.add_argument("--no-progress", action="store_true")
     from offroad.commands.eval_weights import add_weight_parsers
@@ -70,7 +77,7 @@ def _prediction(args: argparse.Namespace) -> int:
     from lab.dataset.dataset_files import DatasetFiles
     from lab.evaluation.prediction_eval import check_targets, evaluate_methods, markdown, table_rows, write_csv
     from lab.evaluation.prediction_figure import pick_sample, prediction_figure
-    from lab.evaluation.prediction_methods import ensure_trained, prediction_methods, seed_model_paths
+    from lab.evaluation.prediction_methods import ensure_all_trained, prediction_methods, seed_model_paths
     from lab.training.train_config import TrainConfig
 
     test = DatasetFiles(args.dataset)
@@ -79,8 +86,8 @@ def _prediction(args: argparse.Namespace) -> int:
     update = {k: v for k, v in (("epochs", args.epochs), ("max_minutes", args.max_minutes)) if v is not None}
     base = base.model_copy(update=update)
     methods = prediction_methods((train or test).channels, base)
-    files = {m.name: ensure_trained(m, args.models, train, progress=not args.no_progress)
-             for m in methods if m.train is not None}
+    files = ensure_all_trained(methods, args.models, train, progress=not args.no_progress, jobs=args.jobs,
+                               ray_address=args.ray)
     idx = test.indices("validation")
     if len(idx) == 0:
         raise ValueError(f"{args.dataset}: no validation sample to evaluate on")

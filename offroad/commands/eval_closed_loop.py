@@ -34,7 +34,8 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
     e.add_argument(f"--{prefix}draws", type=positive_int, default=1,
                    help="terrain draws per scenario and planner (draw k: the simulator configuration's seed + k); "
                         "more than one reports each planner over the draws with 95 %% intervals")
-    e.add_argument("--jobs", type=positive_int, default=1, help="drives at once, each in its own process")
+    e.add_argument("--jobs", type=positive_int, default=1,
+                   help="drives at once, each in its own process" + (" (and runs replayed at once)" if prefix else ""))
     add_ray_option(e)
 
 

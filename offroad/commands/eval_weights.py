@@ -1,6 +1,7 @@
 """`offroad eval weights|recovery|selection|candidates|all --logs COLLECTION --out OUT`: the weight
 experiments on a MANNED collection (`offroad collect --out COLLECTION`), each run replayed once with the
-adaptive planner (cached in OUT/replays/). `all` writes every table and figure and OUT/RESULTS.md with
+adaptive planner (cached in OUT/replays/; `--jobs N` runs at once on the process pool, or as Ray tasks with
+`--ray local|HOST:PORT`: lab/evaluation/replay_cache.py). `all` writes every table and figure and OUT/RESULTS.md with
 each figure next to the paper's (and, with --prediction DIR, the prediction table of
 `offroad eval prediction --out DIR`)."""
 
@@ -9,7 +10,8 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from offroad.arg_types import non_negative_float, positive_float
+from offroad.arg_types import non_negative_float, positive_float, positive_int
+from offroad.commands.ray_option import add_ray_option
 
 WEIGHT_COMMANDS = {
     "weights": "the learned weights per scenario (the paper's table of optimal human-like weights)",
@@ -30,6 +32,7 @@ def _timing_arguments(e, prefix: str = "") -> None:
     e.add_argument("--sim-config", type=Path, help="simulator configuration TOML of the timing run")
 
 
+REPLAY_JOBS_HELP = "runs replayed at once, each in its own process (default 1: one after the other, here)"
 TIMING_HELP = "per-stage latency (maps, network, weights, planner, control, perception → command) p50/p99"
 
 
@@ -53,7 +56,11 @@ def add_weight_parsers(sub) -> None:
                                                     "also the timing run's and the adaptive drives' learner")
         e.add_argument("--no-figures", action="store_true")
         e.add_argument("--no-progress", action="store_true")
-        e.add_argument("--cache", type=Path, help="where the replays are kept (default OUT/replays)")
+        e.add_argument("--cache", type=Path, help="where the replays are kept (default OUT/replays; a replay "
+                                                  "there is reused)")
+        if name != "all":  # `all` has them from the closed loop's options: one --jobs / --ray for both sweeps
+            e.add_argument("--jobs", type=positive_int, default=1, help=REPLAY_JOBS_HELP)
+            add_ray_option(e)
         if name != "all":  # the results page is the onboard chain's: the network's prediction, the maps' costs
             e.add_argument("--predictor", choices=("network", "recorded"), default="network",
                            help="what the learner learns from: the CNN-LSTM's prediction (network, default) or the "
@@ -106,7 +113,7 @@ def run_weight_command(args: argparse.Namespace) -> int:
     args.out.mkdir(parents=True, exist_ok=True)
     runs = replayed_runs(args.logs, args.cache or args.out / "replays", model=args.model, max_frames=args.max_frames,
                          progress=not args.no_progress, predictor=getattr(args, "predictor", "network"),
-                         cost_source=getattr(args, "learner_costs", "maps"))
+                         cost_source=getattr(args, "learner_costs", "maps"), jobs=args.jobs, ray_address=args.ray)
     if not runs:
         raise ValueError(f"{args.logs}: the collection holds no run")
     from foundation.config import load_config

@@ -29,7 +29,9 @@ MODELS_DIR = RESULTS_DIR / "models"
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--work", type=Path, default=Path("results_work"),
                    help="where the collections, the test dataset and the replays are kept (default results_work/)")
-    p.add_argument("--jobs", type=int, default=2, help="runs driven at once (collections, closed-loop drives)")
+    p.add_argument("--jobs", type=int, default=2,
+                   help="runs driven or replayed at once (collections, the weight experiments' replays, closed-loop "
+                        "drives)")
     p.add_argument("--out", type=Path, default=RESULTS_DIR, help="tables and figures (default docs/results)")
     p.add_argument("--page", type=Path, default=DEFAULT_PAGE, help="the results page (default docs/RESULTS.md)")
     p.add_argument("--recipe", type=Path, default=RECIPE_FILE, help="the collections' TOML (default: the page's)")

@@ -372,6 +372,14 @@ for value in ("0", "-1", "nan", "inf"):
 case("collect-unknown-scenario", ["collect", "--minutes", "1", "--scenarios", "moon", "--out", "{d}/c"], {},
      ["moon"])
 case("collect-jobs-0", ["collect", "--minutes", "1", "--jobs", "0", "--out", "{d}/c"], {}, ["--jobs"])
+# --ray: 'local', 'auto' or HOST:PORT, checked by every sweep's parser before any work (offroad/commands/ray_option.py)
+case("collect-ray-no-port", ["collect", "--minutes", "1", "--ray", "nowhere", "--out", "{d}/c"], {},
+     ["--ray", "nowhere", "HOST:PORT"])
+case("dataset-ray-port-0", ["dataset", "build", "{d}/logs", "--out", "{d}/ds", "--ray", "head:0"], {},
+     ["--ray", "head:0"])
+case("eval-weights-jobs-0", ["eval", "weights", "--logs", "{d}/l", "--out", "{d}/o", "--jobs", "0"], {}, ["--jobs"])
+case("eval-prediction-ray-bad", ["eval", "prediction", "--dataset", "{d}/t", "--models", "{d}/m", "--out", "{d}/o",
+                                 "--ray", "head:port"], {}, ["--ray", "head:port"])
 case("collect-max-run-time-nan", ["collect", "--minutes", "1", "--max-run-time", "nan", "--out", "{d}/c"], {},
      ["--max-run-time"])
 case("collect-human-bad", ["collect", "--minutes", "1", "--human", "{d}/h.toml", "--out", "{d}/c"],

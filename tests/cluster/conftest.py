@@ -26,3 +26,17 @@ def ray_address(request):
     if request.param == "local":
         request.getfixturevalue("ray_local")
     return request.param
+
+
+@pytest.fixture(scope="package")
+def tiny_collection(tmp_path_factory):
+    """The two 4 s drives of tests/cluster/collections.py (base, ramp; 100 m worlds), collected once per test
+    run (tests/shared_fixture.py): the --out directory."""
+    from tests.cluster.collections import TINY_SIM, collect
+    from tests.shared_fixture import made_once
+
+    def make(root):
+        (root / "sim.toml").write_text(TINY_SIM)
+        collect(root / "logs", root / "sim.toml")
+
+    return made_once(tmp_path_factory, "cluster_tiny_collection", make) / "logs"

@@ -14,22 +14,12 @@ import torch
 
 from lab.dataset.dataset_files import DatasetFiles
 from offroad.main import main
-from tests.cluster.tiny_dataset import write_tiny_dataset
+from tests.cluster.tiny_dataset import TINY_TRAINING_TOML, write_tiny_dataset
 
 ROOT = Path(__file__).resolve().parents[2]
 # 3 chunks of up to 4 samples a batch: two processes take 2 and 1 chunks (and chunks differ in length), so the
 # loss weighting by each process's share of the batch is what makes the averaged gradient the batch's mean
-TRAIN_TOML = """model = "cnn_lstm"
-width = 4
-feature_dim = 8
-lstm_hidden = 8
-epochs = 2
-patience = 10
-chunk_len = 4
-chunks_per_batch = 3
-normalisation_frames = 16
-threads = 1
-"""
+TRAIN_TOML = 'model = "cnn_lstm"\n' + TINY_TRAINING_TOML
 # Float32 sums in another order: a process's partial sums of its share, then gloo's all-reduce, instead of
 # one sum over the batch — each gradient element differs by a few ulp (~1e-7 relative) and Adam's steps of
 # ~lr = 1e-3 carry that on for 2 epochs of ~6 batches: 1.2e-7 measured. 1e-5 is ~100x that and far below the

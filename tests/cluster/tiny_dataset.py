@@ -12,6 +12,18 @@ from lab.dataset.dataset_config import DatasetConfig
 from lab.dataset.time_split import TRAIN, VALIDATION
 
 CHANNELS = ["elevation_m", "roughness_m2"]
+# A CNN-LSTM small enough to train on the tiny dataset in seconds: 3 chunks of up to 4 samples a batch, one
+# torch thread (so a training's sums run in one order), 2 epochs
+TINY_TRAINING_TOML = """width = 4
+feature_dim = 8
+lstm_hidden = 8
+epochs = 2
+patience = 10
+chunk_len = 4
+chunks_per_batch = 3
+normalisation_frames = 16
+threads = 1
+"""
 MAP_SHAPE = (64, 64)  # the smallest grid the AlexNet-style encoder takes down to one cell
 CELL_M = 0.5
 

@@ -81,6 +81,7 @@ class SimulatedVehicle:
         if CONTROL_PERIOD_NS % self._dt_ns:
             raise ValueError(f"physics.timestep_s {config.physics.timestep_s} does not divide the 10 ms control period")
         self._odometry = (0.0, 0.0)
+        self._truth = None  # (world.steps, VehicleTruth) of the state last read
         self.last_scan: LidarScan | None = None
         self.last_gnss = None  # the newest GNSS measurement (GnssMeasurement), for an NMEA receiver's output
         self._sweep = lidar_sweep
@@ -104,7 +105,18 @@ class SimulatedVehicle:
         self.ecu.receive(msg, now_ns)
 
     def truth(self):
-        return self.world.vehicle.truth()
+        """The chassis's ground truth now: read from the world once per physics state (the loop, the
+        sensors and a harness all ask between two steps), its arrays read-only as they are shared."""
+        steps = getattr(self.world, "steps", None)
+        if steps is None:  # a world that does not count its steps: read every time
+            return self.world.vehicle.truth()
+        if self._truth is None or self._truth[0] != steps:
+            truth = self.world.vehicle.truth()
+            for a in (truth.position_m, truth.quaternion_xyzw, truth.rpy_rad, truth.velocity_mps,
+                      truth.angular_velocity_radps):
+                a.flags.writeable = False
+            self._truth = (steps, truth)
+        return self._truth[1]
 
     def rotation(self, truth) -> np.ndarray:
         return self.world.rotation(truth.quaternion_xyzw)
@@ -156,12 +168,12 @@ class SimulatedVehicle:
             self._sweep_stamp_ns = now_ns
         if self._sweep_ranges is None:
             return  # joined mid-revolution: wait for the next one
-        part = self.lidar.scan_rays(origin, lidar_rot, now_ns, self.lidar.column_rays(first, last - first))
-        self._sweep_ranges[:, first:last] = part.ranges_m[:, first:last]
+        part = self.lidar.cast_rays(origin, lidar_rot, self.lidar.column_rays(first, last - first))
+        self._sweep_ranges[:, first:last] = part.reshape(self.lidar.config.beams, last - first)  # beam-major
         if k == sectors - 1:
             ranges = self._sweep_ranges
-            points = (self.lidar.directions_sensor * ranges.reshape(-1, 1)).astype(np.float32)
-            self.last_scan = LidarScan(self._sweep_stamp_ns, ranges, points, self.lidar.ring)
+            self.last_scan = LidarScan(self._sweep_stamp_ns, ranges, _sweep_points(self.lidar.directions_sensor,
+                                                                                  ranges), self.lidar.ring)
             self._sweep_ranges = None
 
     def close(self) -> None:
@@ -172,3 +184,14 @@ class SimulatedVehicle:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _sweep_points(directions: np.ndarray, ranges: np.ndarray) -> np.ndarray:
+    """(n, 3) float32 points of a swept scan: each direction (float64) times its float32 range, rounded
+    to float32 once — ``(directions * ranges.reshape(-1, 1)).astype(np.float32)`` axis by axis, without
+    the (n, 3) float64 product in between."""
+    flat = ranges.reshape(-1)
+    points = np.empty((len(flat), 3), dtype=np.float32)
+    for k in range(3):
+        np.multiply(directions[:, k], flat, out=points[:, k], casting="same_kind")
+    return points

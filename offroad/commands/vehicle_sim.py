@@ -177,7 +177,10 @@ def check_outputs(args: argparse.Namespace) -> None:
 
 
 def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None, stop: threading.Event,
-          duration_s: float | None, calibration=None, nmea=None) -> dict:
+          duration_s: float | None, calibration=None, nmea=None, paced: bool = True) -> dict:
+    """The vehicle's 10 ms cycle until ``stop`` or ``duration_s``: step, send, receive, stream the LiDAR and
+    the NMEA; kept to real time by a RateKeeper, or as fast as the host allows with ``paced`` False (the
+    capacity bench/bench_realtime.py measures: the same cycle, unpaced)."""
     rk = RateKeeper(CONTROL_PERIOD_NS)
     epoch_ns = time.monotonic_ns()  # LiDAR packet stamps in the host's monotonic time base
     now = 0
@@ -207,7 +210,8 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
         distance += float(np.hypot(*(xy - last_xy)))
         last_xy = xy.copy()
         now += CONTROL_PERIOD_NS
-        rk.keep_time()
+        if paced:
+            rk.keep_time()
     st = vehicle.ecu.state
     wall_s = (time.monotonic_ns() - epoch_ns) / 1e9
     return {"sim_s": now / 1e9, "wall_s": wall_s,

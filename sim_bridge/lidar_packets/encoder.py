@@ -15,6 +15,7 @@ intensity image is given; no-returns get 0 (distance 0 = no return on the HDL-64
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -24,7 +25,6 @@ from sim_bridge.sim_config import LidarConfig
 from vehicle.pointcloud.hdl64_packet import (
     DISTANCE_UNIT_M,
     FIRINGS_PER_PACKET,
-    LASER_DTYPE,
     LASERS,
     LASERS_PER_BLOCK,
     LOWER_BLOCK_ID,
@@ -83,42 +83,53 @@ def encode_scan(scan: LidarScan, config: LidarConfig, stamp_ns: int,
         level = np.where(units > 0, level, 0).astype(np.uint8)
     timestamp_us = timestamp_us_of_hour(stamp_ns)
 
+    column, real, template = _layout(n)
+    # block ids and rotational positions; every laser record and stamp still zero (copied as bytes: a
+    # structured array's own copy goes field by field, ten times slower)
+    packets = template.copy().view(PACKET_DTYPE)
+    lasers = packets["blocks"]["lasers"]  # (packet, block, 32) view; blocks alternate upper, lower per firing
+    n_packets = len(packets)
+    for field, image in (("distance", units), ("intensity", level)):
+        by_firing = image[:, column].T  # (firing, 64): lasers 0–31 go to the upper block, 32–63 to the lower
+        by_firing[~real] = 0  # padding firings carry no returns
+        lasers[field] = by_firing.reshape(n_packets, 2 * FIRINGS_PER_PACKET, LASERS_PER_BLOCK)
+    packets["timestamp_us"] = timestamp_us
+    data = packets.tobytes()
+    size = PACKET_DTYPE.itemsize
+    return [data[i * size:(i + 1) * size] for i in range(n_packets)]
+
+
+@functools.lru_cache(maxsize=8)
+def _layout(n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For ``n`` columns: the scan column of each firing, which firings are real (not padding), and the
+    bytes of the packets with only their block ids and rotational positions set (read-only: copied per
+    scan)."""
     n_packets = packets_per_scan(n)
     firings = n_packets * FIRINGS_PER_PACKET
     k = np.minimum(np.arange(firings), n - 1)  # padding repeats the last real firing's azimuth …
     real = np.arange(firings) < n  # … with no returns
     column = (n - k) % n
     alpha = rotational_position_from_azimuth_rad(column * (2 * np.pi / n))
-
     packets = np.zeros(n_packets, dtype=PACKET_DTYPE)
     shape = (n_packets, FIRINGS_PER_PACKET)
     for half, block_id in ((0, UPPER_BLOCK_ID), (1, LOWER_BLOCK_ID)):
         blocks = packets["blocks"][:, half::2]  # (packet, firing) view: upper blocks are 0, 2, …, lower 1, 3, …
-        rows = slice(half * LASERS_PER_BLOCK, (half + 1) * LASERS_PER_BLOCK)
         blocks["block_id"] = block_id
         blocks["azimuth"] = alpha.reshape(shape)
-        blocks["lasers"] = _lasers(np.where(real[:, None], units[rows, column].T, 0),
-                                   np.where(real[:, None], level[rows, column].T, 0)).reshape(*shape, LASERS_PER_BLOCK)
-    packets["timestamp_us"] = timestamp_us
-    return [p.tobytes() for p in packets]
-
-
-def _lasers(distance_units: np.ndarray, intensity: np.ndarray) -> np.ndarray:
-    """(firings, 32) distance units and intensities as the packet's (distance, intensity) records."""
-    out = np.zeros(distance_units.shape, dtype=LASER_DTYPE)
-    out["distance"] = distance_units
-    out["intensity"] = intensity
-    return out
+    template = packets.view(np.uint8)
+    for a in (column, real, template):
+        a.flags.writeable = False
+    return column, real, template
 
 
 def _distance_units(ranges_m: np.ndarray) -> np.ndarray:
     """Ranges (NaN = no return) -> uint16 2 mm units (0 = no return); ValueError for unencodable ranges."""
     finite = np.isfinite(ranges_m)
-    units = np.zeros(ranges_m.shape, dtype=np.int64)
-    units[finite] = np.rint(ranges_m[finite] / DISTANCE_UNIT_M)
+    # whole units, still float64; no-returns 0 (never rounded: np.rint is ~40× slower on a NaN)
+    units = np.rint(np.divide(ranges_m, DISTANCE_UNIT_M, out=np.zeros(ranges_m.shape), where=finite))
     bad = finite & ((units < 1) | (units > MAX_DISTANCE_UNITS))
     if bad.any():
         ring, col = (int(v) for v in np.argwhere(bad)[0])
         raise ValueError(f"range {ranges_m[ring, col]} m at ring {ring}, column {col} cannot be encoded: the HDL-64E "
                          f"carries {DISTANCE_UNIT_M} to {MAX_DISTANCE_M:.2f} m ({int(bad.sum())} such ranges)")
-    return units.astype(np.uint16)
+    return units.astype(np.uint16)  # exact: whole numbers within [0, 65535]

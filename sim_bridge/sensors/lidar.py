@@ -4,7 +4,8 @@ Model: beams at elevations evenly spaced over [lower_fov, upper_fov], azimuth st
 ``scan`` casts all rays at the scan time from the current pose (no motion skew within a revolution:
 at 8 m/s a 0.1 s revolution moves the sensor 0.8 m, which a deskew step would remove on a real
 sensor); ``scan_rays`` casts one sector, so a caller that sweeps the sectors over the revolution
-(SimulatedVehicle's ``lidar_sweep``) gets a real scan's motion skew. Range noise is Gaussian; returns
+(SimulatedVehicle's ``lidar_sweep``) gets a real scan's motion skew; ``cast_rays`` returns just
+that sector's ranges (what the sweep uses: no scan-sized arrays per sector). Range noise is Gaussian; returns
 beyond max range, below min range, off the terrain or lost at random (dropout) are "no return": NaN in
 the organised output, as real drivers report them.
 
@@ -150,6 +151,7 @@ class Lidar:
     def directions_sensor(self, directions: np.ndarray) -> None:
         self._directions = np.ascontiguousarray(directions, dtype=np.float64)
         self._rows = np.ascontiguousarray(self._directions.T)  # (3, n)
+        self._sector_rows: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}  # column_rays' (ids, rows)
 
     @property
     def rays_per_scan(self) -> int:
@@ -161,9 +163,20 @@ class Lidar:
 
     def column_rays(self, first_column: int, columns: int) -> np.ndarray:
         """Ray indices of azimuth columns [first, first + columns) of every beam (a sector of the sweep)."""
-        cfg = self.config
-        cols = np.arange(first_column, first_column + columns) % cfg.azimuth_steps
-        return (np.arange(cfg.beams)[:, None] * cfg.azimuth_steps + cols[None, :]).ravel()
+        return self._sector(first_column, columns)[0]
+
+    def _sector(self, first_column: int, columns: int) -> tuple[np.ndarray, np.ndarray]:
+        """The ray indices of a sector (``column_rays``) and their (3, m) sensor-frame directions, made
+        once per sector: a sweep casts the same ten sectors every revolution."""
+        key = (first_column, columns)
+        got = self._sector_rows.get(key)
+        if got is None:
+            cfg = self.config
+            cols = np.arange(first_column, first_column + columns) % cfg.azimuth_steps
+            ids = (np.arange(cfg.beams)[:, None] * cfg.azimuth_steps + cols[None, :]).ravel()
+            ids.flags.writeable = False
+            got = self._sector_rows[key] = (ids, np.ascontiguousarray(self._rows[:, ids]))
+        return got
 
     def scan_rays(self, origin_world: np.ndarray, rotation_world: np.ndarray, stamp_ns: int,
                   rays: np.ndarray | None) -> LidarScan:
@@ -173,9 +186,30 @@ class Lidar:
         cycle from that cycle's pose gives the motion skew of a real scan and spreads the cost."""
         cfg = self.config
         n_all = self.rays_per_scan
+        ranges_sub = self.cast_rays(origin_world, rotation_world, rays)
+        if rays is None:
+            ranges = ranges_sub
+        else:
+            ranges = np.full(n_all, np.nan)
+            ranges[np.asarray(rays, dtype=np.intp)] = ranges_sub
+        points = np.empty((n_all, 3), dtype=np.float32)
+        for k in range(3):
+            np.multiply(self._rows[k], ranges, out=points[:, k], casting="same_kind")
+        return LidarScan(stamp_ns, ranges.reshape(cfg.beams, cfg.azimuth_steps).astype(np.float32), points, self.ring)
+
+    def cast_rays(self, origin_world: np.ndarray, rotation_world: np.ndarray, rays: np.ndarray | None) -> np.ndarray:
+        """The measured ranges (float64, NaN = no return) of the rays ``rays`` (indices; None: all) cast
+        from this pose, in the order of ``rays``: what ``scan_rays`` returns for them, without the
+        scan-sized arrays around them (a sweep's sector is a tenth of a scan)."""
+        cfg = self.config
         origin = np.asarray(origin_world, dtype=np.float64)
-        sel = slice(None) if rays is None else np.asarray(rays, dtype=np.intp)
-        dirs = np.einsum("ij,jn->in", np.asarray(rotation_world, dtype=np.float64), self._rows[:, sel])
+        if rays is None:
+            sel, rows = slice(None), self._rows
+        else:
+            sel = np.asarray(rays, dtype=np.intp)
+            cached = self._sector_rows.get((int(sel[0]), len(sel) // cfg.beams)) if len(sel) else None
+            rows = cached[1] if cached is not None and np.array_equal(cached[0], sel) else self._rows[:, sel]
+        dirs = np.einsum("ij,jn->in", np.asarray(rotation_world, dtype=np.float64), rows)
         n_rays = dirs.shape[1]
         z_min, z_max = self._bounds.within(origin[0], origin[1], cfg.max_range_m)
         t_near, t_far = _slab_interval(origin[2], dirs[2], z_min - SLAB_MARGIN_M, z_max + SLAB_MARGIN_M,
@@ -195,15 +229,8 @@ class Lidar:
         self._remember(origin, sel, true_range)
         ranges_sub = true_range + self._rng.normal(0.0, cfg.range_noise_std_m, n_rays)
         no_return |= ~np.isfinite(ranges_sub) | (ranges_sub < cfg.min_range_m) | (ranges_sub > cfg.max_range_m)
-        if rays is None:
-            ranges = np.where(no_return, np.nan, ranges_sub)
-        else:
-            ranges = np.full(n_all, np.nan)
-            ranges[sel] = np.where(no_return, np.nan, ranges_sub)
-        points = np.empty((n_all, 3), dtype=np.float32)
-        for k in range(3):
-            np.multiply(self._rows[k], ranges, out=points[:, k], casting="same_kind")
-        return LidarScan(stamp_ns, ranges.reshape(cfg.beams, cfg.azimuth_steps).astype(np.float32), points, self.ring)
+        ranges_sub[no_return] = np.nan
+        return ranges_sub
 
     def _bracket_end(self, origin: np.ndarray, ray_ids: np.ndarray, t_near: np.ndarray, t_far: np.ndarray) -> np.ndarray:
         """Where the first cast of rays ``ray_ids`` stops, within [t_near, t_far]: past their previous

@@ -47,6 +47,8 @@ class PhysicsWorld:
                                            config.terrain.tile_samples)
         start = scenario.start
         ground = float(scenario.heightmap.height_at(start.x_m, start.y_m))
+        self.steps = 0  # physics steps taken: a state read after the last one is still current
+        self._step_simulation = c.stepSimulation  # bound once (a BulletClient attribute is looked up per access)
         self.vehicle = TrackedVehicle(c, config.vehicle, config.physics, config.drive, start, ground,
                                       ground_roll_pitch(scenario.heightmap, start))
         for _ in range(int(round(SETTLE_S / self.dt_s))):  # let the suspension settle before time starts
@@ -54,7 +56,8 @@ class PhysicsWorld:
 
     def step(self, left_mps: float, right_mps: float) -> None:
         self.vehicle.command(left_mps, right_mps, self.dt_s)
-        self.client.stepSimulation()
+        self._step_simulation()
+        self.steps += 1
 
     def rotation(self, quaternion_xyzw: np.ndarray) -> np.ndarray:
         """The body -> world rotation matrix of a chassis quaternion (pybullet's own conversion)."""

@@ -78,10 +78,11 @@ class TrackedVehicle:
         self._preload_n = sprung * GRAVITY_MPS2 / n
         self.drive = TrackDrive(self.limits.max_track_speed_mps, self.limits.max_accel_mps2, drive.lag_s)
         self._max_torque = drive.max_wheel_torque_nm
+        self._api = _BoundCalls(client)
 
     def command(self, left_mps: float, right_mps: float, dt_s: float) -> None:
         """Set this physics step's track speed command (through the drive model) and suspension forces."""
-        c = self._client
+        c = self._api
         left, right = self.drive.step(left_mps, right_mps, dt_s)
         r = self.geometry.road_wheel_radius_m
         targets = [left / r] * len(self._left_wheels) + [right / r] * len(self._right_wheels)
@@ -95,7 +96,7 @@ class TrackedVehicle:
         self._resist_side_slip()
 
     def _resist_side_slip(self) -> None:
-        c = self._client
+        c = self._api
         _, quat = c.getBasePositionAndOrientation(self.body)
         lin, _ = c.getBaseVelocity(self.body)
         rot = np.array(c.getMatrixFromQuaternion(quat)).reshape(3, 3)
@@ -107,7 +108,7 @@ class TrackedVehicle:
         c.applyExternalForce(self.body, -1, [0.0, force, 0.0], [0.0, 0.0, 0.0], c.LINK_FRAME)
 
     def truth(self) -> VehicleTruth:
-        c = self._client
+        c = self._api
         pos, quat = c.getBasePositionAndOrientation(self.body)
         lin, ang = c.getBaseVelocity(self.body)
         r = self.geometry.road_wheel_radius_m
@@ -123,7 +124,7 @@ class TrackedVehicle:
 
     def lidar_origin_world(self) -> tuple[np.ndarray, np.ndarray]:
         """LiDAR origin (world) and the chassis rotation matrix (body -> world)."""
-        c = self._client
+        c = self._api
         pos, quat = c.getBasePositionAndOrientation(self.body)
         rot = np.array(c.getMatrixFromQuaternion(quat)).reshape(3, 3)
         g = self.geometry
@@ -131,6 +132,20 @@ class TrackedVehicle:
         rest_centre = -wheel_centre_z(g) + g.road_wheel_radius_m
         offset = np.array([g.lidar_forward_m, 0.0, g.lidar_height_m - rest_centre])
         return np.array(pos) + rot @ offset, rot
+
+
+class _BoundCalls:
+    """The pybullet calls and constants a step uses, looked up on ``client`` once: a ``BulletClient``
+    attribute is found and wrapped (its client id bound) anew on every access, ~1.5 µs each, and a 10 ms
+    cycle makes ~30 of them. The calls are the very ones the client hands out."""
+
+    NAMES = ("setJointMotorControlArray", "getJointStates", "getBasePositionAndOrientation", "getBaseVelocity",
+             "getMatrixFromQuaternion", "getEulerFromQuaternion", "applyExternalForce", "VELOCITY_CONTROL",
+             "TORQUE_CONTROL", "LINK_FRAME")
+
+    def __init__(self, client: BulletClient):
+        for name in self.NAMES:
+            setattr(self, name, getattr(client, name))
 
 
 def _bump_stop(q: float, lower: float, upper: float, stiffness: float) -> float:

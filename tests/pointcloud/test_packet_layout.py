@@ -115,3 +115,21 @@ def test_time_stamp_keeps_us_of_the_hour_and_recovers_the_hour_from_a_reference(
     assert resolve_timestamp_ns(10, 0) == 10_000  # never negative at the clock's start
     with pytest.raises(ValueError, match="stamp_ns must be ≥ 0"):
         timestamp_us_of_hour(-1)
+
+
+def test_a_scan_after_another_carries_only_its_own_returns():
+    """The packets' fixed layout (block ids, rotational positions) is made once per column count; the
+    laser records are each scan's own."""
+    config = LidarConfig(azimuth_steps=N)
+    full = np.full((64, N), 10.0)
+    first = encode_scan(hand_scan(full), config, 0)
+    ranges = np.full((64, N), np.nan)
+    ranges[5, 0] = 4.0  # one return: laser 5 of firing 0
+    second = encode_scan(hand_scan(ranges), config, 0)
+    assert first[0][4:6] == (5000).to_bytes(2, "little")  # 10 m / 2 mm in the first scan's laser 0
+    p = second[0]
+    assert p[4 + 5 * 3:6 + 5 * 3] == (2000).to_bytes(2, "little")  # 4 m / 2 mm
+    # every other record of the second scan is empty: 3 packets × 12 blocks × 32 records, one of them set
+    records = [q[100 * b + 4 + 3 * i:100 * b + 7 + 3 * i] for q in second for b in range(12) for i in range(32)]
+    assert sum(r != bytes(3) for r in records) == 1 and len(records) == 3 * 12 * 32
+    assert [q[0:4] for q in second] == [q[0:4] for q in first]  # the same block id and α per packet

@@ -105,3 +105,37 @@ def test_dropout_rate_is_the_configured_one(rough_world):
     lossy = Lidar(world.client, LidarConfig(range_noise_std_m=0.0, dropout_probability=0.1),
                   np.random.default_rng(0), s.heightmap).scan(origin, rot, 0).valid.sum()
     assert lossy / base == pytest.approx(0.9, abs=0.01)  # 10 % of ~50k returns lost, ±1 %
+
+
+def test_a_sector_cast_returns_what_a_scan_of_those_rays_returns(rough_world):
+    """``cast_rays`` (the sweep's sector cast, without scan-sized arrays) gives a scan's ranges bit for bit."""
+    s, world = rough_world
+    cfg = LidarConfig(azimuth_steps=120)
+    origin, rot = world.vehicle.lidar_origin_world()
+    via_scan = Lidar(world.client, cfg, np.random.default_rng(4), s.heightmap)
+    via_cast = Lidar(world.client, cfg, np.random.default_rng(4), s.heightmap)
+    for first in (0, 12, 108):  # three sectors of 12 columns, the last one ending at column 119
+        rays = via_cast.column_rays(first, 12)
+        # beam-major: beam b, column c is ray b · 120 + c, so beam 1 starts 120 rays on from beam 0
+        assert rays[12] - rays[0] == 120 and len(rays) == 64 * 12
+        scan = via_scan.scan_rays(origin, rot, 0, rays)
+        cast = via_cast.cast_rays(origin, rot, rays)
+        # the scan holds the cast's float64 ranges rounded once to float32; the other columns are NaN
+        assert np.array_equal(scan.ranges_m[:, first:first + 12], cast.reshape(64, 12).astype(np.float32),
+                              equal_nan=True)
+        assert np.isnan(np.delete(scan.ranges_m, np.s_[first:first + 12], axis=1)).all()
+        assert np.isfinite(cast).sum() > 0.5 * len(rays)  # most of them see the rough ground
+
+
+def test_the_swept_points_are_the_directions_times_the_float32_ranges(rough_world):
+    """The sweep's points, axis by axis: the same float32 values as the (n, 3) float64 product rounded once."""
+    from sim_bridge.simulated_vehicle import _sweep_points
+
+    s, world = rough_world
+    lidar = Lidar(world.client, LidarConfig(azimuth_steps=120), np.random.default_rng(5), s.heightmap)
+    origin, rot = world.vehicle.lidar_origin_world()
+    ranges = lidar.scan(origin, rot, 0).ranges_m  # (64, 120) float32 with NaN no-returns
+    expected = (lidar.directions_sensor * ranges.reshape(-1, 1)).astype(np.float32)
+    got = _sweep_points(lidar.directions_sensor, ranges)
+    assert got.dtype == np.float32 and got.shape == (64 * 120, 3)
+    assert np.array_equal(got, expected, equal_nan=True)

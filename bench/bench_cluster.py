@@ -2,8 +2,9 @@
 minute) on the process pool and on Ray's local mode, and training (samples per second) on 1 and 2
 torchrun processes (gloo, DistributedDataParallel), each in the same run so the figures compare.
 
-Collection: `offroad collect --scenarios base ramp` on 100 m worlds (64 x 256 LiDAR), 6 s runs, 2 runs per
-worker (``--minutes`` 0.2 per worker), whole command timed (process starts, terrain, Ray's start included).
+Collection: `offroad collect --scenarios base ramp` on 100 m worlds (64 x 256 LiDAR), runs of ``--run-seconds``
+(6 s by default), 2 runs per worker, whole command timed (process starts, terrain, Ray's start included): with
+short runs the start-up costs dominate, so long runs measure the steady rate.
 Training: a seeded synthetic dataset (2 runs x 120 frames, 64 x 64 maps, T = 2, H = 4; 218 training
 samples), the CNN-LSTM at width 8, one thread a process, 3 epochs; samples/s per epoch (training plus
 the validation pass each process makes) — p50 and the slowest epoch.
@@ -37,13 +38,14 @@ def env() -> dict:
     return {**os.environ, "PYTHONPATH": str(ROOT), "OMP_NUM_THREADS": "1", "RAY_USAGE_STATS_ENABLED": "0"}
 
 
-def collect(root: Path, workers: int, ray: bool) -> tuple[float, float, int]:
-    """(driving minutes, wall minutes, runs) of one collection with ``workers`` at once."""
+def collect(root: Path, workers: int, ray: bool, run_s: float = 6.0) -> tuple[float, float, int]:
+    """(driving minutes, wall minutes, runs) of one collection of 2 runs of ``run_s`` per worker, ``workers`` at
+    once."""
     sim = root / "sim.toml"
     sim.write_text(SIM)
     out = root / f"collect_{workers}_{'ray' if ray else 'pool'}"
     cmd = [sys.executable, "-m", "offroad.main", "collect", "--scenarios", "base", "ramp",
-           "--minutes", f"{0.2 * workers:g}", "--max-run-time", "6", "--out", str(out), "--config", str(sim),
+           "--minutes", f"{2 * run_s * workers / 60 - 1e-3:g}", "--max-run-time", f"{run_s:g}", "--out", str(out), "--config", str(sim),
            "--jobs", str(workers), "--no-progress"] + (["--ray", "local"] if ray else [])
     t = time.monotonic()
     subprocess.run(cmd, env=env(), check=True, capture_output=True, cwd=root)
@@ -102,6 +104,7 @@ def main() -> None:
     p.add_argument("--skip-train", action="store_true")
     p.add_argument("--skip-dataset", action="store_true")
     p.add_argument("--logs", type=Path, help="the collection to build datasets from (default: two 12 s drives)")
+    p.add_argument("--run-seconds", type=float, default=6.0, help="each collected run's length (default 6 s)")
     a = p.parse_args()
     print(f"{os.cpu_count()} CPU cores, load average {os.getloadavg()[0]:.1f} at the start (other work shares them)")
     with tempfile.TemporaryDirectory(prefix="bench-cluster-") as tmp:
@@ -110,7 +113,7 @@ def main() -> None:
             print("collection (driving min per wall min; whole command):")
             base = None
             for workers, ray in ((1, False), (2, False), (1, True), (2, True)):
-                driven, wall, runs = collect(root, workers, ray)
+                driven, wall, runs = collect(root, workers, ray, a.run_seconds)
                 rate = driven / wall
                 base = rate if (workers, ray) == (1, False) else base
                 print(f"  {'ray local' if ray else 'pool':9s} {workers} worker(s): {runs} runs, {driven * 60:.0f} s "

@@ -172,8 +172,7 @@ class SimulatedVehicle:
         self._sweep_ranges[:, first:last] = part.reshape(self.lidar.config.beams, last - first)  # beam-major
         if k == sectors - 1:
             ranges = self._sweep_ranges
-            self.last_scan = LidarScan(self._sweep_stamp_ns, ranges, _sweep_points(self.lidar.directions_sensor,
-                                                                                  ranges), self.lidar.ring)
+            self.last_scan = LidarScan(self._sweep_stamp_ns, ranges, self.lidar.points_of(ranges), self.lidar.ring)
             self._sweep_ranges = None
 
     def close(self) -> None:
@@ -185,13 +184,3 @@ class SimulatedVehicle:
     def __exit__(self, *exc) -> None:
         self.close()
 
-
-def _sweep_points(directions: np.ndarray, ranges: np.ndarray) -> np.ndarray:
-    """(n, 3) float32 points of a swept scan: each direction (float64) times its float32 range, rounded
-    to float32 once — ``(directions * ranges.reshape(-1, 1)).astype(np.float32)`` axis by axis, without
-    the (n, 3) float64 product in between."""
-    flat = ranges.reshape(-1)
-    points = np.empty((len(flat), 3), dtype=np.float32)
-    for k in range(3):
-        np.multiply(directions[:, k], flat, out=points[:, k], casting="same_kind")
-    return points

@@ -27,14 +27,24 @@ def weights_report(runs, out: Path) -> str:
                 "scenario", "frames", *COST_NAMES, "largest", *[f"paper {n}" for n in COST_NAMES], "paper largest"]))
 
 
+def _difference_text(r: dict) -> str:
+    """The learner less equal weights per frame with its 95 % interval: "-0.413 [-0.456, -0.371]"."""
+    return f"{r['versus_equal']:+.3f} [{r['versus_equal_low']:+.3f}, {r['versus_equal_high']:+.3f}]"
+
+
+def _versus_equal_interval(r: dict) -> str:
+    """The table's cell: the difference and its verdict, or only the verdict where there is no interval."""
+    if not np.isfinite(r["versus_equal_low"]):
+        return r["against_equal_weights"]
+    return f"{_difference_text(r)} {r['against_equal_weights']}"
+
+
 def _versus_equal(r: dict) -> str:
     """The learner against equal weights, frame by frame, in words: "no better" where the interval holds 0."""
-    interval = (f"[{r['versus_equal_low']:+.3f}, {r['versus_equal_high']:+.3f}]" if np.isfinite(r["versus_equal_low"])
-                else "(no interval)")
+    if not np.isfinite(r["versus_equal_low"]):
+        return f"against equal weights: {r['against_equal_weights']}"
     return (f"per frame, learned {r['learned_frame_cosine']:.3f} against equal weights {r['equal_frame_cosine']:.3f}, "
-            f"difference {r['versus_equal']:+.3f} {interval} — {r['against_equal_weights']} than equal weights"
-            if r["against_equal_weights"] in ("better", "worse", "no better")
-            else f"against equal weights: {r['against_equal_weights']}")
+            f"difference {_difference_text(r)} — {r['against_equal_weights']} than equal weights")
 
 
 def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, pooled=None) -> tuple[str, list[str]]:
@@ -64,9 +74,7 @@ def recovery_report(runs, out: Path, revealed: dict[str, dict] | None = None, po
     write_table_csv(rows, keys, out / "recovery.csv")
     for r in rows:
         if r["frames"]:
-            r["versus_equal_text"] = (f"{r['versus_equal']:+.3f} [{r['versus_equal_low']:+.3f}, "
-                                      f"{r['versus_equal_high']:+.3f}] {r['against_equal_weights']}"
-                                      if np.isfinite(r["versus_equal_low"]) else r["against_equal_weights"])
+            r["versus_equal_text"] = _versus_equal_interval(r)
     verdicts = []
     for r in rows:
         if r["frames"] == 0:

@@ -192,10 +192,18 @@ class Lidar:
         else:
             ranges = np.full(n_all, np.nan)
             ranges[np.asarray(rays, dtype=np.intp)] = ranges_sub
-        points = np.empty((n_all, 3), dtype=np.float32)
+        return LidarScan(stamp_ns, ranges.reshape(cfg.beams, cfg.azimuth_steps).astype(np.float32),
+                         self.points_of(ranges), self.ring)
+
+    def points_of(self, ranges: np.ndarray) -> np.ndarray:
+        """(n, 3) float32 sensor-frame points of a whole scan's ``ranges`` (any shape of n, NaN = no return):
+        each direction times its range, rounded to float32 once — axis by axis, without an (n, 3) float64
+        product in between."""
+        flat = ranges.reshape(-1)
+        points = np.empty((len(flat), 3), dtype=np.float32)
         for k in range(3):
-            np.multiply(self._rows[k], ranges, out=points[:, k], casting="same_kind")
-        return LidarScan(stamp_ns, ranges.reshape(cfg.beams, cfg.azimuth_steps).astype(np.float32), points, self.ring)
+            np.multiply(self._rows[k], flat, out=points[:, k], casting="same_kind")
+        return points
 
     def cast_rays(self, origin_world: np.ndarray, rotation_world: np.ndarray, rays: np.ndarray | None) -> np.ndarray:
         """The measured ranges (float64, NaN = no return) of the rays ``rays`` (indices; None: all) cast

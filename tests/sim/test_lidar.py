@@ -128,14 +128,13 @@ def test_a_sector_cast_returns_what_a_scan_of_those_rays_returns(rough_world):
 
 
 def test_the_swept_points_are_the_directions_times_the_float32_ranges(rough_world):
-    """The sweep's points, axis by axis: the same float32 values as the (n, 3) float64 product rounded once."""
-    from sim_bridge.simulated_vehicle import _sweep_points
-
+    """The sweep's points (``points_of``), axis by axis: the same float32 values as the (n, 3) float64 product
+    rounded once."""
     s, world = rough_world
     lidar = Lidar(world.client, LidarConfig(azimuth_steps=120), np.random.default_rng(5), s.heightmap)
     origin, rot = world.vehicle.lidar_origin_world()
     ranges = lidar.scan(origin, rot, 0).ranges_m  # (64, 120) float32 with NaN no-returns
     expected = (lidar.directions_sensor * ranges.reshape(-1, 1)).astype(np.float32)
-    got = _sweep_points(lidar.directions_sensor, ranges)
+    got = lidar.points_of(ranges)
     assert got.dtype == np.float32 and got.shape == (64 * 120, 3)
     assert np.array_equal(got, expected, equal_nan=True)

@@ -3,13 +3,15 @@ manner of Nav2's critics: each stage reads the candidates' geometry and the plan
 set that the costs (eq. 15) then choose from.
 
 Every stage *prefers*: it keeps the candidates it accepts unless none of those is left, so a plan always
-exists while any candidate is drivable. No stage reads a cost, and with fixed-scale normalisation a
+exists while any candidate is drivable. The roll limit alone is hard: where no candidate is within it, only
+the least-rolling ones are left (``within_roll_limit``). No stage reads a cost, and with fixed-scale normalisation a
 candidate's costs do not depend on the others, so the four costs are computed for the survivors only.
 
 The stages, in their order (docs/primitive_planner.md says why each exists and what it prevents):
 
 1. ``drivable`` — starts near the start state's speed, and no track straddles a cross slope beyond the
-   roll limit (beyond the paper: J_h sees only the slope along the path);
+   roll limit (beyond the paper: J_h sees only the slope along the path), read on M_h and, near the
+   vehicle where M_h is blind, on the ground plane of the measured attitude;
 2. ``stop`` — where the reference stands at the goal within the horizon: the plan ends standing and never
    runs faster than now (or than a creep, from a crawl short of the goal);
 3. ``keep_moving`` — moving, with the goal within reach: at least half the reference's distance;
@@ -27,7 +29,8 @@ from functools import cached_property
 import numpy as np
 
 from planning.costs.cost_matrix import total_cost
-from planning.costs.prepared_candidates import PreparedCandidates
+from planning.costs.prepared_candidates import SIDE_STEP, PreparedCandidates, half_gauge_cross_slope
+from planning.ground_plane import cross_slope_turning
 
 START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of the start speed (the clusters' filter)
 PROGRESS_TOLERANCE = 0.15  # candidates within 15 % of the reference distance (of the closest any gets)
@@ -38,6 +41,8 @@ STOP_CREEP_MPS = 1.0  # … or than this + the margin where the start is slower 
 GOAL_TOLERANCE_M = 0.5  # finish line overrun allowed; stopping: within this of the closest stop to the goal
 CORRIDOR_SLACK_M = 1.0  # outside the corridor: candidates ending within this of the closest to the route
 GOAL_CORRIDOR_M = 1.0  # the corridor once the goal is within reach: a stop cannot move sideways onto the goal
+NEAR_FIELD_M = 5.0  # the LiDAR's blind ground around the vehicle (an HDL-64E 2 m up sees the ground from ~4.3 m)
+ROLL_FALLBACK_SLACK = 0.01  # none within the roll limit: keep those within this (tangent, ~0.5°) of the least roll
 
 
 @dataclass(frozen=True)
@@ -55,6 +60,24 @@ class StageContext:
     finish_direction: np.ndarray  # the route's last direction of travel, unit (2,)
     end_offset_m: np.ndarray  # (m,) each candidate's end point's distance to the route (NaN: not measured, selection "costs")
     corridor_m: float
+    roll_rad: float = 0.0  # the measured attitude (the ground plane under the vehicle: planning/ground_plane.py)
+    pitch_rad: float = 0.0
+    measured_heading_rad: float = 0.0  # the heading it was measured at, in the start frame (0 unless stitched)
+
+    @cached_property
+    def cross_slopes(self) -> np.ndarray:
+        """(m, points) the tangent of the roll at every SIDE_STEP-th point of each candidate: the half gauges
+        across M_h (planning/costs/prepared_candidates.py) and, within NEAR_FIELD_M of the start, where the
+        LiDAR sees no ground and M_h is filled from coarser cells, the ground plane the measured attitude
+        gives, at the point's heading (planning/ground_plane.py) — whichever is steeper."""
+        c = self.candidates
+        on_map = half_gauge_cross_slope(self.elevation_m, c.side_samplers, c.track_gauge_m)
+        if self.roll_rad == 0.0 and self.pitch_rad == 0.0:
+            return on_map
+        x, y = c.x_m[:, ::SIDE_STEP], c.y_m[:, ::SIDE_STEP]
+        on_plane = cross_slope_turning(self.roll_rad, self.pitch_rad,
+                                       c.theta_rad[:, ::SIDE_STEP] - self.measured_heading_rad)
+        return np.maximum(on_map, np.where(np.hypot(x, y) <= NEAR_FIELD_M, on_plane, 0.0))
 
     @cached_property
     def start_gap_mps(self) -> np.ndarray:
@@ -79,10 +102,34 @@ def within_of_best(alive: np.ndarray, value: np.ndarray, slack: float) -> np.nda
 
 def drivable(alive: np.ndarray, ctx: StageContext) -> np.ndarray:
     """Drivable now: the start speed within START_SPEED_TOLERANCE_MPS of the closest (the tracker and
-    ruckig absorb the step), then the roll limit on M_h under the two tracks."""
-    c = ctx.candidates
+    ruckig absorb the step), then the roll limit on M_h under the two tracks (``within_roll_limit``)."""
     alive = within_of_best(alive, ctx.start_gap_mps, START_SPEED_TOLERANCE_MPS)
-    return prefer(alive, c.max_cross_slope(ctx.elevation_m) <= ctx.max_cross_slope)
+    beyond_now = abs(np.tan(ctx.roll_rad)) / np.cos(ctx.pitch_rad) > ctx.max_cross_slope
+    return within_roll_limit(alive, ctx.cross_slopes, ctx.max_cross_slope,
+                             stopping=ctx.candidates.at_point("speed_mps", -1) < STANDING_MPS if beyond_now else None)
+
+
+def within_roll_limit(alive: np.ndarray, cross_slopes: np.ndarray, limit: float,
+                      stopping: np.ndarray | None = None) -> np.ndarray:
+    """The roll limit as a hard filter on ``cross_slopes`` ((m, points), tangents of the roll): the alive
+    candidates whose largest roll is within ``limit``. Where none is — the vehicle already stands beyond the
+    limit, or every way on leads beyond it — not all of them, as a preferring stage would keep, but those
+    whose largest roll is least (within ROLL_FALLBACK_SLACK), and of those the ones rolling least on average
+    (within ROLL_FALLBACK_SLACK / 10): every candidate starts at the start pose's roll, so the largest alone
+    ties a creep on across the slope with a turn out of it, and re-planned every 0.1 s a creep ratchets the
+    vehicle deeper (a DEM route forced onto a 22° side slope crept to 16.3°; with the preferring stage it
+    drove to 18.6°). ``stopping`` ((m,) bool, where the vehicle's own attitude is beyond the limit now): of the
+    least-rolling, those that end standing, where any does — at speed, turning out along the slope took a drive
+    from 15° to 19.3° of roll in 2.5 s; a stop ends the roll's growth, and standing, the turn on the spot
+    turns out of it."""
+    largest = cross_slopes.max(axis=1)
+    inside = alive & (largest <= limit)
+    if inside.any():
+        return inside
+    least = within_of_best(alive, largest, ROLL_FALLBACK_SLACK)
+    if stopping is not None:
+        least = prefer(least, stopping)
+    return within_of_best(least, cross_slopes.mean(axis=1), ROLL_FALLBACK_SLACK / 10.0)
 
 
 def stop(alive: np.ndarray, ctx: StageContext) -> np.ndarray:

@@ -18,7 +18,8 @@ reference's whatever the weights. Here the filters keep, in order:
    cross it least.
 
 Each filter prefers (candidate_stages.prefer): where none passes, it keeps what is left, so a plan exists
-while any candidate is valid. Progress, the reference speed, the stop at the goal and the corridor are
+while any candidate is valid — but the roll limit, where none is within it, keeps only the least-rolling
+(candidate_stages.within_roll_limit). Progress, the reference speed, the stop at the goal and the corridor are
 costs: J_Γ against the timed reference at the same time steps (planning/costs/deviation_in_time.py).
 """
 

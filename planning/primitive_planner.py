@@ -23,6 +23,7 @@ route (bench/bench_planner.py).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -38,6 +39,7 @@ from planning.costs.deviation_in_time import TimedReference
 from planning.costs.layer_warp import layers_in_current_frame, relative_pose
 from planning.costs.prepared_candidates import half_gauge_cross_slope, track_samplers
 from planning.costs.route_window import RouteWindowLookup
+from planning.ground_plane import cross_slope_turning
 from planning.paper_weights import PAPER_WEIGHTS
 from planning.pivot_turn import PivotLimits, PivotPlan, pivot_trajectory
 from planning.plan_record import PlanRecord
@@ -162,7 +164,9 @@ class PrimitivePlanner:
         ctx = StageContext(cands, start.speed_mps, elevation, self._max_cross_slope, ref_distance,
                            stopping=ref.speed_mps[-1] < STANDING_MPS,
                            goal_in_reach=to_go <= float(cands.length_m.max()), goal_xy_m=goal,
-                           finish_direction=finish, end_offset_m=end_offset, corridor_m=self.corridor_m)
+                           finish_direction=finish, end_offset_m=end_offset, corridor_m=self.corridor_m,
+                           roll_rad=_finite_or_zero(inputs.roll_rad), pitch_rad=_finite_or_zero(inputs.pitch_rad),
+                           measured_heading_rad=_finite_or_zero(inputs.yaw_rad - start.yaw_rad))
         reference = None
         if self.selection == "costs":
             obstacle = getattr(layers, "obstacle", None) if self.obstacle_filter else None
@@ -231,7 +235,7 @@ class PrimitivePlanner:
             start.yaw_rad, float(inputs.yaw_rate_radps) if np.isfinite(inputs.yaw_rate_radps) else 0.0, 0.0)
         turn = float(np.angle(np.exp(1j * (target - yaw))))
         if abs(turn) <= (PIVOT_DONE_RAD if turning else PIVOT_GOAL_START_RAD if at_line else PIVOT_START_RAD) or \
-                self._turn_rolls_beyond_the_limit(yaw - start.yaw_rad, turn, elevation):
+                self._turn_rolls_beyond_the_limit(yaw - start.yaw_rad, turn, elevation, inputs, start.yaw_rad):
             self._pivot = None
             return None
         self._pivot = pivot_trajectory(start.x_m, start.y_m, yaw, target, now_ns, self._dt,
@@ -243,16 +247,23 @@ class PrimitivePlanner:
         self._last_curvature = np.zeros(len(plan))  # standing: the next plan's primitives start straight
         return plan
 
-    def _turn_rolls_beyond_the_limit(self, from_rad: float, turn_rad: float, elevation: np.ndarray) -> bool:
+    def _turn_rolls_beyond_the_limit(self, from_rad: float, turn_rad: float, elevation: np.ndarray,
+                                     inputs: PlannerInputs, start_yaw_rad: float) -> bool:
         """Whether facing any heading of the turn (every PIVOT_ROLL_STEP_RAD from ``from_rad`` on by ``turn_rad``,
-        relative to the start frame's x axis) at the start point puts a half gauge across M_h steeper than the
-        roll limit and than it stands at now — the primitives' roll filter, for a turn: on a side slope the
-        roll changes with the heading."""
+        relative to the start frame's x axis, whose yaw is ``start_yaw_rad``) at the start point rolls the
+        vehicle beyond the roll limit and beyond the roll it stands at now — the primitives' roll filter, for a
+        turn: on a side slope the roll changes with the heading. The roll at each heading is the steeper of a
+        half gauge across M_h and the ground plane that the measured roll and pitch give
+        (planning/ground_plane.py: M_h is blind under the vehicle)."""
         steps = max(int(np.ceil(abs(turn_rad) / PIVOT_ROLL_STEP_RAD)), 1)
         heading = from_rad + np.linspace(0.0, turn_rad, steps + 1)
         at_start = np.zeros_like(heading)
-        roll = half_gauge_cross_slope(elevation, track_samplers(self._geometry, at_start, at_start, heading,
-                                                                 self._track_gauge_m), self._track_gauge_m)
+        on_map = half_gauge_cross_slope(elevation, track_samplers(self._geometry, at_start, at_start, heading,
+                                                                   self._track_gauge_m), self._track_gauge_m)
+        measured_heading = float(inputs.yaw_rad) - start_yaw_rad  # the heading the attitude was measured at
+        on_plane = cross_slope_turning(_finite_or_zero(inputs.roll_rad), _finite_or_zero(inputs.pitch_rad),
+                                       heading - _finite_or_zero(measured_heading))
+        roll = np.maximum(on_map, on_plane)
         # beyond the limit and beyond the roll it stands at now: a turn out of a roll is allowed
         return bool(roll[1:].max() > max(self._max_cross_slope, roll[0]))
 
@@ -351,3 +362,10 @@ def distance_to_polyline(polyline: np.ndarray, points: np.ndarray) -> np.ndarray
     p = points[:, None, :]
     t = np.clip(np.sum((p - a) * ab, axis=2) / np.maximum(np.sum(ab * ab, axis=2), 1e-12), 0.0, 1.0)
     return np.min(np.linalg.norm(a + t[..., None] * ab - p, axis=2), axis=1)
+
+
+def _finite_or_zero(value: float) -> float:
+    """An attitude angle as a float, 0 where not finite (no attitude yet: the ground plane reads level and M_h
+    alone decides the roll limit)."""
+    v = float(value)
+    return v if math.isfinite(v) else 0.0

@@ -39,6 +39,7 @@ def results_page(parts: dict[str, str], verdicts: list[str], runs, args, page: P
         lines += ["## Human-like trajectory prediction (paper §5.2)", "", prediction.read_text().strip(), ""]
     titles = {"weights": "## Learned weights (paper Table of optimal human-like weights)",
               "recovery": "## Weight recovery (beyond the paper: the human's hidden weights)",
+              "refusals": "## The learner's refused solves (beyond the paper: by cause and by what their window held)",
               "selection": "## Selection statistics (paper §5.3.4)",
               "objectives": "## The learner's objective (beyond the paper: eq. 18 or the likelihood)",
               "candidates": "## Candidate costs (paper's candidate-cost tables)",

@@ -1,4 +1,4 @@
-"""`offroad eval weights|recovery|selection|candidates|all --logs COLLECTION --out OUT`: the weight
+"""`offroad eval weights|recovery|refusals|selection|candidates|all --logs COLLECTION --out OUT`: the weight
 experiments on a MANNED collection (`offroad collect --out COLLECTION`), each run replayed once with the
 adaptive planner (cached in OUT/replays/; `--jobs N` runs at once on the process pool, or as Ray tasks with
 `--ray local|HOST:PORT`: lab/evaluation/replay_cache.py). `all` writes every table and figure and OUT/RESULTS.md with
@@ -17,6 +17,8 @@ WEIGHT_COMMANDS = {
     "weights": "the learned weights per scenario (the paper's table of optimal human-like weights)",
     "recovery": "learned weights against the simulated human's hidden weights (cosine, argmax)",
     "selection": "per-frame optimal / joint optimal / non-optimal selection against the fixed-weight planners",
+    "refusals": "the learner's refused solves by cause and by what their window held (candidates per frame, the "
+                "prediction's distance to the nearest)",
     "candidates": "candidate costs and totals under each scenario's weights, one table per scenario",
     "objectives": "selection and recovery of the learner with each objective (eq. 18's expected distance, the "
                   "likelihood) on the same replays",
@@ -136,6 +138,10 @@ def run_weight_command(args: argparse.Namespace) -> int:
 
         parts["recovery"], v = wr.recovery_report(runs, args.out, identifiability(args.logs), pooled)
         verdicts += v
+    if cmd in ("refusals", "all"):
+        from lab.evaluation.refusal_report import refusals_report
+
+        parts["refusals"] = refusals_report(replays, args.out, learner)
     if cmd in ("selection", "all"):
         parts["selection"], v = wr.selection_report(runs, args.out, figures=not args.no_figures, pooled=pooled)
         verdicts += v

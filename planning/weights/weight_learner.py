@@ -72,6 +72,11 @@ class WeightLearner:
             frames = list(self._window)
         return self._solve(frames)
 
+    def window(self) -> list[WeightFrame]:
+        """The frames the next solve weighs (eq. 21's window), oldest first: a copy."""
+        with self._lock:
+            return list(self._window)
+
     def latest(self) -> WeightSolution | None:
         """The newest good solution (the weights the planner should use), None before the first."""
         with self._lock:

@@ -178,7 +178,8 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
                  "--timing-seconds", "4", "--sim-config", str(sim), "--closedloop-scenarios", "base",
                  "--closedloop-planners", "adaptive,fixed:rough,human", "--closedloop-seconds", "5",
                  "--closedloop-sim-config", str(sim), "--jobs", "2", "--no-progress"]) == 0
-    for name in ("weights.csv", "recovery.csv", "selection.csv", "candidates_base.csv", "RESULTS.md", "weights.png",
+    for name in ("weights.csv", "recovery.csv", "refusals.csv", "selection.csv", "candidates_base.csv", "RESULTS.md",
+                 "weights.png",
                  "selection_base.png", "timing.csv", "closedloop.csv", "closedloop.md", "closedloop.png"):
         assert (out / name).exists(), name
     closed = list(csv.DictReader((out / "closedloop.csv").read_text().splitlines()))
@@ -193,6 +194,7 @@ def test_eval_all_end_to_end_on_the_test_collection(manned_collection, tmp_path,
     assert int(timing["planning cycle (maps → command)"][1]) == 40 and int(timing["network"][1]) >= 30
     text = (out / "RESULTS.md").read_text()
     assert "## Selection statistics (paper §5.3.4)" in text and "![weights.png](weights.png)" in text
+    assert "## The learner's refused solves" in text and "| base | " in text.split("## The learner's refused solves")[1]
     assert "## Closed loop (beyond the paper" in text and "![closedloop.png](closedloop.png)" in text
     assert "--closedloop-scenarios base --closedloop-planners adaptive,fixed:rough,human --closedloop-seconds 5" in text
     # both controller drives measured against the human's: a path distance in metres, finite

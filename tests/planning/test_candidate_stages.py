@@ -18,7 +18,7 @@ from planning.candidate_stages import (
     run_stages,
     stop,
 )
-from tests.costs.conftest import grid, stack
+from tests.costs.conftest import Batch, grid, stack
 from tests.planning.stage_contexts import all_alive, constant_speed, stage_context, straight_profile
 
 
@@ -32,7 +32,7 @@ def test_drivable_keeps_the_start_speed_and_the_roll_limit():
     # starts at 4.0, 4.4, 5.0, 3.0 m/s against a 4.0 m/s start: within 0.5 m/s of the closest (gap 0) -> first two
     b = stack(constant_speed(4.0), constant_speed(4.4), constant_speed(5.0), constant_speed(3.0))
     assert drivable(all_alive(4), stage_context(b)).tolist() == [True, True, False, False]
-    # a side slope of 0.5 m per m across y (26.6° > 15°) everywhere: no candidate passes, so none is ruled out
+    # a side slope of 0.5 m per m across y (26.6° > 15°) everywhere: none passes, all roll alike, none is ruled out
     g = grid()
     side = 0.5 * g.centres_xy[1]
     assert drivable(all_alive(4), stage_context(b, elevation=side)).tolist() == [True, True, False, False]
@@ -40,6 +40,57 @@ def test_drivable_keeps_the_start_speed_and_the_roll_limit():
     b2 = stack(constant_speed(4.0), constant_speed(4.0, y_m=3.0))
     ramp = np.where(g.centres_xy[1] > 1.0, 0.5 * (g.centres_xy[1] - 1.0), 0.0)
     assert drivable(all_alive(2), stage_context(b2, elevation=ramp)).tolist() == [True, False]
+    # Beyond the limit everywhere, the roll limit does not give up: the least-rolling are kept. h = 0.35·y +
+    # 0.3·max(y − 2, 0): at y = 0 the half-gauge slopes are 0.35 (19.3° > 15°), at y = 3 (tracks at 2 and 4 m)
+    # 0.65 (33°) — only the first is kept (a preferring stage kept both).
+    steeper = 0.35 * g.centres_xy[1] + 0.3 * np.maximum(g.centres_xy[1] - 2.0, 0.0)
+    assert drivable(all_alive(2), stage_context(b2, elevation=steeper)).tolist() == [True, False]
+
+
+
+def test_drivable_reads_the_roll_near_the_vehicle_from_its_attitude():
+    # Flat layers (M_h is blind under the vehicle), but the vehicle measures 20° of roll: the ground plane under
+    # it. Facing on (θ = 0) the near points roll tan 20° = 0.364 > tan 15° = 0.268; a candidate facing 90° off
+    # the measured heading has the level axis across its tracks: |tan 0 · sin 90° + tan 20° · cos 90°| = 0.
+    across = constant_speed(4.0)
+    turned = Batch(across.x_m, across.y_m, np.full_like(across.x_m, np.pi / 2), across.speed_mps,
+                   across.curvature_per_m)
+    b = stack(across, turned)
+    rolled = stage_context(b, roll_rad=float(np.deg2rad(20.0)))
+    assert drivable(all_alive(2), rolled).tolist() == [False, True]
+    assert np.allclose(rolled.cross_slopes.max(axis=1), [np.tan(np.deg2rad(20.0)), 0.0], atol=1e-12)
+    # 10° of roll: tan 10° = 0.176 ≤ 0.268, both within the limit
+    assert drivable(all_alive(2), stage_context(b, roll_rad=float(np.deg2rad(10.0)))).tolist() == [True, True]
+
+
+
+def test_beyond_the_roll_limit_it_turns_out_of_the_roll_rather_than_creep_on():
+    # Rolled 20° now, crawling at 0.5 m/s (3 m in 6 s: every point within the 5 m near field). Creeping on
+    # straight keeps tan 20° = 0.364 at every point; turning to 90° off by the end starts there too (the same
+    # largest roll: a tie) but rolls less on average (cos of the heading: mean of tan 20° · cos θ over the
+    # points < 0.364). The creep would ratchet the vehicle deeper, plan after plan; the turn is kept alone.
+    creep = constant_speed(0.5)
+    turn = Batch(creep.x_m, creep.y_m, np.linspace(0.0, np.pi / 2, creep.x_m.shape[1])[None], creep.speed_mps,
+                 creep.curvature_per_m)
+    ctx = stage_context(stack(creep, turn), start_speed=0.5, roll_rad=float(np.deg2rad(20.0)))
+    largest = ctx.cross_slopes.max(axis=1)
+    assert np.allclose(largest, np.tan(np.deg2rad(20.0)))  # both beyond 0.268, tied on the largest
+    assert ctx.cross_slopes[1].mean() < ctx.cross_slopes[0].mean() - 0.1
+    assert drivable(all_alive(2), ctx).tolist() == [False, True]
+
+
+def test_rolled_beyond_the_limit_at_speed_it_brakes():
+    # Rolled 20° now at 4 m/s, flat layers beyond the 5 m near field. Driving on at 4 m/s leaves the near field
+    # after 1.25 s and then reads 0 on the map, so on average it rolls less than braking to a stop within it
+    # (4 m over 2 s: every point near, tan 20° each) — yet both reach tan 20° = 0.364 > 0.268 at the start, and
+    # a vehicle beyond the limit now ends standing: the braking one is kept.
+    onward, braking = constant_speed(4.0), straight_profile(np.r_[np.linspace(4.0, 0.0, 21), np.zeros(40)])
+    ctx = stage_context(stack(onward, braking), roll_rad=float(np.deg2rad(20.0)))
+    assert ctx.cross_slopes[0].mean() < ctx.cross_slopes[1].mean()  # the mean alone would drive on
+    assert drivable(all_alive(2), ctx).tolist() == [False, True]
+    # not beyond the limit now (10°): both within it, both kept
+    assert drivable(all_alive(2), stage_context(stack(onward, braking), roll_rad=float(np.deg2rad(10.0)))).tolist() \
+        == [True, True]
 
 
 def test_stop_keeps_plans_that_end_standing_no_faster_than_now():

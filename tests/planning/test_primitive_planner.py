@@ -402,3 +402,19 @@ def test_no_turn_on_the_spot_into_a_roll_beyond_the_limit(shared):
         for k in range(3):  # every plan from the same measured state (stitch=False), from the first one on
             p.plan(standing.with_maps(stack), k * 100_000_000)
             assert (p.last.mode == "pivot") == turns, (turns, k, p.last.mode)
+
+
+def test_no_turn_on_the_spot_into_a_roll_the_attitude_measures(shared):
+    # M_h is blind under the vehicle (filled flat from coarser cells); the attitude is not. Standing at (40, 0)
+    # facing +y, 90° left of a route along +x, on flat layers: level, it turns onto the route. Measured
+    # pitched 20° nose up (θ = −20°: facing up a 20° slope rising along world y), facing the route would put
+    # the slope across the tracks: |tan θ · sin(−90°)| = tan 20° = 0.364 > tan 15° = 0.268 — no turn.
+    g = GridGeometry.from_config(GridConfig())
+    route = np.array([[20.0, 0.0], [80.0, 0.0]])
+    stack = CostLayers(g, np.zeros(g.shape), np.zeros(g.shape))
+    for pitch_deg, turns in ((0.0, True), (-20.0, False), (-10.0, True)):  # 10°: tan 10° = 0.176 < 0.268
+        p = _planner(shared, route, stitch=False)
+        standing = PlannerInputs(40.0, 0.0, np.pi / 2, 0.0, roll_rad=0.0, pitch_rad=float(np.deg2rad(pitch_deg)))
+        for k in range(3):
+            p.plan(standing.with_maps(stack), k * 100_000_000)
+            assert (p.last.mode == "pivot") == turns, (pitch_deg, k, p.last.mode)

@@ -66,7 +66,8 @@ class StageContext:
 
     @cached_property
     def cross_slopes(self) -> np.ndarray:
-        """(m, points) the tangent of the roll at every SIDE_STEP-th point of each candidate: the half gauges
+        """(m, points) the cross slope (dz per metre across the tracks: the roll's tangent, on level heading) at
+        every SIDE_STEP-th point of each candidate: the half gauges
         across M_h (planning/costs/prepared_candidates.py) and, within NEAR_FIELD_M of the start, where the
         LiDAR sees no ground and M_h is filled from coarser cells, the ground plane the measured attitude
         gives, at the point's heading (planning/ground_plane.py) — whichever is steeper."""
@@ -102,7 +103,9 @@ def within_of_best(alive: np.ndarray, value: np.ndarray, slack: float) -> np.nda
 
 def drivable(alive: np.ndarray, ctx: StageContext) -> np.ndarray:
     """Drivable now: the start speed within START_SPEED_TOLERANCE_MPS of the closest (the tracker and
-    ruckig absorb the step), then the roll limit on M_h under the two tracks (``within_roll_limit``)."""
+    ruckig absorb the step), then the roll limit under the two tracks — on M_h, and near the vehicle also on the
+    ground plane of its measured attitude (``StageContext.cross_slopes``) — as a hard filter that, where the
+    attitude itself is beyond the limit, keeps the least-rolling that stop (``within_roll_limit``)."""
     alive = within_of_best(alive, ctx.start_gap_mps, START_SPEED_TOLERANCE_MPS)
     beyond_now = abs(np.tan(ctx.roll_rad)) / np.cos(ctx.pitch_rad) > ctx.max_cross_slope
     return within_roll_limit(alive, ctx.cross_slopes, ctx.max_cross_slope,

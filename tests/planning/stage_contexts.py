@@ -27,13 +27,14 @@ def constant_speed(speed: float, y_m: float = 0.0, points: int = 61) -> Batch:
 
 
 def stage_context(batch: Batch, *, start_speed=4.0, reference=24.0, stopping=False, in_reach=False, goal_x=100.0,
-                  end_offset=None, corridor_m=3.0, elevation=None, roll_rad=0.0) -> StageContext:
+                  end_offset=None, corridor_m=3.0, elevation=None, roll_rad=0.0,
+                  measured_heading_rad=0.0) -> StageContext:
     g = grid()
     c = PreparedCandidates.build(batch, g)
     offsets = np.abs(c.at_point("y_m", -1)) if end_offset is None else np.asarray(end_offset, dtype=np.float64)
     return StageContext(c, start_speed, np.zeros(g.shape) if elevation is None else elevation, np.tan(np.deg2rad(15.0)),
                         reference, stopping, in_reach, np.array([goal_x, 0.0]), np.array([1.0, 0.0]), offsets,
-                        corridor_m, roll_rad=roll_rad)
+                        corridor_m, roll_rad=roll_rad, measured_heading_rad=measured_heading_rad)
 
 
 def all_alive(n: int) -> np.ndarray:

@@ -61,6 +61,11 @@ def test_drivable_reads_the_roll_near_the_vehicle_from_its_attitude():
     assert np.allclose(rolled.cross_slopes.max(axis=1), [np.tan(np.deg2rad(20.0)), 0.0], atol=1e-12)
     # 10° of roll: tan 10° = 0.176 ≤ 0.268, both within the limit
     assert drivable(all_alive(2), stage_context(b, roll_rad=float(np.deg2rad(10.0)))).tolist() == [True, True]
+    # The attitude measured facing 90° left of the start frame's x axis (a stitched start): now the candidate
+    # facing π/2 faces as measured (Δ = 0: tan 20°, out) and the one facing 0 is 90° off it (Δ = −90°: 0, in).
+    turned_frame = stage_context(b, roll_rad=float(np.deg2rad(20.0)), measured_heading_rad=np.pi / 2)
+    assert np.allclose(turned_frame.cross_slopes.max(axis=1), [0.0, np.tan(np.deg2rad(20.0))], atol=1e-12)
+    assert drivable(all_alive(2), turned_frame).tolist() == [True, False]
 
 
 

@@ -29,7 +29,7 @@ from functools import cached_property
 import numpy as np
 
 from planning.costs.cost_matrix import total_cost
-from planning.costs.prepared_candidates import SIDE_STEP, PreparedCandidates, half_gauge_cross_slope
+from planning.costs.prepared_candidates import PreparedCandidates
 from planning.ground_plane import cross_slope_turning
 
 START_SPEED_TOLERANCE_MPS = 0.5  # candidates start within half a speed bin of the start speed (the clusters' filter)
@@ -72,13 +72,17 @@ class StageContext:
         LiDAR sees no ground and M_h is filled from coarser cells, the ground plane the measured attitude
         gives, at the point's heading (planning/ground_plane.py) — whichever is steeper."""
         c = self.candidates
-        on_map = half_gauge_cross_slope(self.elevation_m, c.side_samplers, c.track_gauge_m)
+        on_map = c.cross_slopes(self.elevation_m)
         if self.roll_rad == 0.0 and self.pitch_rad == 0.0:
             return on_map
-        x, y = c.x_m[:, ::SIDE_STEP], c.y_m[:, ::SIDE_STEP]
-        on_plane = cross_slope_turning(self.roll_rad, self.pitch_rad,
-                                       c.theta_rad[:, ::SIDE_STEP] - self.measured_heading_rad)
+        x, y, theta = (c.at_points(f, c.side_points) for f in ("x_m", "y_m", "theta_rad"))
+        on_plane = cross_slope_turning(self.roll_rad, self.pitch_rad, theta - self.measured_heading_rad)
         return np.maximum(on_map, np.where(np.hypot(x, y) <= NEAR_FIELD_M, on_plane, 0.0))
+
+    @property
+    def beyond_now(self) -> bool:
+        """The vehicle's own attitude is beyond the roll limit: the plane's cross slope at the measured heading."""
+        return float(cross_slope_turning(self.roll_rad, self.pitch_rad, 0.0)) > self.max_cross_slope
 
     @cached_property
     def start_gap_mps(self) -> np.ndarray:
@@ -107,9 +111,8 @@ def drivable(alive: np.ndarray, ctx: StageContext) -> np.ndarray:
     ground plane of its measured attitude (``StageContext.cross_slopes``) — as a hard filter that, where the
     attitude itself is beyond the limit, keeps the least-rolling that stop (``within_roll_limit``)."""
     alive = within_of_best(alive, ctx.start_gap_mps, START_SPEED_TOLERANCE_MPS)
-    beyond_now = abs(np.tan(ctx.roll_rad)) / np.cos(ctx.pitch_rad) > ctx.max_cross_slope
-    return within_roll_limit(alive, ctx.cross_slopes, ctx.max_cross_slope,
-                             stopping=ctx.candidates.at_point("speed_mps", -1) < STANDING_MPS if beyond_now else None)
+    stopping = ctx.candidates.at_point("speed_mps", -1) < STANDING_MPS if ctx.beyond_now else None
+    return within_roll_limit(alive, ctx.cross_slopes, ctx.max_cross_slope, stopping)
 
 
 def within_roll_limit(alive: np.ndarray, cross_slopes: np.ndarray, limit: float,

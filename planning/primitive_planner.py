@@ -209,7 +209,8 @@ class PrimitivePlanner:
         more than PIVOT_DONE_RAD away: the turn then continues from its own yaw, rate and acceleration — and
         is not at the goal (less than PIVOT_MIN_TO_GO_M of route left and within GOAL_REACHED_M of it), and
         where no heading on the way there rolls the vehicle beyond the roll limit on M_h (``elevation``, start
-        frame) or on the ground plane of the measured attitude (``_turn_rolls_beyond_the_limit``). ``to_go``: the route left beyond the start's place on it. None: plan with primitives."""
+        frame) or on the ground plane of the measured attitude (``_turn_rolls_beyond_the_limit``). ``to_go``: the
+        route left beyond the start's place on it. None: plan with primitives."""
         ref = self._reference
         # At the goal it never turns: with less than PIVOT_MIN_TO_GO_M of route left the direction to "6 m
         # ahead" is the direction to the goal, which swings round for a vehicle standing on it. But a vehicle

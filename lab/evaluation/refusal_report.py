@@ -18,6 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lab.evaluation.replay_cache import learner_frame_at
 from lab.evaluation.tables import markdown_table, write_table_csv
 from lab.evaluation.weight_experiments import SCENARIOS
 from planning.weights.weight_config import WeightConfig
@@ -44,10 +45,8 @@ def run_solves(run, config: WeightConfig | None = None) -> list[tuple[bool, str,
     learner = WeightLearner(config, threaded=False)
     solves = []
     for k in range(len(run.stamp_ns)):
-        if not run.planned[k] or run.counts[k] == 0 or run.learner_counts[k] < 2:
-            continue
-        f = run.learner_frame(k)
-        sol = learner.submit(WeightFrame.build(int(run.stamp_ns[k]), run.learner_costs[f], run.learner_distances_m[f]))
+        frame = learner_frame_at(run, k)
+        sol = learner.submit(frame) if frame is not None else None
         if sol is not None:
             solves.append((sol.ok, "" if sol.ok else refusal_cause(sol.reason), window_kind(learner.window())))
     return solves

@@ -218,6 +218,17 @@ def replayed_runs(collection: Path, cache: Path, model=None, max_frames: int | N
     return [ReplayedRun.load(path) for path in paths]
 
 
+def learner_frame_at(run: ReplayedRun, k: int):
+    """The WeightFrame the run's plan k gave the learner, None where it gave none (not planned, no candidates,
+    fewer than two for the learner)."""
+    from planning.weights.weight_frame import WeightFrame
+
+    if not run.planned[k] or run.counts[k] == 0 or run.learner_counts[k] < 2:
+        return None
+    f = run.learner_frame(k)
+    return WeightFrame.build(int(run.stamp_ns[k]), run.learner_costs[f], run.learner_distances_m[f])
+
+
 def relearn(run: ReplayedRun, config=None) -> ReplayedRun:
     """The run's adaptive planner again with the learner of ``config`` (default WeightConfig), from the
     replay's own frames: the weights each plan uses are the learner's latest good ones after the frames
@@ -226,7 +237,6 @@ def relearn(run: ReplayedRun, config=None) -> ReplayedRun:
     candidates are the replay's: a ``config`` with another candidate set is a ValueError (replay again)."""
     from dataclasses import replace
 
-    from planning.weights.weight_frame import WeightFrame
     from planning.weights.weight_learner import WeightLearner
 
     config = config or WeightConfig()
@@ -247,9 +257,9 @@ def relearn(run: ReplayedRun, config=None) -> ReplayedRun:
         if not run.planned[k] or run.counts[k] == 0:
             continue
         chosen[k] = int(np.argmin(run.costs[s] @ w + run.offsets[s]))
-        f = run.learner_frame(k)
-        if run.learner_counts[k] >= 2:
-            sol = learner.submit(WeightFrame.build(int(run.stamp_ns[k]), run.learner_costs[f], run.learner_distances_m[f]))
+        frame = learner_frame_at(run, k)
+        if frame is not None:
+            sol = learner.submit(frame)
             if sol is not None and sol.ok:
                 solved[k], solve_ms[k] = True, sol.solve_ms
     return replace(run, weights_used=used, chosen=chosen, solved=solved, solve_ms=solve_ms)

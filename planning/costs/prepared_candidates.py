@@ -101,15 +101,20 @@ class PreparedCandidates:
                   *self.equidistant_xy_theta]
         return sum(a.nbytes for a in arrays) + sum(s.nbytes for s in (self.sampler, *self.side_samplers))
 
-    def max_cross_slope(self, elevation_m: np.ndarray) -> np.ndarray:
-        """(m,) the tangent of the largest roll along each candidate (every SIDE_STEP-th point): the steeper
-        of the two half-gauge slopes |M_h(left track) − M_h(centre)| and |M_h(centre) − M_h(right track)|
-        over gauge / 2. J_h (eq. 9) differentiates along the path only, so a path along a side slope costs
+    def cross_slopes(self, elevation_m: np.ndarray) -> np.ndarray:
+        """(m, points) the tangent of the roll at every SIDE_STEP-th point of each candidate
+        (``side_points``): the steeper of the two half-gauge slopes |M_h(left track) − M_h(centre)| and
+        |M_h(centre) − M_h(right track)| over gauge / 2. J_h (eq. 9) differentiates along the path only, so a path along a side slope costs
         nothing there — this is what keeps it off embankments. Half gauges, not the whole: with one track
         on an embankment's crest and the other down its flank the vehicle tips about the crest, at the
         flank's slope, while the two tracks' heights differ by less (long_curve: the track-to-track slope
         read 12–14° where the INS measured 20–25° of roll)."""
-        return half_gauge_cross_slope(elevation_m, self.side_samplers, self.track_gauge_m).max(axis=1)
+        return half_gauge_cross_slope(elevation_m, self.side_samplers, self.track_gauge_m)
+
+    @property
+    def side_points(self) -> np.ndarray:
+        """The point indices the side samplers (and ``cross_slopes``) read: every SIDE_STEP-th."""
+        return np.arange(0, self.coordinates.shape[2], SIDE_STEP)
 
     def at_point(self, field: str, point: int) -> np.ndarray:
         """One field (``x_m`` … ``curvature_per_m``) of every candidate at one point index, (m,)."""

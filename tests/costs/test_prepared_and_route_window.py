@@ -90,8 +90,8 @@ def test_cross_slope_under_the_tracks_is_the_planes_slope_for_any_gauge():
     layers = plane_layers(G, cy=0.3)
     for gauge in (1.0, 2.0, 3.0):
         pc = PreparedCandidates.build(straight(0.0, start=(0.0, 1.0)), G, RAW, track_gauge_m=gauge)
-        assert pc.max_cross_slope(layers.elevation_m)[0] == pytest.approx(0.3, rel=1e-9)
-        assert pc.take([0]).max_cross_slope(layers.elevation_m)[0] == pytest.approx(0.3, rel=1e-9)
+        assert pc.cross_slopes(layers.elevation_m)[0].max() == pytest.approx(0.3, rel=1e-9)
+        assert pc.take([0]).cross_slopes(layers.elevation_m)[0].max() == pytest.approx(0.3, rel=1e-9)
     with pytest.raises(CostInputError, match="track_gauge_m"):
         PreparedCandidates.build(straight(0.0), G, RAW, track_gauge_m=0.0)
 
@@ -103,4 +103,4 @@ def test_cross_slope_on_an_embankment_crest_is_the_flanks_slope():
     x, y = G.centres_xy
     layers = CostLayers(G, 0.5 * np.minimum(y - 0.25, 0.0), np.zeros(G.shape))
     pc = PreparedCandidates.build(straight(0.0, start=(0.0, 0.25)), G, RAW, track_gauge_m=2.0)
-    assert pc.max_cross_slope(layers.elevation_m)[0] == pytest.approx(0.5, rel=1e-9)
+    assert pc.cross_slopes(layers.elevation_m)[0].max() == pytest.approx(0.5, rel=1e-9)

@@ -9,6 +9,7 @@ import numpy as np
 from sim_bridge.sim_config import TerrainConfig
 from sim_bridge.terrain.dem_loader import is_dem_path, load_dem_scenario
 from sim_bridge.terrain.registry import make_scenario
+from sim_bridge.terrain.route_stretch import route_stretch
 from sim_bridge.terrain.scenario import Scenario, StartPose
 from sim_bridge.terrain.side_slope import side_slope_report
 
@@ -76,10 +77,14 @@ def load_scenario(name: str, terrain: TerrainConfig, seed: int = 0, route: str |
                   start: str | None = None, dem_cell_m: float | None = None,
                   origin_latlon: tuple[float, float] | None = None) -> Scenario:
     if is_dem_path(name):
-        return load_dem_scenario(name, terrain.cell_m, terrain.extent_m, dem_cell_m,
-                                 parse_route(route) if route else None, parse_start(start) if start else None,
-                                 origin_latlon, seed)
-    if route or start or dem_cell_m is not None:
+        scenario = load_dem_scenario(name, terrain.cell_m, terrain.extent_m, dem_cell_m,
+                                     parse_route(route) if route else None, parse_start(start) if start else None,
+                                     origin_latlon, seed)
+    elif route or start or dem_cell_m is not None:
         raise ValueError("--route, --start and --dem-cell-size apply to DEM files only; "
                          f"{name!r} is a built-in scenario with its own route")
-    return make_scenario(name, seed=seed, extent_m=terrain.extent_m, cell_m=terrain.cell_m)
+    else:
+        scenario = make_scenario(name, seed=seed, extent_m=terrain.extent_m, cell_m=terrain.cell_m)
+    if terrain.stretch_m is None:
+        return scenario
+    return route_stretch(scenario, terrain.stretch_m, terrain.stretch_margin_m)

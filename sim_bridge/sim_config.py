@@ -109,6 +109,13 @@ class TerrainConfig(StrictModel):
     extent_m: float = Field(320.0, ge=60.0, le=2000.0)
     cell_m: float = Field(0.2, ge=0.02, le=0.2)
     tile_samples: int = Field(257, ge=3, le=362, description="mesh tile size; pybullet caps a mesh at 131,072 vertices")
+    stretch_m: float | None = Field(
+        None, gt=10.0, le=5000.0,
+        description="drive only this many metres of the route, on the terrain around them cut from the full-size "
+                    "world (sim_bridge/terrain/route_stretch.py: centred on the scenario's own terrain; the layout "
+                    "stays the one the models were trained on); None: the whole route")
+    stretch_margin_m: float = Field(40.0, gt=0.0, le=500.0,
+                                    description="the terrain kept around a stretch, each side of its route")
 
 
 class RecordingConfig(StrictModel):

@@ -31,8 +31,8 @@ from lab.evaluation.tables import markdown_table, write_table_csv
 from lab.replay.replay_runner import parse_planner
 from planning.paper_weights import PAPER_WEIGHTS
 
-DEFAULT_SECONDS = 120.0  # simulated seconds a drive may take (the 100 m worlds' drives take 22–35 s)
-DEFAULT_SIM_CONFIG = Path(__file__).parent / "configs" / "closedloop_sim.toml"  # 100 m worlds, 512-step LiDAR
+DEFAULT_SECONDS = 120.0  # simulated seconds a drive may take (the 100 m stretches' drives take 31–37 s)
+DEFAULT_SIM_CONFIG = Path(__file__).parent / "configs" / "closedloop_sim.toml"  # 100 m stretches of 320 m worlds
 
 CLOSED_LOOP_KEY = {"base": "mean_deviation_m", "long_curve": "mean_deviation_m",
                    "ramp": "rms_vertical_accel_mps2", "undulate": "rms_vertical_accel_mps2",

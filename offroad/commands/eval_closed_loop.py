@@ -27,7 +27,7 @@ def add_closed_loop_arguments(e: argparse.ArgumentParser, prefix: str = "") -> N
                    help="simulated seconds a drive may take to reach its goal" + (" (0: no closed loop)" if prefix else ""))
     e.add_argument(f"--{prefix}sim-config", type=Path, default=DEFAULT_SIM_CONFIG,
                    help="simulator configuration TOML of the drives (world size, LiDAR, seed; default "
-                        "lab/evaluation/configs/closedloop_sim.toml: 100 m worlds)")
+                        "lab/evaluation/configs/closedloop_sim.toml: 100 m stretches of the 320 m worlds)")
     e.add_argument(f"--{prefix}logs", type=Path, help="keep every drive's MCAP here (default: not kept)")
     e.add_argument(f"--{prefix}selection", choices=["stages", "costs"],
                    help="the primitive planner's candidate selection ([planner] selection; default: its default)")

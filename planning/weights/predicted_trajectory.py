@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+GOAL_REACH_M = 10.0  # a finish-line crossing farther than this from the goal is another part of the route
+
 
 @dataclass(frozen=True)
 class PredictedTrajectory:
@@ -30,6 +32,31 @@ class PredictedTrajectory:
         c, s = np.cos(yaw), np.sin(yaw)
         world = np.column_stack([x + c * p[:, 0] - s * p[:, 1], y + s * p[:, 0] + c * p[:, 1]])
         return cls(int(stamp_ns), np.arange(len(p) + 1) * dt_s, np.vstack([[x, y], world]))
+
+    def standing_at_goal(self, goal_xy_m: np.ndarray, finish_direction: np.ndarray,
+                         reach_m: float = GOAL_REACH_M) -> "PredictedTrajectory":
+        """The prediction with the person stopping at the route's goal: from the first point past the finish
+        line (the line through ``goal_xy_m`` across ``finish_direction``, within ``reach_m`` of the goal), every
+        point is where the path crosses it. The network never saw a drive end — a recording stops where the
+        person stands at the goal, so no sample's 6 s future holds that stop — and near the goal it predicts
+        driving on beyond it, where no candidate may go (the finish-line stage): compared with that, the
+        candidates' distances say nothing of the weights. Unchanged where no
+        point crosses the line, or where the ego itself is past it."""
+        g = np.asarray(goal_xy_m, dtype=np.float64)
+        u = np.asarray(finish_direction, dtype=np.float64)
+        u = u / np.hypot(*u)
+        along = (self.xy_m - g) @ u  # > 0: past the finish line
+        past = np.flatnonzero(along > 0.0)
+        if len(past) == 0 or past[0] == 0:
+            return self
+        k = int(past[0])
+        t = along[k - 1] / (along[k - 1] - along[k])  # the crossing between points k − 1 and k
+        crossing = self.xy_m[k - 1] + t * (self.xy_m[k] - self.xy_m[k - 1])
+        if np.hypot(*(crossing - g)) > reach_m:
+            return self
+        xy = self.xy_m.copy()
+        xy[k:] = crossing
+        return PredictedTrajectory(self.stamp_ns, self.t_s, xy)
 
     def at(self, stamp_ns: int, t_s: np.ndarray, pose: tuple[float, float, float]) -> np.ndarray:
         """The prediction at times ``stamp_ns`` + ``t_s`` in the frame of ``pose`` (x, y, yaw world), (n, 2).

@@ -114,3 +114,46 @@ def test_spread_sample_keeps_the_ends_and_spaces_the_rest_evenly():
     np.testing.assert_array_equal(spread_sample(rows, 3), [100, 105, 110])  # linspace(0, 10, 3) = 0, 5, 10
     np.testing.assert_array_equal(spread_sample(rows, 20), rows)  # fewer than asked: all
     assert len(spread_sample(rows, 0)) == 0
+
+
+def test_the_prediction_stands_where_it_crosses_the_goals_finish_line():
+    # 4 m/s along +x from (10, 0) for 6 s (to x = 34); the goal at (20, 0.5), the finish line x = 20 across +x
+    p = _straight(4.0)
+    stopped = p.standing_at_goal(np.array([20.0, 0.5]), np.array([1.0, 0.0]))
+    # it reaches x = 20 after 10 m = 2.5 s (point 25): up to there unchanged, from there on standing at (20, 0)
+    np.testing.assert_array_equal(stopped.xy_m[:26], p.xy_m[:26])
+    np.testing.assert_allclose(stopped.xy_m[25:], np.tile([20.0, 0.0], (36, 1)), atol=1e-12)
+    np.testing.assert_array_equal(stopped.t_s, p.t_s)
+    # between points: the crossing itself; 4 m/s over 0.1 s is 0.4 m, so a line at x = 20.2 falls mid-step
+    mid = p.standing_at_goal(np.array([20.2, 0.0]), np.array([2.0, 0.0]))  # the direction need not be unit
+    np.testing.assert_allclose(mid.xy_m[26:], np.tile([20.2, 0.0], (35, 1)), atol=1e-12)
+    np.testing.assert_allclose(mid.xy_m[26 - 1], [20.0, 0.0], atol=1e-12)
+
+
+def test_a_prediction_that_never_reaches_the_goal_or_starts_past_it_or_crosses_far_away_is_unchanged():
+    p = _straight(4.0)  # x from 10 to 34
+    assert p.standing_at_goal(np.array([50.0, 0.0]), np.array([1.0, 0.0])) is p  # short of the goal
+    assert p.standing_at_goal(np.array([5.0, 0.0]), np.array([1.0, 0.0])) is p  # the ego is past it already
+    # the line x = 20 is crossed at (20, 0), 15 m from a goal at (20, 15): another part of the route (> 10 m)
+    assert p.standing_at_goal(np.array([20.0, 15.0]), np.array([1.0, 0.0])) is p
+
+
+def test_the_learner_weighs_the_candidates_against_the_prediction_standing_at_the_goal():
+    from vehicle.runtime.build import human_like_planner
+    from vehicle.runtime.runtime_config import PlannerConfig, RouteConfig, RuntimeConfig
+
+    lib = PrimitiveLibrary.load(default_library_path("tracked"), vehicle="tracked")
+    inner = PrimitivePlanner(lib, np.array([[0.0, 0.0], [22.0, 0.0]]), weights=PAPER_WEIGHTS["base"])
+    config = RuntimeConfig(route=RouteConfig(file="route.gpx"), planner=PlannerConfig(weight_mode="adaptive"))
+    planner = human_like_planner(config, inner)  # the shipped ONNX export; no maps, so it predicts nothing
+    try:
+        planner.prediction = _straight(4.0)  # from (10, 0) on past the goal at x = 22 (it reaches x = 34)
+        assert planner.plan(PlannerInputs(10.0, 0.0, 0.0, 3.0), NOW_NS) is not None
+        stopped = _straight(4.0).standing_at_goal(np.array([22.0, 0.0]), np.array([1.0, 0.0]))
+        assert stopped.xy_m[-1, 0] == 22.0  # the person stands at the goal from 3 s on
+        expected = plan_frame(inner.last, stopped)
+        np.testing.assert_array_equal(planner.last_frame.distances_m, expected.distances_m)
+        past = plan_frame(inner.last, _straight(4.0))  # the raw prediction would have given other distances
+        assert not np.allclose(past.distances_m, expected.distances_m)
+    finally:
+        planner.close()

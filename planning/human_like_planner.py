@@ -91,8 +91,8 @@ class HumanLikePlanner:
         if plan is not None and p is not None and now_ns - p.stamp_ns <= self.max_prediction_age_ns:
             try:
                 c = self.learner.config
-                frame = plan_frame(self.planner.last, self._standing_at_goal(p), c.candidate_set, c.alignment,
-                                   self.frame_costs)
+                frame = plan_frame(self.planner.last, p.standing_at_goal(*self.planner.finish_line()),
+                                   c.candidate_set, c.alignment, self.frame_costs)
             except ValueError as exc:
                 self.frames_refused += 1
                 self.last_frame_error = str(exc)
@@ -102,14 +102,6 @@ class HumanLikePlanner:
                 self.learner.submit(frame, now_ns)
         self._log_solution(now_ns)
         return plan
-
-    def _standing_at_goal(self, prediction: PredictedTrajectory) -> PredictedTrajectory:
-        """The prediction the learner compares the candidates with: stopping at the route's goal
-        (PredictedTrajectory.standing_at_goal), where the planner has a route."""
-        route = getattr(self.planner, "route_xy_m", None)
-        if route is None or len(route) < 2:
-            return prediction
-        return prediction.standing_at_goal(route[-1], route[-1] - route[-2])
 
     def _predict(self, stack, now_ns: int) -> None:
         if self._stack_ns is not None and stack.stamp_ns - self._stack_ns > self.max_stack_gap_ns:

@@ -308,13 +308,19 @@ class PrimitivePlanner:
         return TimedReference.at_times(ref.t_s, c * dx + s * dy, -s * dx + c * dy, ref.yaw_rad - start.yaw_rad,
                                        points, self._dt)
 
-    def _goal_in(self, start: "StartState") -> tuple[np.ndarray, np.ndarray]:
-        """The route's end and its direction of travel there, in the start frame."""
-        c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
-        to_start = lambda v: np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])  # noqa: E731
+    def finish_line(self) -> tuple[np.ndarray, np.ndarray]:
+        """The route's end and its unit direction of travel there, world frame: the goal stage's finish line
+        (planning/candidate_stages.py) and the one the weight learner's prediction stops at."""
         end = self._reference.xy[-1]
         direction = end - self._reference.xy[-2]
-        return to_start(end - (start.x_m, start.y_m)), to_start(direction / np.linalg.norm(direction))
+        return end, direction / np.linalg.norm(direction)
+
+    def _goal_in(self, start: "StartState") -> tuple[np.ndarray, np.ndarray]:
+        """The finish line (``finish_line``) in the start frame."""
+        c, s = np.cos(start.yaw_rad), np.sin(start.yaw_rad)
+        to_start = lambda v: np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])  # noqa: E731
+        end, direction = self.finish_line()
+        return to_start(end - (start.x_m, start.y_m)), to_start(direction)
 
     def _layers_at(self, start: "StartState", inputs: PlannerInputs):
         """The cost layers in the frame of the plan's start pose, where the candidates start. A map stack

@@ -12,6 +12,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from planning.route.resample import arc_lengths
+
 GOAL_REACH_M = 10.0  # a finish-line crossing farther than this from the goal is another part of the route
 
 
@@ -78,5 +80,5 @@ class PredictedTrajectory:
         t0 = (stamp_ns - self.stamp_ns) / 1e9
         t = np.append(np.arange(t0, self.t_s[-1], step_s), self.t_s[-1]) if t0 < self.t_s[-1] else self.t_s[-1:]
         xy = self.at(self.stamp_ns, t, pose)
-        s = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(xy, axis=0).T))])
+        s = arc_lengths(xy)
         return s, xy

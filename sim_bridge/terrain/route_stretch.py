@@ -4,7 +4,8 @@ The closed-loop evaluation drives many short drives. Shrinking the world to shor
 layout — a built-in scenario is drawn for 320 m and scales with the extent, so in a 100 m world the
 long_curve's radius is 28 m, not 90 m — and the CNN-LSTM, trained on 320 m worlds, then predicts on
 geometry it never saw (measured 2026-12-25 on long_curve: the prediction 0.39 / 0.83 / 2.58 m off the
-route over its first 1 s / 1–3 s / 3–6 s in the 100 m world, 0.08 / 0.15 / 0.44 m in the 320 m one).
+route over its first 1 s / 1–3 s / 3–6 s in the 100 m world, 0.08 / 0.15 / 0.44 m over the first 120 m of
+the 320 m one).
 A stretch keeps the full-size world's terrain and route as they are and cuts out ``length_m`` of the route,
 centred on the part of it that crosses the scenario's own terrain class (the ramp, the crossing; the
 route's middle where the class covers all of it or none), with the terrain within ``margin_m`` of that
@@ -17,13 +18,9 @@ import dataclasses
 
 import numpy as np
 
+from planning.route.resample import arc_lengths
 from sim_bridge.terrain.heightmap import Heightmap
 from sim_bridge.terrain.scenario import Scenario, TerrainClass, start_on_route
-
-
-def arc_lengths(route_xy_m: np.ndarray) -> np.ndarray:
-    """Cumulative arc length (m) at each route point, 0 at the first."""
-    return np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route_xy_m, axis=0).T))])
 
 
 def stretch_span(scenario: Scenario, length_m: float) -> tuple[float, float]:

@@ -6,7 +6,8 @@ import pytest
 
 from sim_bridge.sim_config import SimConfig, TerrainConfig
 from sim_bridge.scenario_source import load_scenario
-from sim_bridge.terrain.route_stretch import arc_lengths, route_stretch, stretch_span
+from planning.route.resample import arc_lengths
+from sim_bridge.terrain.route_stretch import route_stretch, stretch_span
 from sim_bridge.terrain.scenario import TerrainClass
 
 

@@ -32,6 +32,7 @@ from foundation.output_file import OutputError, atomic_write_text, check_output
 from foundation.realtime.rate_keeper import RateKeeper
 from offroad.arg_types import non_negative_float, port, positive_int
 from sim_bridge.lidar_packets.encoder import encode_scan
+from sim_bridge.frame_sender import frame_sender
 from sim_bridge.scenario_source import load_scenario
 from sim_bridge.sim_config import LidarConfig, SimConfig
 from sim_bridge.simulated_vehicle import CONTROL_PERIOD_NS, SimulatedVehicle
@@ -186,10 +187,11 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
     now = 0
     start_xy = vehicle.truth().position_m[:2].copy()
     distance, last_xy, sent, received, bus_errors = 0.0, start_xy.copy(), 0, 0, 0
+    send = frame_sender(bus)  # one system call a frame on SocketCAN
     while not stop.is_set() and (duration_s is None or now < duration_s * 1e9):
         for msg in vehicle.step(now):
             try:
-                bus.send(msg)
+                send(msg)
                 sent += 1
             except Exception:  # noqa: BLE001 — a full or lost bus is the controller's problem to detect
                 pass

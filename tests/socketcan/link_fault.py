@@ -3,10 +3,12 @@
 Run as a separate process next to ``offroad run`` (standard library only: one interpreter for the whole
 watch, not one ``offroad ctl`` start per poll — in the guest a start costs more than a short engagement
 lasts). It asks the control socket for the gate's state every ``--poll-s``; ``--delay-s`` after the first
-ENGAGED it sets the link down for ``--down-s``, then up again, and writes what it saw as JSON: whether the
-gate engaged, its state at the last answer before the link went down, whether the controller was still
-running (and that last answer whole), and the CLOCK_MONOTONIC times (the controller's own event clock)
-of both edges — the down edge bracketed by the start and the end of the ``ip`` command.
+ENGAGED (the state, or a transition into it among the status's recent events: an engagement that a host
+under load cuts shorter than a poll is seen too) it sets the link down for ``--down-s``, then up again, and
+writes what it saw as JSON: whether the gate engaged, its state at the last answer before the link went
+down, whether the controller was still running (and that last answer whole), and the CLOCK_MONOTONIC times
+(the controller's own event clock) of both edges — the down edge bracketed by the start and the end of the
+``ip`` command.
 
     python link_fault.py --socket ctl.sock --pid PID --link vcant1 --report fault.json
 """
@@ -21,17 +23,36 @@ import subprocess
 import time
 
 
-def _status(path: str) -> dict | None:
+def _answer(path: str, request: str, timeout_s: float = 1.0) -> dict | None:
+    """The control socket's answer to ``request`` (one JSON line each way); None where it does not answer."""
     try:
         with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as sock:
-            sock.settimeout(1.0)
+            sock.settimeout(timeout_s)
             sock.connect(path)
-            sock.sendall(b'{"request": "status"}\n')
+            sock.sendall(json.dumps({"request": request}).encode() + b"\n")
             line = sock.makefile("rb").readline()
-        status = json.loads(line)["status"]
-        return status if isinstance(status.get("gate_state"), str) else None
-    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        answer = json.loads(line)
+        return answer if isinstance(answer, dict) else None
+    except (OSError, ValueError):
         return None  # not listening yet, or gone
+
+
+def _status(path: str) -> dict | None:
+    answer = _answer(path, "status")
+    status = None if answer is None else answer.get("status")
+    return status if isinstance(status, dict) and isinstance(status.get("gate_state"), str) else None
+
+
+def _request(path: str, request: str) -> bool:
+    """Send an operator request; True where the socket answered it ``ok`` (the answer waits for the loop)."""
+    answer = _answer(path, request, timeout_s=3.0)
+    return bool(answer is not None and answer.get("ok"))
+
+
+def _engaged_event(status: dict | None) -> bool:
+    """Whether the status's recent events hold a transition into ENGAGED."""
+    events = [] if status is None else status.get("events") or []
+    return any(isinstance(e, dict) and " -> ENGAGED" in str(e.get("detail", "")) for e in events)
 
 
 def _alive(pid: int) -> bool:
@@ -51,7 +72,7 @@ def main() -> int:
     ap.add_argument("--delay-s", type=float, default=0.5)
     ap.add_argument("--down-s", type=float, default=1.0)
     ap.add_argument("--poll-s", type=float, default=0.05)
-    ap.add_argument("--wait-s", type=float, default=30.0)
+    ap.add_argument("--wait-s", type=float, default=600.0)  # the controller exits first (its --duration)
     a = ap.parse_args()
     report: dict = {"engaged_seen": False, "state_before_down": None, "alive_at_down": False,
                     "down_ns": None, "down_done_ns": None, "up_ns": None}
@@ -62,8 +83,8 @@ def main() -> int:
         state = None if status is None else status["gate_state"]
         if status is not None:
             report["state_before_down"], report["last_status"] = state, status
-        if state == "ENGAGED" and engaged_at is None:
-            engaged_at = time.monotonic()
+        if engaged_at is None and (state == "ENGAGED" or _engaged_event(status)):
+            engaged_at = time.monotonic()  # an engagement shorter than a poll is seen too: the status's events
             report["engaged_seen"] = True
         if engaged_at is not None and time.monotonic() - engaged_at >= a.delay_s:
             break

@@ -19,11 +19,10 @@ from offroad.commands.log import export_can
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
 
 
-def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "",
-           vehicle_sched: str = "") -> tuple[dict, dict, Path, str]:
+def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "") -> tuple[dict, dict, Path, str]:
     """The controller as the unit runs it: ``[realtime] policy = "fifo"`` — its control loop and CAN receive
-    thread real time, every other thread SCHED_OTHER — and its memory locked. The vehicle runs as
-    ``vehicle_sched`` says (a ``chrt`` prefix; none: SCHED_OTHER) — the guest has one CPU for both."""
+    thread real time, every other thread SCHED_RR 5 — and its memory locked. The vehicle runs SCHED_OTHER —
+    the guest has one CPU for both. ``during``: a shell line run while the controller does ($RUN its pid)."""
     (tmp_path / "run.toml").write_text(
         f'[can]\ninterface = "socketcan"\nchannel = "{vcan}"\n[route]\nfile = "{tmp_path / "route.gpx"}"\n'
         f'[log]\ndirectory = "{tmp_path / "logs"}"\nfsync = false\n[planner]\nkind = "route"\n'
@@ -33,7 +32,7 @@ def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "",
 cd {tmp_path}
 candump -L {vcan} > candump.log &
 DUMP=$!
-{vehicle_sched} {OFFROAD} vehicle-sim --scenario base --world kinematic --bus socketcan:{vcan} --duration 600 \\
+{OFFROAD} vehicle-sim --scenario base --world kinematic --bus socketcan:{vcan} --duration 600 \\
     --write-route route.gpx --summary vs.json > vs.log 2>&1 &
 VS=$!
 for i in $(seq 300); do [ -f route.gpx ] && break; sleep 0.1; done
@@ -55,18 +54,28 @@ wait $DUMP || true
 
 
 def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan, tmp_path):
-    run, vs, capture, logs = _drive(tmp_path, vcan, 20.0)
+    # a safety driver at the control socket engages again after each stop (tests/socketcan/reengage.py)
+    driver = tmp_path / "reengage.json"
+    during = (f"{sys.executable} -I {Path(__file__).with_name('reengage.py')} --socket {tmp_path / 'ctl.sock'} "
+              f"--pid $RUN --report {driver}")
+    run, vs, capture, logs = _drive(tmp_path, vcan, 20.0, during=during)
     transitions = [d for _, n, d in run["events"] if n == "transition"]
-    assert transitions[:1] == ["DISENGAGED -> ENGAGED: engage request"], (transitions, logs)
+    engagements = [t for t in transitions if t == "DISENGAGED -> ENGAGED: engage request"]
     # measured in the guest (2026-12-24): on an otherwise idle host engaged 13.7–17 s of 20, 54–73 m driven, no
-    # stop, the vehicle at 0.64–0.75× real time (one guest CPU for both processes); on a host loaded by other
-    # work the production limits trip — inputs 30 ms old, a cycle 115 ms late (the ECU's command timeout
-    # inferred) — and the gate stops, naming why. What must hold either way: the drive, and that every stop is
-    # one of the gate's own, for a named cause
-    assert all(_a_safety_stop(t) for t in transitions[1:]), transitions
+    # stop, the vehicle at 0.64–0.75× real time (one guest CPU for both processes). Measured 2026-12-25 on the
+    # same kind of machine: every system call of the guest traps to the host (59 µs, clock reads included),
+    # the two processes take ~97 % of the guest's CPU, the vehicle runs at 0.70–0.95× real time and its IMU
+    # frames come 30 ms late within 0.2–1.1 s of an engagement; a cycle may come 2.8 s late at the start (the
+    # ECU's command timeout inferred, an e-stop before any engagement). The production limits trip and the gate
+    # stops, naming why. What must hold either way: the drive, under as many engagements as the driver needed,
+    # and that every other transition is one of the gate's own stops, for a named cause, or its clearing
+    assert engagements, (transitions, logs)
+    assert all(_a_safety_stop(t) for t in transitions if t not in engagements), transitions
+    assert json.loads(driver.read_text())["engaged_seen"]  # the driver saw the first engagement
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}, logs  # every CRC and counter good
     # driven under the controller's commands: idle host 72.9–73.9 m; loaded, a stop may come within seconds
-    # (3.2 m measured) — ≥ 0.4 m is 1 s engaged at the planner's 0.8 m/s² (½ · 0.8 · 1²)
+    # (3.2 m measured; 2026-12-25 0.08–1.03 m in one engagement) — ≥ 0.4 m is 1 s engaged at the planner's
+    # 0.8 m/s² (½ · 0.8 · 1²), over all engagements
     assert vs["distance_m"] > 0.4, (vs, logs)
     # on the way out three inactive commands: the vehicle's targets fall to zero, it comes to a stand
     assert vs["command_timeouts"] >= 1  # the ECU's 100 ms timeout after the controller exited
@@ -86,7 +95,8 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
     assert run["locked_bytes"] > 0  # lock_memory = true: mlockall held
     print(f"two-process HIL over {vcan}: {run['cycles']} cycles, states {run['states']}, cycle CPU p50 "
           f"{run['cycle_cpu_us_p50']:.0f} µs, period error p99 {run['period_error_us_p99']:.0f} µs; vehicle "
-          f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m; {count} frames logged")
+          f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m in {len(engagements)} engagements; "
+          f"{count} frames logged")
 
 
 def _a_safety_stop(transition: str) -> bool:
@@ -110,11 +120,13 @@ def test_the_link_going_down_mid_drive_stops_the_vehicle(vcan, tmp_path):
     assert 100.0 <= first_timeout_ms <= 300.0, (vs["timeout_events_ms"], logs)
     stops = [(t, d) for t, n, d in run["events"] if n == "transition"]
     transitions = [d for _, d in stops]
-    # engaged once; left for a named cause; with the link back it does not engage again by itself
-    assert transitions[0] == "DISENGAGED -> ENGAGED: engage request", transitions
-    assert transitions[1].startswith("ENGAGED -> ") and _a_safety_stop(transitions[1]), transitions
+    # engaged once (before it only the gate's own stops and their clearing: a cycle late at the start, see the
+    # test above); left for a named cause; with the link back it does not engage again by itself
     assert sum(t.endswith("engage request") for t in transitions) == 1, transitions
-    left_at_ns = stops[1][0]
+    first = transitions.index("DISENGAGED -> ENGAGED: engage request")
+    assert all(_a_safety_stop(t) for t in transitions[:first]), transitions
+    assert transitions[first + 1].startswith("ENGAGED -> ") and _a_safety_stop(transitions[first + 1]), transitions
+    left_at_ns = stops[first + 1][0]
     if seen["state_before_down"] == "ENGAGED":
         # engaged when the link went down (some time while `ip` ran: 435 ms measured from its start in the
         # guest, process start included): the gate stops on the lost link — inputs stale after 3 periods

@@ -88,18 +88,25 @@ class CanReceiveThread:
 
     def _run(self) -> None:
         enter_thread(ThreadRole.CAN_RECEIVE)  # its scheduling under [realtime]
+        # progress_ns is the watchdog's clock (monotonic), not the injected stamp clock; where they are one, a
+        # frame's stamp is its turn's progress too: one clock read a frame, not two (in the user-mode Linux
+        # guest a clock read is a system call, 59 µs, and the vehicle's 360 frames a second each wake this)
+        stamps_are_progress = self._clock_ns is time.monotonic_ns
+        self.progress_ns = time.monotonic_ns()
         while not self._stop.is_set():
-            self.progress_ns = time.monotonic_ns()  # the watchdog's clock, not the injected stamp clock
             try:
                 msg = self._bus.recv(timeout=RECV_TIMEOUT_S)
             except can.CanError as exc:
                 self.errors += 1
                 self.last_error = str(exc)
+                self.progress_ns = time.monotonic_ns()
                 self._stop.wait(ERROR_BACKOFF_S)
                 continue
             if msg is None:
+                self.progress_ns = time.monotonic_ns()  # a turn with nothing received (the 50 ms timeout)
                 continue
             stamp = self._clock_ns()
+            self.progress_ns = stamp if stamps_are_progress else time.monotonic_ns()
             with self._lock:
                 if len(self._queue) >= self.max_queue:
                     self._queue.popleft()

@@ -18,49 +18,12 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import socket
 import subprocess
+import sys
 import time
 
-
-def _answer(path: str, request: str, timeout_s: float = 1.0) -> dict | None:
-    """The control socket's answer to ``request`` (one JSON line each way); None where it does not answer."""
-    try:
-        with socket.socket(socket.AF_UNIX, socket.SOCK_STREAM) as sock:
-            sock.settimeout(timeout_s)
-            sock.connect(path)
-            sock.sendall(json.dumps({"request": request}).encode() + b"\n")
-            line = sock.makefile("rb").readline()
-        answer = json.loads(line)
-        return answer if isinstance(answer, dict) else None
-    except (OSError, ValueError):
-        return None  # not listening yet, or gone
-
-
-def _status(path: str) -> dict | None:
-    answer = _answer(path, "status")
-    status = None if answer is None else answer.get("status")
-    return status if isinstance(status, dict) and isinstance(status.get("gate_state"), str) else None
-
-
-def _request(path: str, request: str) -> bool:
-    """Send an operator request; True where the socket answered it ``ok`` (the answer waits for the loop)."""
-    answer = _answer(path, request, timeout_s=3.0)
-    return bool(answer is not None and answer.get("ok"))
-
-
-def _engaged_event(status: dict | None) -> bool:
-    """Whether the status's recent events hold a transition into ENGAGED."""
-    events = [] if status is None else status.get("events") or []
-    return any(isinstance(e, dict) and " -> ENGAGED" in str(e.get("detail", "")) for e in events)
-
-
-def _alive(pid: int) -> bool:
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    return True
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # run with -I: the script's folder is not on the path
+from control_client import alive, engaged, status  # noqa: E402
 
 
 def main() -> int:
@@ -78,18 +41,18 @@ def main() -> int:
                     "down_ns": None, "down_done_ns": None, "up_ns": None}
     deadline = time.monotonic() + a.wait_s
     engaged_at = None
-    while time.monotonic() < deadline and _alive(a.pid):
-        status = _status(a.socket)
-        state = None if status is None else status["gate_state"]
-        if status is not None:
-            report["state_before_down"], report["last_status"] = state, status
-        if engaged_at is None and (state == "ENGAGED" or _engaged_event(status)):
+    while time.monotonic() < deadline and alive(a.pid):
+        found = status(a.socket)
+        state = None if found is None else found["gate_state"]
+        if found is not None:
+            report["state_before_down"], report["last_status"] = state, found
+        if engaged_at is None and engaged(found):
             engaged_at = time.monotonic()  # an engagement shorter than a poll is seen too: the status's events
             report["engaged_seen"] = True
         if engaged_at is not None and time.monotonic() - engaged_at >= a.delay_s:
             break
         time.sleep(a.poll_s)
-    if engaged_at is not None and _alive(a.pid):
+    if engaged_at is not None and alive(a.pid):
         report["alive_at_down"] = True
         report["down_ns"] = time.monotonic_ns()
         subprocess.run(["ip", "link", "set", "down", a.link], check=True)

@@ -1,7 +1,7 @@
 """A safety driver at the control socket: engages the gate again each time it has stopped, until the run ends.
 
-Run as a separate process next to ``offroad run --engage-when-ready`` (standard library only, as
-link_fault.py). It asks for the gate's state every ``--poll-s``; once the gate has engaged (the state, or a
+Run as a separate process next to ``offroad run --engage-when-ready`` (standard library only:
+control_client.py). It asks for the gate's state every ``--poll-s``; once the gate has engaged (the state, or a
 transition into ENGAGED among the status's recent events) it sends ``{"request": "engage"}`` whenever the
 state is DISENGAGED again — the gate accepts it only where everything is ready, as for any operator — and
 writes what it did as JSON: engage requests sent and the ones the socket acknowledged.
@@ -18,7 +18,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # run with -I: the script's folder is not on the path
-from link_fault import _alive, _engaged_event, _request, _status  # noqa: E402
+from control_client import alive, engaged, request, status  # noqa: E402
 
 
 def main() -> int:
@@ -31,13 +31,13 @@ def main() -> int:
     a = ap.parse_args()
     report = {"engaged_seen": False, "requests": 0, "acknowledged": 0}
     deadline = time.monotonic() + a.wait_s
-    while time.monotonic() < deadline and _alive(a.pid):
-        status = _status(a.socket)
-        if status is not None:
-            report["engaged_seen"] |= status["gate_state"] == "ENGAGED" or _engaged_event(status)
-            if report["engaged_seen"] and status["gate_state"] == "DISENGAGED":
+    while time.monotonic() < deadline and alive(a.pid):
+        found = status(a.socket)
+        if found is not None:
+            report["engaged_seen"] |= engaged(found)
+            if report["engaged_seen"] and found["gate_state"] == "DISENGAGED":
                 report["requests"] += 1
-                report["acknowledged"] += _request(a.socket, "engage")
+                report["acknowledged"] += request(a.socket, "engage")
         time.sleep(a.poll_s)
     with open(a.report, "w") as f:
         json.dump(report, f)

@@ -71,7 +71,8 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
     # and that every other transition is one of the gate's own stops, for a named cause, or its clearing
     assert engagements, (transitions, logs)
     assert all(_a_safety_stop(t) for t in transitions if t not in engagements), transitions
-    assert json.loads(driver.read_text())["engaged_seen"]  # the driver saw the first engagement
+    driven = json.loads(driver.read_text())
+    assert driven["engaged_seen"]  # the driver saw the first engagement
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}, logs  # every CRC and counter good
     # driven under the controller's commands: idle host 72.9–73.9 m; loaded, a stop may come within seconds
     # (3.2 m measured; 2026-12-25 0.08–1.03 m in one engagement) — ≥ 0.4 m is 1 s engaged at the planner's
@@ -95,7 +96,8 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
     assert run["locked_bytes"] > 0  # lock_memory = true: mlockall held
     print(f"two-process HIL over {vcan}: {run['cycles']} cycles, states {run['states']}, cycle CPU p50 "
           f"{run['cycle_cpu_us_p50']:.0f} µs, period error p99 {run['period_error_us_p99']:.0f} µs; vehicle "
-          f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m in {len(engagements)} engagements; "
+          f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m in {len(engagements)} engagements "
+          f"({driven['acknowledged']} of the driver's {driven['requests']} engage requests answered ok); "
           f"{count} frames logged")
 
 

@@ -53,6 +53,8 @@ class EcuState:
     last_command_ns: int | None = None
     command_timeouts: int = 0
     timeout_events: list = field(default_factory=list)  # (last valid command ns, zeroed at ns)
+    active_commands: int = 0  # valid commands followed with ENABLE = 1 in UNMANNED: the controller drove
+    max_target_mps: float = 0.0  # the largest track speed target among them
     faults: int = 0
     frames_sent: dict[str, int] = field(default_factory=dict)
 
@@ -99,6 +101,9 @@ class VehicleEcu:
         if not (math.isfinite(left) and math.isfinite(right)):
             active = False
         self.state.target_left_mps, self.state.target_right_mps = (left, right) if active else (0.0, 0.0)
+        if active:
+            self.state.active_commands += 1
+            self.state.max_target_mps = max(self.state.max_target_mps, abs(left), abs(right))
         self.state.faults &= ~int(VehicleFault.COMMAND_TIMEOUT)
 
     def targets(self, now_ns: int) -> tuple[float, float]:

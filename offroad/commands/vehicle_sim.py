@@ -221,7 +221,8 @@ def _loop(vehicle: SimulatedVehicle, bus, sender, lidar_cfg: LidarConfig | None,
             # 5 late periods drops the lag), so its frames came late — the controller sees stale inputs
             "real_time_factor": now / 1e9 / wall_s if wall_s > 0 else 1.0, "resyncs": rk.resyncs,
             "distance_m": distance, "frames_sent": sent, "frames_received": received, "bus_errors": bus_errors,
-            "command_timeouts": st.command_timeouts,
+            "command_timeouts": st.command_timeouts, "active_commands": st.active_commands,
+            "max_target_mps": st.max_target_mps,
             "timeout_events_ms": [((z - c) / 1e6) for c, z in st.timeout_events],
             "rx_rejections": {f"{k[0]}:{k[1]}": v for k, v in vehicle.ecu.rejections.items()},
             "overruns": rk.overruns, "final_xy": last_xy.tolist(), "start_xy": start_xy.tolist()}

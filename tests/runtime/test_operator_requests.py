@@ -160,3 +160,25 @@ def test_a_stale_socket_is_replaced_and_a_file_that_is_not_one_is_refused(tmp_pa
     with pytest.raises(ControlSocketError, match="exists and is not a socket"):
         ControlServer(plain, r_requests, dict)
     assert plain.read_text() == "not a socket"  # never written over
+
+
+
+def test_engage_when_ready_is_spent_by_an_operator_engagement_and_never_engages_after_its_stop():
+    # [safety] engage_when_ready raises one engage the first time everything has been ready 1 s, "never again
+    # after a stop": an operator who engages first has taken that one engagement — after the stop that follows,
+    # the vehicle stands until someone asks again
+    r = Run(safety=SafetyConfig(engage_when_ready=True))
+    try:
+        r.run(0.05)  # everything ready from the first cycles: the auto-engage is due at ~1.0 s
+        r.controller.operator_requests.post(OperatorRequest.ENGAGE)
+        r.run(0.05)
+        r.controller.operator_requests.post(OperatorRequest.DISENGAGE)  # 40 ms engaged: a few cm/s at most
+        r.run(0.6)  # the soft stop ends well before the auto-engage would be due
+        transitions = [d for _, n, d in r.controller.stats.events if n == "transition"]
+        assert transitions == ["DISENGAGED -> ENGAGED: engage request", "ENGAGED -> SOFT_STOP: operator disengage",
+                               "SOFT_STOP -> DISENGAGED: stopped"], transitions
+        r.run(3.0)  # 3 s more of everything ready: no engagement of its own
+        transitions = [d for _, n, d in r.controller.stats.events if n == "transition"]
+        assert r.trace[-1]["state"] == "DISENGAGED" and len(transitions) == 3, transitions
+    finally:
+        r.close()

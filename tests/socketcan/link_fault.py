@@ -2,7 +2,9 @@
 
 Run as a separate process next to ``offroad run`` (standard library only: one interpreter for the whole
 watch, not one ``offroad ctl`` start per poll — in the guest a start costs more than a short engagement
-lasts). It asks the control socket for the gate's state every ``--poll-s``; ``--delay-s`` after the first
+lasts). It asks the control socket for the gate's state every ``--poll-s`` and, until the gate has engaged,
+sends an engage request whenever it stands DISENGAGED (as reengage.py does: ``--engage-when-ready``'s one
+request may find no second of everything ready in a loaded guest); ``--delay-s`` after the first
 ENGAGED (the state, or a transition into it among the status's recent events: an engagement that a host
 under load cuts shorter than a poll is seen too) it sets the link down for ``--down-s``, then up again, and
 writes what it saw as JSON: whether the gate engaged, its state at the last answer before the link went
@@ -23,7 +25,7 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # run with -I: the script's folder is not on the path
-from control_client import alive, engaged, status  # noqa: E402
+from control_client import alive, engaged, request, status  # noqa: E402
 
 
 def main() -> int:
@@ -48,6 +50,9 @@ def main() -> int:
             report["state_before_down"], report["last_status"] = state, found
         if engaged_at is None and engaged(found):
             engaged_at = time.monotonic()  # an engagement shorter than a poll is seen too: the status's events
+            report["engaged_seen"] = True
+        elif engaged_at is None and state == "DISENGAGED" and request(a.socket, "engage"):
+            engaged_at = time.monotonic()  # acknowledged: the gate engaged in the loop's cycle that took it
             report["engaged_seen"] = True
         if engaged_at is not None and time.monotonic() - engaged_at >= a.delay_s:
             break

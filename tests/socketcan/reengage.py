@@ -1,10 +1,13 @@
-"""A safety driver at the control socket: engages the gate again each time it has stopped, until the run ends.
+"""A safety driver at the control socket: engages the gate each time it stands DISENGAGED, until the run ends.
 
 Run as a separate process next to ``offroad run --engage-when-ready`` (standard library only:
-control_client.py). It asks for the gate's state every ``--poll-s``; once the gate has engaged (the state, or a
-transition into ENGAGED among the status's recent events) it sends ``{"request": "engage"}`` whenever the
-state is DISENGAGED again — the gate accepts it only where everything is ready, as for any operator — and
-writes what it did as JSON: engage requests sent and the ones the socket acknowledged.
+control_client.py). It asks for the gate's state every ``--poll-s`` and sends ``{"request": "engage"}``
+whenever the state is DISENGAGED — the first engagement too: ``--engage-when-ready`` raises its one request
+only after 1 s of everything ready, which a guest whose IMU frames come 30 ms late every few hundred
+milliseconds may not give within the run — the gate accepts it only where everything is ready in that cycle,
+as for any operator. It writes what it did as JSON: whether it saw the gate engaged (the state, or a
+transition into ENGAGED among the status's recent events), engage requests sent and the ones the socket
+acknowledged.
 
     python reengage.py --socket ctl.sock --pid PID --report reengage.json
 """
@@ -35,7 +38,7 @@ def main() -> int:
         found = status(a.socket)
         if found is not None:
             report["engaged_seen"] |= engaged(found)
-            if report["engaged_seen"] and found["gate_state"] == "DISENGAGED":
+            if found["gate_state"] == "DISENGAGED":
                 report["requests"] += 1
                 report["acknowledged"] += request(a.socket, "engage")
         time.sleep(a.poll_s)

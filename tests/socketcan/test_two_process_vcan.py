@@ -17,6 +17,13 @@ import can
 from offroad.commands.log import export_can
 
 OFFROAD = str(Path(sys.executable).with_name("offroad"))
+# candump's socket receive buffer (-r; candump forces it past rmem_max as root): the kernel drops a frame where a
+# socket's queue is full, and candump runs SCHED_OTHER under a controller at SCHED_FIFO on the guest's one CPU.
+# Measured in the guest (2026-12-25, 40,000 frames sent to a socket that read none): the default 212,992 bytes
+# queue 278 frames (766 bytes each), 0.6 s of the link's 480 frames a second (the DBC's cycle times: 360 from the
+# simulated vehicle and e-stop unit, 120 from the controller) — a stall CI met (the capture short of frames the
+# controller's log held); 8 MiB (the kernel doubles it: 16 MiB) queues 21,846, 45 s of the link.
+CAPTURE_BUFFER_BYTES = 8 * 1024 * 1024
 
 
 def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "") -> tuple[dict, dict, Path, str]:
@@ -30,7 +37,7 @@ def _drive(tmp_path: Path, vcan: str, run_s: float, during: str = "") -> tuple[d
         f'[realtime]\npolicy = "fifo"\nlock_memory = true\nbackground_priority = 5\n')
     script = f"""set -e
 cd {tmp_path}
-candump -L {vcan} > candump.log &
+candump -l -d -r {CAPTURE_BUFFER_BYTES} {vcan} > candump.out 2>&1 &
 DUMP=$!
 {OFFROAD} vehicle-sim --scenario base --world kinematic --bus socketcan:{vcan} --duration 600 \\
     --write-route route.gpx --summary vs.json > vs.log 2>&1 &
@@ -50,11 +57,20 @@ wait $DUMP || true
                    if (tmp_path / n).exists())
     assert r.returncode == 0, f"{r.stderr}\n{logs}"
     return (json.loads((tmp_path / "run.json").read_text()), json.loads((tmp_path / "vs.json").read_text()),
-            tmp_path / "candump.log", logs)
+            _capture(tmp_path), logs)
+
+
+def _capture(tmp_path: Path) -> Path:
+    """candump's log file (``-l`` names it by the date), after checking that its socket dropped no frame:
+    ``-d`` reports each drop on its standard output as a DROPCOUNT line."""
+    report = (tmp_path / "candump.out").read_text()
+    assert "DROPCOUNT" not in report, report  # the capture's own socket overflowed: the capture is not the link's
+    (capture,) = tmp_path.glob("candump-*.log")
+    return capture
 
 
 def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan, tmp_path):
-    # a safety driver at the control socket engages again after each stop (tests/socketcan/reengage.py)
+    # a safety driver at the control socket engages whenever the gate stands DISENGAGED (reengage.py)
     driver = tmp_path / "reengage.json"
     during = (f"{sys.executable} -I {Path(__file__).with_name('reengage.py')} --socket {tmp_path / 'ctl.sock'} "
               f"--pid $RUN --report {driver}")
@@ -72,12 +88,16 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
     assert engagements, (transitions, logs)
     assert all(_a_safety_stop(t) for t in transitions if t not in engagements), transitions
     driven = json.loads(driver.read_text())
-    assert driven["engaged_seen"]  # the driver saw the first engagement
+    assert driven["engaged_seen"]  # the driver saw the gate engaged
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}, logs  # every CRC and counter good
-    # driven under the controller's commands: idle host 72.9–73.9 m; loaded, a stop may come within seconds
-    # (3.2 m measured; 2026-12-25 0.08–1.03 m in one engagement) — ≥ 0.4 m is 1 s engaged at the planner's
-    # 0.8 m/s² (½ · 0.8 · 1²), over all engagements
-    assert vs["distance_m"] > 0.4, (vs, logs)
+    # driven under the controller's commands: the vehicle's ECU followed enabled commands with a track speed
+    # above zero, and the vehicle moved under them (the kinematic world moves only on its targets). How far
+    # is the guest's CPU: idle host 2026-12-24 72.9–73.9 m; 2026-12-25, the vehicle at 0.57–0.95× real time
+    # and engagements of 0.2–1.1 s, 0.00004–29.6 m over a run (docs/hil.md, "What the guest's one CPU
+    # allows"). The distance that the planner's ramp gives for the time engaged is asserted where the
+    # processes have a CPU each, tests/runtime/test_two_process_hil.py
+    assert vs["active_commands"] >= 1 and vs["max_target_mps"] > 0.0, (vs, logs)
+    assert vs["distance_m"] > 0.0, (vs, logs)
     # on the way out three inactive commands: the vehicle's targets fall to zero, it comes to a stand
     assert vs["command_timeouts"] >= 1  # the ECU's 100 ms timeout after the controller exited
     exported = tmp_path / "export.log"
@@ -96,7 +116,8 @@ def test_engaged_driven_and_stopped_over_vcan_with_candump_matching_the_log(vcan
     assert run["locked_bytes"] > 0  # lock_memory = true: mlockall held
     print(f"two-process HIL over {vcan}: {run['cycles']} cycles, states {run['states']}, cycle CPU p50 "
           f"{run['cycle_cpu_us_p50']:.0f} µs, period error p99 {run['period_error_us_p99']:.0f} µs; vehicle "
-          f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.1f} m in {len(engagements)} engagements "
+          f"{vs['real_time_factor']:.2f}× real time, {vs['distance_m']:.2f} m in {len(engagements)} engagements "
+          f"({vs['active_commands']} enabled commands followed, up to {vs['max_target_mps']:.2f} m/s) "
           f"({driven['acknowledged']} of the driver's {driven['requests']} engage requests answered ok); "
           f"{count} frames logged")
 
@@ -122,13 +143,16 @@ def test_the_link_going_down_mid_drive_stops_the_vehicle(vcan, tmp_path):
     assert 100.0 <= first_timeout_ms <= 300.0, (vs["timeout_events_ms"], logs)
     stops = [(t, d) for t, n, d in run["events"] if n == "transition"]
     transitions = [d for _, d in stops]
-    # engaged once (before it only the gate's own stops and their clearing: a cycle late at the start, see the
-    # test above); left for a named cause; with the link back it does not engage again by itself
-    assert sum(t.endswith("engage request") for t in transitions) == 1, transitions
-    first = transitions.index("DISENGAGED -> ENGAGED: engage request")
-    assert all(_a_safety_stop(t) for t in transitions[:first]), transitions
-    assert transitions[first + 1].startswith("ENGAGED -> ") and _a_safety_stop(transitions[first + 1]), transitions
-    left_at_ns = stops[first + 1][0]
+    # engaged by request before the link went down (--engage-when-ready or the watcher, which stops asking once
+    # it has seen the gate engaged: one engagement, two where the gate's own stop came between them); every
+    # other transition the gate's own stop or its clearing (a cycle late at the start, see the test above); left
+    # for a named cause; with the link back it does not engage again by itself
+    engaged_at = [k for k, (t, d) in enumerate(stops) if d == "DISENGAGED -> ENGAGED: engage request"]
+    assert engaged_at and all(stops[k][0] < seen["down_ns"] for k in engaged_at), transitions
+    assert all(_a_safety_stop(d) for k, d in enumerate(transitions) if k not in engaged_at), transitions
+    last = engaged_at[-1]
+    assert transitions[last + 1].startswith("ENGAGED -> "), transitions
+    left_at_ns = stops[last + 1][0]
     if seen["state_before_down"] == "ENGAGED":
         # engaged when the link went down (some time while `ip` ran: 435 ms measured from its start in the
         # guest, process start included): the gate stops on the lost link — inputs stale after 3 periods

@@ -221,7 +221,9 @@ class Controller:
         if tickets:
             out = replace(out, events=self._answer(tickets, before, out))
         self.gate_output = out
-        if out.state != GateState.ENGAGED:  # resume from what the gate actually sends
+        if out.state == GateState.ENGAGED:  # engaged by anyone: the auto-engage's one engagement is taken
+            self._auto_engage_used = True  # (never again after a stop, [safety] engage_when_ready)
+        else:  # resume from what the gate actually sends
             self.retimer.reset(out.left_mps, out.right_mps)
         st.states[out.state.name] += 1
         for name, detail in out.events:

@@ -143,7 +143,8 @@ def plan_timeout_ns(periods: int) -> int:
 class SafetyConfig(StrictModel):
     engage_when_ready: bool = Field(
         False, description="raise one engage request the first time everything is ready (HIL, tests); "
-                           "never again after a stop — a restart or an operator request re-engages")
+                           "never again after a stop — a restart or an operator request re-engages; an operator's "
+                           "engagement before it takes its place")
     input_timeout_periods: int = Field(
         STALE_AFTER_PERIODS, ge=1, le=20, strict=True,  # strict: `true` is not a count of periods
         description="a required feedback message (VEHICLE_STATUS, IMU, ATTITUDE, ESTOP) is stale, and the "

@@ -53,7 +53,7 @@ class EcuState:
     last_command_ns: int | None = None
     command_timeouts: int = 0
     timeout_events: list = field(default_factory=list)  # (last valid command ns, zeroed at ns)
-    active_commands: int = 0  # valid commands followed with ENABLE = 1 in UNMANNED: the controller drove
+    active_commands: int = 0  # valid commands followed with ENABLE = 1 in UNMANNED (engaged, or ramping down)
     max_target_mps: float = 0.0  # the largest track speed target among them
     faults: int = 0
     frames_sent: dict[str, int] = field(default_factory=dict)

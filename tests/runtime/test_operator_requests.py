@@ -162,7 +162,6 @@ def test_a_stale_socket_is_replaced_and_a_file_that_is_not_one_is_refused(tmp_pa
     assert plain.read_text() == "not a socket"  # never written over
 
 
-
 def test_engage_when_ready_is_spent_by_an_operator_engagement_and_never_engages_after_its_stop():
     # [safety] engage_when_ready raises one engage the first time everything has been ready 1 s, "never again
     # after a stop": an operator who engages first has taken that one engagement — after the stop that follows,

@@ -131,7 +131,8 @@ def test_controller_drives_the_simulated_vehicle_over_the_bus(tmp_path):
     # at 0.99 -> 37.9 m planned, 35.3 m driven. So ≥ 80 % of the plan (the factor itself asserted ≥ 0.95).
     engaged_sim_s = run["states"]["ENGAGED"] * 0.01 * vs["real_time_factor"]
     assert vs["distance_m"] >= 0.8 * _planned_distance_m(engaged_sim_s), (vs, logs)
-    # one enabled command a cycle engaged, each followed by the ECU (≥ 80 %: a cycle skipped sends none)
+    # one enabled command a cycle engaged (and in a soft stop's ramp: ENABLE stays 1), each followed by the
+    # ECU — so at least one a cycle engaged, less the cycles skipped (≥ 80 %)
     assert vs["active_commands"] >= 0.8 * run["states"]["ENGAGED"] and vs["max_target_mps"] > 1.0, (vs, logs)
     assert run["rx_rejections"] == {} and vs["rx_rejections"] == {}  # every frame's CRC and counter good
     assert run["tx_refused"] == 0  # (overruns are timing: measured in bench/, not asserted here)

@@ -20,9 +20,10 @@ OFFROAD = str(Path(sys.executable).with_name("offroad"))
 # candump's socket receive buffer (-r; candump forces it past rmem_max as root): the kernel drops a frame where a
 # socket's queue is full, and candump runs SCHED_OTHER under a controller at SCHED_FIFO on the guest's one CPU.
 # Measured in the guest (2026-12-25, 40,000 frames sent to a socket that read none): the default 212,992 bytes
-# queue 278 frames (766 bytes each), 0.6 s of the link's 480 frames a second (the DBC's cycle times: 360 from the
-# simulated vehicle and e-stop unit, 120 from the controller) — a stall CI met (the capture short of frames the
-# controller's log held); 8 MiB (the kernel doubles it: 16 MiB) queues 21,846, 45 s of the link.
+# queue 278 frames (768 bytes each, the last one past the limit: ⌈212,992 / 768⌉ = 278), 0.6 s of the link's
+# 480 frames a second (the DBC's cycle times: 360 from the simulated vehicle and e-stop unit, 120 from the
+# controller) — a stall CI met (the capture short of frames the controller's log held); 8 MiB (the kernel
+# doubles it: 16 MiB) queues 21,846 (⌈16,777,216 / 768⌉), 45 s of the link.
 CAPTURE_BUFFER_BYTES = 8 * 1024 * 1024
 
 
@@ -62,10 +63,12 @@ wait $DUMP || true
 
 def _capture(tmp_path: Path) -> Path:
     """candump's log file (``-l`` names it by the date), after checking that its socket dropped no frame:
-    ``-d`` reports each drop on its standard output as a DROPCOUNT line."""
-    report = (tmp_path / "candump.out").read_text()
-    assert "DROPCOUNT" not in report, report  # the capture's own socket overflowed: the capture is not the link's
+    ``-d`` reports each drop as a DROPCOUNT line — in the log file itself where ``-l`` has turned its standard
+    output off (can-utils 2020.11), on its standard output otherwise — so both are read."""
     (capture,) = tmp_path.glob("candump-*.log")
+    lines = (tmp_path / "candump.out").read_text().splitlines() + capture.read_text().splitlines()
+    drops = [line for line in lines if line.startswith("DROPCOUNT")]
+    assert not drops, drops  # the capture's own socket overflowed: the capture is not the link's
     return capture
 
 
@@ -150,8 +153,9 @@ def test_the_link_going_down_mid_drive_stops_the_vehicle(vcan, tmp_path):
     engaged_at = [k for k, (t, d) in enumerate(stops) if d == "DISENGAGED -> ENGAGED: engage request"]
     assert engaged_at and all(stops[k][0] < seen["down_ns"] for k in engaged_at), transitions
     assert all(_a_safety_stop(d) for k, d in enumerate(transitions) if k not in engaged_at), transitions
+    assert len(engaged_at) <= 2, transitions  # the watcher's and the auto-engage's, each at most once
     last = engaged_at[-1]
-    assert transitions[last + 1].startswith("ENGAGED -> "), transitions
+    assert len(stops) > last + 1 and transitions[last + 1].startswith("ENGAGED -> "), (transitions, seen)
     left_at_ns = stops[last + 1][0]
     if seen["state_before_down"] == "ENGAGED":
         # engaged when the link went down (some time while `ip` ran: 435 ms measured from its start in the

@@ -4,6 +4,7 @@ engagement, tell whether the controller still runs. Shared by link_fault.py and 
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import socket
@@ -52,3 +53,16 @@ def alive(pid: int) -> bool:
     except ProcessLookupError:
         return False
     return True
+
+
+def watcher_arguments(description: str, poll_s: float) -> argparse.ArgumentParser:
+    """The options every watcher takes: the control socket, the controller's pid (it watches while that
+    runs), where to write its report, how often to ask, and how long at most (the controller exits first, at
+    its --duration)."""
+    ap = argparse.ArgumentParser(description=description)
+    ap.add_argument("--socket", required=True)
+    ap.add_argument("--pid", type=int, required=True)
+    ap.add_argument("--report", required=True)
+    ap.add_argument("--poll-s", type=float, default=poll_s)
+    ap.add_argument("--wait-s", type=float, default=600.0)
+    return ap

@@ -17,7 +17,6 @@ down, whether the controller was still running (and that last answer whole), and
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import subprocess
@@ -25,19 +24,14 @@ import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # run with -I: the script's folder is not on the path
-from control_client import alive, engaged, request, status  # noqa: E402
+from control_client import alive, engaged, request, status, watcher_arguments  # noqa: E402
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--socket", required=True)
-    ap.add_argument("--pid", type=int, required=True)
+    ap = watcher_arguments(__doc__.splitlines()[0], poll_s=0.05)
     ap.add_argument("--link", required=True)
-    ap.add_argument("--report", required=True)
     ap.add_argument("--delay-s", type=float, default=0.5)
     ap.add_argument("--down-s", type=float, default=1.0)
-    ap.add_argument("--poll-s", type=float, default=0.05)
-    ap.add_argument("--wait-s", type=float, default=600.0)  # the controller exits first (its --duration)
     a = ap.parse_args()
     report: dict = {"engaged_seen": False, "state_before_down": None, "alive_at_down": False,
                     "down_ns": None, "down_done_ns": None, "up_ns": None}

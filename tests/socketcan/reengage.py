@@ -14,24 +14,17 @@ acknowledged.
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
 import time
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))  # run with -I: the script's folder is not on the path
-from control_client import alive, engaged, request, status  # noqa: E402
+from control_client import alive, engaged, request, status, watcher_arguments  # noqa: E402
 
 
 def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--socket", required=True)
-    ap.add_argument("--pid", type=int, required=True)
-    ap.add_argument("--report", required=True)
-    ap.add_argument("--poll-s", type=float, default=0.2)
-    ap.add_argument("--wait-s", type=float, default=600.0)  # the controller exits first (its --duration)
-    a = ap.parse_args()
+    a = watcher_arguments(__doc__.splitlines()[0], poll_s=0.2).parse_args()
     report = {"engaged_seen": False, "requests": 0, "acknowledged": 0}
     deadline = time.monotonic() + a.wait_s
     while time.monotonic() < deadline and alive(a.pid):
